@@ -1,0 +1,200 @@
+"""Numeric backends: SymPy expressions compiled against plain translation tables.
+
+Printing is kept apart from evaluation: an expression tree is turned once into
+nested closures over one backend's table, the way ``lambdify`` maps names to
+modules, but without generating source text and with exact rationals preserved
+(``lambdify`` would print 1/3 as a float for a custom module).
+
+Tables: ``numpy`` (double, vectorised), ``mpmath`` (arbitrary precision, no
+bounds), ``arb`` (real balls) and ``acb`` (complex balls, for ``acb.integral``;
+branch-cut functions forward its ``analytic`` flag so the integrator is told where
+the integrand is not holomorphic -- forgetting it gives tight, wrong enclosures).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from fractions import Fraction
+from typing import Any
+
+import mpmath
+import numpy as np
+import scipy.special
+import sympy as sp
+from flint import acb, arb, fmpq
+
+from .closedform import Moment
+
+Env = dict[str, Any]
+Node = Callable[[Env], Any]
+
+
+def _arb_hyp2f1(a: list, b: list, z: arb) -> arb:
+    (a1, a2), (b1,) = a, b
+    return z.hypgeom_2f1(a1, a2, b1)
+
+
+def _acb_hyp2f1(a: list, b: list, z: acb) -> acb:
+    (a1, a2), (b1,) = a, b
+    return z.hypgeom_2f1(a1, a2, b1)
+
+
+TABLES: dict[str, dict[str, Any]] = {
+    "numpy": {
+        "rational": lambda p, q: p / q,
+        "pi": math.pi,
+        "sin": np.sin, "cos": np.cos, "tan": np.tan, "sqrt": np.sqrt, "log": np.log,
+        "atan": np.arctan, "atanh": np.arctanh, "asin": np.arcsin, "asinh": np.arcsinh,
+        "exp": np.exp, "pow": np.power,
+        "hyper": lambda a, b, z: scipy.special.hyp2f1(a[0], a[1], b[0], z),
+    },
+    "mpmath": {
+        "rational": lambda p, q: mpmath.mpf(p) / q,
+        "pi": lambda: mpmath.mp.pi,
+        "sin": mpmath.sin, "cos": mpmath.cos, "tan": mpmath.tan, "sqrt": mpmath.sqrt,
+        "log": mpmath.log, "atan": mpmath.atan, "atanh": mpmath.atanh, "asin": mpmath.asin,
+        "asinh": mpmath.asinh, "exp": mpmath.exp, "pow": mpmath.power,
+        "hyper": lambda a, b, z: mpmath.hyp2f1(a[0], a[1], b[0], z),
+    },
+    "arb": {
+        "rational": lambda p, q: arb(fmpq(p, q)),
+        "pi": arb.pi,
+        "sin": arb.sin, "cos": arb.cos, "tan": arb.tan, "sqrt": arb.sqrt, "log": arb.log,
+        "atan": arb.atan, "atanh": arb.atanh, "asin": arb.asin, "asinh": arb.asinh,
+        "exp": arb.exp, "pow": lambda x, e: x**e,
+        "hyper": _arb_hyp2f1,
+    },
+    "acb": {
+        "rational": lambda p, q: acb(fmpq(p, q)),
+        "pi": acb.pi,
+        "sin": acb.sin, "cos": acb.cos, "tan": acb.tan, "exp": acb.exp,
+        "sqrt": "analytic", "log": "analytic", "pow": "analytic",
+        "atan": acb.atan, "atanh": acb.atanh, "asin": acb.asin, "asinh": acb.asinh,
+        "hyper": _acb_hyp2f1,
+    },
+}
+
+_FUNCTIONS = {
+    sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.log: "log", sp.exp: "exp",
+    sp.atan: "atan", sp.atanh: "atanh", sp.asin: "asin", sp.asinh: "asinh",
+}
+
+
+class UnsupportedExpression(TypeError):
+    pass
+
+
+def _constant(table: dict[str, Any], p: int, q: int) -> Node:
+    value = table["rational"](p, q) if q != 1 or table is TABLES["numpy"] else None
+    if value is None:
+        value = table["rational"](p, 1)
+    # Numbers are rebuilt at call time for the precision-dependent backends.
+    if table is TABLES["numpy"]:
+        return lambda env: value
+    make = table["rational"]
+    return lambda env: make(p, q)
+
+
+def _build(expr: sp.Expr, table: dict[str, Any], name: str) -> Node:
+    if expr.is_Symbol:
+        key = expr.name
+        return lambda env: env[key]
+    if expr.is_Integer or expr.is_Rational:
+        return _constant(table, int(expr.p), int(expr.q))
+    if expr is sp.pi:
+        pi = table["pi"]
+        return (lambda env: pi) if not callable(pi) else (lambda env: pi())
+    if expr.is_Add or expr.is_Mul:
+        parts = [_build(a, table, name) for a in expr.args]
+        if expr.is_Add:
+            def add(env: Env) -> Any:
+                total = parts[0](env)
+                for p in parts[1:]:
+                    total = total + p(env)
+                return total
+            return add
+
+        def mul(env: Env) -> Any:
+            total = parts[0](env)
+            for p in parts[1:]:
+                total = total * p(env)
+            return total
+        return mul
+    if expr.is_Pow:
+        base, exp = expr.args
+        b = _build(base, table, name)
+        if exp.is_Integer:
+            n = int(exp)
+            if n >= 0:
+                return lambda env: b(env) ** n
+            return lambda env: 1 / b(env) ** (-n)
+        if exp.is_Rational and exp.q == 2:
+            n = int(exp.p)
+            return _analytic_sqrt_power(b, n, table, name)
+        e = _build(exp, table, name)
+        if name == "acb":
+            return lambda env: b(env).pow(e(env), analytic=env.get("analytic", False))
+        return lambda env: table["pow"](b(env), e(env))
+    if isinstance(expr, Moment):
+        m, n = (sp.Rational(a) for a in expr.args[:2])
+        t = _build(expr.args[2], table, name)
+        a1, a2, b1, scale = n, m + sp.Rational(1, 2), m + sp.Rational(3, 2), 2 * m + 1
+        if name in ("arb", "acb"):
+            # Exact parameters as fmpq: arb then knows their differences are exact.
+            pa = [fmpq(int(x.p), int(x.q)) for x in (a1, a2)]
+            pb = [fmpq(int(b1.p), int(b1.q))]
+            return lambda env: table["hyper"](pa, pb, -t(env)) / int(scale)
+        if name == "numpy":
+            fa, fb, fs = [float(a1), float(a2)], [float(b1)], float(scale)
+            return lambda env: table["hyper"](fa, fb, -t(env)) / fs
+        ma, mb = [(int(a1.p), int(a1.q)), (int(a2.p), int(a2.q))], [(int(b1.p), int(b1.q))]
+        rational = table["rational"]
+        return lambda env: table["hyper"]([rational(*x) for x in ma], [rational(*x) for x in mb],
+                                          -t(env)) / int(scale)
+    func = _FUNCTIONS.get(expr.func)
+    if func is not None:
+        arg = _build(expr.args[0], table, name)
+        fn = table[func]
+        if fn == "analytic":
+            return lambda env: arg(env).log(analytic=env.get("analytic", False))
+        return lambda env: fn(arg(env))
+    raise UnsupportedExpression(f"no {name} translation for {expr.func.__name__} in {expr}")
+
+
+def _analytic_sqrt_power(b: Node, n: int, table: dict[str, Any], name: str) -> Node:
+    """x**(n/2) through one square root, so a complex backend sees one branch cut."""
+    if name == "acb":
+        def root(env: Env) -> Any:
+            return b(env).sqrt(analytic=env.get("analytic", False))
+    else:
+        sqrt = table["sqrt"]
+
+        def root(env: Env) -> Any:
+            return sqrt(b(env))
+    if n >= 0:
+        return lambda env: root(env) ** n
+    return lambda env: 1 / root(env) ** (-n)
+
+
+def compile_expr(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], backend: str) -> Callable[..., Any]:
+    """f(*values, analytic=False) evaluating ``expr`` with ``backend``'s table."""
+    if backend not in TABLES:
+        raise ValueError(f"unknown backend {backend!r}; accepted: {', '.join(TABLES)}")
+    node = _build(sp.sympify(expr), TABLES[backend], backend)
+    names = [s.name for s in symbols]
+
+    def evaluate(*values: Any, analytic: bool = False) -> Any:
+        env = dict(zip(names, values))
+        env["analytic"] = analytic
+        return node(env)
+
+    return evaluate
+
+
+def to_mpf(x: Fraction) -> mpmath.mpf:
+    return mpmath.mpf(x.numerator) / x.denominator
+
+
+def to_arb(x: Fraction) -> arb:
+    return arb(fmpq(x.numerator, x.denominator))

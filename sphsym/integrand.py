@@ -1,0 +1,134 @@
+"""From shape, profile and convention to the integrand of Eq. 11, symbolically.
+
+The kernel is w = N(h) f(r/h).  Its gradient is taken in spherical coordinates with
+the Jacobian of the chosen convention (Eq. 9), the radial integral of Eq. 11 is done
+on the profile's moments, and what is left is an angular integrand A_kl(theta, phi):
+
+    integral of x^l dw/dx^k d^3x  =  int_0^pi dtheta int_0^2pi dphi sin(theta) A_kl.
+
+For axisymmetric shapes phi is integrated out symbolically and theta is changed to
+u = cos(theta), which leaves a function of u on [-1, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import sympy as sp
+
+from .conventions import Convention, ConventionError
+from .profile import KernelProfile, monaghan_lattanzio
+from .shape import AXES, UNIT, Shape, h0, phi, theta
+
+r = sp.Symbol("r", positive=True)
+u = sp.Symbol("u", real=True)
+_q = sp.Symbol("q", positive=True)
+_f = sp.Function("f")
+_F0, _F1 = sp.symbols("F_0 F_1")
+
+
+def axis_index(k: int | str) -> int:
+    if isinstance(k, str):
+        if k not in AXES:
+            raise ValueError(f"axis {k!r} is not one of x, y, z")
+        return AXES.index(k)
+    if k not in (0, 1, 2):
+        raise ValueError(f"axis {k!r} is not one of 0, 1, 2")
+    return k
+
+
+@dataclass(frozen=True)
+class Integrand:
+    """The symbolic chain of Eqs. 9-11 for one shape, profile and convention."""
+
+    shape: Shape
+    convention: Convention
+    profile: KernelProfile = monaghan_lattanzio()
+
+    # -- Eq. 9 -----------------------------------------------------------------
+    @cached_property
+    def _normalisation(self) -> sp.Expr:
+        kappa = self.profile.normalisation
+        if self.convention.normalisation == "angular":
+            return kappa / self.shape.h**3
+        return kappa / h0**3
+
+    def inverse_jacobian(self, k: int) -> tuple[sp.Expr, sp.Expr | None]:
+        """(r dtheta/dx^k, r dphi/dx^k) under the convention; None where a term drops.
+
+        The reciprocal reading writes d(alpha)/d x_hat^k = 1/(d x_hat^k/d alpha); a
+        phi-term is dropped where h does not depend on phi, and is undefined where
+        d x_hat^k / d phi vanishes identically (k = z) while h depends on phi.
+        """
+        dtheta = sp.diff(UNIT[k], theta)
+        dphi = sp.diff(UNIT[k], phi)
+        if self.convention.jacobian == "chain":
+            return dtheta, dphi / sp.sin(theta) ** 2
+        if self.shape.is_axisymmetric:
+            return 1 / dtheta, None
+        if dphi == 0:
+            raise ConventionError(
+                f"the reciprocal Jacobian is undefined for axis {AXES[k]} of shape "
+                f"{self.shape.name!r}: d x_hat^{AXES[k]}/d phi = 0 while h depends on phi; "
+                "use jacobian=chain"
+            )
+        return 1 / dtheta, 1 / dphi
+
+    def gradient(self, k: int | str) -> sp.Expr:
+        """dw/dx^k as a function of (r, theta, phi), with f left abstract (Eq. 9)."""
+        k = axis_index(k)
+        h = self.shape.h
+        n_sym = sp.Symbol("N")
+        norm = self._normalisation if self.convention.gradient == "full" else n_sym
+        w = norm * _f(r / h)
+        jt, jp = self.inverse_jacobian(k)
+        grad = sp.diff(w, r) * UNIT[k] + sp.diff(w, theta) * jt / r
+        if jp is not None:
+            grad += sp.diff(w, phi) * jp / r
+        return grad.subs(n_sym, self._normalisation)
+
+    # -- Eq. 11 ----------------------------------------------------------------
+    def angular(self, k: int | str, l: int | str) -> sp.Expr:  # noqa: E741
+        """A_kl(theta, phi): the radial integral of r^2 x^l dw/dx^k done exactly."""
+        k, l = axis_index(k), axis_index(l)  # noqa: E741
+        h = self.shape.h
+        radial = r**3 * UNIT[l] * self.gradient(k)
+        # r = q h, dr = h dq; f and f' at q become the placeholders F0, F1.
+        radial = (radial.subs(r, _q * h) * h).doit()
+        radial = radial.subs(sp.Derivative(_f(_q), _q), _F1).subs(_f(_q), _F0)
+        radial = sp.expand(radial)
+        total = sp.Integer(0)
+        for term in sp.Add.make_args(radial):
+            coeff, dep = term.as_independent(_q, _F0, _F1, as_Add=False)
+            powers = dep.as_powers_dict()
+            n = int(powers.get(_q, 0))
+            if powers.get(_F1, 0) == 1 and powers.get(_F0, 0) == 0:
+                moment = self.profile.derivative_moment(n)
+            elif powers.get(_F0, 0) == 1 and powers.get(_F1, 0) == 0:
+                moment = self.profile.moment(n)
+            else:
+                raise AssertionError(f"term {term} is not linear in f or f'")
+            if set(powers) - {_q, _F0, _F1}:
+                raise AssertionError(f"term {term} has an unexpected radial factor")
+            total += coeff * moment
+        return total
+
+    def total(self, k: int | str, l: int | str) -> sp.Expr:
+        """A_kl simplified; the integrand of Eq. 11 with (gamma - 1) C^l taken out."""
+        return sp.simplify(self.angular(k, l))
+
+    # -- phi reduced, then u = cos(theta) -------------------------------------------
+    def reduced(self, k: int | str, l: int | str) -> sp.Expr:  # noqa: E741
+        """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta."""
+        if not self.shape.is_axisymmetric:
+            raise ValueError(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
+        a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
+        reduced = sp.integrate(a, (phi, 0, 2 * sp.pi))
+        return sp.simplify(sp.sin(theta) * reduced)
+
+    def in_u(self, k: int | str, l: int | str) -> sp.Expr:  # noqa: E741
+        """g(theta)/sin(theta) in u = cos(theta): result = int_{-1}^{1} (this) du."""
+        g = sp.expand(sp.cancel(self.reduced(k, l) / sp.sin(theta)))
+        g = g.subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)
+        return sp.factor(sp.cancel(sp.radsimp(g)))

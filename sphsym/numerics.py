@@ -1,0 +1,169 @@
+"""Values with bounds: closed forms and quadrature in mpmath and arb.
+
+Every function returns an :class:`Estimate` -- a midpoint, a bound on its error, the
+method, and whether the bound is rigorous (arb) or an estimate (mpmath's own).
+Working precision is raised for the call and restored in ``finally`` blocks (the
+context managers of mpmath and python-flint do this).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+from functools import lru_cache
+
+import mpmath
+import sympy as sp
+from flint import acb, arb, ctx
+
+from .backends import compile_expr, to_arb, to_mpf
+from .closedform import ClosedForm
+from .integrand import u
+
+
+class NotCertified(ArithmeticError):
+    """arb could not reach the requested accuracy within the precision cap."""
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A value and a bound on |value - truth|.
+
+    ``rigorous`` is True only for arb enclosures; mpmath's error is its own estimate.
+    ``relative`` is False when only an absolute bound could be reached (near a zero).
+    """
+
+    mid: mpmath.mpf
+    radius: mpmath.mpf
+    method: str
+    rigorous: bool
+    relative: bool = True
+
+    def contains(self, other: Estimate, *, slack: float = 1.0) -> bool:
+        """Whether the two intervals overlap (each widened by ``slack``)."""
+        return abs(self.mid - other.mid) <= slack * (self.radius + other.radius)
+
+
+def _bits(digits: int) -> int:
+    return int(math.ceil(digits * math.log2(10))) + 10
+
+
+def _from_arb(x: arb, method: str, relative: bool = True) -> Estimate:
+    return Estimate(mpmath.mpf(x.mid()), mpmath.mpf(x.rad()), method, True, relative)
+
+
+@lru_cache(maxsize=256)
+def _compiled(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], backend: str) -> Callable:
+    return compile_expr(expr, symbols, backend)
+
+
+def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
+                    max_bits: int | None = None) -> Estimate:
+    """Certified closed form: arb at rising precision until the relative radius is
+    below 10**-(digits+2).
+
+    Fails (``NotCertified``) only when the value is so close to zero that the cap
+    ``max_bits`` is reached; the caller may then accept an absolute bound.
+    """
+    f = _compiled(cf.expr, (cf.param,), "arb")
+    goal = _bits(digits + 2)
+    cap = max_bits or 8 * goal + 2000
+    prec = goal + 30
+    last = None
+    while prec <= cap:
+        with ctx.workprec(prec):
+            value = f(to_arb(omega))
+        if value.is_finite():
+            last = value
+            accuracy = value.rel_accuracy_bits()
+            if accuracy >= goal:
+                return _from_arb(value, "closed form, arb")
+            # Cancellation costs about (prec - accuracy) bits; ask for that much more.
+            prec = max(prec + 32, prec + (goal - accuracy) + 32)
+        else:
+            prec *= 2
+    if last is None:
+        raise NotCertified(f"arb gave no finite enclosure at omega = {omega}")
+    raise NotCertified(f"closed form at omega = {omega} only certified to +/- {last.rad()}")
+
+
+def closed_form_arb_absolute(cf: ClosedForm, omega: Fraction, digits: int) -> Estimate:
+    """An absolute bound: radius below 10**-(digits+2); used at or near a zero."""
+    f = _compiled(cf.expr, (cf.param,), "arb")
+    prec = _bits(digits + 2) + 30
+    tol = arb(10) ** (-(digits + 2))
+    while True:
+        with ctx.workprec(prec):
+            value = f(to_arb(omega))
+        if value.is_finite() and value.rad() < tol:
+            return _from_arb(value, "closed form, arb (absolute bound)", relative=False)
+        prec *= 2
+        if prec > 64 * _bits(digits + 2) + 4000:
+            raise NotCertified(f"closed form at omega = {omega}: no enclosure reached")
+
+
+def closed_form_mpmath(cf: ClosedForm, omega: Fraction, digits: int) -> Estimate:
+    """The closed form in mpmath at ``digits`` + guard digits (no rigorous bound).
+
+    The error is estimated by re-evaluating with 20 more digits.
+    """
+    f = _compiled(cf.expr, (cf.param,), "mpmath")
+    with mpmath.workdps(digits + 10):
+        low = f(to_mpf(omega))
+    with mpmath.workdps(digits + 30):
+        high = f(to_mpf(omega))
+        err = abs(high - low)
+    return Estimate(+high, err, "closed form, mpmath", False)
+
+
+def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
+                method: str = "tanh-sinh", var: sp.Symbol = u,
+                interval: tuple = (-1, 1)) -> Estimate:
+    """mpmath.quad of int integrand d(var) with its own error estimate.
+
+    Fails silently (a wrong value with a small error estimate) when the integrand
+    varies on a scale far below the interval -- far out in omega the u-integrand
+    has a peak of width ~omega^(-3/2); the interval is therefore split at the peak.
+    """
+    f = _compiled(integrand, (var, param), "mpmath")
+    with mpmath.workdps(digits + 10):
+        w = to_mpf(omega)
+        a, b = (mpmath.mpf(x) if not isinstance(x, sp.Expr) else mpmath.mpf(sp.N(x, digits + 20))
+                for x in interval)
+        points = [a, b]
+        if var == u:
+            width = min(mpmath.mpf(1), w ** mpmath.mpf(1.5), w ** mpmath.mpf(-1.5))
+            inner = [p for p in (-width, mpmath.mpf(0), width) if a < p < b]
+            points = [a, *inner, b]
+        value, err = mpmath.quad(lambda x: f(x, w), points, method=method, error=True)
+    return Estimate(+value, mpmath.mpf(err), f"quadrature, mpmath {method}", False)
+
+
+def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
+             var: sp.Symbol = u, interval: tuple = (-1, 1)) -> Estimate:
+    """Rigorous enclosure by python-flint's ``acb.integral``.
+
+    ``acb.integral`` does not raise when it fails to converge; it returns a wide
+    ball.  The radius is checked here and a failure reported as ``NotCertified``.
+    """
+    f = _compiled(integrand, (var, param), "acb")
+    prec = _bits(digits + 2) + 20
+    with ctx.workprec(prec):
+        w = acb(to_arb(omega))
+        ends = [acb(to_arb(Fraction(int(x.p), int(x.q)))) if isinstance(x, sp.Rational)
+                else acb(to_arb(Fraction(x))) if isinstance(x, int)
+                else _arb_of_const(x) for x in interval]
+
+        def g(x: acb, analytic: bool) -> acb:
+            return f(x, w, analytic=analytic)
+
+        value = acb.integral(g, ends[0], ends[1]).real
+    if not value.is_finite() or value.rel_accuracy_bits() < _bits(digits) - 10:
+        raise NotCertified(f"acb.integral reached only +/- {value.rad()} at omega = {omega}")
+    return _from_arb(value, "quadrature, arb acb.integral")
+
+
+def _arb_of_const(x: sp.Expr) -> acb:
+    return acb(compile_expr(x, (), "arb")())

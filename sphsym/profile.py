@@ -1,0 +1,82 @@
+"""Radial kernel profiles f(q), q = r/h, and the constants derived from them.
+
+A kernel is w(x) = N f(r/h) with N chosen so that w integrates to one.  Everything
+the engine needs from a profile -- its normalisation and its radial moments -- is
+derived here by SymPy from the piecewise definition; nothing is typed in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import sympy as sp
+
+q = sp.Symbol("q", nonnegative=True)
+
+
+@dataclass(frozen=True)
+class KernelProfile:
+    """A compactly supported radial profile f(q) on 0 <= q <= ``support``.
+
+    ``pieces`` are (polynomial in ``q``, upper end of its interval), in order; the
+    profile is zero beyond the last end.  Polynomials keep every moment exact.
+    """
+
+    name: str
+    pieces: tuple[tuple[sp.Expr, sp.Rational], ...]
+
+    @property
+    def support(self) -> sp.Rational:
+        return self.pieces[-1][1]
+
+    @cached_property
+    def expr(self) -> sp.Piecewise:
+        """f(q) as a SymPy Piecewise."""
+        args = [(p, q <= b) for p, b in self.pieces]
+        return sp.Piecewise(*args, (0, True))
+
+    def _integrate(self, integrand_of) -> sp.Rational:
+        total = sp.Integer(0)
+        lower = sp.Integer(0)
+        for poly, upper in self.pieces:
+            total += sp.integrate(integrand_of(poly), (q, lower, upper))
+            lower = upper
+        return sp.nsimplify(sp.simplify(total))
+
+    def moment(self, n: int) -> sp.Rational:
+        """m_n = integral of q**n f(q) dq over the support."""
+        return self._integrate(lambda p: q**n * p)
+
+    def derivative_moment(self, n: int) -> sp.Rational:
+        """m'_n = integral of q**n f'(q) dq (integrated piece by piece, no parts)."""
+        return self._integrate(lambda p: q**n * sp.diff(p, q))
+
+    @cached_property
+    def normalisation(self) -> sp.Expr:
+        """kappa with w = kappa f(r/h) / h**3 normalised for a sphere: 1/(4 pi m_2)."""
+        return sp.simplify(1 / (4 * sp.pi * self.moment(2)))
+
+    def is_continuous(self) -> bool:
+        """True when f is continuous and vanishes at the edge of its support.
+
+        The radial moments of f' equal -n m_{n-1} only then; the engine relies on it.
+        """
+        for (left, end), (right, _) in zip(self.pieces, self.pieces[1:]):
+            if sp.simplify(left.subs(q, end) - right.subs(q, end)) != 0:
+                return False
+        return sp.simplify(self.pieces[-1][0].subs(q, self.support)) == 0
+
+
+def monaghan_lattanzio() -> KernelProfile:
+    """The cubic B-spline of Monaghan & Lattanzio (1985), the paper's Eq. 8."""
+    return KernelProfile(
+        name="monaghan-lattanzio",
+        pieces=(
+            (1 - sp.Rational(3, 2) * q**2 + sp.Rational(3, 4) * q**3, sp.Integer(1)),
+            (sp.Rational(1, 4) * (2 - q) ** 3, sp.Integer(2)),
+        ),
+    )
+
+
+PROFILES = {"monaghan-lattanzio": monaghan_lattanzio}

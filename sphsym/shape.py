@@ -1,0 +1,134 @@
+"""Kernel shapes: the smoothing length h(theta, phi) as a SymPy expression.
+
+A shape is the only geometric input of the engine.  Ellipsoids are built from the
+ellipsoid equation (the paper's Eq. 13) so that h(theta, phi) is derived, not typed.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+theta = sp.Symbol("theta", real=True)
+phi = sp.Symbol("phi", real=True)
+h0 = sp.Symbol("h_0", positive=True)
+omega = sp.Symbol("omega", positive=True)
+
+#: The radial unit vector in the paper's spherical coordinates (Eq. 4).
+UNIT = (sp.sin(theta) * sp.cos(phi), sp.sin(theta) * sp.sin(phi), sp.cos(theta))
+AXES = ("x", "y", "z")
+
+
+class ShapeError(ValueError):
+    """A shape that the engine cannot use, with what would be accepted."""
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A kernel shape h(theta, phi) > 0.
+
+    ``params`` maps the free parameters of ``h`` (other than ``h_0``) to a short
+    description; a shape may keep them symbolic (``omega`` for the paper's ellipsoid).
+    """
+
+    name: str
+    h: sp.Expr
+    params: dict[sp.Symbol, str] = field(default_factory=dict, compare=False, hash=False)
+
+    def __post_init__(self) -> None:
+        allowed = {theta, phi, h0, *self.params}
+        extra = self.h.free_symbols - allowed
+        if extra:
+            names = ", ".join(sorted(map(str, extra)))
+            raise ShapeError(
+                f"shape {self.name!r} has unknown symbols {names}; use theta, phi, h_0 "
+                "or declare them in params"
+            )
+
+    def substitute(self, values: dict[sp.Symbol, sp.Expr]) -> Shape:
+        """The same shape with some parameters given values."""
+        params = {s: d for s, d in self.params.items() if s not in values}
+        return Shape(self.name, self.h.subs(values), params)
+
+    @property
+    def is_axisymmetric(self) -> bool:
+        """True when h does not depend on phi (checked symbolically)."""
+        return sp.simplify(sp.diff(self.h, phi)) == 0
+
+    def is_even(self, *, samples: int = 24, seed: int = 1) -> bool:
+        """h(-x) == h(x) at random directions and parameter values (Eq. 10's premise).
+
+        A numerical test: it can only refute evenness, which is what the property
+        tests need; a symbolic proof is attempted first.
+        """
+        flipped = self.h.subs({theta: sp.pi - theta, phi: phi + sp.pi}, simultaneous=True)
+        if sp.simplify(flipped - self.h) == 0:
+            return True
+        rng = random.Random(seed)
+        for _ in range(samples):
+            point = {theta: rng.uniform(0.05, 3.1), phi: rng.uniform(0, 6.28), h0: 1}
+            point.update({s: rng.uniform(0.3, 3.0) for s in self.params})
+            a, b = complex(self.h.evalf(30, subs=point)), complex(flipped.evalf(30, subs=point))
+            if abs(a - b) > 1e-20 * max(1.0, abs(a)):
+                return False
+        return True
+
+
+def sphere() -> Shape:
+    return Shape("sphere", h0)
+
+
+def ellipsoid_from_axes(name: str, axes: tuple[sp.Expr, sp.Expr, sp.Expr],
+                        params: dict[sp.Symbol, str] | None = None,
+                        rotation: sp.Matrix | None = None) -> Shape:
+    """h(theta, phi) of the ellipsoid with semi-axes ``axes`` (after ``rotation``).
+
+    A point r * x_hat lies on the surface when sum (r x'_i / a_i)**2 = 1, with
+    x' = R^T x_hat the direction in the ellipsoid's own frame; solving for r gives h.
+    """
+    xhat = sp.Matrix(UNIT)
+    if rotation is not None:
+        xhat = rotation.T * xhat
+    quad = sp.trigsimp(sp.expand(sum((xhat[i] / axes[i]) ** 2 for i in range(3))))
+    return Shape(name, 1 / sp.sqrt(quad), params or {})
+
+
+def paper_ellipsoid(w: sp.Expr = omega) -> Shape:
+    """The paper's axisymmetric ellipsoid: chi_x = chi_y = 1/sqrt(omega), chi_z = omega.
+
+    Eqs. 14-15: semi-axes h_0 chi_i with chi_x chi_y chi_z = 1 (volume of the sphere h_0).
+    """
+    chi = 1 / sp.sqrt(w)
+    params = {omega: "axis ratio chi_z"} if w == omega else {}
+    return ellipsoid_from_axes("paper-ellipsoid", (h0 * chi, h0 * chi, h0 * w), params)
+
+
+def triaxial(chi_x: sp.Expr, chi_y: sp.Expr, chi_z: sp.Expr) -> Shape:
+    """Semi-axes h_0 chi_i; the volume is that of the sphere h_0 when chi_x chi_y chi_z = 1."""
+    return ellipsoid_from_axes("triaxial", (h0 * chi_x, h0 * chi_y, h0 * chi_z))
+
+
+def rotation_matrix(alpha: sp.Expr, beta: sp.Expr, gamma_: sp.Expr) -> sp.Matrix:
+    """z-y-z Euler rotation."""
+    def rz(a):
+        return sp.Matrix([[sp.cos(a), -sp.sin(a), 0], [sp.sin(a), sp.cos(a), 0], [0, 0, 1]])
+
+    def ry(a):
+        return sp.Matrix([[sp.cos(a), 0, sp.sin(a)], [0, 1, 0], [-sp.sin(a), 0, sp.cos(a)]])
+
+    return rz(alpha) * ry(beta) * rz(gamma_)
+
+
+def rotated(chi: tuple[sp.Expr, sp.Expr, sp.Expr], angles: tuple[sp.Expr, sp.Expr, sp.Expr]) -> Shape:
+    """A triaxial ellipsoid turned by z-y-z Euler angles (a non-diagonal tensor H)."""
+    axes = tuple(h0 * c for c in chi)
+    return ellipsoid_from_axes("rotated-ellipsoid", axes, rotation=rotation_matrix(*angles))
+
+
+def custom(name: str, h: sp.Expr, params: dict[sp.Symbol, str] | None = None) -> Shape:
+    """Any SymPy expression in theta, phi (and h_0).  Built by the caller, never parsed."""
+    if not isinstance(h, sp.Expr):
+        raise ShapeError("a custom shape needs a SymPy expression built in code; strings are not parsed")
+    return Shape(name, h, params or {})
