@@ -1,0 +1,159 @@
+"""The paper's quantities, derived under a convention, and certified values of them.
+
+``dvx`` and ``dvz`` are dv_x/dt and dv_z/dt of Eqs. 20 and 21 with C = 1: the
+(gamma - 1) C^l prefactor times the integral of x^l dw/dx^k, k = l.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from functools import lru_cache
+
+import mpmath
+import sympy as sp
+
+from . import inputs
+from .closedform import ClosedForm, NoClosedForm, reduce
+from .conventions import Convention, ConventionError, accepted_names, parse
+from .integrand import Integrand
+from .numerics import (Estimate, NotCertified, closed_form_arb, closed_form_arb_absolute,
+                       closed_form_mpmath, quad_arb, quad_mpmath)
+from .profile import KernelProfile, monaghan_lattanzio
+from .result import Result, certified_decimal
+from .shape import Shape, omega, paper_ellipsoid
+
+
+@dataclass(frozen=True)
+class Quantity:
+    name: str
+    description: str
+    k: int
+    l: int  # noqa: E741
+
+
+QUANTITIES: dict[str, Quantity] = {
+    "dvx": Quantity("dvx", "dv_x/dt with C_x = 1 (Eq. 20)", 0, 0),
+    "dvz": Quantity("dvz", "dv_z/dt with C_z = 1 (Eq. 21)", 2, 2),
+}
+
+
+def quantity(name: str) -> Quantity:
+    try:
+        return QUANTITIES[name]
+    except KeyError:
+        raise inputs.InputError(
+            f"unknown quantity {name!r}; accepted: {', '.join(QUANTITIES)}"
+        ) from None
+
+
+def resolve_convention(name: str | Convention) -> Convention:
+    try:
+        return parse(name)
+    except ConventionError as err:
+        raise inputs.InputError(str(err)) from None
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """The u-integrand (without gamma - 1) and its closed form, if there is one."""
+
+    quantity: Quantity
+    convention: Convention
+    integrand: sp.Expr
+    closed_form: ClosedForm | None
+
+
+@lru_cache(maxsize=64)
+def derive(name: str, conv: Convention, shape: Shape | None = None,
+           profile: KernelProfile | None = None) -> Derivation:
+    q = quantity(name)
+    shape = shape or paper_ellipsoid()
+    integrand = Integrand(shape, conv, profile or monaghan_lattanzio()).in_u(q.k, q.l)
+    try:
+        cf = reduce(integrand, omega)
+    except NoClosedForm:
+        cf = None
+    return Derivation(q, conv, integrand, cf)
+
+
+def estimate(name: str, omega_value: Fraction, conv: Convention, digits: int, *,
+             method: str = "auto") -> Estimate:
+    """The integral (without the gamma - 1 factor) by ``method``.
+
+    ``auto`` is the certified closed form in arb, falling back to ``acb.integral``.
+    Others: ``closed-arb``, ``closed-mpmath``, ``quad-arb``, ``quad-mpmath``
+    (tanh-sinh) and ``quad-mpmath-gl`` (Gauss-Legendre).
+    """
+    d = derive(name, conv)
+    if method in ("auto", "closed-arb") and d.closed_form is not None:
+        return closed_form_arb(d.closed_form, omega_value, digits)
+    if method == "closed-mpmath" and d.closed_form is not None:
+        return closed_form_mpmath(d.closed_form, omega_value, digits)
+    if method in ("auto", "quad-arb"):
+        return quad_arb(d.integrand, omega, omega_value, digits)
+    if method == "quad-mpmath":
+        return quad_mpmath(d.integrand, omega, omega_value, digits)
+    if method == "quad-mpmath-gl":
+        return quad_mpmath(d.integrand, omega, omega_value, digits, method="gauss-legendre")
+    raise inputs.InputError(
+        f"unknown method {method!r}; accepted: auto, closed-arb, closed-mpmath, quad-arb, "
+        "quad-mpmath, quad-mpmath-gl"
+    )
+
+
+def scale(est: Estimate, factor: Fraction) -> Estimate:
+    """est * factor, with the rounding of the product added to the bound."""
+    f = mpmath.mpf(factor.numerator) / factor.denominator
+    mid = est.mid * f
+    ulp = mpmath.mpf(2) ** (2 - mpmath.mp.prec)
+    radius = (est.radius * abs(f) + abs(mid) * ulp) * (1 + ulp)
+    return Estimate(mid, radius, est.method, est.rigorous, est.relative)
+
+
+def value(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
+          digits: int = 30, convention: str | Convention = "paper") -> Result:
+    """A certified value of ``quantity_name`` at ``omega``.
+
+    Parameters
+    ----------
+    quantity_name : {"dvx", "dvz"}
+    omega : str, int, float, Fraction, Decimal or mpmath.mpf
+        The axis ratio; the string "0.7" is the decimal 0.7 exactly.
+    gamma : same types, > 1
+        Adiabatic index; default exactly 5/3.
+    digits : int
+        Significant digits to print (an absolute bound of 10**-digits at a zero).
+    convention : str
+        ``paper``, ``consistent`` or ``JACOBIAN-NORMALISATION-GRADIENT``.
+
+    Examples
+    --------
+    >>> r = value("dvz", "1")
+    >>> r.value, r.method
+    ('-0.666666666666666666666666666667', 'closed form, arb')
+    """
+    conv = resolve_convention(convention)
+    q = quantity(quantity_name)
+    w = inputs.positive(omega, "omega")
+    g = inputs.gamma_value(gamma)
+    digits = inputs.digits_value(digits)
+    factor = g - 1
+    d = derive(q.name, conv)
+    with mpmath.workdps(digits + 20):
+        try:
+            est = estimate(q.name, w, conv, digits + 2)
+        except NotCertified:
+            if d.closed_form is None:
+                raise
+            est = closed_form_arb_absolute(d.closed_form, w, digits + 2)
+        est = scale(est, factor)
+        text, bound = certified_decimal(est, digits)
+    return Result(
+        quantity=q.name, omega=inputs.text(w), gamma=inputs.text(g), convention=conv.name,
+        digits=digits, value=text, error_bound=bound, method=est.method,
+        bound="relative" if est.relative else "absolute", rigorous=est.rigorous,
+    )
+
+
+__all__ = ["QUANTITIES", "Derivation", "Quantity", "accepted_names", "derive", "estimate", "value"]
