@@ -78,6 +78,9 @@ def certified_decimal(estimate: Estimate, digits: int) -> tuple[str, str]:
         if estimate.relative:
             context.prec = digits
             printed = +exact_mid
+            if printed != 0:  # keep trailing zeros: exactly `digits` significant digits
+                context.prec = digits + 40
+                printed = printed.quantize(Decimal(1).scaleb(printed.adjusted() - digits + 1))
         else:
             printed = exact_mid.quantize(Decimal(1).scaleb(-digits))
     error = rad + abs(Fraction(printed) - mid)

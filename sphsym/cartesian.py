@@ -1,0 +1,98 @@
+"""An independent route: the kernel gradient taken in Cartesian coordinates.
+
+No spherical Jacobian is used here: h is written as a function of x, y, z through
+x_hat = x / |x|, w = N f(|x| / h(x)) is differentiated by SymPy in x, y, z, and the
+integral of x^l dw/dx^k is done numerically on a product grid (Gauss-Legendre in r
+on each polynomial piece of the profile, in u = cos(theta), trapezoid in phi).  It
+checks the spherical-coordinate algebra of :mod:`sphsym.integrand`; it knows only
+the exact calculus, so it reproduces conventions with the chain-rule Jacobian.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import sympy as sp
+
+from .conventions import Convention
+from .profile import KernelProfile, monaghan_lattanzio, q
+from .shape import Shape, h0, phi, theta
+
+X = sp.symbols("x y z", real=True)
+
+
+def h_cartesian(shape: Shape) -> sp.Expr:
+    """h(theta, phi) rewritten in x, y, z (theta, phi from atan2, kept symbolic via x_hat)."""
+    rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
+    # Substitute the trigonometric functions of theta and phi by Cartesian ratios.
+    rho = sp.sqrt(X[0] ** 2 + X[1] ** 2)
+    subs = {
+        sp.cos(theta): X[2] / rr, sp.sin(theta): rho / rr,
+        sp.cos(phi): X[0] / rho, sp.sin(phi): X[1] / rho,
+    }
+    h = shape.h.subs(subs)
+    if h.has(theta) or h.has(phi):
+        raise ValueError(f"shape {shape.name!r} uses theta or phi outside sin/cos")
+    return h
+
+
+def gradient(shape: Shape, conv: Convention, k: int, profile: KernelProfile | None = None) -> sp.Expr:
+    """dw/dx^k in x, y, z with the profile's piece polynomials kept abstract as f."""
+    f = sp.Function("f")
+    h = h_cartesian(shape)
+    rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
+    kappa = (profile or monaghan_lattanzio()).normalisation
+    norm = kappa / (h**3 if conv.normalisation == "angular" else h0**3)
+    if conv.gradient == "ratio":
+        n = sp.Symbol("N")
+        return sp.diff(n * f(rr / h), X[k]).subs(n, norm)
+    return sp.diff(norm * f(rr / h), X[k])
+
+
+@lru_cache(maxsize=64)
+def _compiled(shape: Shape, conv: Convention, k: int, profile: KernelProfile):
+    f = sp.Function("f")
+    grad = gradient(shape, conv, k, profile)
+    pieces = []
+    for poly, _ in profile.pieces:
+        g = grad.replace(f, sp.Lambda(q, poly)).doit()
+        pieces.append(sp.lambdify((*X, h0), g, "numpy"))
+    hfun = sp.lambdify((*X, h0), h_cartesian(shape), "numpy")
+    return pieces, hfun
+
+
+def moment(shape: Shape, conv: Convention, k: int, l: int, *,  # noqa: E741
+           profile: KernelProfile | None = None, n_r: int = 8, n_u: int = 400,
+           n_phi: int = 64) -> float:
+    """integral of x^l dw/dx^k d^3x by a product rule in (r, u, phi), double precision.
+
+    Exact in r (the integrand is polynomial in r on each piece along a ray);
+    spectrally convergent in u and phi for smooth shapes.  For far-from-spherical
+    shapes (omega far from 1) raise ``n_u``.
+    """
+    profile = profile or monaghan_lattanzio()
+    pieces, hfun = _compiled(shape, conv, k, profile)
+    gu, wu = np.polynomial.legendre.leggauss(n_u)
+    ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
+    wph = np.full(n_phi, 2 * np.pi / n_phi)
+    gr, wr = np.polynomial.legendre.leggauss(n_r)
+    U, P = np.meshgrid(gu, ph, indexing="ij")
+    WU = np.outer(wu, wph)
+    S = np.sqrt(1 - U**2)
+    xhat = (S * np.cos(P), S * np.sin(P), U)
+    with np.errstate(all="ignore"):
+        H = hfun(*xhat, 1.0) * np.ones_like(U)
+    total = 0.0
+    lower = 0.0
+    for piece, (_, upper) in zip(pieces, profile.pieces):
+        a, b = lower * H, float(upper) * H
+        for node, weight in zip(gr, wr):
+            radius = 0.5 * (b - a) * node + 0.5 * (b + a)
+            jac = 0.5 * (b - a) * weight
+            pts = [radius * c for c in xhat]
+            with np.errstate(all="ignore"):
+                g = piece(*pts, 1.0) * np.ones_like(U)
+            total += np.sum(WU * jac * radius**2 * pts[l] * g)
+        lower = float(upper)
+    return float(total)

@@ -1,0 +1,102 @@
+"""Comparing two expressions by two independent methods.
+
+``equal`` asks SymPy whether the difference simplifies to zero and, separately,
+evaluates both sides at random points in mpmath.  SymPy's ``simplify`` can fail to
+prove a true identity (and, rarely, mis-simplify); the numeric test can only
+refute.  The result records both, and a disagreement between them is reported
+rather than resolved.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import mpmath
+import sympy as sp
+
+from .backends import compile_expr
+
+
+@dataclass(frozen=True)
+class Comparison:
+    symbolic: bool | None  # True: difference simplified to 0; None: not attempted or inconclusive
+    numeric: bool  # agreement at every sample point
+    samples: int
+    max_difference: float
+    witness: dict[str, float] | None  # a point where they differ
+
+    @property
+    def equal(self) -> bool:
+        return self.numeric and self.symbolic is not False
+
+    @property
+    def consistent(self) -> bool:
+        """The two methods do not contradict each other."""
+        return not (self.symbolic is True and not self.numeric)
+
+    def describe(self) -> str:
+        sym = {True: "simplifies to 0", None: "simplify inconclusive", False: "simplifies to nonzero"}
+        text = f"{sym[self.symbolic]}; numerically {'equal' if self.numeric else 'different'} at "
+        text += f"{self.samples} random points (max |diff| {self.max_difference:.1e})"
+        if self.witness and not self.numeric:
+            point = ", ".join(f"{k}={v:.3g}" for k, v in self.witness.items())
+            text += f", e.g. at {point}"
+        return text
+
+
+DEFAULT_RANGES: dict[str, tuple[float, float]] = {
+    "theta": (0.05, 3.09), "phi": (0.05, 6.23), "omega": (0.3, 3.0), "h_0": (0.5, 2.0),
+    "gamma": (1.1, 2.5), "u": (-0.98, 0.98),
+}
+
+
+def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
+          ranges: dict[str, tuple[float, float]] | None = None, symbolic: bool = True,
+          rtol: float = 1e-20) -> Comparison:
+    """Compare ``lhs`` and ``rhs`` symbolically and at ``samples`` random points."""
+    diff = sp.expand(lhs - rhs)
+    sym: bool | None = None
+    if symbolic:
+        try:
+            simplified = sp.simplify(diff)
+            sym = True if simplified == 0 else None
+            if sym is None and not simplified.free_symbols and simplified.is_number:
+                sym = bool(abs(complex(simplified)) < 1e-30)
+                sym = True if sym else False
+        except Exception:  # noqa: BLE001 - simplify raising is "inconclusive"
+            sym = None
+    symbols = tuple(sorted(diff.free_symbols | lhs.free_symbols | rhs.free_symbols, key=str))
+    rng = random.Random(seed)
+    limits = {**DEFAULT_RANGES, **(ranges or {})}
+    f = compile_expr(lhs, symbols, "mpmath")
+    g = compile_expr(rhs, symbols, "mpmath")
+    worst = 0.0
+    witness = None
+    ok = True
+    with mpmath.workdps(40):
+        for _ in range(samples):
+            point = {s.name: rng.uniform(*limits.get(s.name, (0.3, 3.0))) for s in symbols}
+            args = [mpmath.mpf(point[s.name]) for s in symbols]
+            try:
+                a, b = f(*args), g(*args)
+            except (ZeroDivisionError, ValueError):
+                continue
+            scale = max(abs(a), abs(b), mpmath.mpf(1))
+            d = float(abs(a - b) / scale)
+            if d > worst:
+                worst = d
+                witness = point
+            if d > rtol:
+                ok = False
+    return Comparison(sym, ok, samples, worst, witness if not ok else None)
+
+
+def phi_average(expr: sp.Expr, phi: sp.Symbol) -> sp.Expr:
+    """int_0^2pi expr dphi, after cancelling (the reciprocal Jacobian puts cos(phi) below)."""
+    return sp.integrate(sp.expand(sp.cancel(expr)), (phi, 0, 2 * sp.pi))
+
+
+def all_equal(comparisons: Iterable[Comparison]) -> bool:
+    return all(c.equal for c in comparisons)
