@@ -46,7 +46,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "pi": math.pi,
         "sin": np.sin, "cos": np.cos, "tan": np.tan, "sqrt": np.sqrt, "log": np.log,
         "atan": np.arctan, "atanh": np.arctanh, "asin": np.arcsin, "asinh": np.arcsinh,
-        "exp": np.exp, "pow": np.power,
+        "exp": np.exp, "pow": np.power, "acos": np.arccos, "atan2": np.arctan2,
         "hyper": lambda a, b, z: scipy.special.hyp2f1(a[0], a[1], b[0], z),
     },
     "mpmath": {
@@ -54,7 +54,8 @@ TABLES: dict[str, dict[str, Any]] = {
         "pi": lambda: mpmath.mp.pi,
         "sin": mpmath.sin, "cos": mpmath.cos, "tan": mpmath.tan, "sqrt": mpmath.sqrt,
         "log": mpmath.log, "atan": mpmath.atan, "atanh": mpmath.atanh, "asin": mpmath.asin,
-        "asinh": mpmath.asinh, "exp": mpmath.exp, "pow": mpmath.power,
+        "asinh": mpmath.asinh, "exp": mpmath.exp, "pow": mpmath.power, "acos": mpmath.acos,
+        "atan2": mpmath.atan2,
         "hyper": lambda a, b, z: mpmath.hyp2f1(a[0], a[1], b[0], z),
     },
     "arb": {
@@ -62,7 +63,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "pi": arb.pi,
         "sin": arb.sin, "cos": arb.cos, "tan": arb.tan, "sqrt": arb.sqrt, "log": arb.log,
         "atan": arb.atan, "atanh": arb.atanh, "asin": arb.asin, "asinh": arb.asinh,
-        "exp": arb.exp, "pow": lambda x, e: x**e,
+        "exp": arb.exp, "pow": lambda x, e: x**e, "acos": arb.acos, "atan2": arb.atan2,
         "hyper": _arb_hyp2f1,
     },
     "acb": {
@@ -77,7 +78,7 @@ TABLES: dict[str, dict[str, Any]] = {
 
 _FUNCTIONS = {
     sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.log: "log", sp.exp: "exp",
-    sp.atan: "atan", sp.atanh: "atanh", sp.asin: "asin", sp.asinh: "asinh",
+    sp.atan: "atan", sp.atanh: "atanh", sp.asin: "asin", sp.asinh: "asinh", sp.acos: "acos",
 }
 
 
@@ -152,6 +153,10 @@ def _build(expr: sp.Expr, table: dict[str, Any], name: str) -> Node:
         rational = table["rational"]
         return lambda env: table["hyper"]([rational(*x) for x in ma], [rational(*x) for x in mb],
                                           -t(env)) / int(scale)
+    if isinstance(expr, sp.atan2) and "atan2" in table:
+        y, x = (_build(a, table, name) for a in expr.args)
+        fn2 = table["atan2"]
+        return lambda env: fn2(y(env), x(env))
     func = _FUNCTIONS.get(expr.func)
     if func is not None:
         arg = _build(expr.args[0], table, name)

@@ -31,9 +31,9 @@ def h_cartesian(shape: Shape) -> sp.Expr:
         sp.cos(theta): X[2] / rr, sp.sin(theta): rho / rr,
         sp.cos(phi): X[0] / rho, sp.sin(phi): X[1] / rho,
     }
-    h = shape.h.subs(subs)
+    h = sp.expand_trig(shape.h).subs(subs)
     if h.has(theta) or h.has(phi):
-        raise ValueError(f"shape {shape.name!r} uses theta or phi outside sin/cos")
+        h = h.subs({theta: sp.acos(X[2] / rr), phi: sp.atan2(X[1], X[0])})
     return h
 
 

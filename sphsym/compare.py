@@ -56,11 +56,11 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
           ranges: dict[str, tuple[float, float]] | None = None, symbolic: bool = True,
           rtol: float = 1e-20) -> Comparison:
     """Compare ``lhs`` and ``rhs`` symbolically and at ``samples`` random points."""
-    diff = sp.expand(lhs - rhs)
+    diff = lhs - rhs
     sym: bool | None = None
     if symbolic:
         try:
-            simplified = sp.simplify(diff)
+            simplified = sp.simplify(sp.expand(diff))
             sym = True if simplified == 0 else None
             if sym is None and not simplified.free_symbols and simplified.is_number:
                 sym = bool(abs(complex(simplified)) < 1e-30)

@@ -97,21 +97,21 @@ class Integrand:
         # r = q h, dr = h dq; f and f' at q become the placeholders F0, F1.
         radial = (radial.subs(r, _q * h) * h).doit()
         radial = radial.subs(sp.Derivative(_f(_q), _q), _F1).subs(_f(_q), _F0)
-        radial = sp.expand(radial)
         total = sp.Integer(0)
-        for term in sp.Add.make_args(radial):
-            coeff, dep = term.as_independent(_q, _F0, _F1, as_Add=False)
-            powers = dep.as_powers_dict()
-            n = int(powers.get(_q, 0))
-            if powers.get(_F1, 0) == 1 and powers.get(_F0, 0) == 0:
-                moment = self.profile.derivative_moment(n)
-            elif powers.get(_F0, 0) == 1 and powers.get(_F1, 0) == 0:
-                moment = self.profile.moment(n)
-            else:
-                raise AssertionError(f"term {term} is not linear in f or f'")
-            if set(powers) - {_q, _F0, _F1}:
-                raise AssertionError(f"term {term} has an unexpected radial factor")
-            total += coeff * moment
+        # The integrand is linear in f and f'; each coefficient is a sum of q**n times angles.
+        for placeholder, moment in ((_F1, self.profile.derivative_moment), (_F0, self.profile.moment)):
+            coeff = sp.diff(radial, placeholder)
+            if coeff.has(_F0) or coeff.has(_F1):
+                raise AssertionError("radial integrand is not linear in f and f'")
+            for term in sp.Add.make_args(sp.factor_terms(coeff)):
+                rest, qpart = term.as_independent(_q, as_Add=False)
+                if qpart.has(_q) and not (qpart == _q or (qpart.is_Pow and qpart.base == _q)):
+                    for sub in sp.Add.make_args(sp.expand(term)):
+                        r2, q2 = sub.as_independent(_q, as_Add=False)
+                        total += r2 * moment(int(sp.degree(q2, _q)) if q2 != 1 else 0)
+                    continue
+                n = 0 if qpart == 1 else int(qpart.as_base_exp()[1])
+                total += rest * moment(n)
         return total
 
     def total(self, k: int | str, l: int | str) -> sp.Expr:

@@ -121,10 +121,21 @@ def rotation_matrix(alpha: sp.Expr, beta: sp.Expr, gamma_: sp.Expr) -> sp.Matrix
     return rz(alpha) * ry(beta) * rz(gamma_)
 
 
-def rotated(chi: tuple[sp.Expr, sp.Expr, sp.Expr], angles: tuple[sp.Expr, sp.Expr, sp.Expr]) -> Shape:
-    """A triaxial ellipsoid turned by z-y-z Euler angles (a non-diagonal tensor H)."""
+def rotated(chi: tuple[sp.Expr, sp.Expr, sp.Expr],
+            rotation: tuple[sp.Expr, sp.Expr, sp.Expr] | sp.Matrix) -> Shape:
+    """A triaxial ellipsoid turned by z-y-z Euler angles or a rotation matrix (non-diagonal H)."""
     axes = tuple(h0 * c for c in chi)
-    return ellipsoid_from_axes("rotated-ellipsoid", axes, rotation=rotation_matrix(*angles))
+    matrix = rotation if isinstance(rotation, sp.Matrix) else rotation_matrix(*rotation)
+    return ellipsoid_from_axes("rotated-ellipsoid", axes, rotation=matrix)
+
+
+def pythagorean_rotation(a: tuple[int, int, int] = (3, 4, 5), b: tuple[int, int, int] = (5, 12, 13)) -> sp.Matrix:
+    """A rotation with rational entries (R_z(b) R_y(a) from Pythagorean triples): exact and small."""
+    ca, sa = sp.Rational(a[0], a[2]), sp.Rational(a[1], a[2])
+    cb, sb = sp.Rational(b[0], b[2]), sp.Rational(b[1], b[2])
+    ry = sp.Matrix([[ca, 0, sa], [0, 1, 0], [-sa, 0, ca]])
+    rz = sp.Matrix([[cb, -sb, 0], [sb, cb, 0], [0, 0, 1]])
+    return rz * ry
 
 
 def custom(name: str, h: sp.Expr, params: dict[sp.Symbol, str] | None = None) -> Shape:

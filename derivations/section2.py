@@ -1,0 +1,262 @@
+"""Section 2, The SPH Method: Eqs. 8-12 as printed, and their checks.
+
+The printed forms below are transcriptions of the paper; they are the objects
+being checked and are used nowhere else.
+"""
+
+from __future__ import annotations
+
+import mpmath
+import sympy as sp
+
+from sphsym import cartesian
+from sphsym.compare import equal
+from sphsym.conventions import ALL, PRESETS, parse
+from sphsym.integrand import Integrand, r
+from sphsym.ledger import Check
+from sphsym.profile import monaghan_lattanzio, q
+from sphsym.quantities import value
+from sphsym.shape import (AXES, UNIT, custom, h0, paper_ellipsoid, phi, pythagorean_rotation,
+                          rotated, sphere, theta)
+
+from ._helpers import gamma, omega
+
+# --- The paper, as printed ---------------------------------------------------------
+#: Eq. 8: w = 1/(pi h^3) f(r/h), with the Monaghan & Lattanzio pieces.
+EQ8_NORMALISATION = 1 / sp.pi  # the factor multiplying f(r/h)/h^3
+EQ8_PIECES = (1 - sp.Rational(3, 2) * q**2 + sp.Rational(3, 4) * q**3, sp.Rational(1, 4) * (2 - q) ** 3)
+#: Eq. 11, third to fourth line: int_0^oo dr r^3 dw/d(r/h) = -3 h / (4 pi).
+EQ11_RADIAL = -sp.Rational(3, 4) / sp.pi
+#: Eq. 5 / text after Eq. 11: for a spherical kernel dv^k/dt = -(gamma - 1) C^k.
+SPHERICAL_RESULT = -(gamma - 1)
+
+
+def printed_eq9(h: sp.Expr, dh_dxhat: sp.Expr, k: int, dw_dq: sp.Expr) -> sp.Expr:
+    """Eq. 9, last form: (x_hat^k / h - (1/h^2) dh/dx_hat^k) dw/d(r/h)."""
+    return (UNIT[k] / h - dh_dxhat / h**2) * dw_dq
+
+
+def printed_eq11(h: sp.Expr, dh_dxhat: sp.Expr, k: int, l: int) -> sp.Expr:  # noqa: E741
+    """Eq. 11, last line, integrand after sin(theta): -3/(4 pi) (x^k x^l - dh/dx^k x^l / h)."""
+    return EQ11_RADIAL * (UNIT[k] * UNIT[l] - dh_dxhat * UNIT[l] / h)
+
+
+# --- Shapes used for the general-h checks -----------------------------------------
+def _test_shapes():
+    half = sp.Rational(1, 2)
+    return [
+        paper_ellipsoid(sp.Rational(1, 2)),
+        rotated((half, sp.Integer(1), sp.Integer(2)), pythagorean_rotation()),
+    ]
+
+
+def _cartesian_dh_dxhat(shape, k: int) -> sp.Expr:
+    """r dh/dx^k computed in Cartesian coordinates, then written in theta, phi.
+
+    This is what Eq. 9's middle step calls dh/dx_hat^k: (r/h^2) dh/dx^k = (1/h^2) dh/dx_hat^k.
+    """
+    X = cartesian.X
+    hc = cartesian.h_cartesian(shape)
+    grad = sp.diff(hc, X[k])
+    point = {X[0]: r * UNIT[0], X[1]: r * UNIT[1], X[2]: r * UNIT[2]}
+    return r * grad.subs(point)
+
+
+def _polynomial_profile_value(expr: sp.Expr, f: sp.Function, piece: sp.Expr) -> sp.Expr:
+    return expr.replace(f, sp.Lambda(q, piece)).doit()
+
+
+# --- Checks ------------------------------------------------------------------------
+def check_eq8():
+    profile = monaghan_lattanzio()
+    derived = profile.normalisation
+    sym = sp.simplify(derived - EQ8_NORMALISATION) == 0
+    pieces_ok = all(sp.expand(a - b) == 0 for (a, _), b in zip(profile.pieces, EQ8_PIECES))
+    # Independent: the printed kernel integrated over a unit sphere by mpmath.
+    with mpmath.workdps(30):
+        f1 = sp.lambdify(q, EQ8_PIECES[0], "mpmath")
+        f2 = sp.lambdify(q, EQ8_PIECES[1], "mpmath")
+        kappa = sp.lambdify((), EQ8_NORMALISATION, "mpmath")()
+        total = 4 * mpmath.pi * kappa * (mpmath.quad(lambda x: x**2 * f1(x), [0, 1])
+                                         + mpmath.quad(lambda x: x**2 * f2(x), [1, 2]))
+        numeric = abs(total - 1) < mpmath.mpf(10) ** -25
+    ok = sym and numeric and pieces_ok
+    return [Check(
+        id="eq8", equation="Eq. 8", paper="w = f(r/h)/(pi h^3), f the M&L cubic spline",
+        derived={"all": f"kappa = 1/(4 pi m2) = {derived}"},
+        verdict="follows" if ok else "does-not-follow",
+        verdicts={"paper": "follows" if ok else "does-not-follow",
+                  "consistent": "follows" if ok else "does-not-follow"},
+        evidence=(f"SymPy: 1/(4 pi int q^2 f dq) = {derived}; mpmath: 4 pi int q^2 w d q = "
+                  f"{mpmath.nstr(total, 25)} for h = 1; profile continuous: {profile.is_continuous()}"),
+        crosscheck=sym == numeric,
+    )]
+
+
+def check_eq9():
+    """Eq. 9 against the gradient taken in Cartesian coordinates, for a rotated ellipsoid."""
+    out = []
+    f = sp.Function("f")
+    piece = monaghan_lattanzio().pieces[0][0]
+    details, ok_ratio, differs_full = [], True, True
+    for shape in _test_shapes():
+        for k in (0, 2):
+            dh = _cartesian_dh_dxhat(shape, k)
+            ratio = Integrand(shape, parse("chain-angular-ratio")).gradient(k)
+            full = Integrand(shape, parse("consistent")).gradient(k)
+            norm = 1 / (sp.pi * shape.h**3)
+            dw_dq = norm * sp.Subs(sp.Derivative(f(q), q), q, r / shape.h)
+            printed = printed_eq9(shape.h, dh, k, dw_dq)
+            # Cartesian gradient, written in r, theta, phi.
+            cart = cartesian.gradient(shape, parse("chain-angular-ratio"), k)
+            point = {cartesian.X[i]: r * UNIT[i] for i in range(3)}
+            cart = cart.subs(point)
+            ranges = {"r": (0.05, 0.4)}  # inside the first piece for every test shape
+            a = equal(_polynomial_profile_value(printed, f, piece),
+                      _polynomial_profile_value(cart, f, piece), symbolic=False, ranges=ranges, samples=8)
+            b = equal(_polynomial_profile_value(printed, f, piece),
+                      _polynomial_profile_value(ratio, f, piece), symbolic=False, ranges=ranges, samples=8)
+            d = equal(_polynomial_profile_value(printed, f, piece),
+                      _polynomial_profile_value(full, f, piece), symbolic=False, ranges=ranges, samples=8)
+            ok_ratio &= a.equal and b.equal
+            differs_full &= not d.equal
+            details.append(f"{shape.name} k={AXES[k]}: printed vs Cartesian {a.describe()}; "
+                           f"vs full gradient {'equal' if d.equal else 'different'}")
+    out.append(Check(
+        id="eq9", equation="Eq. 9",
+        paper="dw/dx^k = (x_hat^k/h - (1/h^2) dh/dx_hat^k) dw/d(r/h)",
+        derived={"paper": "equal to the gradient through r/h (Cartesian and spherical)",
+                 "consistent": "adds f(r/h) d(1/(pi h^3))/dx^k = -3 f/(pi h^4) dh/dx^k"},
+        verdict="does-not-follow" if ok_ratio and differs_full else "follows",
+        verdicts={"paper": "follows" if ok_ratio else "does-not-follow",
+                  "consistent": "does-not-follow" if differs_full else "follows"},
+        evidence=("Eq. 9 differentiates only r/h; with h = h(theta, phi) the normalisation "
+                  "1/(pi h^3) depends on direction too and its derivative is dropped. " + "; ".join(details)),
+        crosscheck=ok_ratio,
+    ))
+    return out
+
+
+def check_eq10():
+    """Oddness of dw/dx^k for even shapes, and its failure for an odd one."""
+    f = sp.Function("f")
+    piece = monaghan_lattanzio().pieces[0][0]
+    rows, ok = [], True
+    odd_shape = custom("egg", h0 * (1 + sp.cos(theta) / 3))
+    for shape, expect in [(s, True) for s in _test_shapes()] + [(odd_shape, False)]:
+        for name in ("chain-angular-ratio", "consistent"):
+            g = Integrand(shape, parse(name)).gradient(2)
+            flipped = g.subs({theta: sp.pi - theta, phi: phi + sp.pi}, simultaneous=True)
+            cmp = equal(_polynomial_profile_value(flipped, f, piece), -_polynomial_profile_value(g, f, piece),
+                        symbolic=False, ranges={"r": (0.05, 0.4)}, samples=8)
+            even = shape.is_even()
+            ok &= (cmp.equal == expect) and (even == expect)
+            rows.append(f"{shape.name} ({name}): h even {even}, dw/dz odd {cmp.equal}")
+    return [Check(
+        id="eq10", equation="Eq. 10", paper="dw/dx^k is odd if h(x) = h(-x)",
+        derived={"paper": "odd for even h", "consistent": "odd for even h"},
+        verdict="follows" if ok else "does-not-follow",
+        verdicts={"paper": "follows" if ok else "does-not-follow",
+                  "consistent": "follows" if ok else "does-not-follow"},
+        evidence="; ".join(rows), crosscheck=True,
+    )]
+
+
+def check_eq11():
+    profile = monaghan_lattanzio()
+    radial = sp.simplify(profile.normalisation * profile.derivative_moment(3))
+    with mpmath.workdps(30):
+        f1 = sp.lambdify(q, sp.diff(EQ8_PIECES[0], q), "mpmath")
+        f2 = sp.lambdify(q, sp.diff(EQ8_PIECES[1], q), "mpmath")
+        num = (mpmath.quad(lambda x: x**3 * f1(x), [0, 1]) + mpmath.quad(lambda x: x**3 * f2(x), [1, 2])) / mpmath.pi
+        printed_num = sp.lambdify((), EQ11_RADIAL, "mpmath")()
+        rad_num = abs(num - printed_num) < mpmath.mpf(10) ** -25
+    rad_ok = sp.simplify(radial - EQ11_RADIAL) == 0
+    checks = [Check(
+        id="eq11.radial", equation="Eq. 11, radial integral",
+        paper="int_0^oo dr r^3 dw/d(r/h) = -3h/(4 pi)",
+        derived={"all": f"kappa m'_3 h = {radial} h"},
+        verdict="follows" if rad_ok else "does-not-follow",
+        verdicts={"paper": "follows" if rad_ok else "does-not-follow",
+                  "consistent": "follows" if rad_ok else "does-not-follow"},
+        evidence=f"SymPy moment {radial}; mpmath quadrature {mpmath.nstr(num, 20)}",
+        crosscheck=rad_ok == rad_num,
+    )]
+    rows, ratio_ok, consistent_differs = [], True, True
+    for shape in _test_shapes():
+        for k, l in ((0, 0), (2, 2), (0, 2)):  # noqa: E741
+            dh = _cartesian_dh_dxhat(shape, k).subs(r, 1)
+            printed = printed_eq11(shape.h, dh, k, l)
+            a = equal(printed, Integrand(shape, parse("chain-angular-ratio")).angular(k, l), symbolic=False)
+            b = equal(printed, Integrand(shape, parse("consistent")).angular(k, l), symbolic=False)
+            ratio_ok &= a.equal
+            consistent_differs &= not b.equal
+            rows.append(f"{shape.name} A_{AXES[k]}{AXES[l]}: ratio-gradient {a.describe()}; "
+                        f"full gradient {'equal' if b.equal else 'different'}")
+    vx = value("dvx", "2", convention="consistent", digits=20)
+    vz = value("dvz", "1/2", convention="consistent", digits=20)
+    checks.append(Check(
+        id="eq11", equation="Eq. 11",
+        paper="dv^k/dt = -3(gamma-1)C^l/(4 pi) int int sin(theta) (x^k x^l - dh/dx^k x^l/h)",
+        derived={"paper": "the same (gradient through r/h only)",
+                 "consistent": "-3(gamma-1)C^l/(4 pi) int int sin(theta) x^k x^l = -(gamma-1) C^k for every shape"},
+        verdict="does-not-follow" if ratio_ok and consistent_differs else "follows",
+        verdicts={"paper": "follows" if ratio_ok else "does-not-follow",
+                  "consistent": "does-not-follow" if consistent_differs else "follows"},
+        evidence=("With the full gradient the dh/dx_hat term is cancelled pointwise by the derivative "
+                  "of 1/(pi h^3): integral of x^l dw/dx^k = -delta_kl int w = -delta_kl. "
+                  f"Ellipsoid, consistent: dvx(2) = {vx.value} +/- {vx.error_bound}, "
+                  f"dvz(1/2) = {vz.value} +/- {vz.error_bound}. " + "; ".join(rows)),
+        crosscheck=ratio_ok,
+    ))
+    return checks
+
+
+def check_spherical_and_iff():
+    """The spherical result under every convention, and the 'if and only if' claim."""
+    rows, ok = [], True
+    for conv in ALL:
+        I = Integrand(sphere(), conv)
+        for k in (0, 2):
+            v = sp.integrate(sp.integrate(I.angular(k, k) * sp.sin(theta), (phi, 0, 2 * sp.pi)), (theta, 0, sp.pi))
+            ok &= sp.simplify(v + 1) == 0
+        rows.append(conv.code)
+    checks = [Check(
+        id="claim.spherical", equation="text after Eq. 11",
+        paper="spherical kernel: dv^k/dt = -(gamma-1) C^k",
+        derived={c: "-(gamma-1) C^k" for c in PRESETS},
+        verdict="follows" if ok else "does-not-follow",
+        verdicts={c: "follows" if ok else "does-not-follow" for c in PRESETS},
+        evidence="SymPy double integral equals -1 for k = x, z under " + ", ".join(rows)
+                 + "; the paper ellipsoid at omega = 1 is checked numerically in claim.omega1",
+        crosscheck=True,
+    )]
+    paper_v = value("dvx", "2", convention="paper", digits=15)
+    cons_v = value("dvx", "2", convention="consistent", digits=15)
+    spherical = value("dvx", "1", convention="consistent", digits=15)
+    deviates = paper_v.value != spherical.value
+    exact = cons_v.value == spherical.value
+    checks.append(Check(
+        id="claim.iff", equation="text after Eq. 11",
+        paper="Eq. 11 satisfies the momentum equation if and only if dh/dx^k = 0",
+        derived={"paper": f"dvx(omega=2) = {paper_v.value} != {spherical.value}",
+                 "consistent": f"dvx(omega=2) = {cons_v.value} = -(gamma-1)"},
+        verdict="does-not-follow" if exact else "follows",
+        verdicts={"paper": "follows" if deviates else "does-not-follow",
+                  "consistent": "does-not-follow" if exact else "follows"},
+        evidence=("The 'only if' rests on Eq. 9 dropping the derivative of 1/(pi h^3); with it, any "
+                  "normalised kernel gives -(gamma-1)C^k (divergence theorem), dh/dx^k = 0 or not."),
+        crosscheck=True,
+    ))
+    return checks
+
+
+CHECKS = [
+    ("eq8", check_eq8),
+    ("eq9", check_eq9),
+    ("eq10", check_eq10),
+    ("eq11", check_eq11),
+    ("spherical", check_spherical_and_iff),
+]
+
+__all__ = ["CHECKS", "omega"]

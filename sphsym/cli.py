@@ -1,0 +1,146 @@
+"""Command line: ``sphsym value``, ``sphsym roots``, ``sphsym check``.
+
+Bad input gives one line on stderr naming what is wrong and what is accepted, and
+exit status 2; files are written to a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from . import inputs
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, no usage dump
+        print(f"sphsym: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def atomic_write(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file in the same folder."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise inputs.InputError(f"cannot write {path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _parser() -> argparse.ArgumentParser:
+    from .conventions import accepted_names
+    from .quantities import QUANTITIES
+
+    p = _Parser(prog="sphsym", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    v = sub.add_parser("value", help="a certified value of a quantity")
+    v.add_argument("quantity", help=f"one of {', '.join(QUANTITIES)}")
+    v.add_argument("--omega", required=True, help="axis ratio (decimal, exact), > 0")
+    v.add_argument("--gamma", default="5/3", help="adiabatic index (default 5/3)")
+    v.add_argument("--digits", default="30", help=f"significant digits, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS}")
+    v.add_argument("--convention", default="paper", help="paper, consistent or J-N-G (see README)")
+    v.add_argument("--method", default="auto", help="auto (certified closed form) or a named method")
+    v.add_argument("--json", action="store_true", help="print one JSON object")
+
+    r = sub.add_parser("roots", help="certified sign changes of dvx and dvz in omega")
+    r.add_argument("--digits", default="30")
+    r.add_argument("--convention", default="paper")
+    r.add_argument("--json", action="store_true")
+
+    c = sub.add_parser("check", help="run every equation check of the ledger")
+    c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list")
+    c.add_argument("--quiet", action="store_true", help="print only the summary")
+    del accepted_names
+    return p
+
+
+def _value(args: argparse.Namespace) -> int:
+    from .quantities import estimate, resolve_convention, value
+
+    if args.method != "auto":
+        # A named method: the uncertified ones report their own error estimate.
+        conv = resolve_convention(args.convention)
+        digits = inputs.digits_value(args.digits)
+        est = estimate(args.quantity, inputs.positive(args.omega, "omega"), conv, digits, method=args.method)
+        del est
+    result = value(args.quantity, args.omega, gamma=args.gamma, digits=args.digits,
+                   convention=args.convention)
+    if args.json:
+        d = result.as_dict()
+        keys = ["quantity", "omega", "gamma", "convention", "digits", "value", "error_bound", "method",
+                "bound", "rigorous"]
+        print(json.dumps({k: d[k] for k in keys}))
+    else:
+        print(f"{result.quantity}(omega={result.omega}, gamma={result.gamma}, {result.convention}) = "
+              f"{result.value}  (|error| <= {result.error_bound}, {result.bound}; {result.method})")
+    return 0
+
+
+def _roots(args: argparse.Namespace) -> int:
+    from .analysis import roots
+    from .quantities import resolve_convention
+
+    conv = resolve_convention(args.convention)
+    digits = inputs.digits_value(args.digits)
+    out = {name: roots(name, conv, digits) for name in ("dvx", "dvz")}
+    if args.json:
+        print(json.dumps({name: [r.__dict__ for r in rs] for name, rs in out.items()}))
+        return 0
+    for name, rs in out.items():
+        if not rs:
+            print(f"{name} ({conv.name}): no sign change for 1e-6 <= omega <= 1e6")
+        for root in rs:
+            print(f"{name} ({conv.name}): omega = {root.value}  (|error| <= {root.error_bound}; {root.method})")
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from . import ledger
+    from .report_table import text_table
+
+    checks = ledger.run()
+    if args.json:
+        atomic_write(args.json, json.dumps([c.as_dict() for c in checks], indent=2) + "\n")
+    if not args.quiet:
+        print(text_table(checks))
+    problems = ledger.failures(checks)
+    counts: dict[str, int] = {}
+    for c in checks:
+        counts[c.verdict] = counts.get(c.verdict, 0) + 1
+    summary = ", ".join(f"{n} {v}" for v, n in sorted(counts.items()))
+    print(f"{len(checks)} checks: {summary}; {len(problems)} problems")
+    for p in problems:
+        print(f"PROBLEM {p}", file=sys.stderr)
+    return 1 if problems else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    from .conventions import ConventionError
+    from .shape import ShapeError
+
+    args = _parser().parse_args(argv)
+    try:
+        return {"value": _value, "roots": _roots, "check": _check}[args.command](args)
+    except (inputs.InputError, ConventionError, ShapeError) as err:
+        print(f"sphsym: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sphsym: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,109 @@
+"""The claims ledger: every checked equation and claim, its verdict and evidence.
+
+The recorded verdicts live in ``derivations/ledger.toml``; the checks that produce
+the evidence live in ``derivations/section*.py``.  ``run`` executes the checks and
+compares each verdict with the recorded one, so a change in the engine that moves
+a verdict fails ``sphsym check``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import tomllib
+from collections.abc import Callable, Iterable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+VERDICTS = ("follows", "does-not-follow", "typo", "not-checkable")
+SECTIONS = ("derivations.section2", "derivations.section3")
+
+
+@dataclass
+class Check:
+    """One row of ``sphsym check``.
+
+    ``derived`` maps a convention name to the value or expression derived under it;
+    ``verdicts`` maps a convention to the verdict under it; ``verdict`` is the
+    verdict against exact calculus from the paper's premises (the ``consistent``
+    reading) unless the entry says otherwise in ``evidence``.
+    ``crosscheck`` is False when two independent methods disagreed.
+    """
+
+    id: str
+    equation: str
+    paper: str
+    derived: dict[str, str]
+    verdict: str
+    evidence: str
+    verdicts: dict[str, str] = field(default_factory=dict)
+    crosscheck: bool = True
+    recorded: str | None = None
+
+    def __post_init__(self) -> None:
+        for v in (self.verdict, *self.verdicts.values()):
+            if v not in VERDICTS:
+                raise ValueError(f"verdict {v!r} of {self.id} is not one of {', '.join(VERDICTS)}")
+
+    @property
+    def matches_record(self) -> bool:
+        return self.recorded is None or self.recorded == self.verdict
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["matches_record"] = self.matches_record
+        return d
+
+
+def ledger_path() -> Path:
+    import derivations
+
+    return Path(derivations.__file__).with_name("ledger.toml")
+
+
+def recorded() -> dict[str, dict]:
+    with open(ledger_path(), "rb") as fh:
+        return tomllib.load(fh)
+
+
+def _sections() -> list:
+    return [importlib.import_module(name) for name in SECTIONS]
+
+
+def check_factories() -> list[tuple[str, Callable[[], Iterable[Check]]]]:
+    """(name, factory) for every group of checks, in the paper's order."""
+    out = []
+    for module in _sections():
+        for name, fn in module.CHECKS:
+            out.append((f"{module.__name__.split('.')[-1]}.{name}", fn))
+    return out
+
+
+def run(*, progress: bool | None = None) -> list[Check]:
+    """Run every check; attach the recorded verdicts."""
+    record = recorded()
+    factories = check_factories()
+    show = sys.stderr.isatty() if progress is None else progress
+    checks: list[Check] = []
+    for i, (name, factory) in enumerate(factories, 1):
+        if show:
+            print(f"\r[{i}/{len(factories)}] {name:<40}", end="", file=sys.stderr, flush=True)
+        for c in factory():
+            c.recorded = record.get(c.id, {}).get("verdict")
+            checks.append(c)
+    if show:
+        print("\r" + " " * 60 + "\r", end="", file=sys.stderr, flush=True)
+    return checks
+
+
+def failures(checks: list[Check]) -> list[str]:
+    """Reasons for a non-zero exit: failed cross-checks, moved or unrecorded verdicts."""
+    out = []
+    for c in checks:
+        if not c.crosscheck:
+            out.append(f"{c.id}: independent methods disagree ({c.evidence})")
+        if c.recorded is None:
+            out.append(f"{c.id}: no verdict recorded in {ledger_path().name}")
+        elif not c.matches_record:
+            out.append(f"{c.id}: verdict {c.verdict} differs from the recorded {c.recorded}")
+    return out
