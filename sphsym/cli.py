@@ -109,7 +109,7 @@ def _roots(args: argparse.Namespace) -> int:
 
 def _check(args: argparse.Namespace) -> int:
     from . import ledger
-    from .report_table import text_table
+    from .report import text_table
 
     checks = ledger.run()
     if args.json:

@@ -1,0 +1,327 @@
+"""Section 3, An Ellipsoidal Kernel: Eqs. 13-21 as printed, their chains, and the
+numbers of the text (sign changes, limits, the value at omega = 1).
+
+Every printed line is transcribed here, once, and checked on its own.
+"""
+
+from __future__ import annotations
+
+import random
+
+import mpmath
+import sympy as sp
+
+from sphsym.analysis import limits, roots
+from sphsym.compare import equal
+from sphsym.conventions import ALL, parse
+from sphsym.integrand import Integrand
+from sphsym.ledger import Check
+from sphsym.quantities import value
+from sphsym.shape import UNIT, h0, paper_ellipsoid, phi, theta
+
+from ._helpers import Line, c, chain_verdicts, gamma, omega, s, stage_equal
+
+# --- The paper, as printed ---------------------------------------------------------
+x, y, z = sp.symbols("x y z", real=True)
+hx, hy, hz = sp.symbols("h_x h_y h_z", positive=True)
+chi_x, chi_y, chi_z = sp.symbols("chi_x chi_y chi_z", positive=True)
+D = omega * s**2 + c**2 / omega**2  # the bracket of Eqs. 17-21
+
+EQ13 = x**2 / hx**2 + y**2 / hy**2 + z**2 / hz**2 - 1  # = 0 on the surface
+EQ14 = chi_x * chi_y * chi_z - 1  # = 0, from (4 pi/3) h_x h_y h_z = (4 pi h_0^3/3) chi_x chi_y chi_z
+EQ15_CHI = 1 / sp.sqrt(omega)  # chi = chi_x = chi_y, omega = chi_z
+EQ16 = omega * (x**2 + y**2) + z**2 / omega**2  # = h_0^2 on the surface
+EQ17 = h0 * D ** sp.Rational(-1, 2)
+EQ18 = -h0 * s * c * (omega - 1 / omega**2) / D ** sp.Rational(3, 2)
+
+P_X = -3 * (gamma - 1) / (4 * sp.pi)  # C_x = 1
+P_Z = -3 * (gamma - 1) / (4 * sp.pi)  # C_z = 1
+EQ20 = [
+    Line("line1", P_X * s * (s**2 * sp.cos(phi) ** 2 - (EQ18) * 1 / (c * sp.cos(phi))), "theta-phi",
+         "as transcribed, the factor x_hat^x / h of Eq. 19 is absent"),
+    Line("line2", P_X * s**3 * (sp.cos(phi) ** 2 + c * (omega - 1 / omega**2) / D ** sp.Rational(3, 2)
+                                * 1 / (c * sp.cos(phi)) * sp.cos(phi) / D ** sp.Rational(-1, 2)), "theta-phi"),
+    Line("line3", P_X * s**3 * (sp.cos(phi) ** 2 + (omega - 1 / omega**2) / D), "theta-phi"),
+    Line("line4", P_X * s**3 * (sp.pi + 2 * sp.pi * (omega - 1 / omega**2) / D), "theta"),
+    Line("line5", -3 * (gamma - 1) / 4 * s**3 * (1 + 2 * (omega**3 - 1) / (omega**3 * s**2 + c**2)), "theta"),
+]
+_EQ21_L1 = P_Z * s * (c**2 - (EQ18 * 1 / (-s)) * c / (h0 * D ** sp.Rational(-1, 2)))
+EQ21 = [
+    Line("line1", _EQ21_L1, "theta-phi"),
+    Line("line2", _EQ21_L1, "theta-phi", "printed twice"),
+    Line("line3", -3 * (gamma - 1) / 2 * s * c**2 * (1 - (omega - 1 / omega**2) / D), "theta"),
+    Line("line4", -3 * (gamma - 1) / 2 * s * c**2 * (1 - (omega**3 - 1) / (omega**3 * s**2 + c**2)), "theta"),
+]
+#: Text after Eq. 21 (gamma = 5/3, C = 1).
+ROOT_X = "0.86"
+ROOT_Z = "1.36"
+LIMITS = {"dvx": {"0": "+oo", "oo": "-2.67"}, "dvz": {"0": "-2.67", "oo": "+oo"}}
+FIG1_GAMMA = sp.Rational(5, 3)
+
+
+# --- Checks ------------------------------------------------------------------------
+def check_shape():
+    """Eqs. 13-18: the ellipsoid, its volume, and h(theta) with its derivative."""
+    shape = paper_ellipsoid()
+    out = []
+    # Eq. 13 on the engine's surface r = h(theta, phi) with the paper's semi-axes.
+    axes = {hx: h0 / sp.sqrt(omega), hy: h0 / sp.sqrt(omega), hz: h0 * omega}
+    surface = {x: shape.h * UNIT[0], y: shape.h * UNIT[1], z: shape.h * UNIT[2]}
+    cmp13 = equal(EQ13.subs(axes).subs(surface), sp.Integer(0))
+    out.append(_simple("eq13", "Eq. 13", "x^2/h_x^2 + y^2/h_y^2 + z^2/h_z^2 = 1",
+                       "r = h(theta, phi) of the engine lies on it", cmp13.equal, cmp13.describe()))
+    # Eq. 14: volume of the star-shaped kernel, int h^3/3 dOmega, against 4 pi h_0^3 / 3.
+    rows, ok14 = [], True
+    for w in ("0.5", "1.3", "3"):
+        hw = shape.h.subs({omega: sp.Rational(w), h0: 1})
+        f = sp.lambdify((theta,), hw**3 / 3 * sp.sin(theta) * 2 * sp.pi, "mpmath")
+        with mpmath.workdps(30):
+            vol = mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi])
+            ok14 &= abs(vol - 4 * mpmath.pi / 3) < mpmath.mpf(10) ** -25
+        rows.append(f"omega={w}: V = {mpmath.nstr(vol, 20)}")
+    prod = sp.simplify(EQ14.subs({chi_x: EQ15_CHI, chi_y: EQ15_CHI, chi_z: omega}))
+    out.append(_simple("eq14", "Eq. 14", "chi_x chi_y chi_z = 1 keeps the volume 4 pi h_0^3/3",
+                       "mpmath quadrature of int h^3/3 dOmega", ok14 and prod == 0,
+                       "; ".join(rows) + f"; chi_x chi_y chi_z - 1 with Eq. 15 = {prod}"))
+    sol = sp.solve(sp.Eq(sp.Symbol("chi", positive=True) ** 2 * omega, 1), sp.Symbol("chi", positive=True))
+    ok15 = len(sol) == 1 and sp.simplify(sol[0] - EQ15_CHI) == 0
+    out.append(_simple("eq15", "Eq. 15", "chi = 1/sqrt(omega)", f"solve chi^2 omega = 1: {sol}", ok15,
+                       "SymPy solve; Eq. 15 is the volume constraint with chi_z = omega"))
+    eq16 = sp.expand(h0**2 * (EQ13.subs(axes) + 1))
+    cmp16 = equal(eq16, EQ16)
+    out.append(_simple("eq16", "Eq. 16", "h_0^2 = omega (x^2 + y^2) + z^2/omega^2",
+                       str(eq16), cmp16.equal, cmp16.describe()))
+    cmp17 = equal(shape.h, EQ17)
+    out.append(_simple("eq17", "Eq. 17", "h = h_0 (omega sin^2 + cos^2/omega^2)^(-1/2)", str(shape.h),
+                       cmp17.equal, cmp17.describe()))
+    cmp18 = equal(sp.diff(shape.h, theta), EQ18)
+    out.append(_simple("eq18", "Eq. 18", str(EQ18), "d/dtheta of the derived h", cmp18.equal, cmp18.describe()))
+    return out
+
+
+def _simple(id_: str, eq: str, paper: str, derived: str, ok: bool, evidence: str, cross: bool = True) -> Check:
+    verdict = "follows" if ok else "does-not-follow"
+    return Check(id=id_, equation=eq, paper=paper, derived={"all": derived}, verdict=verdict,
+                 verdicts={"paper": verdict, "consistent": verdict}, evidence=evidence, crosscheck=cross)
+
+
+def _references(k: int):
+    """Derived integrands (theta-phi stage, theta stage) per reading, with the (gamma-1) factor."""
+    shape = paper_ellipsoid()
+    refs = {}
+    for name in ("paper", "chain-angular-ratio", "consistent"):
+        integ = Integrand(shape, parse(name))
+        tp = (gamma - 1) * sp.sin(theta) * integ.angular(k, k)
+        refs[name] = (tp, (gamma - 1) * integ.reduced(k, k))
+    return refs
+
+
+def _chain(eq: str, lines: list[Line], k: int, quantity: str) -> list[Check]:
+    refs = _references(k)
+    statuses, evidence, per = [], [], []
+    for line in lines:
+        results = {}
+        for name, (tp, t) in refs.items():
+            results[name] = stage_equal(line, tp, t)
+        exact = results["chain-angular-ratio"][0]
+        paper = results["paper"][0]
+        statuses.append("exact" if exact else "paper" if paper else "neither")
+        evidence.append({n: r[1] for n, r in results.items()})
+        per.append({n: r[0] for n, r in results.items()})
+    steps = chain_verdicts(statuses)
+    checks = []
+    for line, status, step, ev, p in zip(lines, statuses, steps, evidence, per):
+        reason = {
+            "typo": "matches no reading of Eq. 19 while the next line does",
+            "does-not-follow": "matches Eq. 19 only with d(theta)/dx_hat^k = 1/(d x_hat^k/d theta); "
+                               "the chain rule gives r d(theta)/dx^k = d x_hat^k/d theta",
+            "follows": "equal to the previous line",
+        }[step]
+        checks.append(Check(
+            id=f"{eq}.{line.label}", equation=f"Eq. {eq[2:]}, {line.label.replace('line', 'line ')}",
+            paper=str(line.integrand) + (f"  [{line.note}]" if line.note else ""),
+            derived={n: ("equal" if ok else "different") for n, ok in p.items()},
+            verdict=step,
+            verdicts={"paper": "follows" if p["paper"] else ("typo" if status == "neither" else "does-not-follow"),
+                      "consistent": "follows" if p["consistent"] else "does-not-follow"},
+            evidence=f"{reason}. " + " | ".join(f"vs {n}: {e}" for n, e in ev.items()),
+            crosscheck=True,
+        ))
+    # The whole equation: the printed end against each convention, by value.
+    rows = []
+    final = lines[-1].integrand.subs(gamma, FIG1_GAMMA)
+    f = sp.lambdify((theta, omega), final, "mpmath")
+    agree = {}
+    for conv in ("paper", "chain-angular-ratio", "consistent"):
+        agree[conv] = True
+        for w in ("0.5", "0.9", "2"):
+            v = value(quantity, w, convention=conv, digits=20)
+            with mpmath.workdps(30):
+                q = mpmath.quad(lambda t: f(t, mpmath.mpf(w)), [0, mpmath.pi / 2, mpmath.pi])
+                same = abs(q - mpmath.mpf(v.value)) < mpmath.mpf(10) ** -17 * max(1, abs(q))
+            agree[conv] &= bool(same)
+            if w == "2":
+                rows.append(f"{conv} omega={w}: {v.value} (printed end {mpmath.nstr(q, 12)})")
+    checks.append(Check(
+        id=eq, equation=f"Eq. {eq[2:]}", paper=str(lines[-1].integrand),
+        derived={"paper": rows[0].split(": ", 1)[1], "consistent": rows[-1].split(": ", 1)[1]},
+        verdict="follows" if agree["consistent"] else "does-not-follow",
+        verdicts={"paper": "follows" if agree["paper"] else "does-not-follow",
+                  "consistent": "follows" if agree["consistent"] else "does-not-follow"},
+        evidence=("closed form (arb) against mpmath quadrature of the printed end: " + "; ".join(rows)
+                  + f". Break at {next((l.label for l, st in zip(lines, steps) if st == 'does-not-follow'), 'none')}"),
+        crosscheck=agree["paper"],
+    ))
+    return checks
+
+
+def check_eq19():
+    """Eq. 19 read with the chain rule is Eq. 11 for an axisymmetric h (no phi term)."""
+    shape = paper_ellipsoid()
+    rows, ok, differs = [], True, True
+    for k in (0, 2):
+        dtheta_dx = sp.diff(UNIT[k], theta)  # r d(theta)/dx^k, the chain-rule reading
+        printed = -sp.Rational(3, 4) / sp.pi * (UNIT[k] * UNIT[k] - sp.diff(shape.h, theta) * dtheta_dx * UNIT[k] / shape.h)
+        a = equal(printed, Integrand(shape, parse("chain-angular-ratio")).angular(k, k))
+        b = equal(printed, Integrand(shape, parse("consistent")).angular(k, k), symbolic=False)
+        ok &= a.equal
+        differs &= not b.equal
+        rows.append(f"k={'xyz'[k]}: {a.describe()}")
+    return [Check(
+        id="eq19", equation="Eq. 19",
+        paper="-3(gamma-1)C^l/(4 pi) int int sin (x^k x^l - dh/dtheta dtheta/dx_hat^k x^l/h)",
+        derived={"paper": "Eq. 11 with dh/dx_hat^k = dh/dtheta dtheta/dx_hat^k (h independent of phi)",
+                 "consistent": "-3(gamma-1)C^l/(4 pi) int int sin x^k x^l"},
+        verdict="does-not-follow" if differs else "follows",
+        verdicts={"paper": "follows" if ok else "does-not-follow",
+                  "consistent": "does-not-follow" if differs else "follows"},
+        evidence="Eq. 19 with r d(theta)/dx^k from the chain rule equals the engine's Eq. 11: " + "; ".join(rows)
+                 + ". It inherits Eq. 11's dropped normalisation derivative.",
+        crosscheck=ok,
+    )]
+
+
+def check_eq20():
+    return _chain("eq20", EQ20, 0, "dvx")
+
+
+def check_eq21():
+    return _chain("eq21", EQ21, 2, "dvz")
+
+
+def _printed_number_matches(printed: str, derived: str) -> bool:
+    decimals = len(printed.split(".")[1]) if "." in printed else 0
+    return round(float(derived), decimals) == float(printed)
+
+
+def check_roots():
+    out = []
+    for q, printed, cid in (("dvx", ROOT_X, "claim.root_x"), ("dvz", ROOT_Z, "claim.root_z")):
+        found = {name: roots(q, parse(name), 30) for name in ("paper", "chain-angular-ratio", "consistent")}
+        paper_roots = found["paper"]
+        ok_paper = len(paper_roots) == 1 and _printed_number_matches(printed, paper_roots[0].value)
+        # Independent: mpmath quadrature of the printed end changes sign across the root.
+        lines = EQ20 if q == "dvx" else EQ21
+        f = sp.lambdify((theta, omega), lines[-1].integrand.subs(gamma, FIG1_GAMMA), "mpmath")
+        cross = True
+        if paper_roots:
+            with mpmath.workdps(40):
+                r0 = mpmath.mpf(paper_roots[0].value)
+                lo = mpmath.quad(lambda t: f(t, r0 * (1 - mpmath.mpf(10) ** -25)), [0, mpmath.pi / 2, mpmath.pi])
+                hi = mpmath.quad(lambda t: f(t, r0 * (1 + mpmath.mpf(10) ** -25)), [0, mpmath.pi / 2, mpmath.pi])
+                cross = lo * hi < 0
+        derived = {n: ", ".join(r.value for r in rs) or "none" for n, rs in found.items()}
+        out.append(Check(
+            id=cid, equation="text after Eq. 21",
+            paper=f"{'dv_x' if q == 'dvx' else 'dv_z'}/dt changes sign at omega = {printed}",
+            derived=derived,
+            verdict="follows" if found["consistent"] else "does-not-follow",
+            verdicts={"paper": "follows" if ok_paper else "does-not-follow",
+                      "consistent": "follows" if found["consistent"] else "does-not-follow"},
+            evidence=(f"paper: arb-certified root {paper_roots[0].value if paper_roots else 'none'} "
+                      f"(+/- {paper_roots[0].error_bound if paper_roots else '-'}), and the mpmath quadrature of the "
+                      f"printed end changes sign at root*(1 -+ 1e-25): {cross}. Under exact calculus "
+                      f"(chain-angular-ratio and consistent) there is no sign change on 1e-6..1e6 "
+                      f"and the limits have one sign."),
+            crosscheck=cross,
+        ))
+    return out
+
+
+def check_limits():
+    out = []
+    g1 = FIG1_GAMMA - 1
+    for q in ("dvx", "dvz"):
+        lims = {n: limits(q, parse(n)) for n in ("paper", "chain-angular-ratio", "consistent")}
+        for i, where in enumerate(("0", "oo")):
+            printed = LIMITS[q][where]
+            got = {n: lims[n][i] for n in lims}
+
+            def text(lim):
+                v = lim.value * g1
+                return f"{v}" + (f" ~ {sp.expand(lim.leading * g1)}" if lim.leading is not None else "")
+
+            def matches(lim):
+                if printed == "+oo":
+                    return lim.value == sp.oo
+                return lim.value.is_finite and _printed_number_matches(printed, str(sp.N(lim.value * g1, 10)))
+            # Independent: arb closed form far out.
+            w = "1e-12" if where == "0" else "1e12"
+            far = value(q, w, convention="paper", digits=15)
+            # A divergence is checked through its leading term (the growth may be logarithmic).
+            cross = got["paper"].leading is not None if printed == "+oo" else (
+                abs(float(far.value) - float(got["paper"].value * g1)) < 1e-5)
+            if got["paper"].leading is not None:
+                lead = float((got["paper"].leading * g1).subs(omega, sp.Rational(w)))
+                cross &= abs(float(far.value) / lead - 1) < 1e-5
+            out.append(Check(
+                id=f"claim.limit_{q[-1]}_{'0' if where == '0' else 'inf'}", equation="text after Eq. 21",
+                paper=f"{q} -> {printed} as omega -> {'0' if where == '0' else 'oo'}",
+                derived={n: text(lim) for n, lim in got.items()},
+                verdict="follows" if matches(got["consistent"]) else "does-not-follow",
+                verdicts={"paper": "follows" if matches(got["paper"]) else "does-not-follow",
+                          "consistent": "follows" if matches(got["consistent"]) else "does-not-follow"},
+                evidence=(f"SymPy limit of the elementary closed form (gamma = 5/3); arb at omega = {w}: "
+                          f"{far.value} (+/- {far.error_bound})"),
+                crosscheck=bool(cross),
+            ))
+    return out
+
+
+def check_omega1():
+    rows, ok = [], True
+    for conv in ALL:
+        for q in ("dvx", "dvz"):
+            for g in ("5/3", "7/5"):
+                v = value(q, "1", convention=conv, gamma=g, digits=25)
+                target = -(sp.Rational(g) - 1)
+                ok &= abs(sp.Rational(v.value) - target) <= sp.Rational(v.error_bound)
+        rows.append(conv.code)
+    # Independent: the printed ends at omega = 1 by quadrature.
+    f20 = sp.lambdify((theta,), EQ20[-1].integrand.subs({gamma: FIG1_GAMMA, omega: 1}), "mpmath")
+    f21 = sp.lambdify((theta,), EQ21[-1].integrand.subs({gamma: FIG1_GAMMA, omega: 1}), "mpmath")
+    with mpmath.workdps(30):
+        a, b = mpmath.quad(f20, [0, mpmath.pi]), mpmath.quad(f21, [0, mpmath.pi])
+        cross = abs(a + mpmath.mpf(2) / 3) < 1e-25 and abs(b + mpmath.mpf(2) / 3) < 1e-25
+    return [Check(
+        id="claim.omega1", equation="Eqs. 20-21 at omega = 1",
+        paper="omega = 1 recovers dv^k/dt = -(gamma-1)C^k",
+        derived={"all": "-(gamma-1) for dvx and dvz, gamma = 5/3 and 7/5"},
+        verdict="follows" if ok else "does-not-follow",
+        verdicts={"paper": "follows" if ok else "does-not-follow", "consistent": "follows" if ok else "does-not-follow"},
+        evidence=f"arb closed form under {', '.join(rows)}; mpmath quadrature of the printed ends: {mpmath.nstr(a, 20)}, {mpmath.nstr(b, 20)}",
+        crosscheck=bool(cross),
+    )]
+
+
+CHECKS = [
+    ("shape", check_shape),
+    ("eq19", check_eq19),
+    ("eq20", check_eq20),
+    ("eq21", check_eq21),
+    ("roots", check_roots),
+    ("limits", check_limits),
+    ("omega1", check_omega1),
+]
+
+del random
