@@ -118,6 +118,22 @@ def closed_form_mpmath(cf: ClosedForm, omega: Fraction, digits: int) -> Estimate
     return Estimate(+high, err, "closed form, mpmath", False)
 
 
+def panels(w: mpmath.mpf) -> list[mpmath.mpf]:
+    """Interior break points in u for the ellipsoid integrands at omega = ``w``.
+
+    The denominator a + (1 - a) u^2, a = omega^3, is small near u = 0 (width
+    omega^(3/2)) for omega < 1 and near u = +-1 (distance omega^-3) for omega > 1;
+    between that scale and 1 the integrand decays like a power, so one panel per
+    decade keeps every panel smooth.
+    """
+    cube = w**3
+    scale = mpmath.sqrt(cube) if cube < 1 else 1 / cube
+    decades = int(mpmath.ceil(-mpmath.log10(scale))) + 2 if scale < 1 else 0
+    steps = [scale * mpmath.mpf(10) ** j for j in range(-1, decades) if scale * 10**j < 1]
+    marks = steps if cube < 1 else [1 - s for s in steps]
+    return sorted({*(-m for m in marks), mpmath.mpf(0), *marks})
+
+
 def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
                 method: str = "tanh-sinh", var: sp.Symbol = u,
                 interval: tuple = (-1, 1)) -> Estimate:
@@ -132,13 +148,16 @@ def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: i
         w = to_mpf(omega)
         a, b = (mpmath.mpf(x) if not isinstance(x, sp.Expr) else mpmath.mpf(sp.N(x, digits + 20))
                 for x in interval)
-        points = [a, b]
-        if var == u:
-            width = min(mpmath.mpf(1), w ** mpmath.mpf(1.5), w ** mpmath.mpf(-1.5))
-            inner = [p for p in (-width, mpmath.mpf(0), width) if a < p < b]
-            points = [a, *inner, b]
+        points = [a, *[p for p in panels(w) if a < p < b], b] if var == u else [a, b]
         value, err = mpmath.quad(lambda x: f(x, w), points, method=method, error=True)
-    return Estimate(+value, mpmath.mpf(err), f"quadrature, mpmath {method}", False)
+    # mpmath's own estimate can be optimistic near a peak (seen: 3e-21 actual against
+    # 2e-21 stated at omega = 1e7); a second run at more precision and degree is added.
+    with mpmath.workdps(digits + 20):
+        w = to_mpf(omega)
+        again = mpmath.quad(lambda x: f(x, w), [mpmath.mpf(p) for p in points], method=method,
+                            maxdegree=10)
+        err = 2 * (abs(err) + abs(again - value))
+    return Estimate(+again, err, f"quadrature, mpmath {method}", False)
 
 
 def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
@@ -149,7 +168,21 @@ def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int,
     ball.  The radius is checked here and a failure reported as ``NotCertified``.
     """
     f = _compiled(integrand, (var, param), "acb")
+    goal = _bits(digits) - 6
     prec = _bits(digits + 2) + 20
+    for _ in range(4):  # cancellation between panels costs bits: retry with what was lost
+        value = _acb_integral(f, omega, interval, var, prec, digits)
+        if value.is_finite() and value.rel_accuracy_bits() >= goal:
+            break
+        lost = goal - value.rel_accuracy_bits() if value.is_finite() else prec
+        prec += max(lost, 0) + 64
+    if not value.is_finite() or value.rel_accuracy_bits() < goal:
+        raise NotCertified(f"acb.integral reached only +/- {value.rad()} at omega = {omega}")
+    return _from_arb(value, "quadrature, arb acb.integral")
+
+
+def _acb_integral(f: Callable, omega: Fraction, interval: tuple, var: sp.Symbol, prec: int,
+                  digits: int) -> arb:
     with ctx.workprec(prec):
         w = acb(to_arb(omega))
         ends = [acb(to_arb(Fraction(int(x.p), int(x.q)))) if isinstance(x, sp.Rational)
@@ -159,10 +192,12 @@ def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int,
         def g(x: acb, analytic: bool) -> acb:
             return f(x, w, analytic=analytic)
 
-        value = acb.integral(g, ends[0], ends[1]).real
-    if not value.is_finite() or value.rel_accuracy_bits() < _bits(digits) - 10:
-        raise NotCertified(f"acb.integral reached only +/- {value.rad()} at omega = {omega}")
-    return _from_arb(value, "quadrature, arb acb.integral")
+        cuts = [ends[0]]
+        if var == u:
+            with mpmath.workdps(digits + 20):
+                cuts += [acb(arb(p)) for p in panels(to_mpf(omega)) if -1 < p < 1]
+        cuts.append(ends[1])
+        return sum((acb.integral(g, lo, hi) for lo, hi in zip(cuts, cuts[1:])), acb(0)).real
 
 
 def _arb_of_const(x: sp.Expr) -> acb:

@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# The main job: set up, then run every equation check and write reports/check.json.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+.venv/bin/sphsym check --json reports/check.json
