@@ -3,7 +3,7 @@
 >>> import sphsym
 >>> r = sphsym.value("dvx", "2", digits=15)
 >>> r.value, r.error_bound, r.method
-('-2.21231127510516', '3.2E-15', 'closed form, arb')
+('-2.21231127510516', '2.2E-15', 'closed form, arb')
 """
 
 from .conventions import PRESETS, Convention

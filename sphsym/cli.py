@@ -70,22 +70,17 @@ def _parser() -> argparse.ArgumentParser:
 def _value(args: argparse.Namespace) -> int:
     from .quantities import estimate, resolve_convention, value
 
-    if args.method != "auto":
-        # A named method: the uncertified ones report their own error estimate.
-        conv = resolve_convention(args.convention)
-        digits = inputs.digits_value(args.digits)
-        est = estimate(args.quantity, inputs.positive(args.omega, "omega"), conv, digits, method=args.method)
-        del est
     result = value(args.quantity, args.omega, gamma=args.gamma, digits=args.digits,
-                   convention=args.convention)
+                   convention=args.convention, method=args.method)
     if args.json:
         d = result.as_dict()
         keys = ["quantity", "omega", "gamma", "convention", "digits", "value", "error_bound", "method",
                 "bound", "rigorous"]
         print(json.dumps({k: d[k] for k in keys}))
     else:
+        bound = "<=" if result.rigorous else "~ (mpmath's estimate, not a bound)"
         print(f"{result.quantity}(omega={result.omega}, gamma={result.gamma}, {result.convention}) = "
-              f"{result.value}  (|error| <= {result.error_bound}, {result.bound}; {result.method})")
+              f"{result.value}  (|error| {bound} {result.error_bound}; {result.method})")
     return 0
 
 
@@ -111,6 +106,10 @@ def _check(args: argparse.Namespace) -> int:
     from . import ledger
     from .report import text_table
 
+    if args.json:
+        folder = Path(args.json).parent
+        if not folder.is_dir():
+            raise inputs.InputError(f"cannot write {args.json}: folder {folder} does not exist")
     checks = ledger.run()
     if args.json:
         atomic_write(args.json, json.dumps([c.as_dict() for c in checks], indent=2) + "\n")

@@ -112,7 +112,7 @@ def scale(est: Estimate, factor: Fraction) -> Estimate:
 
 
 def value(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
-          digits: int = 30, convention: str | Convention = "paper") -> Result:
+          digits: int = 30, convention: str | Convention = "paper", method: str = "auto") -> Result:
     """A certified value of ``quantity_name`` at ``omega``.
 
     Parameters
@@ -126,6 +126,10 @@ def value(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
         Significant digits to print (an absolute bound of 10**-digits at a zero).
     convention : str
         ``paper``, ``consistent`` or ``JACOBIAN-NORMALISATION-GRADIENT``.
+    method : str
+        ``auto`` (certified: arb closed form, else ``acb.integral``) or one of the
+        methods of :func:`estimate`; the mpmath ones carry mpmath's own error
+        estimate (``rigorous=False``), not a bound.
 
     Examples
     --------
@@ -142,9 +146,9 @@ def value(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
     d = derive(q.name, conv)
     with mpmath.workdps(digits + 20):
         try:
-            est = estimate(q.name, w, conv, digits + 2)
+            est = estimate(q.name, w, conv, digits + 2, method=method)
         except NotCertified:
-            if d.closed_form is None:
+            if d.closed_form is None or method not in ("auto", "closed-arb"):
                 raise
             est = closed_form_arb_absolute(d.closed_form, w, digits + 2)
         est = scale(est, factor)

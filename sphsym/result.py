@@ -71,6 +71,11 @@ def certified_decimal(estimate: Estimate, digits: int) -> tuple[str, str]:
     """(value, error_bound) strings from an estimate whose radius is small enough."""
     mid = _fraction(estimate.mid)
     rad = _fraction(estimate.radius)
+    if estimate.relative and mid != 0 and rad > 0:
+        # Never print a digit the bound does not certify: keep |rad| below half a unit
+        # in the last printed place.
+        allowed = int(mpmath.floor(mpmath.log10(abs(estimate.mid) / (2 * estimate.radius)))) + 1
+        digits = max(1, min(digits, allowed))
     with localcontext() as context:
         context.prec = digits + 40
         exact_mid = Decimal(mid.numerator) / Decimal(mid.denominator)
