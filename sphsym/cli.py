@@ -41,14 +41,13 @@ def atomic_write(path: str | Path, text: str) -> None:
 
 def _parser() -> argparse.ArgumentParser:
     from .conventions import accepted_names
-    from .quantities import QUANTITIES
 
     p = _Parser(prog="sphsym", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     v = sub.add_parser("value", help="a certified value of a quantity")
-    v.add_argument("quantity", help=f"one of {', '.join(QUANTITIES)}")
-    v.add_argument("--omega", required=True, help="axis ratio (decimal, exact), > 0")
+    v.add_argument("quantity", help="dvx, dvz, Sxx, Szz, Ez, Ezcorr or eq32.VARIANT")
+    v.add_argument("--omega", help="axis ratio (decimal, exact), > 0; not needed for eq32.*")
     v.add_argument("--gamma", default="5/3", help="adiabatic index (default 5/3)")
     v.add_argument("--digits", default="30", help=f"significant digits, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS}")
     v.add_argument("--convention", default="paper", help="paper, consistent or J-N-G (see README)")
@@ -70,6 +69,8 @@ def _parser() -> argparse.ArgumentParser:
 def _value(args: argparse.Namespace) -> int:
     from .quantities import estimate, resolve_convention, value
 
+    if args.omega is None and not args.quantity.startswith("eq32."):
+        raise inputs.InputError(f"{args.quantity} needs --omega W with W > 0")
     result = value(args.quantity, args.omega, gamma=args.gamma, digits=args.digits,
                    convention=args.convention, method=args.method)
     if args.json:

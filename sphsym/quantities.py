@@ -36,6 +36,23 @@ QUANTITIES: dict[str, Quantity] = {
     "dvx": Quantity("dvx", "dv_x/dt with C_x = 1 (Eq. 20)", 0, 0),
     "dvz": Quantity("dvz", "dv_z/dt with C_z = 1 (Eq. 21)", 2, 2),
 }
+#: Derived from dvx/dvz or from Section 4; independent of gamma.
+DERIVED = {
+    "Sxx": "naive scaling S^xx = dv_x|_1 / dv_x|_omega (Eq. 22)",
+    "Szz": "naive scaling S^zz = dv_z|_1 / dv_z|_omega (Eq. 22)",
+    "Ez": "noise E_z,omega relative to a sphere (Eq. 29)",
+    "Ezcorr": "corrected noise |S_zz| E_z (Eq. 28), a magnitude",
+}
+
+
+def eq32_names() -> list[str]:
+    from .twobody import VARIANTS
+
+    return [f"eq32.{v}" for v in VARIANTS]
+
+
+def all_names() -> list[str]:
+    return [*QUANTITIES, *DERIVED, *eq32_names()]
 
 
 def quantity(name: str) -> Quantity:
@@ -43,7 +60,7 @@ def quantity(name: str) -> Quantity:
         return QUANTITIES[name]
     except KeyError:
         raise inputs.InputError(
-            f"unknown quantity {name!r}; accepted: {', '.join(QUANTITIES)}"
+            f"unknown quantity {name!r}; accepted: {', '.join(all_names())}"
         ) from None
 
 
@@ -111,13 +128,15 @@ def scale(est: Estimate, factor: Fraction) -> Estimate:
     return Estimate(mid, radius, est.method, est.rigorous, est.relative)
 
 
-def value(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
+def value(quantity_name: str, omega: object = None, *, gamma: object = Fraction(5, 3),
           digits: int = 30, convention: str | Convention = "paper", method: str = "auto") -> Result:
     """A certified value of ``quantity_name`` at ``omega``.
 
     Parameters
     ----------
-    quantity_name : {"dvx", "dvz"}
+    quantity_name : {"dvx", "dvz", "Sxx", "Szz", "Ez", "Ezcorr", "eq32.VARIANT"}
+        ``eq32.VARIANT`` is the first-order coefficient of Eq. 32 under a reading
+        (see :mod:`sphsym.twobody`); it needs no omega.
     omega : str, int, float, Fraction, Decimal or mpmath.mpf
         The axis ratio; the string "0.7" is the decimal 0.7 exactly.
     gamma : same types, > 1
@@ -138,6 +157,8 @@ def value(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
     ('-0.666666666666666666666666666667', 'closed form, arb')
     """
     conv = resolve_convention(convention)
+    if quantity_name in DERIVED or quantity_name.startswith("eq32."):
+        return _derived_value(quantity_name, omega, gamma, digits, conv)
     q = quantity(quantity_name)
     w = inputs.positive(omega, "omega")
     g = inputs.gamma_value(gamma)
@@ -158,6 +179,58 @@ def value(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
         digits=digits, value=text, error_bound=bound, method=est.method,
         bound="relative" if est.relative else "absolute", rigorous=est.rigorous,
     )
+
+
+def _derived_value(name: str, omega_in: object, gamma: object, digits: int, conv: Convention) -> Result:
+    """Sxx, Szz, Ez, Ezcorr (certified by arb) and the Eq. 32 coefficients (exact rationals)."""
+    from flint import arb, ctx
+
+    from .backends import compile_expr, to_arb
+    from .numerics import _from_arb
+
+    digits = inputs.digits_value(digits)
+    g = inputs.gamma_value(gamma)
+    if name.startswith("eq32."):
+        from .twobody import VARIANTS, coefficient
+
+        variant = name[5:]
+        if variant not in VARIANTS:
+            raise inputs.InputError(f"unknown quantity {name!r}; accepted: {', '.join(all_names())}")
+        c = coefficient(variant)
+        with mpmath.workdps(digits + 20):
+            est = Estimate(mpmath.mpf(c.value.p) / c.value.q, mpmath.mpf(0), "exact rational (SymPy)", True)
+            text, bound = certified_decimal(est, digits)
+        return Result(quantity=name, omega="-", gamma=inputs.text(g), convention=variant, digits=digits,
+                      value=text, error_bound=bound, method=est.method)
+    if omega_in is None:
+        raise inputs.InputError(f"{name} needs omega; give --omega W with W > 0")
+    w = inputs.positive(omega_in, "omega")
+    with mpmath.workdps(digits + 20):
+        if name in ("Sxx", "Szz", "Ezcorr"):
+            base = estimate("dvx" if name == "Sxx" else "dvz", w, conv, digits + 4)
+            # S = dv|_1 / dv|_omega = -1 / F(omega), F the integral without (gamma - 1).
+            if abs(base.mid) <= base.radius:
+                raise inputs.InputError(f"{name} is singular at omega = {omega_in} (dv = 0 there)")
+            mid = -1 / base.mid
+            rad = base.radius / (abs(base.mid) * (abs(base.mid) - base.radius))
+            est = Estimate(mid, rad * (1 + mpmath.mpf(2) ** -50), "closed form, arb; reciprocal", True)
+        if name in ("Ez", "Ezcorr"):
+            from .noise import noise_expression
+
+            f = compile_expr(noise_expression(conv), (sp.Symbol("omega", positive=True),), "arb")
+            with ctx.workdps(digits + 30):
+                e = f(to_arb(w))
+            ez = _from_arb(e, "closed form (SymPy integral of I_z^2), arb")
+            if name == "Ez":
+                est = ez
+            else:
+                mid = abs(est.mid) * ez.mid
+                rad = abs(est.mid) * ez.radius + ez.mid * est.radius + est.radius * ez.radius
+                est = Estimate(mid, rad, "closed forms, arb: |S_zz| E_z", True)
+        text, bound = certified_decimal(est, digits)
+    del arb
+    return Result(quantity=name, omega=inputs.text(w), gamma=inputs.text(g), convention=conv.name,
+                  digits=digits, value=text, error_bound=bound, method=est.method)
 
 
 __all__ = ["QUANTITIES", "Derivation", "Quantity", "accepted_names", "derive", "estimate", "value"]

@@ -1,0 +1,46 @@
+"""Section 4: the per-volume contribution I_z (Eqs. 25-27) and the noise E_z (Eqs. 28-29).
+
+I_z is the theta-integrand of dv_z/dt divided by the kernel volume in that direction,
+-(3(gamma-1)C/2h_0^3) int_0^h dr int dphi r^2 sin(theta) = -pi (gamma-1) C h^3 sin(theta)/h_0^3
+(Eq. 25).  E_z = [int_0^pi I_z,omega^2 dtheta / int_0^pi I_z,1^2 dtheta]^(1/2) (Eq. 29) and
+E_z,corr = |S_zz,omega / S_zz,1| E_z (Eq. 28): the square root makes it a magnitude, so
+the package reports E_z,corr >= 0 and gives the sign of S_zz (that of dv_z/dt's
+reciprocal) separately.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import sympy as sp
+
+from .conventions import Convention
+from .integrand import Integrand
+from .shape import h0, omega, paper_ellipsoid, theta
+
+
+@dataclass(frozen=True)
+class Noise:
+    convention: Convention
+    contribution: sp.Expr  # I_z(theta) with C_z = 1, gamma - 1 cancelled
+    second_moment: sp.Expr  # J(omega) = int_0^pi I_z^2 dtheta, closed form
+
+
+@lru_cache(maxsize=16)
+def derive(conv: Convention) -> Noise:
+    shape = paper_ellipsoid()
+    reduced = Integrand(shape, conv).reduced(2, 2)  # theta-integrand of dv_z/dt / (gamma-1)
+    volume = -sp.pi * shape.h**3 * sp.sin(theta) / h0**3
+    contribution = sp.simplify(reduced / volume)
+    square = sp.expand(sp.cancel(sp.expand_trig(contribution**2)))
+    second = sp.simplify(sp.integrate(square, (theta, 0, sp.pi)))
+    if second.has(sp.Integral):
+        raise ArithmeticError(f"no closed form for int I_z^2 under {conv.code}")
+    return Noise(conv, contribution, second)
+
+
+def noise_expression(conv: Convention) -> sp.Expr:
+    """E_z(omega) = sqrt(J(omega)/J(1))."""
+    n = derive(conv)
+    return sp.sqrt(n.second_moment / n.second_moment.subs(omega, 1))
