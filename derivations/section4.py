@@ -1,0 +1,229 @@
+"""Eqs. 22-24 (naive scaling, Section 3's end) and Section 4, Eqs. 25-29, as printed and checked."""
+
+from __future__ import annotations
+
+import mpmath
+import sympy as sp
+
+from sphsym.analysis import roots
+from sphsym.compare import equal
+from sphsym.conventions import parse
+from sphsym.inputs import InputError
+from sphsym.integrand import Integrand
+from sphsym.ledger import Check
+from sphsym.noise import derive as derive_noise
+from sphsym.noise import noise_expression
+from sphsym.quantities import value
+from sphsym.shape import h0, paper_ellipsoid, theta
+
+from ._helpers import c, gamma, omega, s
+
+# --- The paper, as printed ---------------------------------------------------------
+A = omega**3 * s**2 + c**2
+D = omega * s**2 + c**2 / omega**2
+BRACKET = 1 - (omega**3 - 1) / A
+EQ25 = [  # the volume factor, line by line
+    -3 * (gamma - 1) / (2 * h0**3) * (paper_ellipsoid().h ** 3 / 3) * 2 * sp.pi * s,  # int dr dphi done
+    -sp.pi * (gamma - 1) * paper_ellipsoid().h ** 3 * s / h0**3,
+    -sp.pi * omega**3 * (gamma - 1) * s / A ** sp.Rational(3, 2),
+]
+EQ26 = [
+    sp.Rational(3, 2) * (gamma - 1) * s * c**2 * BRACKET * A ** sp.Rational(3, 2) / (sp.pi * omega**3 * (gamma - 1) * s),
+    3 * c**2 * A ** sp.Rational(3, 2) / (2 * sp.pi * omega**3) * BRACKET,
+]
+_B = sp.Integral(s * c**2 * BRACKET, (theta, 0, sp.pi))
+_J = sp.Integral(c**4 * A**3 / omega**6 * BRACKET**2, (theta, 0, sp.pi))
+EQ28 = [  # E_z,corr, lines 2 to 4 (line 1 is the definition)
+    (sp.Integral(s * c**2, (theta, 0, sp.pi)) ** 2
+     * sp.Integral(s * (c**2 - h0 * s * c * (omega - 1 / omega**2) / D ** sp.Rational(3, 2) / s
+                        * c / (h0 * D ** sp.Rational(-1, 2))), (theta, 0, sp.pi)) ** -2
+     * sp.Integral(9 * c**4 * A**3 / (4 * sp.pi**2 * omega**6) * BRACKET**2, (theta, 0, sp.pi))
+     * sp.Integral(9 * c**4 / (4 * sp.pi**2), (theta, 0, sp.pi)) ** -1) ** sp.Rational(1, 2),
+    4 * sp.pi / 3 * sp.sqrt(8 / (3 * sp.pi)) / _B * sp.sqrt(_J),
+    sp.Rational(2, 3) * sp.sqrt(8 / (3 * sp.pi)) / _B * sp.sqrt(_J),
+]
+EQ29 = [
+    sp.sqrt(sp.Integral(9 * c**4 * A**3 / (4 * sp.pi**2 * omega**6) * BRACKET**2, (theta, 0, sp.pi))
+            / sp.Integral(9 * c**4 / (4 * sp.pi**2), (theta, 0, sp.pi))),
+    sp.sqrt(sp.Integral(9 * c**4 * A**3 / (4 * sp.pi**2 * omega**6) * BRACKET**2, (theta, 0, sp.pi))
+            / (sp.Rational(9, 4) / sp.pi**2 * 3 * sp.pi / 8)),
+    sp.sqrt(8 / (3 * sp.pi)) * sp.sqrt(_J),
+]
+EZCORR_INDEFINITE_AT = "1.36"
+
+
+def _numeric(expr: sp.Expr, w: str, t: str = "0.7") -> mpmath.mpf:
+    """Value at omega = w (and theta = t where theta is free), gamma = 5/3, h_0 = 1, 30 digits."""
+    subs = {omega: sp.Rational(w), gamma: sp.Rational(5, 3), h0: 1}
+    e = expr.subs(subs)
+    if theta in e.free_symbols - {sym for i in e.atoms(sp.Integral) for sym in i.variables}:
+        e = e.subs(theta, sp.Rational(t))
+    with mpmath.workdps(30):
+        return mpmath.mpf(sp.N(e, 30))
+
+
+def _line_checks(eq: str, lines: list[sp.Expr], derived: sp.Expr, what: str,
+                 points=(("0.5", "0.4"), ("0.8", "1.3"), ("2", "2.6")), first: int = 1,
+                 magnitude: bool = False) -> list[Check]:
+    """Each printed line against the derived expression, by value at several (omega, theta).
+
+    ``magnitude`` compares |line| (a printed square root carried as a signed factor).
+    """
+    out = []
+    ok_lines = []
+    for expr in lines:
+        diffs = [abs((abs(_numeric(expr, w, t)) if magnitude else _numeric(expr, w, t)) - _numeric(derived, w, t))
+                 for w, t in points]
+        # SymPy's N() of a printed Integral is good to about 15 digits.
+        ok_lines.append(all(d < mpmath.mpf(10) ** -12 for d in diffs))
+    for i, (expr, ok) in enumerate(zip(lines, ok_lines), 1):
+        later = any(ok_lines[i:])
+        label = i + first - 1
+        verdict = "follows" if ok else ("typo" if later or ok_lines[-1] else "does-not-follow")
+        out.append(Check(
+            id=f"{eq}.line{label}", equation=f"Eq. {eq[2:]}, line {label}", paper=str(expr)[:200],
+            derived={"paper": "equal" if ok else "different"},
+            verdict=verdict, verdicts={"paper": verdict, "consistent": verdict},
+            evidence=f"against {what} at (omega, theta) = {points}: "
+                     + ", ".join(f"{mpmath.nstr(_numeric(expr, w, t), 12)} vs "
+                                 f"{mpmath.nstr(_numeric(derived, w, t), 12)}" for w, t in points),
+        ))
+    return out
+
+
+def check_eq22_24():
+    out = []
+    for q, axis in (("Sxx", "x"), ("Szz", "z")):
+        singular = {n: ", ".join(r.value[:12] for r in roots("dv" + axis, parse(n), 20)) or "none"
+                    for n in ("paper", "consistent")}
+        v = {n: value(q, "2", convention=n, digits=15) for n in ("paper", "consistent")}
+        # Independent: the printed ratio of Eq. 22, (4 pi/3) / int int sin(...), by quadrature.
+        k = 0 if axis == "x" else 2
+        integ = Integrand(paper_ellipsoid(), parse("paper")).reduced(k, k)
+        f = sp.lambdify((theta,), (integ / (-sp.Rational(3, 4) / sp.pi)).subs(omega, 2), "mpmath")
+        with mpmath.workdps(30):
+            printed_ratio = (4 * mpmath.pi / 3) / mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi])
+        cross = abs(printed_ratio - mpmath.mpf(v["paper"].value)) < 1e-13
+        out.append(Check(
+            id=f"eq22.{q}", equation="Eq. 22", paper=f"S^{axis}{axis} = dv|_1 (dv|_omega)^-1",
+            derived={n: f"S(2) = {v[n].value}; singular at {singular[n]}" for n in v},
+            verdict="follows", verdicts={"paper": "follows", "consistent": "follows"},
+            evidence=(f"arb closed form reciprocal against the printed ratio (4 pi/3)/int int by mpmath: "
+                      f"{mpmath.nstr(printed_ratio, 16)}. Under consistent S = 1 identically."),
+            crosscheck=bool(cross),
+        ))
+    out.append(Check(
+        id="eq23", equation="Eq. 23", paper="dv_corr = S dv: the scaled acceleration",
+        derived={"paper": "-(gamma-1)C^k wherever S is finite", "consistent": "-(gamma-1)C^k (S = 1)"},
+        verdict="follows", verdicts={"paper": "follows", "consistent": "follows"},
+        evidence="By construction S dv|_omega = dv|_1; undefined at the roots of dv (claim.S_singular).",
+    ))
+    out.append(Check(
+        id="eq24", equation="Eq. 24", paper="delta_kpqr = 1 if k = p = q = r else 0",
+        derived={"all": "definition"}, verdict="not-checkable",
+        verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
+        evidence="A definition; it selects the diagonal S^kk.",
+    ))
+    paper_roots = {a: roots("dv" + a, parse("paper"), 20) for a in "xz"}
+    out.append(Check(
+        id="claim.S_singular", equation="text after Eq. 24", paper="S^pq goes to infinity for a particular omega",
+        derived={"paper": f"at {paper_roots['x'][0].value[:14]} (x), {paper_roots['z'][0].value[:14]} (z)",
+                 "consistent": "never: S = 1"},
+        verdict="does-not-follow", verdicts={"paper": "follows", "consistent": "does-not-follow"},
+        evidence="S = dv|_1/dv|_omega is infinite exactly at the certified roots of the printed Eqs. 20-21; "
+                 "under exact calculus dv|_omega = dv|_1.",
+    ))
+    return out
+
+
+def check_eq25_27():
+    shape = paper_ellipsoid()
+    volume_derived = -sp.pi * (gamma - 1) * shape.h**3 * sp.sin(theta) / h0**3
+    out = _line_checks("eq25", EQ25, volume_derived, "-pi (gamma-1) h^3 sin/h_0^3 (engine shape)")
+    # Also the radial/phi integral itself, symbolically.
+    r = sp.Symbol("r", positive=True)
+    hh = sp.Symbol("H", positive=True)
+    inner = sp.integrate(sp.integrate(r**2, (r, 0, hh)) * 2 * sp.pi, (sp.Symbol("p"), 0, 1))
+    ok_inner = sp.simplify(inner - 2 * sp.pi * hh**3 / 3) == 0
+    out[0].evidence += f"; int_0^h r^2 dr int dphi = {inner} ({'ok' if ok_inner else 'differs'})"
+    noise = derive_noise(parse("paper"))
+    out += _line_checks("eq26", EQ26, noise.contribution, "I_z derived (engine Eq. 21 integrand / Eq. 25)")
+    out.append(Check(
+        id="eq27", equation="Eq. 27", paper="I_z,corr = S_zz I_z", derived={"all": "definition"},
+        verdict="not-checkable", verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
+        evidence="A definition of the corrected contribution.",
+    ))
+    return out
+
+
+def check_eq28_29():
+    ez = noise_expression(parse("paper"))
+    szz_abs = sp.Abs(sp.Rational(2, 3) / _B)  # |S_zz| = (2/3)/|int sin cos^2 (...)|
+    derived_corr = szz_abs * ez
+    pts = (("0.5", "0"), ("2", "0"))
+    out = _line_checks("eq28", EQ28, derived_corr, "|S_zz| E_z derived, compared in magnitude", pts,
+                       first=2, magnitude=True)
+    out += _line_checks("eq29", EQ29, ez, "E_z from the closed form of int I_z^2", pts, first=2)
+    # Signs: lines 3-4 of Eq. 28 carry the sign of 1/int(...), negative for omega > root.
+    neg = _numeric(EQ28[-1], "2")
+    out.append(Check(
+        id="eq28.sign", equation="Eq. 28", paper="E_z,corr written with [int ...]^-1 (lines 3-4)",
+        derived={"paper": f"at omega = 2 the printed line 4 is {mpmath.nstr(neg, 10)}; the package reports |.|"},
+        verdict="follows", verdicts={"paper": "follows", "consistent": "follows"},
+        evidence="The square root of line 1 makes E_z,corr a magnitude; the printed lines 3-4 equal it for "
+                 "omega below the root of dv_z and its negative above. sphsym reports E_z,corr >= 0 "
+                 "(Ezcorr) and the sign through Szz.",
+    ))
+    return out
+
+
+def check_section4_claims():
+    out = []
+    paper_root = roots("dvz", parse("paper"), 20)[0].value
+    near = {k: float(value("Ezcorr", str(sp.Rational(paper_root) * (1 + sp.Rational(1, 10**k))), digits=5).value)
+            for k in (4, 8)}
+    # A simple pole: shrinking the distance by 1e4 multiplies E_z,corr by about 1e4.
+    blew_up = near[8] / near[4] > 1e3
+    cons = value("Ezcorr", "1.36", convention="consistent", digits=10)
+    out.append(Check(
+        id="claim.Ezcorr_indefinite", equation="text after Eq. 29",
+        paper=f"E_z,omega,corr is indefinite at omega = {EZCORR_INDEFINITE_AT} where dv_z/dt = 0",
+        derived={"paper": f"pole at {paper_root[:14]}: {near[4]:.4g} at root*(1+1e-4), {near[8]:.4g} at root*(1+1e-8)",
+                 "consistent": f"finite: {cons.value} at 1.36"},
+        verdict="does-not-follow", verdicts={"paper": "follows" if blew_up else "does-not-follow",
+                                             "consistent": "does-not-follow"},
+        evidence="S_zz is singular at the root of the printed Eq. 21 (arb detects dv_z's enclosure containing 0); "
+                 "under consistent S = 1.",
+    ))
+    vals = {n: [float(value("Ez", w, convention=n, digits=10).value) for w in ("0.5", "0.7", "1", "1.4", "2")]
+            for n in ("paper", "consistent")}
+    f = sp.lambdify((theta,), (derive_noise(parse("paper")).contribution ** 2).subs(omega, sp.Rational(1, 2)), "mpmath")
+    with mpmath.workdps(20):
+        q = mpmath.sqrt(mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi])
+                        / (mpmath.quad(lambda t: (3 * mpmath.cos(t) ** 2 / (2 * mpmath.pi)) ** 2, [0, mpmath.pi])))
+    # "Grows fast for omega < 1": decreasing on [0.5, 1] and at least 5x the spherical value at 0.5.
+    grows = {n: v[0] > v[1] > v[2] and v[0] > 5 * v[2] for n, v in vals.items()}
+    out.append(Check(
+        id="claim.Ez_grows", equation="text after Eq. 29", paper="E_z grows fast when omega is smaller than one",
+        derived={n: "E_z(0.5, 0.7, 1, 1.4, 2) = " + ", ".join(f"{x:.4g}" for x in v) for n, v in vals.items()},
+        verdict="follows" if grows["consistent"] else "does-not-follow",
+        verdicts={n: "follows" if g else "does-not-follow" for n, g in grows.items()},
+        evidence=f"closed form of int I_z^2 (SymPy) in arb; mpmath quadrature at omega = 0.5: {mpmath.nstr(q, 12)}",
+        crosscheck=abs(q - vals["paper"][0]) < 1e-8,
+    ))
+    e1 = equal(noise_expression(parse("paper")).subs(omega, 1), sp.Integer(1))
+    out.append(Check(
+        id="claim.Ez_one", equation="Eqs. 28-29 at omega = 1", paper="E_z,1 = E_z,1,corr = 1 (relative to a sphere)",
+        derived={"all": "1"}, verdict="follows" if e1.equal else "does-not-follow",
+        verdicts={"paper": "follows" if e1.equal else "does-not-follow", "consistent": "follows"},
+        evidence=e1.describe(),
+    ))
+    return out
+
+
+CHECKS = [
+    ("eq22-24", check_eq22_24),
+    ("eq25-27", check_eq25_27),
+    ("eq28-29", check_eq28_29),
+    ("section4-claims", check_section4_claims),
+]
