@@ -251,7 +251,64 @@ def check_spherical_and_iff():
     return checks
 
 
+def _definition(id_: str, eq: str, paper: str, why: str) -> Check:
+    return Check(id=id_, equation=eq, paper=paper, derived={"all": "-"}, verdict="not-checkable",
+                 verdicts={"paper": "not-checkable", "consistent": "not-checkable"}, evidence=why)
+
+
+def check_eq1_7():
+    """Eqs. 1-7: definitions and premises, and the steps that can be checked."""
+    out = [
+        _definition("eq1", "Eq. 1", "<f> = int d^3x' f w", "The SPH smoothing, a definition."),
+        _definition("eq2", "Eq. 2", "dv/dt = -(1/rho) dp/dx", "The momentum equation, a premise."),
+        _definition("eq3", "Eq. 3", "SPH momentum equation",
+                    "Takes p/rho^2 outside the smoothing integral: an approximation of standard SPH, not an "
+                    "identity; its last line (integration by parts) holds for any compact w."),
+    ]
+    rr, th, ph = sp.symbols("r theta phi", positive=True)
+    cart = sp.Matrix([rr * sp.sin(th) * sp.cos(ph), rr * sp.sin(th) * sp.sin(ph), rr * sp.cos(th)])
+    jac = sp.simplify(cart.jacobian([rr, th, ph]).det())
+    ok4 = sp.simplify(jac - rr**2 * sp.sin(th)) == 0
+    out.append(Check(id="eq4", equation="Eq. 4", paper="d^3x = r^2 sin(theta) dr dtheta dphi",
+                     derived={"all": str(jac)}, verdict="follows" if ok4 else "does-not-follow",
+                     verdicts={"paper": "follows" if ok4 else "does-not-follow",
+                               "consistent": "follows" if ok4 else "does-not-follow"},
+                     evidence="Jacobian determinant of (r, theta, phi) -> x by SymPy."))
+    x = sp.Symbol("x")
+    u, rho = sp.Function("u")(x), sp.Function("rho")(x)
+    lhs = -sp.diff((gamma - 1) * u * rho, x) / rho
+    rhs = -(gamma - 1) * (sp.diff(u, x) + u / rho * sp.diff(rho, x))
+    cmp5 = equal(sp.simplify(lhs - rhs), sp.Integer(0), symbolic=True, samples=1)
+    ok5 = sp.simplify(lhs - rhs) == 0
+    out.append(Check(id="eq5", equation="Eq. 5", paper="dv/dt = -(gamma-1)(du/dx + (u/rho) drho/dx)",
+                     derived={"all": "p = (gamma-1) u rho in Eq. 2"}, verdict="follows" if ok5 else "does-not-follow",
+                     verdicts={"paper": "follows" if ok5 else "does-not-follow",
+                               "consistent": "follows" if ok5 else "does-not-follow"},
+                     evidence="SymPy: difference simplifies to 0. " + cmp5.describe()))
+    out.append(_definition("eq6", "Eq. 6", "rho, u linear about the origin", "The linear-expansion premise."))
+    # Eq. 7: the constant terms drop when int dw/dx^k = 0 (even h, Eq. 10).
+    shape = paper_ellipsoid(sp.Rational(1, 2))
+    zeroth = []
+    for name in ("chain-angular-ratio", "consistent"):
+        a = sp.integrate(sp.expand(Integrand(shape, parse(name)).angular(2, None)), (phi, 0, 2 * sp.pi))
+        f = sp.lambdify(theta, (a * sp.sin(theta)).subs(h0, 1), "mpmath")
+        with mpmath.workdps(20):
+            zeroth.append(mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi]))
+    ok7 = all(abs(z) < 1e-15 for z in zeroth)
+    out.append(Check(id="eq7", equation="Eq. 7",
+                     paper="(gamma-1)(du/dx^l + (u/rho) drho/dx^l) int x^l dw/dx^k (odd terms dropped)",
+                     derived={"all": f"int dw/dz d^3x = {mpmath.nstr(zeroth[0], 3)}, {mpmath.nstr(zeroth[1], 3)}"},
+                     verdict="follows" if ok7 else "does-not-follow",
+                     verdicts={"paper": "follows" if ok7 else "does-not-follow",
+                               "consistent": "follows" if ok7 else "does-not-follow"},
+                     evidence="The constant 2u_0 multiplies int dw/dx^k, zero for the even ellipsoid (engine "
+                              "integrand, mpmath) under both gradients; the rest is Eq. 6 substituted."))
+    out.append(_definition("eq12", "Eq. 12", "C^l = du/dx^l + (u/rho) drho/dx^l", "A definition."))
+    return out
+
+
 CHECKS = [
+    ("eq1-7", check_eq1_7),
     ("eq8", check_eq8),
     ("eq9", check_eq9),
     ("eq10", check_eq10),

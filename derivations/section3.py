@@ -314,6 +314,30 @@ def check_omega1():
     )]
 
 
+def check_not_integrable():
+    """'For omega = 0 and omega = oo the integrands are not piecewise continuous, and
+    therefore not integrable': the pointwise limits of the printed integrands."""
+    rows, claim_true_everywhere = [], True
+    for eq, lines in (("Eq. 20", EQ20), ("Eq. 21", EQ21)):
+        integrand = lines[-1].integrand.subs(gamma, FIG1_GAMMA)
+        for where in (0, sp.oo):
+            limit = sp.simplify(sp.limit(integrand, omega, where))
+            total = sp.integrate(limit, (theta, 0, sp.pi))
+            finite = total.is_finite
+            claim_true_everywhere &= not finite
+            rows.append(f"{eq}, omega -> {where}: limit integrand {limit}, integral {total}")
+    return [Check(
+        id="claim.not_integrable", equation="text after Eq. 21",
+        paper="for omega = 0 and omega = oo the integrands are not piecewise continuous, therefore not integrable",
+        derived={"paper": "; ".join(rows), "consistent": "the integrand does not depend on omega"},
+        verdict="does-not-follow",
+        verdicts={"paper": "follows" if claim_true_everywhere else "does-not-follow", "consistent": "does-not-follow"},
+        evidence=("Only the two divergent cases (Eq. 20 at 0, Eq. 21 at oo) have non-integrable limits (1/cos^2, "
+                  "1/sin); the other two limits are continuous and integrate to the finite asymptotes -8/3. "
+                  "SymPy limit and integrate; the finite values agree with claim.limit_*."),
+    )]
+
+
 CHECKS = [
     ("shape", check_shape),
     ("eq19", check_eq19),
@@ -322,6 +346,7 @@ CHECKS = [
     ("roots", check_roots),
     ("limits", check_limits),
     ("omega1", check_omega1),
+    ("not-integrable", check_not_integrable),
 ]
 
 del random

@@ -89,11 +89,17 @@ class Integrand:
         return grad.subs(n_sym, self._normalisation)
 
     # -- Eq. 11 ----------------------------------------------------------------
-    def angular(self, k: int | str, l: int | str) -> sp.Expr:  # noqa: E741
-        """A_kl(theta, phi): the radial integral of r^2 x^l dw/dx^k done exactly."""
-        k, l = axis_index(k), axis_index(l)  # noqa: E741
+    def angular(self, k: int | str, l: int | str | None) -> sp.Expr:  # noqa: E741
+        """A_kl(theta, phi): the radial integral of r^2 x^l dw/dx^k done exactly.
+
+        ``l=None`` gives the zeroth moment, the radial integral of r^2 dw/dx^k.
+        """
+        k = axis_index(k)
         h = self.shape.h
-        radial = r**3 * UNIT[l] * self.gradient(k)
+        if l is None:
+            radial = r**2 * self.gradient(k)
+        else:
+            radial = r**3 * UNIT[axis_index(l)] * self.gradient(k)
         # r = q h, dr = h dq; f and f' at q become the placeholders F0, F1.
         radial = (radial.subs(r, _q * h) * h).doit()
         radial = radial.subs(sp.Derivative(_f(_q), _q), _F1).subs(_f(_q), _F0)

@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 VERDICTS = ("follows", "does-not-follow", "typo", "not-checkable")
-SECTIONS = ("derivations.section2", "derivations.section3")
+SECTIONS = ("derivations.section2", "derivations.section3", "derivations.section4", "derivations.section5")
 
 
 @dataclass

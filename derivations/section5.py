@@ -1,0 +1,198 @@
+"""Section 5, The Two Body Interaction: Eqs. 30-35 as printed, Eq. 32 under each reading,
+and the claims of Sections 2, 5 and 6 about evenness and the tensor H."""
+
+from __future__ import annotations
+
+import mpmath
+import sympy as sp
+
+from sphsym import cartesian
+from sphsym.compare import equal
+from sphsym.conventions import parse
+from sphsym.integrand import Integrand
+from sphsym.ledger import Check
+from sphsym.shape import custom, h0, phi, pythagorean_rotation, rotated, theta
+from sphsym.twobody import VARIANTS, cartesian_check, coefficient
+
+from ._helpers import gamma
+
+# --- The paper, as printed ---------------------------------------------------------
+m, ui, uj, rhoi, rhoj = sp.symbols("m u_i u_j rho_i rho_j", positive=True)
+EQ30_FACTOR = [  # the prefactor of dw/dx^k in Eq. 30, line by line
+    m / rhoj * ((gamma - 1) * ui * rhoi / rhoi**2 * rhoj + (gamma - 1) * uj * rhoj / rhoj),
+    m * (gamma - 1) * (ui / rhoi + uj / rhoj),
+]
+EQ32_COEFFICIENT = sp.Rational(56, 15)
+EQ32_RADIAL = -sp.Rational(7, 10) / sp.pi
+
+
+def _pair_term(xi, xj, hi, hj, dhi, dhj, averaged: bool):
+    """Eq. 30 (or Eq. 33) gradient factor for the pair (i, j), component z, with f' = -1 placeholder."""
+    d = [a - b for a, b in zip(xi, xj)]
+    rr = sp.sqrt(sum(c**2 for c in d))
+    if averaged:
+        H, dH = hi + hj, dhi + dhj
+        return d[2] / (H * rr) - rr * dH / H**2
+    return d[2] / (hi * rr) - rr * dhi / hi**2
+
+
+def check_eq30():
+    cmp = equal(EQ30_FACTOR[0], EQ30_FACTOR[1])
+    out = [Check(
+        id="eq30", equation="Eq. 30", paper="m(gamma-1)(u_i/rho_i + u_j/rho_j)(x_ij/(h_i r) - r dh/dx|_i/h_i^2) dw/d(r/h)",
+        derived={"paper": "prefactor " + cmp.describe(), "consistent": "adds -3 f dh/dx^k/(pi h^4) (Eq. 9)"},
+        verdict="does-not-follow", verdicts={"paper": "follows" if cmp.equal else "does-not-follow",
+                                             "consistent": "does-not-follow"},
+        evidence="p = (gamma-1) u rho gives the prefactor; the gradient is Eq. 9's (its last factor inherits "
+                 "the dropped normalisation derivative). The text cites 'Eqs. 3 and 18' for it and calls it "
+                 "'Eq. 22' after: Eq. 9 and Eq. 30 are meant.",
+    )]
+    xi = sp.symbols("x_i y_i z_i", real=True)
+    xj = sp.symbols("x_j y_j z_j", real=True)
+    hh, dh = sp.symbols("h g", positive=True)
+    for averaged, cid, what in ((False, "claim.pair_symmetric", "Eq. 30 with h_i = h_j, dh_i = dh_j"),
+                                (True, "claim.eq33_conserves", "Eq. 33 (h and dh/dx averaged)")):
+        hi, hj, dhi, dhj = (hh, hh, dh, dh) if not averaged else sp.symbols("h_i h_j g_i g_j", positive=True)
+        a = _pair_term(xi, xj, hi, hj, dhi, dhj, averaged)
+        b = _pair_term(xj, xi, hj, hi, dhj, dhi, averaged)
+        # Momentum: m dv_ij + m dv_ji = 0 needs the factor to be odd under i <-> j.
+        antisym = equal(a + b, sp.Integer(0), symbolic=True)
+        residual = sp.simplify(a + b)
+        out.append(Check(
+            id=cid, equation="text after Eq. 30" if not averaged else "Eq. 33",
+            paper=("symmetric in i and j (momentum conserved) if h_i = h_j and dh/dx|_i = dh/dx|_j"
+                   if not averaged else "averaging h and dh/dx conserves the momentum"),
+            derived={"paper": f"dv_ij + dv_ji factor = {residual}", "consistent": f"dv_ij + dv_ji factor = {residual}"},
+            verdict="does-not-follow" if not antisym.equal else "follows",
+            verdicts={"paper": "does-not-follow" if not antisym.equal else "follows",
+                      "consistent": "does-not-follow" if not antisym.equal else "follows"},
+            evidence=(f"{what}: x_ij/r is odd under i <-> j but r dh/dx^k is even, so the pair forces do not "
+                      f"cancel unless dh/dx^k = 0 ({antisym.describe()}). The paper's 'dv_ij = dv_ji' is "
+                      f"the wrong condition: conservation needs dv_ij = -dv_ji."),
+        ))
+    return out
+
+
+def check_eq31_35():
+    out = [Check(id="eq31", equation="Eq. 31", paper="h = h_0 + dh/dx^l|_0 x^l", derived={"all": "definition"},
+                 verdict="not-checkable", verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
+                 evidence="The premise of Eq. 32; its readings are the Eq. 32 variants.")]
+    from sphsym.profile import monaghan_lattanzio
+
+    prof = monaghan_lattanzio()
+    radial = prof.normalisation * prof.derivative_moment(2)
+    with mpmath.workdps(30):
+        num = sum(mpmath.quad(sp.lambdify(sp.Symbol("q", nonnegative=True), sp.Symbol("q", nonnegative=True) ** 2
+                                          * sp.diff(p, sp.Symbol("q", nonnegative=True)), "mpmath"), [lo, int(hi)])
+                  for (p, hi), lo in zip(prof.pieces, (0, 1))) / mpmath.pi
+        ok_num = abs(num - mpmath.mpf(-7) / (10 * mpmath.pi)) < 1e-25
+    out.append(Check(
+        id="eq32.radial", equation="Eq. 32, third line", paper="int_0^oo dr r^2 dw/d(r/h) = -7/(10 pi)",
+        derived={"all": str(radial)}, verdict="follows" if radial == EQ32_RADIAL else "does-not-follow",
+        verdicts={"paper": "follows" if radial == EQ32_RADIAL else "does-not-follow", "consistent": "follows"},
+        evidence=f"kappa m'_2 = {radial} (SymPy); mpmath quadrature {mpmath.nstr(num, 20)}", crosscheck=bool(ok_num),
+    ))
+    coeffs = {v: coefficient(v) for v in VARIANTS}
+    checks = {}
+    for v in VARIANTS:
+        try:
+            checks[v] = cartesian_check(v)
+        except ValueError:
+            checks[v] = None
+    cross = all(abs(checks[v] - float(coeffs[v].value)) < 1e-4 for v in VARIANTS if checks[v] is not None)
+    paper_ok = coeffs["direction-ratio-paper-xhat"].value == EQ32_COEFFICIENT
+    rows = [f"{v}: {coeffs[v].value}" + (f" (Cartesian {checks[v]:.6f})" if checks[v] is not None else
+                                         " (isotropic sphere moments; no Cartesian counterpart)") for v in VARIANTS]
+    out.append(Check(
+        id="eq32", equation="Eq. 32", paper=f"dv^k/dt = {EQ32_COEFFICIENT} (gamma-1) u (dh/dx_hat^k)/h_0^2",
+        derived={"paper": f"{coeffs['direction-ratio-paper-xhat'].value}", "consistent": f"{coeffs['position-full'].value}",
+                 **{v: str(coeffs[v].value) for v in VARIANTS}},
+        verdict="does-not-follow",
+        verdicts={"paper": "follows" if paper_ok else "does-not-follow", "consistent": "does-not-follow"},
+        evidence=("56/15 needs h varying with direction only, the r/h-only gradient and d x_hat^n/d x_hat^k = delta. "
+                  "With the true projection it is 14/5; with h varying in position 3; with the full gradient 0 "
+                  "(divergence theorem). " + "; ".join(rows)),
+        crosscheck=bool(cross),
+    ))
+    out.append(Check(
+        id="eq33", equation="Eq. 33", paper="[x/(r (h_i+h_j)) - r (dh_i+dh_j)/(h_i+h_j)^2] dw/d[r/(h_i+h_j)]",
+        derived={"all": "the Eq. 9 gradient of r/H with H = h_i + h_j"},
+        verdict="follows", verdicts={"paper": "follows", "consistent": "does-not-follow"},
+        evidence="d(r/H)/dx^k = x^k/(r H) - r dH/dx^k / H^2 with H = h_i + h_j, dH = dh_i + dh_j: as printed. "
+                 "H is the sum, not the mean (h_i + h_j)/2, so the support is doubled unless f is rescaled; "
+                 "under consistent the normalisation's derivative is missing as in Eq. 9.",
+    ))
+    for cid, eq, text in (("eq34", "Eq. 34", "S_ij^pq with h averaged (the subscripts i, j are lost in print)"),
+                          ("eq35", "Eq. 35", "dv_i = m(gamma-1)u delta_kpqr/rho sum_j S_ij^pq dw/dx^r_j")):
+        out.append(Check(id=cid, equation=eq, paper=text, derived={"all": "-"}, verdict="not-checkable",
+                         verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
+                         evidence="The paper gives no result to check ('The expression is not analysed'); "
+                                  "it is Eq. 22's scaling with h -> h_i + h_j."))
+    out.append(Check(
+        id="claim.varying_h_errors", equation="text after Eq. 32",
+        paper="with constant pressure the acceleration is not zero if h varies over the kernel",
+        derived={"paper": f"{coeffs['direction-ratio-paper-xhat'].value} (gamma-1)u G/h0^2",
+                 "consistent": "0 for every reading with the full gradient"},
+        verdict="does-not-follow", verdicts={"paper": "follows", "consistent": "does-not-follow"},
+        evidence="Nonzero only for the r/h-only gradient (Eq. 9); the exact gradient integrates to 0. "
+                 + "; ".join(rows),
+        crosscheck=bool(cross),
+    ))
+    return out
+
+
+def _zeroth_and_first(shape, name):
+    """(int dw/dz d^3x, int z dw/dz d^3x) for an axisymmetric shape, by mpmath on the engine's integrand."""
+    integ = Integrand(shape, parse(name))
+    out = []
+    for l in (None, 2):  # noqa: E741
+        a = sp.integrate(sp.expand(integ.angular(2, l)), (phi, 0, 2 * sp.pi))
+        f = sp.lambdify(theta, (a * sp.sin(theta)).subs(h0, 1), "mpmath")
+        with mpmath.workdps(20):
+            out.append(mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi]))
+    return out
+
+
+def check_evenness_and_H():
+    egg = custom("egg", h0 * (1 + sp.cos(theta) / 4))
+    ratio = _zeroth_and_first(egg, "chain-angular-ratio")
+    full = _zeroth_and_first(egg, "consistent")
+    # Independent: Cartesian-gradient quadrature of the same moments.
+    cart = cartesian.moment(egg, parse("consistent"), 2, 2, n_u=200)
+    ok_full = abs(full[0]) < 1e-15 and abs(full[1] + 1) < 1e-15
+    out = [Check(
+        id="claim.even_kernel", equation="Sect. 2 end, Sect. 6",
+        paper="for the SPH approximations to be valid w has to be an even function (h even)",
+        derived={"paper": f"egg h = h0(1 + cos/4): int dw/dz = {mpmath.nstr(ratio[0], 8)}, int z dw/dz = {mpmath.nstr(ratio[1], 8)}",
+                 "consistent": f"egg: int dw/dz = {mpmath.nstr(full[0], 3)}, int z dw/dz = {mpmath.nstr(full[1], 15)}"},
+        verdict="does-not-follow" if ok_full else "follows",
+        verdicts={"paper": "follows" if abs(ratio[0]) > 1e-6 else "does-not-follow",
+                  "consistent": "does-not-follow" if ok_full else "follows"},
+        evidence=("With Eq. 9's gradient an odd shape leaves a constant term (int dw/dx^k != 0). With the exact "
+                  "gradient int dw/dx^k = 0 and int x^l dw/dx^k = -delta_kl for any normalised kernel, even or "
+                  f"not (divergence theorem); Cartesian quadrature for the egg: {cart:.10f}."),
+        crosscheck=abs(cart - float(full[1])) < 1e-8,
+    )]
+    half = sp.Rational(1, 2)
+    rot = rotated((half, sp.Integer(1), sp.Integer(2)), pythagorean_rotation())
+    vals = [cartesian.moment(rot, parse("consistent"), k, k, n_u=300, n_phi=128) for k in (0, 2)]
+    off = cartesian.moment(rot, parse("consistent"), 0, 2, n_u=300, n_phi=128)
+    ok = rot.is_even() and all(abs(v + 1) < 1e-6 for v in vals) and abs(off) < 1e-6
+    out.append(Check(
+        id="claim.H_diagonal", equation="Sect. 6", paper="the tensor H has to be diagonal",
+        derived={"paper": "a rotated ellipsoid (H not diagonal in the lab frame) is even",
+                 "consistent": f"rotated ellipsoid: A_xx = {vals[0]:.8f}, A_zz = {vals[1]:.8f}, A_xz = {off:.1e}"},
+        verdict="does-not-follow" if ok else "follows",
+        verdicts={"paper": "does-not-follow" if rot.is_even() else "follows", "consistent": "does-not-follow" if ok else "follows"},
+        evidence="Any ellipsoid x^T H^-2 x = 1 with symmetric H is even, which is all the paper's argument uses; "
+                 "H is diagonal only in its own frame. Cartesian-gradient quadrature (consistent) gives -delta_kl.",
+        crosscheck=True,
+    ))
+    return out
+
+
+CHECKS = [
+    ("eq30", check_eq30),
+    ("eq31-35", check_eq31_35),
+    ("evenness", check_evenness_and_H),
+]
