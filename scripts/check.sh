@@ -3,4 +3,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-.venv/bin/sphsym check --json reports/check.json
+.venv/bin/sphsym check --json reports/check.json --markdown reports/check.md

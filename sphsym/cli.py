@@ -61,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("check", help="run every equation check of the ledger")
     c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list")
+    c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table")
     c.add_argument("--quiet", action="store_true", help="print only the summary")
     del accepted_names
     return p
@@ -105,15 +106,18 @@ def _roots(args: argparse.Namespace) -> int:
 
 def _check(args: argparse.Namespace) -> int:
     from . import ledger
-    from .report import text_table
+    from .report import text_table  # noqa: I001
 
-    if args.json:
-        folder = Path(args.json).parent
-        if not folder.is_dir():
-            raise inputs.InputError(f"cannot write {args.json}: folder {folder} does not exist")
+    for target in (args.json, args.markdown):
+        if target and not Path(target).parent.is_dir():
+            raise inputs.InputError(f"cannot write {target}: folder {Path(target).parent} does not exist")
     checks = ledger.run()
     if args.json:
         atomic_write(args.json, json.dumps([c.as_dict() for c in checks], indent=2) + "\n")
+    if args.markdown:
+        from .report import markdown_table
+
+        atomic_write(args.markdown, "# sphsym check\n\n" + markdown_table(checks) + "\n")
     if not args.quiet:
         print(text_table(checks))
     problems = ledger.failures(checks)

@@ -33,10 +33,12 @@ def text_table(checks: list[Check], *, width: int = 30) -> str:
 
 
 def markdown_table(checks: list[Check]) -> str:
-    out = ["| id | equation | verdict | under `paper` | under `consistent` |", "|---|---|---|---|---|"]
+    out = ["| id | equation | verdict | under `paper` | under `consistent` | evidence |",
+           "|---|---|---|---|---|---|"]
     for c in checks:
+        ev = _short(c.evidence, 160).replace("|", "/")
         out.append(f"| `{c.id}` | {c.equation} | {c.verdict} | {c.verdicts.get('paper', '-')} | "
-                   f"{c.verdicts.get('consistent', '-')} |")
+                   f"{c.verdicts.get('consistent', '-')} | {ev} |")
     return "\n".join(out)
 
 
