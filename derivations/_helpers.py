@@ -14,7 +14,7 @@ from sphsym.shape import h0, omega, phi, theta
 gamma = sp.Symbol("gamma", positive=True)
 s, c = sp.sin(theta), sp.cos(theta)
 
-__all__ = ["gamma", "s", "c", "theta", "phi", "omega", "h0", "Line", "stage_equal", "chain_verdicts"]
+__all__ = ["Line", "c", "chain_verdicts", "gamma", "h0", "omega", "phi", "s", "stage_equal", "theta"]
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,18 @@ from sphsym.integrand import Integrand, r
 from sphsym.ledger import Check
 from sphsym.profile import monaghan_lattanzio, q
 from sphsym.quantities import value
-from sphsym.shape import (AXES, UNIT, custom, h0, paper_ellipsoid, phi, pythagorean_rotation,
-                          rotated, sphere, theta)
+from sphsym.shape import (
+    AXES,
+    UNIT,
+    custom,
+    h0,
+    paper_ellipsoid,
+    phi,
+    pythagorean_rotation,
+    rotated,
+    sphere,
+    theta,
+)
 
 from ._helpers import gamma, omega
 
@@ -36,7 +46,7 @@ def printed_eq9(h: sp.Expr, dh_dxhat: sp.Expr, k: int, dw_dq: sp.Expr) -> sp.Exp
     return (UNIT[k] / h - dh_dxhat / h**2) * dw_dq
 
 
-def printed_eq11(h: sp.Expr, dh_dxhat: sp.Expr, k: int, l: int) -> sp.Expr:  # noqa: E741
+def printed_eq11(h: sp.Expr, dh_dxhat: sp.Expr, k: int, l: int) -> sp.Expr:
     """Eq. 11, last line, integrand after sin(theta): -3/(4 pi) (x^k x^l - dh/dx^k x^l / h)."""
     return EQ11_RADIAL * (UNIT[k] * UNIT[l] - dh_dxhat * UNIT[l] / h)
 
@@ -184,7 +194,7 @@ def check_eq11():
     )]
     rows, ratio_ok, consistent_differs = [], True, True
     for shape in _test_shapes():
-        for k, l in ((0, 0), (2, 2), (0, 2)):  # noqa: E741
+        for k, l in ((0, 0), (2, 2), (0, 2)):
             dh = _cartesian_dh_dxhat(shape, k).subs(r, 1)
             printed = printed_eq11(shape.h, dh, k, l)
             a = equal(printed, Integrand(shape, parse("chain-angular-ratio")).angular(k, l), symbolic=False)

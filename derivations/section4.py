@@ -8,7 +8,6 @@ import sympy as sp
 from sphsym.analysis import roots
 from sphsym.compare import equal
 from sphsym.conventions import parse
-from sphsym.inputs import InputError
 from sphsym.integrand import Integrand
 from sphsym.ledger import Check
 from sphsym.noise import derive as derive_noise

@@ -145,7 +145,7 @@ def _zeroth_and_first(shape, name):
     """(int dw/dz d^3x, int z dw/dz d^3x) for an axisymmetric shape, by mpmath on the engine's integrand."""
     integ = Integrand(shape, parse(name))
     out = []
-    for l in (None, 2):  # noqa: E741
+    for l in (None, 2):
         a = sp.integrate(sp.expand(integ.angular(2, l)), (phi, 0, 2 * sp.pi))
         f = sp.lambdify(theta, (a * sp.sin(theta)).subs(h0, 1), "mpmath")
         with mpmath.workdps(20):

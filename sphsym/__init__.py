@@ -11,4 +11,4 @@ from .quantities import QUANTITIES, value
 from .result import Result
 
 __version__ = "0.1.0"
-__all__ = ["PRESETS", "QUANTITIES", "Convention", "Result", "value", "__version__"]
+__all__ = ["PRESETS", "QUANTITIES", "Convention", "Result", "__version__", "value"]

@@ -20,9 +20,9 @@ from flint import arb, ctx
 
 from .backends import compile_expr, to_arb, to_mpf
 from .conventions import Convention
+from .numerics import Estimate
 from .quantities import derive
 from .result import certified_decimal
-from .numerics import Estimate
 from .shape import omega
 
 SCAN = (-6.0, 6.0, 1201)  # log10 omega range and points of the scan

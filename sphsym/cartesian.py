@@ -62,7 +62,7 @@ def _compiled(shape: Shape, conv: Convention, k: int, profile: KernelProfile):
     return pieces, hfun
 
 
-def moment(shape: Shape, conv: Convention, k: int, l: int, *,  # noqa: E741
+def moment(shape: Shape, conv: Convention, k: int, l: int, *,
            profile: KernelProfile | None = None, n_r: int = 8, n_u: int = 400,
            n_phi: int = 64) -> float:
     """integral of x^l dw/dx^k d^3x by a product rule in (r, u, phi), double precision.

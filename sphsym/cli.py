@@ -64,11 +64,31 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table")
     c.add_argument("--quiet", action="store_true", help="print only the summary")
     del accepted_names
+    b = sub.add_parser("bench", help="time against correct digits for every method (writes reports/bench.*)")
+    b.add_argument("--quick", action="store_true", help="8-50 digits only (under a minute)")
+    b.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    b.add_argument("--out", default="reports", help="folder for bench.md and bench-pareto.png (default reports)")
     return p
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    if not Path(args.out).is_dir():
+        raise inputs.InputError(f"cannot write to {args.out}: not a folder")
+    rows = bench.run(quick=args.quick)
+    atomic_write(Path(args.out) / "bench.md", bench.markdown(rows))
+    if args.json:
+        atomic_write(args.json, bench.to_json(rows))
+    plotted = bench.pareto_plot(rows, str(Path(args.out) / "bench-pareto.png"))
+    print(bench.markdown(rows))
+    if not plotted:
+        print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
+    return 0
+
+
 def _value(args: argparse.Namespace) -> int:
-    from .quantities import estimate, resolve_convention, value
+    from .quantities import value
 
     if args.omega is None and not args.quantity.startswith("eq32."):
         raise inputs.InputError(f"{args.quantity} needs --omega W with W > 0")
@@ -106,7 +126,7 @@ def _roots(args: argparse.Namespace) -> int:
 
 def _check(args: argparse.Namespace) -> int:
     from . import ledger
-    from .report import text_table  # noqa: I001
+    from .report import text_table
 
     for target in (args.json, args.markdown):
         if target and not Path(target).parent.is_dir():
@@ -137,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
 
     args = _parser().parse_args(argv)
     try:
-        return {"value": _value, "roots": _roots, "check": _check}[args.command](args)
+        return {"value": _value, "roots": _roots, "check": _check, "bench": _bench}[args.command](args)
     except (inputs.InputError, ConventionError, ShapeError) as err:
         print(f"sphsym: {err}", file=sys.stderr)
         return 2

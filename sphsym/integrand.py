@@ -89,7 +89,7 @@ class Integrand:
         return grad.subs(n_sym, self._normalisation)
 
     # -- Eq. 11 ----------------------------------------------------------------
-    def angular(self, k: int | str, l: int | str | None) -> sp.Expr:  # noqa: E741
+    def angular(self, k: int | str, l: int | str | None) -> sp.Expr:
         """A_kl(theta, phi): the radial integral of r^2 x^l dw/dx^k done exactly.
 
         ``l=None`` gives the zeroth moment, the radial integral of r^2 dw/dx^k.
@@ -125,7 +125,7 @@ class Integrand:
         return sp.simplify(self.angular(k, l))
 
     # -- phi reduced, then u = cos(theta) -------------------------------------------
-    def reduced(self, k: int | str, l: int | str) -> sp.Expr:  # noqa: E741
+    def reduced(self, k: int | str, l: int | str) -> sp.Expr:
         """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta."""
         if not self.shape.is_axisymmetric:
             raise ValueError(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
@@ -133,7 +133,7 @@ class Integrand:
         reduced = sp.integrate(a, (phi, 0, 2 * sp.pi))
         return sp.simplify(sp.sin(theta) * reduced)
 
-    def in_u(self, k: int | str, l: int | str) -> sp.Expr:  # noqa: E741
+    def in_u(self, k: int | str, l: int | str) -> sp.Expr:
         """g(theta)/sin(theta) in u = cos(theta): result = int_{-1}^{1} (this) du."""
         g = sp.expand(sp.cancel(self.reduced(k, l) / sp.sin(theta)))
         g = g.subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)

@@ -17,8 +17,15 @@ from . import inputs
 from .closedform import ClosedForm, NoClosedForm, reduce
 from .conventions import Convention, ConventionError, accepted_names, parse
 from .integrand import Integrand
-from .numerics import (Estimate, NotCertified, closed_form_arb, closed_form_arb_absolute,
-                       closed_form_mpmath, quad_arb, quad_mpmath)
+from .numerics import (
+    Estimate,
+    NotCertified,
+    closed_form_arb,
+    closed_form_arb_absolute,
+    closed_form_mpmath,
+    quad_arb,
+    quad_mpmath,
+)
 from .profile import KernelProfile, monaghan_lattanzio
 from .result import Result, certified_decimal
 from .shape import Shape, omega, paper_ellipsoid
@@ -29,7 +36,7 @@ class Quantity:
     name: str
     description: str
     k: int
-    l: int  # noqa: E741
+    l: int
 
 
 QUANTITIES: dict[str, Quantity] = {

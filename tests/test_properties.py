@@ -13,7 +13,16 @@ from sphsym.conventions import ALL, parse
 from sphsym.integrand import Integrand, r
 from sphsym.profile import monaghan_lattanzio, q
 from sphsym.quantities import value
-from sphsym.shape import custom, h0, paper_ellipsoid, phi, pythagorean_rotation, rotated, theta, triaxial
+from sphsym.shape import (
+    custom,
+    h0,
+    paper_ellipsoid,
+    phi,
+    pythagorean_rotation,
+    rotated,
+    theta,
+    triaxial,
+)
 
 ratios = st.fractions(min_value=Fraction(1, 3), max_value=3, max_denominator=7)
 PIECE = monaghan_lattanzio().pieces[0][0]

@@ -13,9 +13,9 @@ def _printed_dv(axis, w):
     # The printed ends of Eqs. 20-21 (gamma - 1 factored out), by mpmath quadrature.
     a = mpmath.mpf(w) ** 3
     if axis == "x":
-        f = lambda t: -0.75 * mpmath.sin(t) ** 3 * (1 + 2 * (a - 1) / (a * mpmath.sin(t) ** 2 + mpmath.cos(t) ** 2))  # noqa: E731
+        f = lambda t: -0.75 * mpmath.sin(t) ** 3 * (1 + 2 * (a - 1) / (a * mpmath.sin(t) ** 2 + mpmath.cos(t) ** 2))
     else:
-        f = lambda t: -1.5 * mpmath.sin(t) * mpmath.cos(t) ** 2 * (1 - (a - 1) / (a * mpmath.sin(t) ** 2 + mpmath.cos(t) ** 2))  # noqa: E731
+        f = lambda t: -1.5 * mpmath.sin(t) * mpmath.cos(t) ** 2 * (1 - (a - 1) / (a * mpmath.sin(t) ** 2 + mpmath.cos(t) ** 2))
     return mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi])
 
 
