@@ -95,16 +95,22 @@ class Limit:
 @lru_cache(maxsize=32)
 def limits(name: str, conv: Convention) -> tuple[Limit, Limit]:
     """Limits as omega -> 0 and omega -> oo, with the leading term of a divergence."""
+    from .cache import cached
+
     d = derive(name, conv)
     if d.closed_form is None:
         raise ValueError(f"{name} under {conv.name} has no closed form; limits need one")
-    expr = d.closed_form.elementary()
-    out = []
-    for where in (sp.Integer(0), sp.oo):
-        value = sp.limit(expr, omega, where)
-        leading = _leading(expr, where) if value in (sp.oo, -sp.oo) else None
-        out.append(Limit("0" if where == 0 else "oo", value, leading))
-    return tuple(out)  # type: ignore[return-value]
+
+    def build() -> tuple:
+        expr = d.closed_form.elementary()
+        out = []
+        for where in (sp.Integer(0), sp.oo):
+            value = sp.limit(expr, omega, where)
+            leading = _leading(expr, where) if value in (sp.oo, -sp.oo) else None
+            out.append(Limit("0" if where == 0 else "oo", value, leading))
+        return tuple(out)
+
+    return cached("limits", (name, conv.code, d.closed_form.expr), build)  # type: ignore[return-value]
 
 
 def _leading(expr: sp.Expr, where: sp.Expr) -> sp.Expr | None:

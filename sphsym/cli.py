@@ -67,6 +67,9 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table")
     c.add_argument("--quiet", action="store_true", help="print only the summary")
     del accepted_names
+    k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
+    k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
+
     b = sub.add_parser("bench", help="time against correct digits for every method (writes reports/bench.*)")
     b.add_argument("--quick", action="store_true", help="8-50 digits only (under a minute)")
     b.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
@@ -87,6 +90,16 @@ def _bench(args: argparse.Namespace) -> int:
     print(bench.markdown(rows))
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
+    return 0
+
+
+def _cache(args: argparse.Namespace) -> int:
+    from . import cache
+
+    if args.action == "path":
+        print(cache.cache_dir() or "disabled (SPHSYM_CACHE_DIR=off)")
+    else:
+        print(f"removed {cache.clear()} cached derivations from {cache.cache_dir()}")
     return 0
 
 
@@ -160,7 +173,8 @@ def main(argv: list[str] | None = None) -> int:
 
     args = _parser().parse_args(argv)
     try:
-        return {"value": _value, "roots": _roots, "check": _check, "bench": _bench}[args.command](args)
+        return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
+                "cache": _cache}[args.command](args)
     except (inputs.InputError, ConventionError, ShapeError) as err:
         print(f"sphsym: {err}", file=sys.stderr)
         return 2

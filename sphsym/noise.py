@@ -29,6 +29,12 @@ class Noise:
 
 @lru_cache(maxsize=16)
 def derive(conv: Convention) -> Noise:
+    from .cache import cached
+
+    return cached("noise", (conv.code,), lambda: _derive(conv))
+
+
+def _derive(conv: Convention) -> Noise:
     shape = paper_ellipsoid()
     reduced = Integrand(shape, conv).reduced(2, 2)  # theta-integrand of dv_z/dt / (gamma-1)
     volume = -sp.pi * shape.h**3 * sp.sin(theta) / h0**3

@@ -91,13 +91,21 @@ class Derivation:
 @lru_cache(maxsize=64)
 def derive(name: str, conv: Convention, shape: Shape | None = None,
            profile: KernelProfile | None = None) -> Derivation:
+    from .cache import cached
+
     q = quantity(name)
     shape = shape or paper_ellipsoid()
-    integrand = Integrand(shape, conv, profile or monaghan_lattanzio()).in_u(q.k, q.l)
-    try:
-        cf = reduce(integrand, omega)
-    except NoClosedForm:
-        cf = None
+    profile = profile or monaghan_lattanzio()
+
+    def build() -> tuple:
+        integrand = Integrand(shape, conv, profile).in_u(q.k, q.l)
+        try:
+            cf = reduce(integrand, omega)
+        except NoClosedForm:
+            cf = None
+        return integrand, cf
+
+    integrand, cf = cached("derive", (name, conv.code, shape.h, profile.pieces), build)
     return Derivation(q, conv, integrand, cf)
 
 
