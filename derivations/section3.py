@@ -6,8 +6,6 @@ Every printed line is transcribed here, once, and checked on its own.
 
 from __future__ import annotations
 
-import random
-
 import mpmath
 import sympy as sp
 
@@ -349,4 +347,3 @@ CHECKS = [
     ("not-integrable", check_not_integrable),
 ]
 
-del random

@@ -16,7 +16,7 @@ from functools import lru_cache
 import mpmath
 import numpy as np
 import sympy as sp
-from flint import arb, ctx
+from flint import ctx
 
 from .backends import compile_expr, to_arb, to_mpf
 from .conventions import Convention
@@ -143,7 +143,3 @@ def check_limit_numerically(name: str, conv: Convention, lim: Limit, *, digits: 
             t = g(to_arb(w))
             rows.append((k, float(v), float(t), float(abs(v - t))))
     return {"points": rows, "converging": rows[-1][3] < rows[0][3] or rows[-1][3] < 1e-6}
-
-
-def arb_is_small(x: arb) -> bool:
-    return x.rad() < 1e-10

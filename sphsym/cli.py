@@ -43,8 +43,6 @@ def atomic_write(path: str | Path, text: str) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from .conventions import accepted_names
-
     p = _Parser(prog="sphsym", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -66,7 +64,6 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list")
     c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table")
     c.add_argument("--quiet", action="store_true", help="print only the summary")
-    del accepted_names
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
 

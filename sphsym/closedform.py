@@ -149,8 +149,4 @@ def reduce(integrand: sp.Expr, param: sp.Symbol) -> ClosedForm:
             continue  # odd powers integrate to zero on [-1, 1]
         coefficient = sp.simplify(2 * constant * c * alpha ** (-n))
         terms.append(Term(coefficient, j // 2, sp.Rational(n)))
-    return ClosedForm(param=_param_of(alpha, beta, param), t=sp.simplify(beta / alpha), terms=tuple(terms))
-
-
-def _param_of(alpha: sp.Expr, beta: sp.Expr, param: sp.Symbol) -> sp.Symbol:
-    return param
+    return ClosedForm(param=param, t=sp.simplify(beta / alpha), terms=tuple(terms))
