@@ -64,6 +64,16 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list")
     c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table")
     c.add_argument("--quiet", action="store_true", help="print only the summary")
+    t = sub.add_parser("table", help="a certified reference table as CSV")
+    t.add_argument("--quantity", default="dvx,dvz", help="comma-separated quantities (default dvx,dvz)")
+    t.add_argument("--omega-min", default="0.5")
+    t.add_argument("--omega-max", default="2")
+    t.add_argument("--points", default="1000")
+    t.add_argument("--digits", default="50")
+    t.add_argument("--convention", default="paper")
+    t.add_argument("--gamma", default="5/3")
+    t.add_argument("--out", help="CSV file (default: standard output)")
+
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
 
@@ -87,6 +97,25 @@ def _bench(args: argparse.Namespace) -> int:
     print(bench.markdown(rows))
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
+    return 0
+
+
+def _table(args: argparse.Namespace) -> int:
+    from .tables import grid, table
+
+    try:
+        points = int(args.points)
+    except ValueError:
+        raise inputs.InputError(f"points = {args.points!r} is not an integer; give 2..1000000") from None
+    if args.out and not Path(args.out).parent.is_dir():
+        raise inputs.InputError(f"cannot write {args.out}: folder {Path(args.out).parent} does not exist")
+    omegas = grid(args.omega_min, args.omega_max, points)
+    text = table(args.quantity.split(","), omegas, digits=inputs.digits_value(args.digits),
+                 convention=args.convention, gamma=args.gamma)
+    if args.out:
+        atomic_write(args.out, text)
+    else:
+        sys.stdout.write(text)
     return 0
 
 
@@ -171,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
-                "cache": _cache}[args.command](args)
+                "cache": _cache, "table": _table}[args.command](args)
     except (inputs.InputError, ConventionError, ShapeError) as err:
         print(f"sphsym: {err}", file=sys.stderr)
         return 2

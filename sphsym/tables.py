@@ -1,0 +1,54 @@
+"""Certified reference tables: CSV that pandas reads as it is.
+
+Each row is an exact decimal omega (printed with 12 significant digits and used as
+that decimal), and for each quantity its certified value and error bound.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import sys
+
+import mpmath
+
+from . import inputs
+from .quantities import value
+
+
+def grid(omega_min: str, omega_max: str, points: int) -> list[str]:
+    """Log-spaced omegas as short exact decimals."""
+    lo, hi = inputs.positive(omega_min, "omega-min"), inputs.positive(omega_max, "omega-max")
+    if lo >= hi:
+        raise inputs.InputError(f"omega-min = {omega_min} must be below omega-max = {omega_max}")
+    if not 2 <= points <= 10**6:
+        raise inputs.InputError(f"points = {points} is out of range; give 2..1000000")
+    with mpmath.workdps(30):
+        a = mpmath.log10(mpmath.mpf(lo.numerator) / lo.denominator)
+        b = mpmath.log10(mpmath.mpf(hi.numerator) / hi.denominator)
+        return [mpmath.nstr(mpmath.power(10, a + (b - a) * i / (points - 1)), 12, strip_zeros=False)
+                for i in range(points)]
+
+
+def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convention: str = "paper",
+          gamma: str = "5/3", progress: bool | None = None) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    header = ["omega"]
+    for q in quantities:
+        header += [q, f"{q}_error_bound"]
+    writer.writerow(header + ["method"])
+    show = sys.stderr.isatty() if progress is None else progress
+    method = ""
+    for i, w in enumerate(omegas):
+        row = [w]
+        for q in quantities:
+            r = value(q, w, digits=digits, convention=convention, gamma=gamma)
+            row += [r.value, r.error_bound]
+            method = r.method
+        writer.writerow(row + [method])
+        if show and i % 25 == 0:
+            print(f"\r{i + 1}/{len(omegas)}", end="", file=sys.stderr, flush=True)
+    if show:
+        print("\r" + " " * 20 + "\r", end="", file=sys.stderr)
+    return out.getvalue()
