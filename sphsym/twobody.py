@@ -1,8 +1,9 @@
 """Eq. 32: the acceleration from a smoothing length that varies, to first order.
 
 With all other quantities constant, dv^k/dt = (gamma - 1) u * integral of dw/dx^k.
-The paper expands h = h_0 + (dh/dx_hat^l) x_hat^l inside Eq. 9's gradient and gets
-(56/15)(gamma - 1) u (dh/dx_hat^k)/h_0^2.  The coefficient K of
+The paper expands h = h_0 + (dh/dx_hat^l) x_hat^l inside Eq. 9's gradient and prints a
+coefficient (transcribed in derivations/section5.py) of (gamma - 1) u (dh/dx_hat^k)/h_0^2.
+The coefficient K of
 (gamma - 1) u G_k / h_0^2, G = dh/dx_hat, depends on the reading:
 
 * ``direction``: h = h_0 + G . x_hat varies with direction only (the paper's radial
