@@ -83,7 +83,7 @@ def run(*, quick: bool = False, quantities: tuple[str, ...] = ("dvx", "dvz"), pr
                     "mpmath tanh-sinh": lambda: quad_mpmath(d.integrand, omega_symbol, w, digits).mid,
                     "mpmath Gauss-Legendre": lambda: quad_mpmath(d.integrand, omega_symbol, w, digits,
                                                                  method="gauss-legendre").mid,
-                    "plain mpmath.quad (printed integrand)": _plain_quad(g_np, d.integrand, w, digits),
+                    "plain mpmath.quad (printed integrand)": _plain_quad(d.integrand, w, digits),
                 }
                 if digits > 100:  # the quadratures take seconds to minutes here
                     for slow in ("mpmath tanh-sinh", "mpmath Gauss-Legendre", "arb acb.integral",
@@ -121,7 +121,7 @@ def run(*, quick: bool = False, quantities: tuple[str, ...] = ("dvx", "dvz"), pr
     return rows
 
 
-def _plain_quad(g_np, integrand, w: Fraction, digits: int) -> Callable[[], object]:
+def _plain_quad(integrand, w: Fraction, digits: int) -> Callable[[], object]:
     f = compile_expr(integrand, (u, omega_symbol), "mpmath")
 
     def go():

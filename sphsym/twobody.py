@@ -100,7 +100,28 @@ def coefficient(variant: str, profile: KernelProfile | None = None) -> Coefficie
     return Coefficient(variant, value, steps + "; first order in G, isotropic sphere moments")
 
 
-def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 24) -> float:
+def _profile_numpy(profile: KernelProfile):
+    """f(q) and f'(q) as numpy functions, from the profile's own pieces (not retyped)."""
+    from .profile import q as qsym
+
+    pieces = [(sp.lambdify(qsym, p, "numpy"), sp.lambdify(qsym, sp.diff(p, qsym), "numpy"), float(end))
+              for p, end in profile.pieces]
+
+    def evaluate(qv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        f, fp = np.zeros_like(qv), np.zeros_like(qv)
+        lower = 0.0
+        for g, gp, upper in pieces:
+            inside = (qv >= lower) & (qv < upper)
+            f = np.where(inside, g(qv) * np.ones_like(qv), f)
+            fp = np.where(inside, gp(qv) * np.ones_like(qv), fp)
+            lower = upper
+        return f, fp
+
+    return evaluate, float(profile.support)
+
+
+def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 24,
+                    profile: KernelProfile | None = None) -> float:
     """K by double-precision Cartesian quadrature of int dw/dz d^3x (no spherical algebra).
 
     Only the readings that are calculus can be checked this way: the ``true-xhat``
@@ -111,10 +132,13 @@ def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 24) -> float:
                          "it has no Cartesian counterpart")
     full = "-full" in variant
     position = variant.startswith("position")
+    profile = profile or monaghan_lattanzio()
+    shape_fn, support = _profile_numpy(profile)
+    kappa = float(profile.normalisation)
 
     def integral(e: float) -> float:
         # Box [-L, L]^3 with a Gauss-Legendre product rule on sub-boxes.
-        L = 2.0 / (1 - 2 * abs(e)) + 0.01
+        L = support / (1 - support * abs(e)) + 0.01
         nodes, weights = np.polynomial.legendre.leggauss(n)
         edges = np.linspace(-L, L, 9)
         pts, wts = [], []
@@ -132,12 +156,11 @@ def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 24) -> float:
             h = 1 + e * z / r  # h = h_0 + G z_hat
             dh = e * (1 / r - z * z / r**3)  # dh/dz of G z/r
         qv = r / h
-        f = np.where(qv < 1, 1 - 1.5 * qv**2 + 0.75 * qv**3, np.where(qv < 2, 0.25 * (2 - qv) ** 3, 0.0))
-        fp = np.where(qv < 1, -3 * qv + 2.25 * qv**2, np.where(qv < 2, -0.75 * (2 - qv) ** 2, 0.0))
+        f, fp = shape_fn(qv)
         dq_dz = z / (r * h) - r * dh / h**2
-        grad = fp * dq_dz / (np.pi * h**3)
+        grad = kappa * fp * dq_dz / h**3
         if full:
-            grad = grad - 3 * f * dh / (np.pi * h**4)
+            grad = grad - 3 * kappa * f * dh / h**4
         W = w1[:, None, None] * w1[None, :, None] * w1[None, None, :]
         return float(np.sum(W * grad))
 
