@@ -6,6 +6,7 @@ import mpmath
 import sympy as sp
 
 from sphsym.analysis import roots
+from sphsym.backends import compile_expr
 from sphsym.compare import equal
 from sphsym.conventions import parse
 from sphsym.integrand import Integrand
@@ -52,13 +53,23 @@ EZCORR_INDEFINITE_AT = "1.36"
 
 
 def _numeric(expr: sp.Expr, w: str, t: str = "0.7") -> mpmath.mpf:
-    """Value at omega = w (and theta = t where theta is free), gamma = 5/3, h_0 = 1, 30 digits."""
+    """Value at omega = w (and theta = t where theta is free), gamma = 5/3, h_0 = 1, 30 digits.
+
+    Each printed Integral is done by mpmath tanh-sinh on the compiled integrand (SymPy's
+    own N() of an Integral re-evaluates the expression tree at every node: minutes).
+    """
     subs = {omega: sp.Rational(w), gamma: sp.Rational(5, 3), h0: 1}
     e = expr.subs(subs)
     if theta in e.free_symbols - {sym for i in e.atoms(sp.Integral) for sym in i.variables}:
         e = e.subs(theta, sp.Rational(t))
     with mpmath.workdps(30):
-        return mpmath.mpf(sp.N(e, 30))
+        done = {}
+        for integral in e.atoms(sp.Integral):
+            (var, lo, hi), = integral.limits
+            f = compile_expr(integral.function, (var,), "mpmath")
+            a, b = (mpmath.mpf(sp.N(x, 40)) for x in (lo, hi))
+            done[integral] = sp.Float(mpmath.quad(f, [a, (a + b) / 2, b]), 35)
+        return mpmath.mpf(sp.N(e.xreplace(done), 30))
 
 
 def _line_checks(eq: str, lines: list[sp.Expr], derived: sp.Expr, what: str,

@@ -24,7 +24,7 @@ import scipy.special
 import sympy as sp
 from flint import acb, arb, fmpq
 
-from .closedform import Moment
+from .closedform import AtanRatio, Moment
 
 Env = dict[str, Any]
 Node = Callable[[Env], Any]
@@ -40,6 +40,61 @@ def _acb_hyp2f1(a: list, b: list, z: acb) -> acb:
     return z.hypgeom_2f1(a1, a2, b1)
 
 
+# L(s) = int_0^1 du / (1 + (s - 1) u^2), evaluated without cancellation in each backend.
+# With t = s - 1 and x = sqrt(|t|): atan(x)/x for t > 0; for t < 0, atanh(x)/x written as
+# (log1p(x) - log(s)/2)/x, a sum of two non-negative terms that stays accurate both for
+# s -> 0 (where atanh(x) with x -> 1 would need 1 - x) and for s -> 1.
+
+
+def _np_atan_ratio(s: Any) -> Any:
+    s = np.asarray(s, dtype=float)
+    t = s - 1.0  # exact for 1/2 <= s <= 2 (Sterbenz), the only place where t is small
+    x = np.sqrt(np.abs(t))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_s = np.where(s < 0.5, np.log(s), np.log1p(t))
+        out = np.where(t > 0, np.arctan(x), np.log1p(x) - 0.5 * log_s) / x
+    return np.where(t == 0, 1.0, out)
+
+
+def _mp_atan_ratio(s: Any) -> Any:
+    t = s - 1
+    if t == 0:
+        return mpmath.mpf(1)
+    x = mpmath.sqrt(abs(t))
+    if t > 0:
+        return mpmath.atan(x) / x
+    return (mpmath.log1p(x) - mpmath.log(s) / 2) / x
+
+
+def _arb_atan_ratio(s: arb) -> arb:
+    t = s - 1
+    size = t.abs_upper()
+    if size < arb(2) ** -8:
+        # The series sum (-t)^k/(2k+1), with its tail |t|^N / ((2N+1)(1-|t|)) as a ball,
+        # so that t = 0 (and balls straddling 0) need no division by x.
+        if size == 0:
+            return arb(1)
+        from flint import ctx
+
+        n = int(ctx.prec / max(1.0, -float(size.log().mid()) / math.log(2))) + 2
+        total = arb(0)
+        for k in range(n - 1, -1, -1):
+            total = total * (-t) + arb(fmpq(1, 2 * k + 1))
+        tail = size**n / ((2 * n + 1) * (1 - size))
+        return total + arb(0, tail.mid() + tail.rad())
+    if t > 0:
+        x = t.sqrt()
+        return x.atan() / x
+    if t < 0:
+        x = (-t).sqrt()
+        return (x.log1p() - s.log() / 2) / x
+    return arb.nan()
+
+
+def _acb_atan_ratio(s: acb) -> acb:
+    return acb(_arb_atan_ratio(s.real)) if s.imag == 0 else acb.nan()
+
+
 TABLES: dict[str, dict[str, Any]] = {
     "numpy": {
         "rational": lambda p, q: p / q,
@@ -48,6 +103,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "atan": np.arctan, "atanh": np.arctanh, "asin": np.arcsin, "asinh": np.arcsinh,
         "exp": np.exp, "pow": np.power, "acos": np.arccos, "atan2": np.arctan2,
         "hyper": lambda a, b, z: scipy.special.hyp2f1(a[0], a[1], b[0], z),
+        "atan_ratio": _np_atan_ratio,
     },
     "mpmath": {
         "rational": lambda p, q: mpmath.mpf(p) / q,
@@ -57,6 +113,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "asinh": mpmath.asinh, "exp": mpmath.exp, "pow": mpmath.power, "acos": mpmath.acos,
         "atan2": mpmath.atan2,
         "hyper": lambda a, b, z: mpmath.hyp2f1(a[0], a[1], b[0], z),
+        "atan_ratio": _mp_atan_ratio,
     },
     "arb": {
         "rational": lambda p, q: arb(fmpq(p, q)),
@@ -65,6 +122,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "atan": arb.atan, "atanh": arb.atanh, "asin": arb.asin, "asinh": arb.asinh,
         "exp": arb.exp, "pow": lambda x, e: x**e, "acos": arb.acos, "atan2": arb.atan2,
         "hyper": _arb_hyp2f1,
+        "atan_ratio": _arb_atan_ratio,
     },
     "acb": {
         "rational": lambda p, q: acb(fmpq(p, q)),
@@ -73,12 +131,14 @@ TABLES: dict[str, dict[str, Any]] = {
         "sqrt": "analytic", "log": "analytic", "pow": "analytic",
         "atan": acb.atan, "atanh": acb.atanh, "asin": acb.asin, "asinh": acb.asinh,
         "hyper": _acb_hyp2f1,
+        "atan_ratio": _acb_atan_ratio,
     },
 }
 
 _FUNCTIONS = {
     sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.log: "log", sp.exp: "exp",
     sp.atan: "atan", sp.atanh: "atanh", sp.asin: "asin", sp.asinh: "asinh", sp.acos: "acos",
+    AtanRatio: "atan_ratio",
 }
 
 

@@ -59,14 +59,9 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
     diff = lhs - rhs
     sym: bool | None = None
     if symbolic:
-        try:
-            simplified = sp.simplify(sp.expand(diff))
-            sym = True if simplified == 0 else None
-            if sym is None and not simplified.free_symbols and simplified.is_number:
-                sym = bool(abs(complex(simplified)) < 1e-30)
-                sym = True if sym else False
-        except Exception:  # noqa: BLE001 - simplify raising is "inconclusive"
-            sym = None
+        from .cache import cached  # simplify is the slow half: its verdict is a derivation
+
+        sym = cached("simplify", (diff,), lambda: _simplifies_to_zero(diff))
     symbols = tuple(sorted(diff.free_symbols | lhs.free_symbols | rhs.free_symbols, key=str))
     rng = random.Random(seed)
     limits = {**DEFAULT_RANGES, **(ranges or {})}
@@ -91,6 +86,19 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
             if d > rtol:
                 ok = False
     return Comparison(sym, ok, samples, worst, witness if not ok else None)
+
+
+def _simplifies_to_zero(diff: sp.Expr) -> bool | None:
+    """True if SymPy simplifies ``diff`` to 0, False if to a nonzero number, else None."""
+    try:
+        simplified = sp.simplify(sp.expand(diff))
+        if simplified == 0:
+            return True
+        if not simplified.free_symbols and simplified.is_number:
+            return bool(abs(complex(simplified)) < 1e-30)
+    except Exception:  # noqa: BLE001 - simplify raising is "inconclusive"
+        return None
+    return None
 
 
 def phi_average(expr: sp.Expr, phi: sp.Symbol) -> sp.Expr:

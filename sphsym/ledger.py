@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import importlib
 import sys
+import tomllib
 from collections.abc import Callable, Iterable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-
-import tomllib
 
 VERDICTS = ("follows", "does-not-follow", "typo", "not-checkable")
 SECTIONS = ("derivations.section2", "derivations.section3", "derivations.section4", "derivations.section5")

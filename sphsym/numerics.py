@@ -19,7 +19,7 @@ import sympy as sp
 from flint import acb, arb, ctx
 
 from .backends import compile_expr, to_arb, to_mpf
-from .closedform import ClosedForm
+from .closedform import ClosedForm, ElementaryForm
 from .integrand import u
 
 
@@ -59,15 +59,29 @@ def _compiled(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], backend: str) -> Ca
     return compile_expr(expr, symbols, backend)
 
 
+def _form(cf: ClosedForm, elementary: ElementaryForm | None, omega: Fraction) -> tuple[sp.Expr, str]:
+    """The expression to evaluate: A + B L(s) unless it has a pole that cancels near omega."""
+    if elementary is None:
+        return cf.expr, "2F1"
+    if elementary.pole:
+        t = float(_compiled(cf.t, (cf.param,), "numpy")(float(omega)))
+        if abs(t) < 0.25:  # A and B cancel here; 2F1 is fast for small |t|
+            return cf.expr, "2F1"
+    return elementary.expr, "atan"
+
+
 def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
-                    max_bits: int | None = None) -> Estimate:
+                    elementary: ElementaryForm | None = None, max_bits: int | None = None) -> Estimate:
     """Certified closed form: arb at rising precision until the relative radius is
     below 10**-(digits+2).
 
-    Fails (``NotCertified``) only when the value is so close to zero that the cap
-    ``max_bits`` is reached; the caller may then accept an absolute bound.
+    With ``elementary`` the form A + B L(s) is used (one atan or log1p instead of
+    2F1, whose cost grows without bound as t -> -1).  Fails (``NotCertified``) only
+    when the value is so close to zero that the cap ``max_bits`` is reached; the
+    caller may then accept an absolute bound.
     """
-    f = _compiled(cf.expr, (cf.param,), "arb")
+    expr, kind = _form(cf, elementary, omega)
+    f = _compiled(expr, (cf.param,), "arb")
     goal = _bits(digits + 2)
     cap = max_bits or 8 * goal + 2000
     prec = goal + 30
@@ -79,7 +93,7 @@ def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
             last = value
             accuracy = value.rel_accuracy_bits()
             if accuracy >= goal:
-                return _from_arb(value, "closed form, arb")
+                return _from_arb(value, f"closed form ({kind}), arb")
             # Cancellation costs about (prec - accuracy) bits; ask for that much more.
             prec = max(prec + 32, prec + (goal - accuracy) + 32)
         else:
@@ -89,33 +103,37 @@ def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
     raise NotCertified(f"closed form at omega = {omega} only certified to +/- {last.rad()}")
 
 
-def closed_form_arb_absolute(cf: ClosedForm, omega: Fraction, digits: int) -> Estimate:
+def closed_form_arb_absolute(cf: ClosedForm, omega: Fraction, digits: int, *,
+                             elementary: ElementaryForm | None = None) -> Estimate:
     """An absolute bound: radius below 10**-(digits+2); used at or near a zero."""
-    f = _compiled(cf.expr, (cf.param,), "arb")
+    expr, kind = _form(cf, elementary, omega)
+    f = _compiled(expr, (cf.param,), "arb")
     prec = _bits(digits + 2) + 30
     tol = arb(10) ** (-(digits + 2))
     while True:
         with ctx.workprec(prec):
             value = f(to_arb(omega))
         if value.is_finite() and value.rad() < tol:
-            return _from_arb(value, "closed form, arb (absolute bound)", relative=False)
+            return _from_arb(value, f"closed form ({kind}), arb (absolute bound)", relative=False)
         prec *= 2
         if prec > 64 * _bits(digits + 2) + 4000:
             raise NotCertified(f"closed form at omega = {omega}: no enclosure reached")
 
 
-def closed_form_mpmath(cf: ClosedForm, omega: Fraction, digits: int) -> Estimate:
+def closed_form_mpmath(cf: ClosedForm, omega: Fraction, digits: int, *,
+                       elementary: ElementaryForm | None = None) -> Estimate:
     """The closed form in mpmath at ``digits`` + guard digits (no rigorous bound).
 
     The error is estimated by re-evaluating with 20 more digits.
     """
-    f = _compiled(cf.expr, (cf.param,), "mpmath")
+    expr, kind = _form(cf, elementary, omega)
+    f = _compiled(expr, (cf.param,), "mpmath")
     with mpmath.workdps(digits + 10):
         low = f(to_mpf(omega))
     with mpmath.workdps(digits + 30):
         high = f(to_mpf(omega))
         err = abs(high - low)
-    return Estimate(+high, err, "closed form, mpmath", False)
+    return Estimate(+high, err, f"closed form ({kind}), mpmath", False)
 
 
 def panels(w: mpmath.mpf) -> list[mpmath.mpf]:

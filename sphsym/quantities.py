@@ -14,7 +14,7 @@ import mpmath
 import sympy as sp
 
 from . import inputs
-from .closedform import ClosedForm, NoClosedForm, reduce
+from .closedform import ClosedForm, ElementaryForm, NoClosedForm, NoElementaryForm, elementary_form, reduce
 from .conventions import Convention, ConventionError, accepted_names, parse
 from .integrand import Integrand
 from .numerics import (
@@ -80,12 +80,13 @@ def resolve_convention(name: str | Convention) -> Convention:
 
 @dataclass(frozen=True)
 class Derivation:
-    """The u-integrand (without gamma - 1) and its closed form, if there is one."""
+    """The u-integrand (without gamma - 1), its closed form and the form A + B L(s) of it."""
 
     quantity: Quantity
     convention: Convention
     integrand: sp.Expr
     closed_form: ClosedForm | None
+    elementary: ElementaryForm | None = None
 
 
 @lru_cache(maxsize=64)
@@ -102,25 +103,39 @@ def derive(name: str, conv: Convention, shape: Shape | None = None,
         try:
             cf = reduce(integrand, omega)
         except NoClosedForm:
-            cf = None
-        return integrand, cf
+            return integrand, None, None
+        try:
+            ef = elementary_form(cf)
+        except NoElementaryForm:
+            ef = None
+        return integrand, cf, ef
 
-    integrand, cf = cached("derive", (name, conv.code, shape.h, profile.pieces), build)
-    return Derivation(q, conv, integrand, cf)
+    integrand, cf, ef = cached("derive", (name, conv.code, shape.h, profile.pieces), build)
+    return Derivation(q, conv, integrand, cf, ef)
+
+
+METHODS = ("auto", "closed-arb", "closed-arb-2f1", "closed-mpmath", "closed-mpmath-2f1", "quad-arb",
+           "quad-mpmath", "quad-mpmath-gl")
 
 
 def estimate(name: str, omega_value: Fraction, conv: Convention, digits: int, *,
              method: str = "auto") -> Estimate:
     """The integral (without the gamma - 1 factor) by ``method``.
 
-    ``auto`` is the certified closed form in arb, falling back to ``acb.integral``.
-    Others: ``closed-arb``, ``closed-mpmath``, ``quad-arb``, ``quad-mpmath``
-    (tanh-sinh) and ``quad-mpmath-gl`` (Gauss-Legendre).
+    ``auto`` is the certified closed form in arb (A + B L(s) where it exists, else
+    2F1), falling back to ``acb.integral``.  Others: ``closed-arb``,
+    ``closed-arb-2f1`` (the 2F1 form even where A + B L exists), ``closed-mpmath``,
+    ``closed-mpmath-2f1``, ``quad-arb``, ``quad-mpmath`` (tanh-sinh) and
+    ``quad-mpmath-gl`` (Gauss-Legendre).
     """
     d = derive(name, conv)
     if method in ("auto", "closed-arb") and d.closed_form is not None:
+        return closed_form_arb(d.closed_form, omega_value, digits, elementary=d.elementary)
+    if method == "closed-arb-2f1" and d.closed_form is not None:
         return closed_form_arb(d.closed_form, omega_value, digits)
     if method == "closed-mpmath" and d.closed_form is not None:
+        return closed_form_mpmath(d.closed_form, omega_value, digits, elementary=d.elementary)
+    if method == "closed-mpmath-2f1" and d.closed_form is not None:
         return closed_form_mpmath(d.closed_form, omega_value, digits)
     if method in ("auto", "quad-arb"):
         return quad_arb(d.integrand, omega, omega_value, digits)
@@ -129,8 +144,7 @@ def estimate(name: str, omega_value: Fraction, conv: Convention, digits: int, *,
     if method == "quad-mpmath-gl":
         return quad_mpmath(d.integrand, omega, omega_value, digits, method="gauss-legendre")
     raise inputs.InputError(
-        f"unknown method {method!r}; accepted: auto, closed-arb, closed-mpmath, quad-arb, "
-        "quad-mpmath, quad-mpmath-gl"
+        f"unknown method {method!r}; accepted: {', '.join(METHODS)}"
     )
 
 
@@ -186,7 +200,7 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = Fraction(
         except NotCertified:
             if d.closed_form is None or method not in ("auto", "closed-arb"):
                 raise
-            est = closed_form_arb_absolute(d.closed_form, w, digits + 2)
+            est = closed_form_arb_absolute(d.closed_form, w, digits + 2, elementary=d.elementary)
         est = scale(est, factor)
         text, bound = certified_decimal(est, digits)
     return Result(

@@ -26,7 +26,7 @@ def text_table(checks: list[Check], *, width: int = 30) -> str:
             + ("" if c.crosscheck else " CROSS-CHECK FAILED"),
         ))
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
-    line = "  ".join("{:<%d}" % w for w in widths)
+    line = "  ".join(f"{{:<{w}}}" for w in widths)
     out = [line.format(*head), line.format(*("-" * w for w in widths))]
     out += [line.format(*r).rstrip() for r in rows]
     return "\n".join(out)

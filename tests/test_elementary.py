@@ -1,0 +1,97 @@
+"""A + B L(s) (derived by recurrences) against 2F1 (arb's hypergeometric) and acb.integral."""
+
+from fractions import Fraction
+
+import mpmath
+import numpy as np
+import pytest
+from flint import arb, ctx
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import omegas
+
+from sphsym.backends import TABLES
+from sphsym.closedform import NoElementaryForm, elementary_form
+from sphsym.conventions import ALL, parse
+from sphsym.numerics import closed_form_arb, quad_arb
+from sphsym.quantities import derive
+from sphsym.shape import omega
+
+WITH_FORM = ["paper", "chain-angular-ratio", "consistent"]
+
+
+def test_which_conventions_have_the_form():
+    have = set()
+    for conv in ALL:
+        d = derive("dvx", conv)
+        try:
+            elementary_form(d.closed_form)
+            have.add(conv.name)
+        except NoElementaryForm:
+            assert any(not t.n.is_integer for t in d.closed_form.terms)
+    assert set(WITH_FORM) <= have
+
+
+@given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]),
+       convention=st.sampled_from(WITH_FORM), digits=st.sampled_from([15, 50, 200]))
+def test_elementary_against_hypergeometric(w, quantity, convention, digits):
+    d = derive(quantity, parse(convention))
+    with mpmath.workdps(digits + 30):
+        fast = closed_form_arb(d.closed_form, w, digits, elementary=d.elementary)
+        slow = closed_form_arb(d.closed_form, w, digits, max_bits=60_000)
+        assert abs(fast.mid - slow.mid) <= fast.radius + slow.radius
+        assert fast.radius <= abs(fast.mid) * mpmath.mpf(10) ** -(digits + 1)
+
+
+@settings(max_examples=8)
+@given(w=omegas(near_one=False, near_roots=False), quantity=st.sampled_from(["dvx", "dvz"]))
+def test_elementary_at_the_ends_against_acb_integral(w, quantity):
+    d = derive(quantity, parse("paper"))
+    with mpmath.workdps(60):
+        fast = closed_form_arb(d.closed_form, w, 30, elementary=d.elementary)
+        quad = quad_arb(d.integrand, omega, w, 30)
+        assert abs(fast.mid - quad.mid) <= fast.radius + quad.radius
+
+
+def _reference(s: Fraction) -> mpmath.mpf:
+    # 2F1 at z = 1 - s loses the digits of s near s = 0: 200 digits leave enough.
+    with mpmath.workdps(200):
+        t = mpmath.mpf(s.numerator) / s.denominator - 1
+        value = mpmath.hyp2f1(1, 0.5, 1.5, -t) if t else mpmath.mpf(1)
+    return +value
+
+
+@given(s=st.one_of(omegas(low=-30, high=30),
+                   st.builds(lambda k, sign: 1 + sign * Fraction(1, 2**k), st.integers(1, 300), st.sampled_from((-1, 1)))))
+def test_atan_ratio_backends(s):
+    with mpmath.workdps(80):
+        ref = _reference(s)
+        with ctx.workprec(200):
+            ball = TABLES["arb"]["atan_ratio"](arb(s.numerator) / s.denominator)
+        assert ball.rad() < 1e-50 * abs(ref)
+        assert abs(mpmath.mpf(ball.mid()) - ref) <= mpmath.mpf(ball.rad())
+        with mpmath.workdps(40):
+            mp_value = TABLES["mpmath"]["atan_ratio"](mpmath.mpf(s.numerator) / s.denominator)
+        assert abs(mp_value - ref) <= 1e-37 * abs(ref)
+        x = float(s)
+        if 1e-300 < x < 1e300:
+            v = TABLES["numpy"]["atan_ratio"](np.array([x]))[0]
+            # Against L at the double x itself, not at s: the rounding of s is the input's.
+            ulp = np.spacing(abs(float(_reference(Fraction(x)))))
+            assert abs(v - float(_reference(Fraction(x)))) <= 4 * ulp
+
+
+def test_atan_ratio_ball_straddling_one():
+    with ctx.workprec(100):
+        s = arb(1, 1e-40)
+        ball = TABLES["arb"]["atan_ratio"](s)
+    assert ball.is_finite() and ball.contains(1) and ball.rad() < 1e-39
+
+
+@pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio"])
+def test_pole_needs_series(convention):
+    ef = derive("dvx", parse(convention)).elementary
+    assert ef.pole == (convention != "paper")
+    if ef.pole:
+        # The constant term is the sphere's value: -(gamma - 1) C by the divergence theorem.
+        assert ef.series[0] == -1
