@@ -235,8 +235,8 @@ class ElementaryForm:
         return self.a + self.b * AtanRatio(self.s)
 
 
-#: Taylor terms kept when the form has a pole at t = 0 (enough for 64 bits at |t| <= 1/4).
-SERIES_TERMS = 40
+#: Taylor terms kept when the form has a pole at t = 0 (enough for 64 bits at |t| <= 0.4).
+SERIES_TERMS = 64
 
 
 def elementary_form(cf: ClosedForm) -> ElementaryForm:

@@ -15,11 +15,12 @@ from fractions import Fraction
 from functools import lru_cache
 
 import mpmath
+import numpy as np
 import sympy as sp
 from flint import acb, arb, ctx
 
 from .backends import compile_expr, to_arb, to_mpf
-from .closedform import ClosedForm, ElementaryForm
+from .closedform import AtanRatio, ClosedForm, ElementaryForm
 from .integrand import u
 
 
@@ -220,3 +221,77 @@ def _acb_integral(f: Callable, omega: Fraction, interval: tuple, var: sp.Symbol,
 
 def _arb_of_const(x: sp.Expr) -> acb:
     return acb(compile_expr(x, (), "arb")())
+
+
+# --- Double precision, vectorised ---------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DoubleEstimate:
+    """Values at an array of omega, each with an a-priori bound on its rounding error.
+
+    The bound comes from counting roundings (``u`` = 2**-53 per operation, with the
+    cancellation in A + B L priced by |A| + |B L| rather than |A + B L|), so it is an
+    estimate, not an enclosure; the tests check it against arb at hypothesis-chosen
+    points.  Where the value is near a zero the bound is absolute by nature.
+    """
+
+    omega: np.ndarray
+    value: np.ndarray
+    error: np.ndarray
+    method: str
+    rigorous: bool = False
+
+
+_U = 2.0**-53
+#: |t| below which a form with a cancelling pole is summed as its Taylor series.
+SERIES_RADIUS = 0.4
+
+
+def _operations(expr: sp.Expr) -> int:
+    return sum(1 for node in sp.preorder_traversal(expr) if isinstance(node, (sp.Add, sp.Mul, sp.Pow, sp.Function)))
+
+
+@lru_cache(maxsize=64)
+def _double_plan(ef: ElementaryForm) -> tuple:
+    a = _compiled(ef.a, (ef.param,), "numpy")
+    b = _compiled(ef.b, (ef.param,), "numpy")
+    s = _compiled(ef.s, (ef.param,), "numpy")
+    x = sp.Dummy("s")
+    L = compile_expr(AtanRatio(x), (x,), "numpy")
+    series = np.array([float(c) for c in ef.series][::-1]) if ef.pole else None
+    # L has at most 4 roundings of its own (tested) plus the error s brings in (|s L'/L| <= 1).
+    cost = (_operations(ef.a) + 1, _operations(ef.b) + _operations(ef.s) + 6)
+    return a, b, s, L, series, cost
+
+
+def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
+    """A + B L(s) in numpy double precision over an array of omega.
+
+    Where A and B have a cancelling pole (|t| < SERIES_RADIUS about t = 0), the Taylor series
+    of the whole form is used instead.  Accurate for omega from 1e-100 to 1e100
+    (beyond, omega^-3 under- or overflows).
+    """
+    w = np.asarray(omega, dtype=float)
+    a_fn, b_fn, s_fn, L_fn, series, (cost_a, cost_b) = _double_plan(ef)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = np.asarray(s_fn(w), dtype=float) * np.ones_like(w)
+        a = np.asarray(a_fn(w), dtype=float) * np.ones_like(w)
+        b = np.asarray(b_fn(w), dtype=float) * np.ones_like(w)
+        bl = b * L_fn(s)
+        value = a + bl
+        error = _U * (cost_a * np.abs(a) + cost_b * np.abs(bl) + np.abs(value))
+        if series is not None:
+            t = s - 1.0
+            near = np.abs(t) < SERIES_RADIUS
+            if near.any():
+                tn = t[near]
+                total = np.zeros_like(tn)
+                magnitude = np.zeros_like(tn)
+                for c in series:  # Horner, highest power first
+                    total = total * tn + c
+                    magnitude = magnitude * np.abs(tn) + abs(c)
+                tail = np.max(np.abs(series[:4])) * np.abs(tn) ** len(series) / (1 - np.abs(tn))
+                value[near] = total
+                error[near] = 2 * len(series) * _U * magnitude + tail
+    return DoubleEstimate(w, value, error, "closed form (atan), numpy double")

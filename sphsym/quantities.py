@@ -18,10 +18,12 @@ from .closedform import ClosedForm, ElementaryForm, NoClosedForm, NoElementaryFo
 from .conventions import Convention, ConventionError, accepted_names, parse
 from .integrand import Integrand
 from .numerics import (
+    DoubleEstimate,
     Estimate,
     NotCertified,
     closed_form_arb,
     closed_form_arb_absolute,
+    closed_form_double,
     closed_form_mpmath,
     quad_arb,
     quad_mpmath,
@@ -183,7 +185,7 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = Fraction(
     --------
     >>> r = value("dvz", "1")
     >>> r.value, r.method
-    ('-0.666666666666666666666666666667', 'closed form, arb')
+    ('-0.666666666666666666666666666667', 'closed form (atan), arb')
     """
     conv = resolve_convention(convention)
     if quantity_name in DERIVED or quantity_name.startswith("eq32."):
@@ -208,6 +210,46 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = Fraction(
         digits=digits, value=text, error_bound=bound, method=est.method,
         bound="relative" if est.relative else "absolute", rigorous=est.rigorous,
     )
+
+
+def values(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
+           convention: str | Convention = "paper") -> DoubleEstimate:
+    """dvx or dvz at every omega of an array, in double precision, with error estimates.
+
+    The fast path for sweeps: A + B L(s) in numpy (about 10^7 values per second on
+    one core).  ``error`` is an a-priori rounding estimate, not an enclosure; it is
+    relative where the value is well conditioned and absolute (about 1e-15 times
+    the size of the terms) near a sign change.  Use :func:`value` for certified
+    digits.
+
+    Examples
+    --------
+    >>> r = values("dvz", [0.5, 1.0, 2.0])
+    >>> [round(float(v), 6) for v in r.value]
+    [-1.752424, -0.666667, 0.968176]
+    """
+    import numpy as np
+
+    q = quantity(quantity_name)
+    conv = resolve_convention(convention)
+    g = inputs.gamma_value(gamma)
+    try:
+        w = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        raise inputs.InputError("omega must be an array of numbers > 0") from None
+    if w.size and not (np.all(np.isfinite(w)) and np.all(w > 0)):
+        raise inputs.InputError("omega must be finite and > 0 everywhere; got a value outside (0, inf)")
+    if w.size and (w.min() < 1e-100 or w.max() > 1e100):
+        raise inputs.InputError("the double-precision path accepts 1e-100 <= omega <= 1e100; use value() beyond")
+    d = derive(q.name, conv)
+    if d.elementary is None:
+        raise inputs.InputError(f"no double-precision path under {conv.name} (no A + B L form); use value()")
+    est = closed_form_double(d.elementary, w)
+    factor = float(g - 1)
+    scaled = est.value * factor
+    # The rounding of gamma - 1 and of the product: one unit roundoff each.
+    error = est.error * abs(factor) + 2 * 2.0**-53 * np.abs(scaled)
+    return DoubleEstimate(w, scaled, error, est.method, est.rigorous)
 
 
 def _derived_value(name: str, omega_in: object, gamma: object, digits: int, conv: Convention) -> Result:
@@ -262,4 +304,4 @@ def _derived_value(name: str, omega_in: object, gamma: object, digits: int, conv
                   digits=digits, value=text, error_bound=bound, method=est.method)
 
 
-__all__ = ["QUANTITIES", "Derivation", "Quantity", "accepted_names", "derive", "estimate", "value"]
+__all__ = ["QUANTITIES", "Derivation", "Quantity", "accepted_names", "derive", "estimate", "value", "values"]

@@ -1,0 +1,78 @@
+"""The double-precision path against arb, with a bias towards the hard points."""
+
+import doctest
+from fractions import Fraction
+
+import mpmath
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import omegas
+
+import sphsym
+import sphsym.quantities
+from sphsym.conventions import parse
+from sphsym.inputs import InputError
+from sphsym.numerics import closed_form_arb
+from sphsym.quantities import derive, values
+
+U = 2.0**-53
+
+
+def _reference(quantity: str, convention: str, w: float) -> mpmath.mpf:
+    """arb at the double w itself (exactly), by the 2F1 form: not the path under test."""
+    d = derive(quantity, parse(convention))
+    with mpmath.workdps(60):
+        est = closed_form_arb(d.closed_form, Fraction(w), 30, max_bits=40_000)
+        return est.mid * mpmath.mpf(2) / 3
+
+
+@settings(max_examples=60)
+@given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]),
+       convention=st.sampled_from(["paper", "chain-angular-ratio"]))
+def test_double_within_its_error_estimate(w, quantity, convention):
+    x = float(w)
+    r = values(quantity, np.array([x]), convention=convention)
+    ref = _reference(quantity, convention, x)
+    assert abs(mpmath.mpf(float(r.value[0])) - ref) <= r.error[0]
+
+
+@settings(max_examples=10)
+@given(w=omegas(near_one=False, near_roots=False, low=-12, high=12), quantity=st.sampled_from(["dvx", "dvz"]))
+def test_double_at_the_ends(w, quantity):
+    x = float(w)
+    r = values(quantity, np.array([x]))
+    with mpmath.workdps(60):
+        d = derive(quantity, parse("paper"))
+        ref = closed_form_arb(d.closed_form, Fraction(x), 30, elementary=d.elementary).mid * mpmath.mpf(2) / 3
+        assert abs(mpmath.mpf(float(r.value[0])) - ref) <= r.error[0]
+        assert abs(mpmath.mpf(float(r.value[0])) - ref) <= 8 * U * abs(ref)
+
+
+@pytest.mark.parametrize("quantity", ["dvx", "dvz"])
+def test_four_ulp_where_well_conditioned(quantity):
+    """The README's claim: <= 4 ulp wherever the estimate itself says the value is well conditioned."""
+    rng = np.random.default_rng(11)
+    w = np.concatenate([10 ** rng.uniform(-6, 6, 150), 1 + rng.uniform(-1, 1, 50) * 10.0 ** rng.integers(-15, -1, 50)])
+    r = values(quantity, w)
+    worst = 0.0
+    for x, v, e in zip(w, r.value, r.error):
+        ref = _reference(quantity, "paper", float(x))
+        if e <= 8 * U * abs(float(ref)):
+            worst = max(worst, float(abs(mpmath.mpf(float(v)) - ref)) / np.spacing(abs(float(ref))))
+    assert worst <= 4
+
+
+def test_rejects_bad_arrays():
+    for bad in ([0.5, -1.0], [np.nan], [1e-200], "abc"):
+        with pytest.raises(InputError):
+            values("dvx", bad)
+    with pytest.raises(InputError, match="no double-precision path"):
+        values("dvx", [1.0], convention="chain-volume-ratio")
+
+
+def test_docstring_examples():
+    for module in (sphsym, sphsym.quantities):
+        failures, tried = doctest.testmod(module)
+        assert tried > 0 and failures == 0
