@@ -43,17 +43,21 @@ def _acb_hyp2f1(a: list, b: list, z: acb) -> acb:
 # L(s) = int_0^1 du / (1 + (s - 1) u^2), evaluated without cancellation in each backend.
 # With t = s - 1 and x = sqrt(|t|): atan(x)/x for t > 0; for t < 0, atanh(x)/x written as
 # (log1p(x) - log(s)/2)/x, a sum of two non-negative terms that stays accurate both for
-# s -> 0 (where atanh(x) with x -> 1 would need 1 - x) and for s -> 1.
+# s -> 0 (where atanh(x) with x -> 1 would need 1 - x) and for s -> 1.  s, not t, is the
+# argument because s = omega^-3 is computed directly, while 1 + t would lose it.
 
 
 def _np_atan_ratio(s: Any) -> Any:
     s = np.asarray(s, dtype=float)
-    t = s - 1.0  # exact for 1/2 <= s <= 2 (Sterbenz), the only place where t is small
+    t = s - 1.0
     x = np.sqrt(np.abs(t))
     with np.errstate(divide="ignore", invalid="ignore"):
-        log_s = np.where(s < 0.5, np.log(s), np.log1p(t))
-        out = np.where(t > 0, np.arctan(x), np.log1p(x) - 0.5 * log_s) / x
-    return np.where(t == 0, 1.0, out)
+        # log(s) is correctly rounded for the double s, so it needs no log1p(t); both
+        # branches over the whole array and one select beat masked evaluation here.
+        out = np.where(t > 0, np.arctan(x), np.log1p(x) - 0.5 * np.log(s))
+        out /= x
+    out[t == 0] = 1.0
+    return out
 
 
 def _mp_atan_ratio(s: Any) -> Any:

@@ -78,23 +78,24 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
 
     b = sub.add_parser("bench", help="time against correct digits for every method (writes reports/bench.*)")
-    b.add_argument("--quick", action="store_true", help="8-50 digits only (under a minute)")
+    b.add_argument("--quick", action="store_true", help="8-50 digits, two omega, no check timing (about a minute)")
     b.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
     b.add_argument("--out", default="reports", help="folder for bench.md and bench-pareto.png (default reports)")
     return p
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from . import bench
+    from .bench import load
 
     if not Path(args.out).is_dir():
         raise inputs.InputError(f"cannot write to {args.out}: not a folder")
-    rows = bench.run(quick=args.quick)
-    atomic_write(Path(args.out) / "bench.md", bench.markdown(rows))
+    bench = load()
+    report = bench.run(quick=args.quick)
+    atomic_write(Path(args.out) / "bench.md", bench.markdown(report))
     if args.json:
-        atomic_write(args.json, bench.to_json(rows))
-    plotted = bench.pareto_plot(rows, str(Path(args.out) / "bench-pareto.png"))
-    print(bench.markdown(rows))
+        atomic_write(args.json, bench.to_json(report))
+    plotted = bench.pareto_plot(report, Path(args.out) / "bench-pareto.png")
+    print(bench.markdown(report))
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
     return 0

@@ -240,6 +240,8 @@ class DoubleEstimate:
     value: np.ndarray
     error: np.ndarray
     method: str
+    #: (|A| + |B L|) / |A + B L|: how much the final sum cancels (1 = not at all).
+    condition: np.ndarray
     rigorous: bool = False
 
 
@@ -275,12 +277,13 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
     w = np.asarray(omega, dtype=float)
     a_fn, b_fn, s_fn, L_fn, series, (cost_a, cost_b) = _double_plan(ef)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        s = np.asarray(s_fn(w), dtype=float) * np.ones_like(w)
-        a = np.asarray(a_fn(w), dtype=float) * np.ones_like(w)
-        b = np.asarray(b_fn(w), dtype=float) * np.ones_like(w)
-        bl = b * L_fn(s)
+        s = np.broadcast_to(s_fn(w), w.shape).astype(float)
+        a = np.broadcast_to(np.asarray(a_fn(w), dtype=float), w.shape)
+        bl = b_fn(w) * L_fn(s)
         value = a + bl
-        error = _U * (cost_a * np.abs(a) + cost_b * np.abs(bl) + np.abs(value))
+        size_a, size_bl = np.abs(a), np.abs(bl)
+        error = _U * (cost_a * size_a + cost_b * size_bl + np.abs(value))
+        condition = (size_a + size_bl) / np.abs(value)
         if series is not None:
             t = s - 1.0
             near = np.abs(t) < SERIES_RADIUS
@@ -294,4 +297,5 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
                 tail = np.max(np.abs(series[:4])) * np.abs(tn) ** len(series) / (1 - np.abs(tn))
                 value[near] = total
                 error[near] = 2 * len(series) * _U * magnitude + tail
-    return DoubleEstimate(w, value, error, "closed form (atan), numpy double")
+                condition[near] = magnitude / np.abs(total)
+    return DoubleEstimate(w, value, error, "closed form (atan), numpy double", condition)

@@ -217,10 +217,11 @@ def values(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
     """dvx or dvz at every omega of an array, in double precision, with error estimates.
 
     The fast path for sweeps: A + B L(s) in numpy (about 10^7 values per second on
-    one core).  ``error`` is an a-priori rounding estimate, not an enclosure; it is
-    relative where the value is well conditioned and absolute (about 1e-15 times
-    the size of the terms) near a sign change.  Use :func:`value` for certified
-    digits.
+    one core).  ``error`` is an a-priori rounding estimate, not an enclosure.
+    ``condition`` says how much the final sum A + B L cancels: where it is small
+    (<= 2) the error is a few ulp of the value; near a sign change it is large and
+    the error is absolute (about 1e-15 times the size of the terms).  Use
+    :func:`value` for certified digits.
 
     Examples
     --------
@@ -249,7 +250,7 @@ def values(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
     scaled = est.value * factor
     # The rounding of gamma - 1 and of the product: one unit roundoff each.
     error = est.error * abs(factor) + 2 * 2.0**-53 * np.abs(scaled)
-    return DoubleEstimate(w, scaled, error, est.method, est.rigorous)
+    return DoubleEstimate(w, scaled, error, est.method, est.condition, est.rigorous)
 
 
 def _derived_value(name: str, omega_in: object, gamma: object, digits: int, conv: Convention) -> Result:

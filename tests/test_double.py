@@ -52,14 +52,15 @@ def test_double_at_the_ends(w, quantity):
 
 @pytest.mark.parametrize("quantity", ["dvx", "dvz"])
 def test_four_ulp_where_well_conditioned(quantity):
-    """The README's claim: <= 4 ulp wherever the estimate itself says the value is well conditioned."""
+    """The README's claim: <= 4 ulp wherever the final sum is well conditioned (condition <= 2)."""
     rng = np.random.default_rng(11)
     w = np.concatenate([10 ** rng.uniform(-6, 6, 150), 1 + rng.uniform(-1, 1, 50) * 10.0 ** rng.integers(-15, -1, 50)])
     r = values(quantity, w)
     worst = 0.0
-    for x, v, e in zip(w, r.value, r.error):
+    assert np.sum(r.condition <= 2) > 100  # most of the sample is well conditioned
+    for x, v, c in zip(w, r.value, r.condition):
         ref = _reference(quantity, "paper", float(x))
-        if e <= 8 * U * abs(float(ref)):
+        if c <= 2:
             worst = max(worst, float(abs(mpmath.mpf(float(v)) - ref)) / np.spacing(abs(float(ref))))
     assert worst <= 4
 

@@ -1,0 +1,1 @@
+"""Benchmarks: measurements of time against accuracy, not tests.  Run by ``sphsym bench``."""

@@ -1,0 +1,430 @@
+"""Time against correct digits, for every evaluation method sphsym has.
+
+Each method evaluates dvx, dvz (the integral of Eqs. 20-21 without gamma - 1) or
+E_z (Eq. 29) at a few omega.  Its value is scored against an arb reference at twice
+the digits (correct digits = -log10 |relative error|, capped at the digits asked)
+and timed as the median over repeats.  The targets of the speed issue are then
+measured as ratios within the same run.  A measurement, not a test: nothing here
+asserts speed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from fractions import Fraction
+from pathlib import Path
+
+import mpmath
+import numpy as np
+import scipy.integrate
+import sympy as sp
+from flint import arb, ctx
+
+import sphsym
+from sphsym.backends import compile_expr, to_arb
+from sphsym.conventions import parse
+from sphsym.integrand import Integrand, u
+from sphsym.noise import derive as derive_noise
+from sphsym.noise import noise_expression
+from sphsym.numerics import closed_form_arb, closed_form_mpmath, quad_arb, quad_mpmath
+from sphsym.quantities import derive, values
+from sphsym.shape import omega as omega_symbol
+from sphsym.shape import paper_ellipsoid, theta
+from sphsym.tables import grid, table
+
+OMEGAS = (Fraction(1, 2), Fraction(2), Fraction(10**6))
+QUICK_DIGITS = (8, 15, 30, 50)
+FULL_DIGITS = (8, 15, 30, 50, 100, 300, 1000)
+#: Above these digits a method takes seconds to minutes per value and is not run.
+MAX_DIGITS = {"mpmath tanh-sinh": 100, "mpmath Gauss-Legendre": 100, "plain mpmath.quad (printed integrand)": 100,
+              "arb acb.integral": 300, "closed form (2F1), mpmath": 300}
+
+
+@dataclass
+class Row:
+    quantity: str
+    method: str
+    digits: int
+    omega: str
+    seconds: float  # median per value
+    spread: float  # (max - min) / 2 over repeats
+    correct_digits: float
+    values_per_second: float | None = None
+
+
+@dataclass
+class Target:
+    name: str
+    goal: str
+    measured: str
+    met: bool | None  # None: not measured in this run
+    detail: str = ""
+
+
+@dataclass
+class Report:
+    rows: list[Row] = field(default_factory=list)
+    targets: list[Target] = field(default_factory=list)
+
+
+def _correct(value: mpmath.mpf, reference: mpmath.mpf, digits: int) -> float:
+    if value == reference:
+        return float(digits)
+    err = abs(value - reference) / abs(reference)
+    return float(min(digits, max(0.0, -mpmath.log10(err))))
+
+
+def _time(fn: Callable[[], object], repeats: int) -> tuple[float, float, object]:
+    times, out = [], None
+    for _ in range(repeats):
+        t = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times), (max(times) - min(times)) / 2, out
+
+
+# --- What is measured: each quantity as a closed form and as an integral ----------
+
+
+@dataclass
+class Case:
+    """One quantity: its closed forms, its integrand, and how the integral maps to it."""
+
+    name: str
+    closed: Callable[[Fraction, int], mpmath.mpf]  # the default certified path
+    reference: Callable[[Fraction, int], mpmath.mpf]  # independent of ``closed`` where possible
+    methods: Callable[[Fraction, int], dict[str, Callable[[], object]]]
+    double: Callable[[float], tuple[Callable[[], object], Callable[[], object]]]  # (scipy, numpy)
+
+
+def _plain_quad(integrand: sp.Expr, var: sp.Symbol, interval: tuple, w: Fraction, digits: int,
+                post: Callable = lambda x: x) -> Callable[[], object]:
+    """mpmath.quad of the integrand with no help: the baseline a user would write first."""
+    f = compile_expr(integrand, (var, omega_symbol), "mpmath")
+
+    def go():
+        with mpmath.workdps(digits):
+            x = mpmath.mpf(w.numerator) / w.denominator
+            a, b = (mpmath.mpf(sp.N(e, digits + 5)) for e in interval)
+            return post(mpmath.quad(lambda t: f(t, x), [a, b]))
+    return go
+
+
+def velocity_case(name: str) -> Case:
+    conv = parse("paper")
+    d = derive(name, conv)
+    cf, ef = d.closed_form, d.elementary
+    printed = Integrand(paper_ellipsoid(), conv).reduced(*((0, 0) if name == "dvx" else (2, 2)))
+    g_np = compile_expr(d.integrand, (u, omega_symbol), "numpy")
+    f_2f1_np = compile_expr(cf.expr, (omega_symbol,), "numpy")
+
+    def methods(w: Fraction, digits: int) -> dict[str, Callable[[], object]]:
+        return {
+            "closed form (atan), arb": lambda: closed_form_arb(cf, w, digits, elementary=ef).mid,
+            "closed form (2F1), arb": lambda: closed_form_arb(cf, w, digits, max_bits=200_000).mid,
+            "closed form (atan), mpmath": lambda: closed_form_mpmath(cf, w, digits, elementary=ef).mid,
+            "closed form (2F1), mpmath": lambda: closed_form_mpmath(cf, w, digits).mid,
+            "arb acb.integral": lambda: quad_arb(d.integrand, omega_symbol, w, digits).mid,
+            "mpmath tanh-sinh": lambda: quad_mpmath(d.integrand, omega_symbol, w, digits).mid,
+            "mpmath Gauss-Legendre": lambda: quad_mpmath(d.integrand, omega_symbol, w, digits,
+                                                         method="gauss-legendre").mid,
+            "plain mpmath.quad (printed integrand)": _plain_quad(printed, theta, (0, sp.pi), w, digits),
+        }
+
+    def double(x: float):
+        return (lambda: scipy.integrate.quad(lambda v: g_np(v, x), -1, 1, limit=200)[0],
+                lambda: f_2f1_np(np.full(1, x))[0])
+
+    return Case(
+        name,
+        closed=lambda w, digits: closed_form_arb(cf, w, digits, elementary=ef).mid,
+        reference=lambda w, digits: closed_form_arb(cf, w, digits, max_bits=400_000).mid,
+        methods=methods, double=double,
+    )
+
+
+def noise_case() -> Case:
+    """E_z = sqrt(J(omega)/J(1)), J = int_0^pi I_z^2 dtheta (Eq. 29)."""
+    conv = parse("paper")
+    n = derive_noise(conv)
+    square = sp.expand(n.contribution**2)
+    j1 = n.second_moment.subs(omega_symbol, 1)
+    expr = noise_expression(conv)
+    f_arb = compile_expr(expr, (omega_symbol,), "arb")
+    f_mp = compile_expr(expr, (omega_symbol,), "mpmath")
+    f_np = compile_expr(expr, (omega_symbol,), "numpy")
+    sq_np = compile_expr(square, (theta, omega_symbol), "numpy")
+    sq_mp = compile_expr(square, (theta, omega_symbol), "mpmath")
+    sq_acb = compile_expr(square, (theta, omega_symbol), "acb")
+    j1_np = float(j1)
+
+    def closed(w: Fraction, digits: int) -> mpmath.mpf:
+        with ctx.workdps(digits + 20):
+            return mpmath.mpf(f_arb(to_arb(w)).mid())
+
+    def post(integral):
+        return mpmath.sqrt(integral / mpmath.mpf(sp.N(j1, mpmath.mp.dps + 5)))
+
+    def quad(w: Fraction, digits: int, method: str):
+        def go():
+            with mpmath.workdps(digits + 10):
+                x = mpmath.mpf(w.numerator) / w.denominator
+                return post(mpmath.quad(lambda t: sq_mp(t, x), [0, mpmath.pi / 2, mpmath.pi], method=method))
+        return go
+
+    def acb_integral(w: Fraction, digits: int):
+        def go():
+            from flint import acb
+            with ctx.workdps(digits + 10):
+                x = acb(to_arb(w))
+                total = acb.integral(lambda t, a: sq_acb(t, x, analytic=a), 0, acb.pi())
+                return post(mpmath.mpf(total.real.mid()))
+        return go
+
+    def methods(w: Fraction, digits: int) -> dict[str, Callable[[], object]]:
+        def mp_closed():
+            with mpmath.workdps(digits + 10):
+                return f_mp(mpmath.mpf(w.numerator) / w.denominator)
+        return {
+            "closed form (atan), arb": lambda: closed(w, digits),
+            "closed form (atan), mpmath": mp_closed,
+            "arb acb.integral": acb_integral(w, digits),
+            "mpmath tanh-sinh": quad(w, digits, "tanh-sinh"),
+            "mpmath Gauss-Legendre": quad(w, digits, "gauss-legendre"),
+            "plain mpmath.quad (printed integrand)": _plain_quad(square, theta, (0, sp.pi), w, digits, post),
+        }
+
+    def double(x: float):
+        return (lambda: float(np.sqrt(scipy.integrate.quad(lambda t: sq_np(t, x), 0, np.pi, limit=200)[0] / j1_np)),
+                lambda: f_np(np.full(1, x))[0])
+
+    # Algebraic closed form: the reference is the same expression at twice the digits.
+    return Case("Ez", closed=closed, reference=closed, methods=methods, double=double)
+
+
+# --- The run ---------------------------------------------------------------------
+
+
+def run(*, quick: bool = False, progress: bool | None = None) -> Report:
+    digit_list = QUICK_DIGITS if quick else FULL_DIGITS
+    progress = sys.stderr.isatty() if progress is None else progress
+    report = Report()
+    cases = [velocity_case("dvx"), velocity_case("dvz"), noise_case()]
+    for case in cases:
+        for w in (OMEGAS[:2] if quick else OMEGAS):
+            for digits in digit_list:
+                _say(progress, f"{case.name} omega={float(w):g} digits={digits}")
+                with mpmath.workdps(2 * digits + 20):
+                    reference = case.reference(w, 2 * digits)
+                repeats = (3 if quick else 5) if digits <= 100 else 2
+                for method, fn in case.methods(w, digits).items():
+                    if digits > MAX_DIGITS.get(method, 10**9):
+                        continue
+                    try:
+                        with mpmath.workdps(2 * digits + 20):
+                            med, spread, value = _time(fn, repeats if digits <= 100 or "closed" in method else 1)
+                            good = _correct(mpmath.mpf(value), reference, digits)
+                    except (ArithmeticError, ValueError):
+                        continue
+                    report.rows.append(Row(case.name, method, digits, str(w), med, spread, good))
+            with mpmath.workdps(40):
+                reference = case.reference(w, 30)
+            scipy_fn, numpy_fn = case.double(float(w))
+            for method, fn in (("scipy.integrate.quad", scipy_fn), ("numpy closed form, one value", numpy_fn)):
+                try:
+                    with np.errstate(all="ignore"):
+                        med, spread, value = _time(fn, 5)
+                    good = _correct(mpmath.mpf(float(value)), reference, 16) if np.isfinite(value) else 0.0
+                except (ZeroDivisionError, ValueError, OverflowError):
+                    med, spread, good = float("nan"), 0.0, 0.0
+                report.rows.append(Row(case.name, method, 16, str(w), med, spread, good))
+    report.rows += _vectorised_rows(quick)
+    report.targets = targets(report.rows, quick=quick, progress=progress)
+    _say(progress, None)
+    return report
+
+
+def _say(progress: bool, text: str | None) -> None:
+    if progress:
+        print("\r" + " " * 60 + "\r" + (text or ""), end="" if text else "", file=sys.stderr, flush=True)
+
+
+def _any_omega(n: int, seed: int = 3) -> np.ndarray:
+    """A mixed array: log-uniform over 1e-12..1e12, 1 +- tiny, and the two roots' neighbourhoods."""
+    rng = np.random.default_rng(seed)
+    parts = [10 ** rng.uniform(-12, 12, n - n // 5),
+             1 + rng.uniform(-1, 1, n // 10) * 10.0 ** rng.integers(-16, -1, n // 10),
+             rng.choice([0.8641983782503758, 1.358824960636194], n // 10) * (1 + rng.normal(0, 1e-6, n // 10))]
+    return np.concatenate(parts)
+
+
+def _vectorised_rows(quick: bool) -> list[Row]:
+    rows = []
+    w = _any_omega(10**6)
+    for name in ("dvx", "dvz"):
+        values(name, w[:1000])  # derive and compile outside the timing
+        med, spread, _ = _time(lambda: values(name, w), 3 if quick else 7)
+        rows.append(Row(name, "sphsym.values (numpy, vectorised)", 16, "mixed 1e-12..1e12", med / w.size,
+                        spread / w.size, float("nan"), values_per_second=w.size / med))
+    return rows
+
+
+def double_accuracy(name: str, n: int) -> dict[str, float]:
+    """Max error of ``sphsym.values`` against arb on a mixed sample of n omegas.
+
+    Relative error (in ulp) where the final sum is well conditioned (condition <= 2);
+    absolute error elsewhere (near a root, where relative error has no meaning).
+    """
+    w = _any_omega(n, seed=5)
+    r = values(name, w)
+    d = derive(name, parse("paper"))
+    f = compile_expr(d.elementary.expr, (omega_symbol,), "arb")
+    worst_ulp, worst_abs, conditioned = 0.0, 0.0, 0
+    with ctx.workprec(256):
+        for x, v, c in zip(w, r.value, r.condition):
+            exact = f(to_arb(Fraction(float(x)))) * arb(2) / 3  # gamma - 1 = 2/3
+            ref = float(exact.mid())
+            err = abs(float((arb(float(v)) - exact).mid()))
+            if c <= 2:
+                conditioned += 1
+                worst_ulp = max(worst_ulp, err / float(np.spacing(abs(ref))))
+            else:
+                worst_abs = max(worst_abs, err)
+    return {"points": n, "well_conditioned": conditioned, "max_ulp": worst_ulp, "max_abs_near_roots": worst_abs}
+
+
+def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
+    out = []
+    # 1. 50 digits: sphsym.value end to end against plain mpmath.quad of the printed integrand.
+    ratios = []
+    for name in ("dvx", "dvz"):
+        for w in ("1/2", "2"):
+            plain = [r.seconds for r in rows if r.quantity == name and r.omega == w and r.digits == 50
+                     and r.method.startswith("plain")]
+            med, _, _ = _time(lambda: sphsym.value(name, Fraction(w), digits=50), 50)
+            if plain:
+                ratios.append((plain[0] / med, name, w, med, plain[0]))
+    worst = min(ratios)
+    out.append(Target("50 digits", "sphsym.value >= 100x faster than plain mpmath.quad of the printed integrand",
+                      f"{worst[0]:.0f}x (worst of dvx, dvz at omega = 1/2, 2)", worst[0] >= 100,
+                      "; ".join(f"{n} at {w}: {m * 1e3:.3f} ms vs {p * 1e3:.1f} ms" for _, n, w, m, p in ratios)))
+    # 2. 1000 digits.
+    slow = []
+    for name in ("dvx", "dvz"):
+        for w in OMEGAS:
+            med, _, _ = _time(lambda: sphsym.value(name, w, digits=1000), 9)
+            slow.append((med, name, w))
+    t = max(slow)
+    out.append(Target("1000 digits", "a certified 1000-digit dvx or dvz in under 10 ms",
+                      f"{t[0] * 1e3:.2f} ms (slowest: {t[1]} at omega = {t[2]})", t[0] < 0.010,
+                      "sphsym.value(..., digits=1000), median of 9, omega in 1/2, 2, 1e6"))
+    # 3. Double precision.
+    speed = min(r.values_per_second for r in rows if r.method.startswith("sphsym.values"))
+    acc = {name: double_accuracy(name, 2000 if quick else 20000) for name in ("dvx", "dvz")}
+    max_ulp = max(a["max_ulp"] for a in acc.values())
+    max_abs = max(a["max_abs_near_roots"] for a in acc.values())
+    out.append(Target("double precision", ">= 1e7 values/s on one core, max 4 ulp against arb",
+                      f"{speed:.3g} values/s; {max_ulp:.0f} ulp where well conditioned, "
+                      f"absolute {max_abs:.1e} near the roots", speed >= 1e7 and max_ulp <= 4,
+                      "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 2"
+                                for n, a in acc.items())
+                      + "; speed on a 1e6 array mixing 1e-12..1e12, 1 +- tiny and the roots"))
+    # 4. Table.
+    omegas = grid("0.5", "2", 1000)
+    med, _, _ = _time(lambda: table(["dvx", "dvz"], omegas, digits=50, progress=False), 1 if quick else 3)
+    out.append(Target("table", "1000-point, 50-digit certified table of dvx and dvz in under 10 s",
+                      f"{med:.2f} s", med < 10, "sphsym.tables.table, omega 0.5..2"))
+    # 5. sphsym check, cold and cached.
+    if quick:
+        out.append(Target("check", "sphsym check under 60 s cold, under 5 s cached", "not measured (--quick)", None))
+    else:
+        _say(progress, "sphsym check (cold, then cached)")
+        cold, warm = check_times()
+        out.append(Target("check", "sphsym check under 60 s cold, under 5 s cached",
+                          f"{cold:.1f} s cold, {warm:.1f} s cached", cold < 60 and warm < 5,
+                          "wall time of `sphsym check --quiet` in a fresh cache folder, then again"))
+    return out
+
+
+def check_times() -> tuple[float, float]:
+    times = []
+    with tempfile.TemporaryDirectory() as folder:
+        env = {**os.environ, "SPHSYM_CACHE_DIR": folder}
+        for _ in range(2):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "sphsym", "check", "--quiet"], env=env, check=False,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            times.append(time.perf_counter() - t)
+    return times[0], times[1]
+
+
+# --- Output ------------------------------------------------------------------------
+
+
+def markdown(report: Report) -> str:
+    out = ["# sphsym bench", "",
+           "Measured on this machine by `sphsym bench` (a measurement, not a test). Convention `paper`.", "",
+           "## Targets", "", "| target | goal | measured | met | detail |", "|---|---|---|---|---|"]
+    for t in report.targets:
+        met = {True: "yes", False: "**no**", None: "-"}[t.met]
+        out.append(f"| {t.name} | {t.goal} | {t.measured} | {met} | {t.detail} |")
+    out += ["", "## Every method", "",
+            "Median seconds per value over repeats (spread = half the range), and the digits that agree with an "
+            "arb reference at twice the digits (the 2F1 closed form for dvx and dvz, so the default atan form is "
+            "scored by an independent one).", "",
+            "| quantity | omega | method | digits asked | correct digits | median time | spread | values/s |",
+            "|---|---|---|---|---|---|---|---|"]
+    for r in report.rows:
+        vps = f"{r.values_per_second:.3g}" if r.values_per_second else "-"
+        good = "-" if r.correct_digits != r.correct_digits else f"{r.correct_digits:.1f}"
+        out.append(f"| {r.quantity} | {r.omega} | {r.method} | {r.digits} | {good} | "
+                   f"{r.seconds * 1e3:.3g} ms | {r.spread * 1e3:.2g} ms | {vps} |")
+    return "\n".join(out) + "\n"
+
+
+def pareto_plot(report: Report, path: Path) -> bool:
+    """Time against correct digits, one curve per method; False when matplotlib is absent."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5), sharey=True)
+    for ax, name in zip(axes, ("dvx", "dvz", "Ez")):
+        for m in sorted({r.method for r in report.rows}):
+            pts = sorted((r.correct_digits, r.seconds) for r in report.rows
+                         if r.method == m and r.omega == "2" and r.quantity == name and r.seconds == r.seconds)
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=m)
+        ax.set_yscale("log")
+        ax.set_xlabel(f"correct significant digits ({name}, omega = 2)")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("seconds per value (median)")
+    axes[-1].legend(fontsize=7, loc="upper left")
+    fig.suptitle("sphsym bench: time against accuracy")
+    fig.tight_layout()
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return True
+
+
+def to_json(report: Report) -> str:
+    return json.dumps({"targets": [asdict(t) for t in report.targets], "rows": [asdict(r) for r in report.rows]},
+                      indent=2) + "\n"
+
+
+if __name__ == "__main__":
+    rep = run(quick="--quick" in sys.argv)
+    print(markdown(rep))
