@@ -102,15 +102,31 @@ def limits(name: str, conv: Convention) -> tuple[Limit, Limit]:
         raise ValueError(f"{name} under {conv.name} has no closed form; limits need one")
 
     def build() -> tuple:
-        expr = d.closed_form.elementary()
         out = []
         for where in (sp.Integer(0), sp.oo):
+            expr = _near(d, where)
             value = sp.limit(expr, omega, where)
             leading = _leading(expr, where) if value in (sp.oo, -sp.oo) else None
             out.append(Limit("0" if where == 0 else "oo", value, leading))
         return tuple(out)
 
     return cached("limits", (name, conv.code, d.closed_form.expr), build)  # type: ignore[return-value]
+
+
+def _near(d, where: sp.Expr) -> sp.Expr:
+    """The closed form in elementary functions, written for the side of omega = 1 that ``where`` is on.
+
+    With A + B L(s): L = atan(x)/x, x = sqrt(s - 1), where s > 1, and atanh(x)/x,
+    x = sqrt(1 - s), where s < 1; SymPy takes limits of these far faster than of
+    the simplified hyperexpansion, and no branch of sqrt(s - 1) is involved.
+    """
+    ef = d.elementary
+    if ef is None or ef.b == 0:
+        return d.closed_form.elementary() if ef is None else ef.a
+    end = sp.limit(ef.s, omega, where)
+    x = sp.sqrt(ef.s - 1) if (end > 1) == True else sp.sqrt(1 - ef.s)  # noqa: E712 - sympy truth
+    L = sp.atan(x) / x if (end > 1) == True else sp.atanh(x) / x  # noqa: E712
+    return ef.a + ef.b * L
 
 
 def _leading(expr: sp.Expr, where: sp.Expr) -> sp.Expr | None:

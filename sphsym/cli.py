@@ -64,6 +64,8 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list")
     c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table")
     c.add_argument("--quiet", action="store_true", help="print only the summary")
+    c.add_argument("--recompute", action="store_true",
+                   help="recompute every check instead of reusing stored results for unchanged inputs")
     t = sub.add_parser("table", help="a certified reference table as CSV")
     t.add_argument("--quantity", default="dvx,dvz", help="comma-separated quantities (default dvx,dvz)")
     t.add_argument("--omega-min", default="0.5")
@@ -174,7 +176,7 @@ def _check(args: argparse.Namespace) -> int:
     for target in (args.json, args.markdown):
         if target and not Path(target).parent.is_dir():
             raise inputs.InputError(f"cannot write {target}: folder {Path(target).parent} does not exist")
-    checks = ledger.run()
+    checks = ledger.run(reuse=not args.recompute)
     if args.json:
         atomic_write(args.json, json.dumps([c.as_dict() for c in checks], indent=2) + "\n")
     if args.markdown:

@@ -79,16 +79,39 @@ def check_factories() -> list[tuple[str, Callable[[], Iterable[Check]]]]:
     return out
 
 
-def run(*, progress: bool | None = None) -> list[Check]:
-    """Run every check; attach the recorded verdicts."""
+def _inputs_hash() -> str:
+    """What a group of checks depends on beyond the engine: derivations/ and the libraries."""
+    import hashlib
+    from importlib.metadata import version
+
+    h = hashlib.sha256()
+    for path in sorted(ledger_path().parent.glob("*.py")):
+        h.update(path.name.encode() + path.read_bytes())
+    for lib in ("sympy", "mpmath", "numpy", "scipy", "python-flint"):
+        h.update(f"{lib}={version(lib)}".encode())
+    return h.hexdigest()
+
+
+def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
+    """Run every check; attach the recorded verdicts.
+
+    With ``reuse`` a group of checks whose inputs are unchanged (engine source,
+    ``derivations/`` source, library versions: all in the cache key) is read from the
+    on-disk cache instead of recomputed; its result is a deterministic function of
+    those inputs.  ``reuse=False`` recomputes every group.
+    """
+    from .cache import cached
+
     record = recorded()
     factories = check_factories()
     show = sys.stderr.isatty() if progress is None else progress
     checks: list[Check] = []
+    inputs = _inputs_hash() if reuse else ""
     for i, (name, factory) in enumerate(factories, 1):
         if show:
             print(f"\r[{i}/{len(factories)}] {name:<40}", end="", file=sys.stderr, flush=True)
-        for c in factory():
+        group = cached("check", (name, inputs), lambda f=factory: list(f())) if reuse else list(factory())
+        for c in group:
             c.recorded = record.get(c.id, {}).get("verdict")
             checks.append(c)
     if show:

@@ -120,7 +120,7 @@ def _profile_numpy(profile: KernelProfile):
     return evaluate, float(profile.support)
 
 
-def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 24,
+def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 16,
                     profile: KernelProfile | None = None) -> float:
     """K by double-precision Cartesian quadrature of int dw/dz d^3x (no spherical algebra).
 

@@ -77,3 +77,20 @@ def test_docstring_examples():
     for module in (sphsym, sphsym.quantities):
         failures, tried = doctest.testmod(module)
         assert tried > 0 and failures == 0
+
+
+@settings(max_examples=12)
+@given(w=omegas(), quantity=st.sampled_from(["dvx", "dvz"]),
+       method=st.sampled_from(["closed-mpmath", "closed-mpmath-2f1", "quad-mpmath"]))
+def test_mpmath_paths_within_their_estimates(w, quantity, method):
+    """The estimate-only paths (mpmath) against an arb enclosure, biased to the hard points."""
+    from sphsym.quantities import estimate
+
+    if method == "quad-mpmath" and not Fraction(1, 10**6) <= w <= 10**6:
+        w = min(max(w, Fraction(1, 10**6)), Fraction(10**6))  # tanh-sinh panels take seconds beyond
+    conv = parse("paper")
+    d = derive(quantity, conv)
+    with mpmath.workdps(60):
+        got = estimate(quantity, w, conv, 30, method=method)
+        ref = closed_form_arb(d.closed_form, w, 40, elementary=d.elementary)
+        assert abs(got.mid - ref.mid) <= got.radius + ref.radius + abs(ref.mid) * mpmath.mpf(10) ** -30
