@@ -20,6 +20,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from fractions import Fraction
+from functools import lru_cache
 from pathlib import Path
 
 import mpmath
@@ -103,6 +104,7 @@ class Case:
     reference: Callable[[Fraction, int], mpmath.mpf]  # independent of ``closed`` where possible
     methods: Callable[[Fraction, int], dict[str, Callable[[], object]]]
     double: Callable[[float], tuple[Callable[[], object], Callable[[], object]]]  # (scipy, numpy)
+    numpy_label: str = "numpy closed form, one value"
 
 
 def _plain_quad(integrand: sp.Expr, var: sp.Symbol, interval: tuple, w: Fraction, digits: int,
@@ -147,7 +149,7 @@ def velocity_case(name: str) -> Case:
         name,
         closed=lambda w, digits: closed_form_arb(cf, w, digits, elementary=ef).mid,
         reference=lambda w, digits: closed_form_arb(cf, w, digits, max_bits=400_000).mid,
-        methods=methods, double=double,
+        methods=methods, double=double, numpy_label="numpy closed form (2F1 by scipy hyp2f1), one value",
     )
 
 
@@ -194,8 +196,8 @@ def noise_case() -> Case:
             with mpmath.workdps(digits + 10):
                 return f_mp(mpmath.mpf(w.numerator) / w.denominator)
         return {
-            "closed form (atan), arb": lambda: closed(w, digits),
-            "closed form (atan), mpmath": mp_closed,
+            "closed form (algebraic), arb": lambda: closed(w, digits),
+            "closed form (algebraic), mpmath": mp_closed,
             "arb acb.integral": acb_integral(w, digits),
             "mpmath tanh-sinh": quad(w, digits, "tanh-sinh"),
             "mpmath Gauss-Legendre": quad(w, digits, "gauss-legendre"),
@@ -207,7 +209,8 @@ def noise_case() -> Case:
                 lambda: f_np(np.full(1, x))[0])
 
     # Algebraic closed form: the reference is the same expression at twice the digits.
-    return Case("Ez", closed=closed, reference=closed, methods=methods, double=double)
+    return Case("Ez", closed=closed, reference=closed, methods=methods, double=double,
+                numpy_label="numpy closed form (algebraic), one value")
 
 
 # --- The run ---------------------------------------------------------------------
@@ -238,7 +241,7 @@ def run(*, quick: bool = False, progress: bool | None = None) -> Report:
             with mpmath.workdps(40):
                 reference = case.reference(w, 30)
             scipy_fn, numpy_fn = case.double(float(w))
-            for method, fn in (("scipy.integrate.quad", scipy_fn), ("numpy closed form, one value", numpy_fn)):
+            for method, fn in (("scipy.integrate.quad", scipy_fn), (case.numpy_label, numpy_fn)):
                 try:
                     with np.errstate(all="ignore"):
                         med, spread, value = _time(fn, 5)
@@ -272,11 +275,15 @@ def _vectorised_rows(quick: bool) -> list[Row]:
     for name in ("dvx", "dvz"):
         values(name, w[:1000])  # derive and compile outside the timing
         med, spread, _ = _time(lambda: values(name, w), 3 if quick else 7)
+        acc = double_accuracy(name, 2000 if quick else 20000)
+        # Digits from the worst relative error where well conditioned (1 ulp <= 2^-52 relative).
+        good = float(-np.log10(max(acc["max_ulp"], 1.0) * 2.0**-52))
         rows.append(Row(name, "sphsym.values (numpy, vectorised)", 16, "mixed 1e-12..1e12", med / w.size,
-                        spread / w.size, float("nan"), values_per_second=w.size / med))
+                        spread / w.size, good, values_per_second=w.size / med))
     return rows
 
 
+@lru_cache(maxsize=8)
 def double_accuracy(name: str, n: int) -> dict[str, float]:
     """Max error of ``sphsym.values`` against arb on a mixed sample of n omegas.
 
@@ -385,8 +392,9 @@ def markdown(report: Report) -> str:
     for r in report.rows:
         vps = f"{r.values_per_second:.3g}" if r.values_per_second else "-"
         good = "-" if r.correct_digits != r.correct_digits else f"{r.correct_digits:.1f}"
+        took = f"{r.seconds * 1e3:.3g} ms" if r.seconds == r.seconds else "raised"
         out.append(f"| {r.quantity} | {r.omega} | {r.method} | {r.digits} | {good} | "
-                   f"{r.seconds * 1e3:.3g} ms | {r.spread * 1e3:.2g} ms | {vps} |")
+                   f"{took} | {r.spread * 1e3:.2g} ms | {vps} |")
     return "\n".join(out) + "\n"
 
 
@@ -399,20 +407,28 @@ def pareto_plot(report: Report, path: Path) -> bool:
         import matplotlib.pyplot as plt
     except ImportError:
         return False
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5), sharey=True)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5.8), sharey=True)
+    methods = sorted({r.method for r in report.rows if r.omega == "2"})
+    colours = {m: plt.get_cmap("tab20")(i % 20) for i, m in enumerate(methods)}  # one colour per method
     for ax, name in zip(axes, ("dvx", "dvz", "Ez")):
-        for m in sorted({r.method for r in report.rows}):
+        for m in methods:
             pts = sorted((r.correct_digits, r.seconds) for r in report.rows
                          if r.method == m and r.omega == "2" and r.quantity == name and r.seconds == r.seconds)
             if pts:
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=m)
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=colours[m], label=m)
+        for r in report.rows:  # the vectorised path: time per value within a 1e6 array
+            if r.quantity == name and r.values_per_second:
+                ax.plot([r.correct_digits], [r.seconds], marker="*", markersize=14, color="black", linestyle="")
         ax.set_yscale("log")
         ax.set_xlabel(f"correct significant digits ({name}, omega = 2)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("seconds per value (median)")
-    axes[-1].legend(fontsize=7, loc="upper left")
-    fig.suptitle("sphsym bench: time against accuracy")
-    fig.tight_layout()
+    handles = [plt.Line2D([], [], color=colours[m], marker="o", label=m) for m in methods]
+    handles.append(plt.Line2D([], [], color="black", marker="*", markersize=12, linestyle="",
+                              label="sphsym.values: per value in a 1e6 array (mixed omega)"))
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle("sphsym bench: time against accuracy (lower right is better)")
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     tmp = path.with_suffix(".tmp.png")
     fig.savefig(tmp, dpi=110)
     plt.close(fig)

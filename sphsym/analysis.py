@@ -20,7 +20,7 @@ from flint import ctx
 
 from .backends import compile_expr, to_arb, to_mpf
 from .conventions import Convention
-from .numerics import Estimate
+from .numerics import Estimate, closed_form_double
 from .quantities import derive
 from .result import certified_decimal
 from .shape import omega
@@ -52,13 +52,18 @@ def roots(name: str, conv: Convention, digits: int = 30) -> list[Root]:
     d = derive(name, conv)
     if d.closed_form is None:
         raise ValueError(f"{name} under {conv.name} has no closed form; roots need one")
-    expr = d.closed_form.expr
-    f_np = compile_expr(expr, (omega,), "numpy")
+    # A + B L(s) where it has no cancelling pole (then it is also what the scan uses), else 2F1.
+    ef = d.elementary if d.elementary is not None and not d.elementary.pole else None
+    expr = ef.expr if ef is not None else d.closed_form.expr
     f_mp = compile_expr(expr, (omega,), "mpmath")
     f_arb = compile_expr(expr, (omega,), "arb")
     grid = np.logspace(*SCAN)
-    with np.errstate(all="ignore"):
-        values = np.array([f_np(w) for w in grid], dtype=float)
+    if ef is not None:
+        values = closed_form_double(ef, grid).value
+    else:
+        f_np = compile_expr(expr, (omega,), "numpy")
+        with np.errstate(all="ignore"):
+            values = np.array([f_np(w) for w in grid], dtype=float)
     found: list[Root] = []
     for i in np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)[0]:
         with mpmath.workdps(digits + 15):
