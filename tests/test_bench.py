@@ -1,0 +1,28 @@
+"""The benchmark's plumbing (not its timings): it loads from the checkout and writes what it promises."""
+
+import json
+
+from sphsym.bench import load
+
+
+def test_bench_loads_and_formats():
+    speed = load()
+    rows = [speed.Row("dvx", "closed form (atan), arb", 50, "2", 1.5e-5, 1e-6, 50.0),
+            speed.Row("dvx", "scipy.integrate.quad", 16, "1000000", float("nan"), 0.0, 0.0),
+            speed.Row("dvz", "sphsym.values (numpy, vectorised)", 16, "mixed", 5e-8, 1e-9, 15.3, 2e7)]
+    targets = [speed.Target("table", "under 10 s", "0.27 s", True), speed.Target("check", "under 60 s", "-", None)]
+    report = speed.Report(rows, targets)
+    text = speed.markdown(report)
+    assert "| table | under 10 s | 0.27 s | yes |" in text
+    assert "| check | under 60 s | - | - |" in text
+    assert "raised" in text  # a method that raised is shown as such, not as a time
+    data = json.loads(speed.to_json(report))
+    assert set(data) == {"targets", "rows"} and data["rows"][2]["values_per_second"] == 2e7
+
+
+def test_mixed_omega_sample_covers_the_hard_places():
+    speed = load()
+    w = speed._any_omega(10_000)
+    assert w.min() < 1e-11 and w.max() > 1e11
+    assert ((abs(w - 1) < 1e-6) & (w != 1)).sum() > 100
+    assert (abs(w - 0.8641983782503758) < 1e-4).sum() > 100
