@@ -122,16 +122,20 @@ def _near(d, where: sp.Expr) -> sp.Expr:
     """The closed form in elementary functions, written for the side of omega = 1 that ``where`` is on.
 
     With A + B L(s): L = atan(x)/x, x = sqrt(s - 1), where s > 1, and atanh(x)/x,
-    x = sqrt(1 - s), where s < 1; SymPy takes limits of these far faster than of
-    the simplified hyperexpansion, and no branch of sqrt(s - 1) is involved.
+    x = sqrt(1 - s), where s < 1 (asinh and asin for K); SymPy takes limits of these
+    far faster than of the simplified hyperexpansion, and no branch of sqrt(s - 1) is
+    involved.
     """
     ef = d.elementary
     if ef is None or ef.b == 0:
         return d.closed_form.elementary() if ef is None else ef.a
-    end = sp.limit(ef.s, omega, where)
-    x = sp.sqrt(ef.s - 1) if (end > 1) == True else sp.sqrt(1 - ef.s)  # noqa: E712 - sympy truth
-    L = sp.atan(x) / x if (end > 1) == True else sp.atanh(x) / x  # noqa: E712
-    return ef.a + ef.b * L
+    above = bool(sp.limit(ef.s, omega, where) > 1)
+    x = sp.sqrt(ef.s - 1) if above else sp.sqrt(1 - ef.s)
+    if ef.basis.__name__ == "AtanRatio":
+        f = sp.atan(x) / x if above else sp.atanh(x) / x
+    else:
+        f = sp.asinh(x) / x if above else sp.asin(x) / x
+    return ef.a + ef.b * f
 
 
 def _leading(expr: sp.Expr, where: sp.Expr) -> sp.Expr | None:

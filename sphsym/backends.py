@@ -24,7 +24,7 @@ import scipy.special
 import sympy as sp
 from flint import acb, arb, fmpq
 
-from .closedform import AtanRatio, Moment
+from .closedform import AsinhRatio, AtanRatio, Moment
 
 Env = dict[str, Any]
 Node = Callable[[Env], Any]
@@ -74,18 +74,9 @@ def _arb_atan_ratio(s: arb) -> arb:
     t = s - 1
     size = t.abs_upper()
     if size < arb(2) ** -8:
-        # The series sum (-t)^k/(2k+1), with its tail |t|^N / ((2N+1)(1-|t|)) as a ball,
-        # so that t = 0 (and balls straddling 0) need no division by x.
-        if size == 0:
-            return arb(1)
-        from flint import ctx
-
-        n = int(ctx.prec / max(1.0, -float(size.log().mid()) / math.log(2))) + 2
-        total = arb(0)
-        for k in range(n - 1, -1, -1):
-            total = total * (-t) + arb(fmpq(1, 2 * k + 1))
-        tail = size**n / ((2 * n + 1) * (1 - size))
-        return total + arb(0, tail.mid() + tail.rad())
+        # The series sum (-t)^k/(2k+1), with its tail as a ball, so that t = 0 (and
+        # balls straddling 0) need no division by x.
+        return _arb_series(t, size, lambda k: fmpq(1, 2 * k + 1))
     if t > 0:
         x = t.sqrt()
         return x.atan() / x
@@ -93,6 +84,64 @@ def _arb_atan_ratio(s: arb) -> arb:
         x = (-t).sqrt()
         return (x.log1p() - s.log() / 2) / x
     return arb.nan()
+
+
+# K(s) = int_0^1 du / sqrt(1 + (s - 1) u^2): asinh(x)/x for t > 0; for t < 0, asin(x)/x
+# written as atan2(x, sqrt(s))/x, which needs no 1 - x as s -> 0.
+
+
+def _np_asinh_ratio(s: Any) -> Any:
+    s = np.asarray(s, dtype=float)
+    t = s - 1.0
+    x = np.sqrt(np.abs(t))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(t > 0, np.arcsinh(x), np.arctan2(x, np.sqrt(s)))
+        out /= x
+    out[t == 0] = 1.0
+    return out
+
+
+def _mp_asinh_ratio(s: Any) -> Any:
+    t = s - 1
+    if t == 0:
+        return mpmath.mpf(1)
+    x = mpmath.sqrt(abs(t))
+    if t > 0:
+        return mpmath.asinh(x) / x
+    return mpmath.atan2(x, mpmath.sqrt(s)) / x
+
+
+def _arb_series(t: arb, size: arb, coefficient: Callable[[int], fmpq]) -> arb:
+    """sum_k c_k (-t)^k with |c_k| <= 1/(2k+1), and its tail as a ball (|t| < 2^-8)."""
+    from flint import ctx
+
+    if size == 0:
+        return arb(1)
+    n = int(ctx.prec / max(1.0, -float(size.log().mid()) / math.log(2))) + 2
+    total = arb(0)
+    for k in range(n - 1, -1, -1):
+        total = total * (-t) + arb(coefficient(k))
+    tail = size**n / ((2 * n + 1) * (1 - size))
+    return total + arb(0, tail.mid() + tail.rad())
+
+
+def _arb_asinh_ratio(s: arb) -> arb:
+    t = s - 1
+    size = t.abs_upper()
+    if size < arb(2) ** -8:
+        # binomial(-1/2, k) (-1)^k ... : |(1/2)_k / k!| <= 1
+        return _arb_series(t, size, lambda k: fmpq(math.comb(2 * k, k), 4**k * (2 * k + 1)))
+    if t > 0:
+        x = t.sqrt()
+        return x.asinh() / x
+    if t < 0:
+        x = (-t).sqrt()
+        return arb.atan2(x, s.sqrt()) / x
+    return arb.nan()
+
+
+def _acb_asinh_ratio(s: acb) -> acb:
+    return acb(_arb_asinh_ratio(s.real)) if s.imag == 0 else acb.nan()
 
 
 def _acb_atan_ratio(s: acb) -> acb:
@@ -108,6 +157,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "exp": np.exp, "pow": np.power, "acos": np.arccos, "atan2": np.arctan2,
         "hyper": lambda a, b, z: scipy.special.hyp2f1(a[0], a[1], b[0], z),
         "atan_ratio": _np_atan_ratio,
+        "asinh_ratio": _np_asinh_ratio,
     },
     "mpmath": {
         "rational": lambda p, q: mpmath.mpf(p) / q,
@@ -118,6 +168,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "atan2": mpmath.atan2,
         "hyper": lambda a, b, z: mpmath.hyp2f1(a[0], a[1], b[0], z),
         "atan_ratio": _mp_atan_ratio,
+        "asinh_ratio": _mp_asinh_ratio,
     },
     "arb": {
         "rational": lambda p, q: arb(fmpq(p, q)),
@@ -127,6 +178,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "exp": arb.exp, "pow": lambda x, e: x**e, "acos": arb.acos, "atan2": arb.atan2,
         "hyper": _arb_hyp2f1,
         "atan_ratio": _arb_atan_ratio,
+        "asinh_ratio": _arb_asinh_ratio,
     },
     "acb": {
         "rational": lambda p, q: acb(fmpq(p, q)),
@@ -136,13 +188,14 @@ TABLES: dict[str, dict[str, Any]] = {
         "atan": acb.atan, "atanh": acb.atanh, "asin": acb.asin, "asinh": acb.asinh,
         "hyper": _acb_hyp2f1,
         "atan_ratio": _acb_atan_ratio,
+        "asinh_ratio": _acb_asinh_ratio,
     },
 }
 
 _FUNCTIONS = {
     sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.log: "log", sp.exp: "exp",
     sp.atan: "atan", sp.atanh: "atanh", sp.asin: "asin", sp.asinh: "asinh", sp.acos: "acos",
-    AtanRatio: "atan_ratio",
+    AtanRatio: "atan_ratio", AsinhRatio: "asinh_ratio",
 }
 
 

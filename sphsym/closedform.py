@@ -154,31 +154,27 @@ def reduce(integrand: sp.Expr, param: sp.Symbol) -> ClosedForm:
 
 # --- Reduction to one transcendental -------------------------------------------------
 #
-# For integer n >= 1 every G(m, n, t) is a rational function of t plus a rational
-# function times G(0, 1, t), by two exact recurrences (the second is integration by
-# parts of u^(2m+1) (1 + t u^2)^(-n)):
+# Every G(m, n, t) with n an integer >= 1, or n a half-integer, is a rational (for
+# half-integer n: algebraic) function of t plus such a function times one basis
+# function, by exact recurrences.  The first two are integration by parts of
+# u^(2m+1) (1 + t u^2)^(-n) and the identity t u^(2m) + u^(2m-2) = u^(2m-2)(1 + t u^2):
 #
-#     G(m, 1, t)   = (1/(2m - 1) - G(m - 1, 1, t)) / t,
-#     G(m, n+1, t) = ((1 + t)^(-n) - (2m + 1 - 2n) G(m, n, t)) / (2n).
+#     G(m, n+1, t) = ((1 + t)^(-n) - (2m + 1 - 2n) G(m, n, t)) / (2n),
+#     G(m, n, t)   = (G(m-1, n-1, t) - G(m-1, n, t)) / t,
 #
-# So a closed form is A + B L(s) with s = 1 + t and L(s) = G(0, 1, s - 1).  This is
-# faster than 2F1 in every backend, and it stays fast where arb's 2F1 does not
-# (t -> -1, omega -> oo).  When A and B have a pole at t = 0 they cancel there; the
-# numeric backends then switch to the Taylor series in t, derived here as well.
+# with G(m, 0, t) = 1/(2m + 1).  The basis is L(s) = G(0, 1, s - 1) (atan) for
+# integer n and K(s) = G(0, 1/2, s - 1) (asinh) for half-integer n, s = 1 + t.  So a
+# closed form is A + B L(s) or A + B K(s).  This is faster than 2F1 in every backend,
+# and it stays fast where arb's 2F1 does not (t -> -1, omega -> oo).  When A and B
+# have a pole at t = 0 they cancel there; the numeric backends then switch to the
+# Taylor series in t, derived here as well.
 
 
 class NoElementaryForm(ValueError):
-    """The closed form has a half-integer or mixed n; only the 2F1 form is available."""
+    """The closed form mixes integer and half-integer n: no single basis function."""
 
 
-class AtanRatio(sp.Function):
-    """L(s) = int_0^1 du / (1 + (s - 1) u^2), for s > 0.
-
-    L(s) = atan(x)/x with x = sqrt(s - 1) for s > 1, atanh(x)/x with x = sqrt(1 - s) for
-    s < 1, and L(1) = 1.  Its argument is s rather than t = s - 1 because s (omega^-3
-    for the paper's ellipsoid) is what the backends can compute without cancellation.
-    """
-
+class _Basis(sp.Function):
     nargs = 1
 
     @classmethod
@@ -187,40 +183,72 @@ class AtanRatio(sp.Function):
             return sp.Integer(1)
         return None
 
+    def _eval_evalf(self, prec):
+        return Moment(sp.Integer(0), self.n, self.args[0] - 1)._eval_evalf(prec)
+
+
+class AtanRatio(_Basis):
+    """L(s) = int_0^1 du / (1 + (s - 1) u^2), for s > 0.
+
+    L(s) = atan(x)/x with x = sqrt(s - 1) for s > 1, atanh(x)/x with x = sqrt(1 - s) for
+    s < 1, and L(1) = 1.  Its argument is s rather than t = s - 1 because s (omega^-3
+    for the paper's ellipsoid) is what the backends can compute without cancellation.
+    """
+
+    n = sp.Integer(1)
+
     def _eval_rewrite_as_atan(self, s, **kwargs):
         return sp.atan(sp.sqrt(s - 1)) / sp.sqrt(s - 1)
-
-    def _eval_evalf(self, prec):
-        return Moment(sp.Integer(0), sp.Integer(1), self.args[0] - 1)._eval_evalf(prec)
 
     def _latex(self, printer):
         return rf"L\left({printer._print(self.args[0])}\right)"
 
 
+class AsinhRatio(_Basis):
+    """K(s) = int_0^1 du / sqrt(1 + (s - 1) u^2), for s > 0.
+
+    K(s) = asinh(x)/x with x = sqrt(s - 1) for s > 1, asin(x)/x = atan2(x, sqrt(s))/x
+    with x = sqrt(1 - s) for s < 1, and K(1) = 1.
+    """
+
+    n = sp.Rational(1, 2)
+
+    def _eval_rewrite_as_asinh(self, s, **kwargs):
+        return sp.asinh(sp.sqrt(s - 1)) / sp.sqrt(s - 1)
+
+    def _latex(self, printer):
+        return rf"K\left({printer._print(self.args[0])}\right)"
+
+
 _s = sp.Dummy("s", positive=True)
-_L = AtanRatio(_s)
 
 
-def _moment_in_basis(m: int, n: int) -> sp.Expr:
-    """G(m, n, s - 1) as A(s) + B(s) L(s), by the recurrences above."""
+def _moment_in_basis(m: int, n: sp.Rational) -> sp.Expr:
+    """G(m, n, s - 1) in the basis of n's family, by the recurrences above."""
     t = _s - 1
-    if n == 0:
-        return Moment(sp.Integer(m), sp.Integer(0), t)
+    if n.is_integer and n <= 0:
+        return Moment(sp.Integer(m), n, t)
+    if m > 0:
+        return (_moment_in_basis(m - 1, n - 1) - _moment_in_basis(m - 1, n)) / t
     if n == 1:
-        if m == 0:
-            return _L
-        return (sp.Rational(1, 2 * m - 1) - _moment_in_basis(m - 1, 1)) / t
-    k = n - 1
-    return (_s ** (-k) - (2 * m + 1 - 2 * k) * _moment_in_basis(m, k)) / (2 * k)
+        return AtanRatio(_s)
+    if n == sp.Rational(1, 2):
+        return AsinhRatio(_s)
+    if n > 1 or (n > 0 and not n.is_integer):  # up from the basis
+        k = n - 1
+        return (_s ** (-k) - (1 - 2 * k) * _moment_in_basis(0, k)) / (2 * k)
+    # half-integer n < 1/2: down from n + 1
+    return (_s ** (-n) - 2 * n * _moment_in_basis(0, n + 1)) / (1 - 2 * n)
 
 
 @dataclass(frozen=True)
 class ElementaryForm:
-    """The closed form as ``a + b * L(s)``, all three expressions of ``param``.
+    """The closed form as ``a + b * basis(s)``, all three expressions of ``param``.
 
-    ``pole`` is True when a and b have a pole at s = 1 that cancels in the sum; then
-    ``series`` holds the Taylor coefficients in t = s - 1 (exact) of the whole form,
-    for use where |t| is small.  ``param_of_t`` gives param as a function of t.
+    ``basis`` is :class:`AtanRatio` or :class:`AsinhRatio`.  ``pole`` is True when a
+    and b have a pole at s = 1 that cancels in the sum; then ``series`` holds the
+    Taylor coefficients in t = s - 1 (exact) of the whole form, for use where |t| is
+    small.
     """
 
     param: sp.Symbol
@@ -229,10 +257,11 @@ class ElementaryForm:
     b: sp.Expr
     pole: bool
     series: tuple[sp.Expr, ...]
+    basis: type = AtanRatio
 
     @cached_property
     def expr(self) -> sp.Expr:
-        return self.a + self.b * AtanRatio(self.s)
+        return self.a + self.b * self.basis(self.s)
 
 
 #: Taylor terms kept when the form has a pole at t = 0 (enough for 64 bits at |t| <= 0.4).
@@ -240,25 +269,30 @@ SERIES_TERMS = 64
 
 
 def elementary_form(cf: ClosedForm) -> ElementaryForm:
-    """A + B L(s) for a closed form whose n are integers >= 0 (see the recurrences)."""
-    if any(not term.n.is_integer or term.n < 0 for term in cf.terms):
-        raise NoElementaryForm("half-integer powers of the quadratic: no A + B L form")
+    """A + B L(s) (integer n) or A + B K(s) (half-integer n); see the recurrences."""
+    powers = {term.n for term in cf.terms}
+    if all(n.is_integer for n in powers):
+        basis: type = AtanRatio
+    elif all((2 * n).is_integer and not n.is_integer for n in powers):
+        basis = AsinhRatio
+    else:
+        raise NoElementaryForm(f"powers {sorted(powers)} mix integer and half-integer n: no single basis")
     s_expr = sp.simplify(1 + cf.t)
     total = sp.Integer(0)
     for term in cf.terms:
-        total += term.coefficient * _moment_in_basis(term.m, int(term.n)).subs(_s, s_expr)
+        total += term.coefficient * _moment_in_basis(term.m, sp.Rational(term.n)).subs(_s, s_expr)
     total = sp.expand(total.doit())
-    L = AtanRatio(s_expr)
-    b = sp.factor(sp.cancel(total.coeff(L, 1)))
-    a = sp.factor(sp.cancel(sp.expand(total - b * L)))
+    f = basis(s_expr)
+    b = sp.factor(sp.cancel(total.coeff(f, 1)))
+    a = sp.factor(sp.cancel(sp.expand(total - b * f)))
     if s_expr.is_number:  # t is constant: no transcendental at all
-        return ElementaryForm(cf.param, s_expr, sp.simplify(a + b * AtanRatio(s_expr)), sp.Integer(0), False, ())
+        return ElementaryForm(cf.param, s_expr, sp.simplify(a + b * f), sp.Integer(0), False, (), basis)
     at_one = sp.solve(sp.Eq(s_expr, 1), cf.param)
     pole = any(sp.simplify(sp.denom(sp.together(e)).subs(cf.param, p)) == 0 for e in (a, b) for p in at_one)
     series: tuple[sp.Expr, ...] = ()
     if pole:
         series = _taylor_in_t(cf, SERIES_TERMS)
-    return ElementaryForm(cf.param, s_expr, a, b, pole, series)
+    return ElementaryForm(cf.param, s_expr, a, b, pole, series, basis)
 
 
 def _taylor_in_t(cf: ClosedForm, terms: int) -> tuple[sp.Expr, ...]:
@@ -270,11 +304,36 @@ def _taylor_in_t(cf: ClosedForm, terms: int) -> tuple[sp.Expr, ...]:
     param_of_t = roots[0]
     coeffs = [sp.Integer(0)] * terms
     for term in cf.terms:
-        c = sp.series(term.coefficient.subs(cf.param, param_of_t), tau, 0, terms).removeO()
-        c_poly = sp.Poly(c, tau)
+        c = _series_of_coefficient(term.coefficient, cf.param, param_of_t, tau, terms)
         n = term.n
         g = [sp.binomial(-n, k) / (2 * term.m + 2 * k + 1) for k in range(terms)]
-        for (i,), ci in c_poly.terms():
+        for i, ci in enumerate(c):
+            if ci == 0:
+                continue
             for k in range(terms - i):
                 coeffs[i + k] += ci * g[k]
-    return tuple(sp.nsimplify(sp.simplify(c)) for c in coeffs)
+    return tuple(sp.nsimplify(sp.expand(c)) for c in coeffs)
+
+
+def _series_of_coefficient(coefficient: sp.Expr, param: sp.Symbol, param_of_t: sp.Expr, tau: sp.Symbol,
+                           terms: int) -> list[sp.Expr]:
+    """Taylor coefficients in tau of coefficient(param_of_t(tau)).
+
+    When param = (1 + tau)^q (the ellipsoid: q = -1/3) and the coefficient is a sum of
+    powers of param, each power is a binomial series, summed exactly; ``sp.series``
+    would take seconds for the 64 terms.  Otherwise ``sp.series`` does it.
+    """
+    q = sp.simplify(sp.diff(param_of_t, tau) * (1 + tau) / param_of_t)  # the exponent, if a power of 1 + tau
+    monomials = [m.as_coeff_exponent(param) for m in sp.Add.make_args(sp.expand(coefficient))]
+    same = q.is_Rational and all(  # numerically at a few tau in (-1, oo): SymPy will not equate the radicals
+        abs(sp.N((param_of_t - (1 + tau) ** q).subs(tau, x), 30)) < 1e-25
+        for x in (sp.Rational(-1, 5), sp.Rational(1, 3), sp.Integer(2)))
+    if same and all(not c.has(param) for c, _ in monomials):
+        out = [sp.Integer(0)] * terms
+        for c, p in monomials:
+            for k in range(terms):
+                out[k] += c * sp.binomial(p * q, k)
+        return out
+    series = sp.series(coefficient.subs(param, param_of_t), tau, 0, terms).removeO()
+    poly = sp.Poly(series, tau)
+    return [poly.coeff_monomial(tau**k) for k in range(terms)]

@@ -20,7 +20,7 @@ import sympy as sp
 from flint import acb, arb, ctx
 
 from .backends import compile_expr, to_arb, to_mpf
-from .closedform import AtanRatio, ClosedForm, ElementaryForm
+from .closedform import ClosedForm, ElementaryForm
 from .integrand import u
 
 
@@ -68,7 +68,7 @@ def _form(cf: ClosedForm, elementary: ElementaryForm | None, omega: Fraction) ->
         t = float(_compiled(cf.t, (cf.param,), "numpy")(float(omega)))
         if abs(t) < 0.25:  # A and B cancel here; 2F1 is fast for small |t|
             return cf.expr, "2F1"
-    return elementary.expr, "atan"
+    return elementary.expr, "atan" if elementary.basis.__name__ == "AtanRatio" else "asinh"
 
 
 def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
@@ -260,7 +260,7 @@ def _double_plan(ef: ElementaryForm) -> tuple:
     b = _compiled(ef.b, (ef.param,), "numpy")
     s = _compiled(ef.s, (ef.param,), "numpy")
     x = sp.Dummy("s")
-    L = compile_expr(AtanRatio(x), (x,), "numpy")
+    L = compile_expr(ef.basis(x), (x,), "numpy")
     series = np.array([float(c) for c in ef.series][::-1]) if ef.pole else None
     # L has at most 4 roundings of its own (tested) plus the error s brings in (|s L'/L| <= 1).
     cost = (_operations(ef.a) + 1, _operations(ef.b) + _operations(ef.s) + 6)
@@ -298,4 +298,5 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
                 value[near] = total
                 error[near] = 2 * len(series) * _U * magnitude + tail
                 condition[near] = magnitude / np.abs(total)
-    return DoubleEstimate(w, value, error, "closed form (atan), numpy double", condition)
+    kind = "atan" if ef.basis.__name__ == "AtanRatio" else "asinh"
+    return DoubleEstimate(w, value, error, f"closed form ({kind}), numpy double", condition)

@@ -30,7 +30,7 @@ def _reference(quantity: str, convention: str, w: float) -> mpmath.mpf:
 
 @settings(max_examples=60)
 @given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]),
-       convention=st.sampled_from(["paper", "chain-angular-ratio"]))
+       convention=st.sampled_from(["paper", "chain-angular-ratio", "reciprocal-volume-ratio", "chain-volume-full"]))
 def test_double_within_its_error_estimate(w, quantity, convention):
     x = float(w)
     r = values(quantity, np.array([x]), convention=convention)
@@ -69,8 +69,6 @@ def test_rejects_bad_arrays():
     for bad in ([0.5, -1.0], [np.nan], [1e-200], "abc"):
         with pytest.raises(InputError):
             values("dvx", bad)
-    with pytest.raises(InputError, match="no double-precision path"):
-        values("dvx", [1.0], convention="chain-volume-ratio")
 
 
 def test_docstring_examples():

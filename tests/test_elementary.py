@@ -17,19 +17,21 @@ from sphsym.numerics import closed_form_arb, quad_arb
 from sphsym.quantities import derive
 from sphsym.shape import omega
 
-WITH_FORM = ["paper", "chain-angular-ratio", "consistent"]
+WITH_FORM = ["paper", "chain-angular-ratio", "consistent", "reciprocal-volume-ratio", "chain-volume-ratio"]
 
 
-def test_which_conventions_have_the_form():
-    have = set()
+def test_every_convention_has_the_form():
+    bases = {}
     for conv in ALL:
-        d = derive("dvx", conv)
-        try:
-            elementary_form(d.closed_form)
-            have.add(conv.name)
-        except NoElementaryForm:
-            assert any(not t.n.is_integer for t in d.closed_form.terms)
-    assert set(WITH_FORM) <= have
+        for q in ("dvx", "dvz"):
+            d = derive(q, conv)
+            try:
+                bases[conv.name, q] = elementary_form(d.closed_form).basis.__name__
+            except NoElementaryForm:  # only a mix of integer and half-integer n is refused
+                ns = {t.n for t in d.closed_form.terms}
+                assert any(n.is_integer for n in ns) and any(not n.is_integer for n in ns)
+    assert bases["paper", "dvx"] == "AtanRatio" and bases["reciprocal-volume-ratio", "dvz"] == "AsinhRatio"
+    assert len(bases) == 2 * len(ALL)
 
 
 @given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]),
@@ -53,42 +55,45 @@ def test_elementary_at_the_ends_against_acb_integral(w, quantity):
         assert abs(fast.mid - quad.mid) <= fast.radius + quad.radius
 
 
-def _reference(s: Fraction) -> mpmath.mpf:
+def _reference(s: Fraction, n: float = 1) -> mpmath.mpf:
     # 2F1 at z = 1 - s loses the digits of s near s = 0: 200 digits leave enough.
     with mpmath.workdps(200):
         t = mpmath.mpf(s.numerator) / s.denominator - 1
-        value = mpmath.hyp2f1(1, 0.5, 1.5, -t) if t else mpmath.mpf(1)
+        value = mpmath.hyp2f1(n, 0.5, 1.5, -t) if t else mpmath.mpf(1)
     return +value
 
 
 @given(s=st.one_of(omegas(low=-30, high=30),
-                   st.builds(lambda k, sign: 1 + sign * Fraction(1, 2**k), st.integers(1, 300), st.sampled_from((-1, 1)))))
-def test_atan_ratio_backends(s):
+                   st.builds(lambda k, sign: 1 + sign * Fraction(1, 2**k), st.integers(1, 300), st.sampled_from((-1, 1)))),
+       basis=st.sampled_from([("atan_ratio", 1), ("asinh_ratio", 0.5)]))
+def test_basis_backends(s, basis):
+    name, n = basis
     with mpmath.workdps(80):
-        ref = _reference(s)
+        ref = _reference(s, n)
         with ctx.workprec(200):
-            ball = TABLES["arb"]["atan_ratio"](arb(s.numerator) / s.denominator)
+            ball = TABLES["arb"][name](arb(s.numerator) / s.denominator)
         assert ball.rad() < 1e-50 * abs(ref)
         assert abs(mpmath.mpf(ball.mid()) - ref) <= mpmath.mpf(ball.rad())
         with mpmath.workdps(40):
-            mp_value = TABLES["mpmath"]["atan_ratio"](mpmath.mpf(s.numerator) / s.denominator)
+            mp_value = TABLES["mpmath"][name](mpmath.mpf(s.numerator) / s.denominator)
         assert abs(mp_value - ref) <= 1e-37 * abs(ref)
         x = float(s)
         if 1e-300 < x < 1e300:
-            v = TABLES["numpy"]["atan_ratio"](np.array([x]))[0]
-            # Against L at the double x itself, not at s: the rounding of s is the input's.
-            ulp = np.spacing(abs(float(_reference(Fraction(x)))))
-            assert abs(v - float(_reference(Fraction(x)))) <= 4 * ulp
+            v = TABLES["numpy"][name](np.array([x]))[0]
+            # Against the basis at the double x itself, not at s: the rounding of s is the input's.
+            exact = float(_reference(Fraction(x), n))
+            assert abs(v - exact) <= 4 * np.spacing(abs(exact))
 
 
-def test_atan_ratio_ball_straddling_one():
+@pytest.mark.parametrize("name", ["atan_ratio", "asinh_ratio"])
+def test_basis_ball_straddling_one(name):
     with ctx.workprec(100):
         s = arb(1, 1e-40)
-        ball = TABLES["arb"]["atan_ratio"](s)
+        ball = TABLES["arb"][name](s)
     assert ball.is_finite() and ball.contains(1) and ball.rad() < 1e-39
 
 
-@pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio"])
+@pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio", "reciprocal-volume-ratio"])
 def test_pole_needs_series(convention):
     ef = derive("dvx", parse(convention)).elementary
     assert ef.pole == (convention != "paper")
