@@ -274,7 +274,8 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
     of the whole form is used instead.  Accurate for omega from 1e-100 to 1e100
     (beyond, omega^-3 under- or overflows).
     """
-    w = np.asarray(omega, dtype=float)
+    shape = np.shape(omega)
+    w = np.asarray(omega, dtype=float).reshape(-1)  # 1-d inside, so masks can assign
     a_fn, b_fn, s_fn, L_fn, series, (cost_a, cost_b) = _double_plan(ef)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         s = np.broadcast_to(s_fn(w), w.shape).astype(float)
@@ -299,4 +300,5 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
                 error[near] = 2 * len(series) * _U * magnitude + tail
                 condition[near] = magnitude / np.abs(total)
     kind = "atan" if ef.basis.__name__ == "AtanRatio" else "asinh"
-    return DoubleEstimate(w, value, error, f"closed form ({kind}), numpy double", condition)
+    value, error, condition = (np.asarray(x).reshape(shape) for x in (value, error, condition))
+    return DoubleEstimate(w.reshape(shape), value, error, f"closed form ({kind}), numpy double", condition)

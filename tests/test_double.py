@@ -92,3 +92,11 @@ def test_mpmath_paths_within_their_estimates(w, quantity, method):
         got = estimate(quantity, w, conv, 30, method=method)
         ref = closed_form_arb(d.closed_form, w, 40, elementary=d.elementary)
         assert abs(got.mid - ref.mid) <= got.radius + ref.radius + abs(ref.mid) * mpmath.mpf(10) ** -30
+
+
+@pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio", "reciprocal-volume-ratio"])
+def test_shapes_are_kept(convention):
+    for inp in (1.0, [1.0, 2.0], np.array([[0.5, 1.0], [2.0, 1e12]]), []):
+        r = values("dvz", inp, convention=convention)
+        assert r.value.shape == r.error.shape == r.condition.shape == np.shape(inp)
+    assert float(values("dvz", 1.0, convention=convention).value) == pytest.approx(-2 / 3, rel=1e-15)
