@@ -287,8 +287,10 @@ def _vectorised_rows(quick: bool) -> list[Row]:
 def double_accuracy(name: str, n: int) -> dict[str, float]:
     """Max error of ``sphsym.values`` against arb on a mixed sample of n omegas.
 
-    Relative error (in ulp) where the final sum is well conditioned (condition <= 2);
-    absolute error elsewhere (near a root, where relative error has no meaning).
+    Relative error (in ulp) where the condition of the final sum is at most 1000, which
+    the longdouble refinement covers; absolute error closer to a root, where relative
+    error has no meaning.  The reference is the A + B L form in arb (certified; the
+    form itself is tested against arb's 2F1 and acb.integral in tests/).
     """
     w = _any_omega(n, seed=5)
     r = values(name, w)
@@ -300,7 +302,7 @@ def double_accuracy(name: str, n: int) -> dict[str, float]:
             exact = f(to_arb(Fraction(float(x)))) * arb(2) / 3  # gamma - 1 = 2/3
             ref = float(exact.mid())
             err = abs(float((arb(float(v)) - exact).mid()))
-            if c <= 2:
+            if c <= 1000:
                 conditioned += 1
                 worst_ulp = max(worst_ulp, err / float(np.spacing(abs(ref))))
             else:
@@ -339,11 +341,11 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     max_ulp = max(a["max_ulp"] for a in acc.values())
     max_abs = max(a["max_abs_near_roots"] for a in acc.values())
     out.append(Target("double precision", ">= 1e7 values/s on one core, max 4 ulp against arb",
-                      f"{speed:.3g} values/s; {max_ulp:.0f} ulp where well conditioned, "
-                      f"absolute {max_abs:.1e} near the roots", speed >= 1e7 and max_ulp <= 4,
-                      "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 2"
+                      f"{speed:.3g} values/s; {max_ulp:.0f} ulp where the condition is <= 1000, "
+                      f"absolute {max_abs:.1e} closer to the roots", speed >= 1e7 and max_ulp <= 4,
+                      "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 1000"
                                 for n, a in acc.items())
-                      + "; speed on a 1e6 array mixing 1e-12..1e12, 1 +- tiny and the roots"))
+                      + "; speed on a 1e6 array mixing 1e-12..1e12, 1 +- tiny and the roots (slowest of dvx, dvz)"))
     # 4. Table.
     omegas = grid("0.5", "2", 1000)
     med, _, _ = _time(lambda: table(["dvx", "dvz"], omegas, digits=50, progress=False), 1 if quick else 3)
@@ -354,23 +356,26 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
         out.append(Target("check", "sphsym check under 60 s cold, under 5 s cached", "not measured (--quick)", None))
     else:
         _say(progress, "sphsym check (cold, then cached)")
-        cold, warm = check_times()
+        cold, warm, ok = check_times()
         out.append(Target("check", "sphsym check under 60 s cold, under 5 s cached",
-                          f"{cold:.1f} s cold, {warm:.1f} s cached", cold < 60 and warm < 5,
+                          f"{cold:.1f} s cold, {warm:.1f} s cached" + ("" if ok else " (check FAILED)"),
+                          ok and cold < 60 and warm < 5,
                           "wall time of `sphsym check --quiet` in a fresh cache folder, then again"))
     return out
 
 
-def check_times() -> tuple[float, float]:
-    times = []
+def check_times() -> tuple[float, float, bool]:
+    """Wall times of a cold and a cached ``sphsym check``, and whether both succeeded."""
+    times, ok = [], True
     with tempfile.TemporaryDirectory() as folder:
         env = {**os.environ, "SPHSYM_CACHE_DIR": folder}
         for _ in range(2):
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "sphsym", "check", "--quiet"], env=env, check=False,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            done = subprocess.run([sys.executable, "-m", "sphsym", "check", "--quiet"], env=env, check=False,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
             times.append(time.perf_counter() - t)
-    return times[0], times[1]
+            ok = ok and done.returncode == 0
+    return times[0], times[1], ok
 
 
 # --- Output ------------------------------------------------------------------------

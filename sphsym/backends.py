@@ -5,7 +5,8 @@ nested closures over one backend's table, the way ``lambdify`` maps names to
 modules, but without generating source text and with exact rationals preserved
 (``lambdify`` would print 1/3 as a float for a custom module).
 
-Tables: ``numpy`` (double, vectorised), ``mpmath`` (arbitrary precision, no
+Tables: ``numpy`` (double, vectorised), ``longdouble`` (numpy with its constants in
+``np.longdouble``), ``mpmath`` (arbitrary precision, no
 bounds), ``arb`` (real balls) and ``acb`` (complex balls, for ``acb.integral``;
 branch-cut functions forward its ``analytic`` flag so the integrator is told where
 the integrand is not holomorphic -- forgetting it gives tight, wrong enclosures).
@@ -47,17 +48,37 @@ def _acb_hyp2f1(a: list, b: list, z: acb) -> acb:
 # argument because s = omega^-3 is computed directly, while 1 + t would lose it.
 
 
-def _np_atan_ratio(s: Any) -> Any:
-    s = np.asarray(s, dtype=float)
+def _floats(s: Any) -> np.ndarray:
+    s = np.asarray(s)
+    return s if s.dtype.kind == "f" else s.astype(float)  # keeps longdouble
+
+
+def _branches(s: np.ndarray, above: Callable, below: Callable) -> np.ndarray:
+    """above(x, s) for s > 1 and below(x, s) for s < 1, x = sqrt(|s - 1|), divided by x; 1 at s = 1.
+
+    In double both branches over the whole array and one select are fastest (SIMD);
+    in longdouble each transcendental costs 20-40x more, so only the entries that
+    need a branch are computed.
+    """
     t = s - 1.0
-    x = np.sqrt(np.abs(t))
+    x = np.abs(t)
+    np.sqrt(x, out=x)
     with np.errstate(divide="ignore", invalid="ignore"):
-        # log(s) is correctly rounded for the double s, so it needs no log1p(t); both
-        # branches over the whole array and one select beat masked evaluation here.
-        out = np.where(t > 0, np.arctan(x), np.log1p(x) - 0.5 * np.log(s))
+        if s.dtype == np.float64 or s.ndim == 0:
+            out = np.where(t > 0, above(x, s), below(x, s))
+        else:
+            out = np.empty_like(s)
+            up = t > 0
+            out[up] = above(x[up], s[up])
+            out[~up] = below(x[~up], s[~up])
         out /= x
     out[t == 0] = 1.0
     return out
+
+
+def _np_atan_ratio(s: Any) -> Any:
+    # log(s) is correctly rounded for the floating-point s, so it needs no log1p(t).
+    return _branches(_floats(s), lambda x, s: np.arctan(x), lambda x, s: np.log1p(x) - 0.5 * np.log(s))
 
 
 def _mp_atan_ratio(s: Any) -> Any:
@@ -91,14 +112,7 @@ def _arb_atan_ratio(s: arb) -> arb:
 
 
 def _np_asinh_ratio(s: Any) -> Any:
-    s = np.asarray(s, dtype=float)
-    t = s - 1.0
-    x = np.sqrt(np.abs(t))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(t > 0, np.arcsinh(x), np.arctan2(x, np.sqrt(s)))
-        out /= x
-    out[t == 0] = 1.0
-    return out
+    return _branches(_floats(s), lambda x, s: np.arcsinh(x), lambda x, s: np.arctan2(x, np.sqrt(s)))
 
 
 def _mp_asinh_ratio(s: Any) -> Any:
@@ -159,6 +173,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "atan_ratio": _np_atan_ratio,
         "asinh_ratio": _np_asinh_ratio,
     },
+    "longdouble": {},  # numpy with constants in np.longdouble; filled below
     "mpmath": {
         "rational": lambda p, q: mpmath.mpf(p) / q,
         "pi": lambda: mpmath.mp.pi,
@@ -192,6 +207,12 @@ TABLES: dict[str, dict[str, Any]] = {
     },
 }
 
+TABLES["longdouble"] = {
+    **TABLES["numpy"],
+    "rational": lambda p, q: np.longdouble(p) / np.longdouble(q),
+    "pi": np.longdouble("3.14159265358979323846264338327950288"),
+}
+
 _FUNCTIONS = {
     sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.log: "log", sp.exp: "exp",
     sp.atan: "atan", sp.atanh: "atanh", sp.asin: "asin", sp.asinh: "asinh", sp.acos: "acos",
@@ -204,11 +225,9 @@ class UnsupportedExpression(TypeError):
 
 
 def _constant(table: dict[str, Any], p: int, q: int) -> Node:
-    value = table["rational"](p, q) if q != 1 or table is TABLES["numpy"] else None
-    if value is None:
-        value = table["rational"](p, 1)
+    value = table["rational"](p, q)
     # Numbers are rebuilt at call time for the precision-dependent backends.
-    if table is TABLES["numpy"]:
+    if table is TABLES["numpy"] or table is TABLES["longdouble"]:
         return lambda env: value
     make = table["rational"]
     return lambda env: make(p, q)
@@ -244,6 +263,11 @@ def _build(expr: sp.Expr, table: dict[str, Any], name: str) -> Node:
         b = _build(base, table, name)
         if exp.is_Integer:
             n = int(exp)
+            if name in ("numpy", "longdouble") and 2 <= abs(n) <= 4:
+                # numpy's power is a slow general routine for arrays (longdouble above all);
+                # up to x^4 repeated products are faster and as accurate (<= 3 roundings).
+                power = _small_power(abs(n))
+                return (lambda env: power(b(env))) if n > 0 else (lambda env: 1 / power(b(env)))
             if n >= 0:
                 return lambda env: b(env) ** n
             return lambda env: 1 / b(env) ** (-n)
@@ -282,6 +306,14 @@ def _build(expr: sp.Expr, table: dict[str, Any], name: str) -> Node:
             return lambda env: arg(env).log(analytic=env.get("analytic", False))
         return lambda env: fn(arg(env))
     raise UnsupportedExpression(f"no {name} translation for {expr.func.__name__} in {expr}")
+
+
+def _small_power(n: int) -> Callable[[Any], Any]:
+    if n == 2:
+        return lambda x: x * x
+    if n == 3:
+        return lambda x: x * x * x
+    return lambda x: (x * x) * (x * x)
 
 
 def _analytic_sqrt_power(b: Node, n: int, table: dict[str, Any], name: str) -> Node:

@@ -1,8 +1,9 @@
 """On-disk cache of symbolic derivations.
 
 Keys hash the inputs (shape, convention, profile as their SymPy ``srepr``), the
-package version and the source of the engine itself, so a change to any of them
-makes old entries unreachable.  Each entry stores a SHA-256 of its payload; an
+package version, the source of the engine itself, the Python version and the
+versions of sympy, mpmath, numpy, scipy, python-flint and gmpy2, so a change to any
+of them makes old entries unreachable.  Each entry stores a SHA-256 of its payload; an
 entry that fails to load or to match is deleted and rebuilt, never trusted.
 
 Location: ``$SPHSYM_CACHE_DIR``, else ``$XDG_CACHE_HOME/sphsym``, else
@@ -36,11 +37,21 @@ def cache_dir() -> Path | None:
 
 @lru_cache(maxsize=1)
 def _source_hash() -> str:
+    """The engine's source, the Python version and the versions of the libraries it derives with."""
+    import sys
+    from importlib.metadata import PackageNotFoundError, version
+
     here = Path(__file__).parent
     h = hashlib.sha256()
     for path in sorted(here.glob("*.py")):
         h.update(path.name.encode())
         h.update(path.read_bytes())
+    h.update(sys.version.encode())
+    for lib in ("sympy", "mpmath", "numpy", "scipy", "python-flint", "gmpy2"):
+        try:
+            h.update(f"{lib}={version(lib)}".encode())
+        except PackageNotFoundError:
+            h.update(f"{lib}=absent".encode())
     return h.hexdigest()
 
 

@@ -312,7 +312,7 @@ def _taylor_in_t(cf: ClosedForm, terms: int) -> tuple[sp.Expr, ...]:
                 continue
             for k in range(terms - i):
                 coeffs[i + k] += ci * g[k]
-    return tuple(sp.nsimplify(sp.expand(c)) for c in coeffs)
+    return tuple(sp.expand(c) for c in coeffs)  # exact rationals (nsimplify would round them)
 
 
 def _series_of_coefficient(coefficient: sp.Expr, param: sp.Symbol, param_of_t: sp.Expr, tau: sp.Symbol,

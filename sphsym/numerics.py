@@ -65,7 +65,8 @@ def _form(cf: ClosedForm, elementary: ElementaryForm | None, omega: Fraction) ->
     if elementary is None:
         return cf.expr, "2F1"
     if elementary.pole:
-        t = float(_compiled(cf.t, (cf.param,), "numpy")(float(omega)))
+        with mpmath.workdps(15):  # mpmath, not float: omega may be 1e-400
+            t = _compiled(cf.t, (cf.param,), "mpmath")(to_mpf(omega))
         if abs(t) < 0.25:  # A and B cancel here; 2F1 is fast for small |t|
             return cf.expr, "2F1"
     return elementary.expr, "atan" if elementary.basis.__name__ == "AtanRatio" else "asinh"
@@ -254,39 +255,65 @@ def _operations(expr: sp.Expr) -> int:
     return sum(1 for node in sp.preorder_traversal(expr) if isinstance(node, (sp.Add, sp.Mul, sp.Pow, sp.Function)))
 
 
+#: Extended precision for the ill-conditioned entries, where numpy has it (x86: 64-bit mantissa).
+_EXTENDED = np.finfo(np.longdouble).nmant >= 63
+_UL = float(np.finfo(np.longdouble).eps) / 2
+#: Condition above which an entry is redone in longdouble (at or below it double stays within 4 ulp).
+REFINE_ABOVE = 3.0
+
+
 @lru_cache(maxsize=64)
 def _double_plan(ef: ElementaryForm) -> tuple:
-    a = _compiled(ef.a, (ef.param,), "numpy")
-    b = _compiled(ef.b, (ef.param,), "numpy")
-    s = _compiled(ef.s, (ef.param,), "numpy")
     x = sp.Dummy("s")
-    L = compile_expr(ef.basis(x), (x,), "numpy")
+    plan = {}
+    for backend in ("numpy", "longdouble"):
+        plan[backend] = tuple(_compiled(e, (ef.param,), backend) for e in (ef.a, ef.b, ef.s)) + (
+            compile_expr(ef.basis(x), (x,), backend),)
     series = np.array([float(c) for c in ef.series][::-1]) if ef.pole else None
     # L has at most 4 roundings of its own (tested) plus the error s brings in (|s L'/L| <= 1).
     cost = (_operations(ef.a) + 1, _operations(ef.b) + _operations(ef.s) + 6)
-    return a, b, s, L, series, cost
+    return plan, series, cost
 
 
-def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
+def _sum(plan: tuple, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B L) at w in the precision of w's dtype."""
+    a_fn, b_fn, s_fn, L_fn = plan
+    s = np.asarray(s_fn(w), dtype=w.dtype)
+    if s.shape != w.shape:
+        s = np.broadcast_to(s, w.shape)
+    a = np.broadcast_to(np.asarray(a_fn(w), dtype=w.dtype), w.shape)
+    return a, b_fn(w) * L_fn(s)
+
+
+def closed_form_double(ef: ElementaryForm, omega: np.ndarray, *, extended: bool = True) -> DoubleEstimate:
     """A + B L(s) in numpy double precision over an array of omega.
 
-    Where A and B have a cancelling pole (|t| < SERIES_RADIUS about t = 0), the Taylor series
-    of the whole form is used instead.  Accurate for omega from 1e-100 to 1e100
-    (beyond, omega^-3 under- or overflows).
+    The sum A + B L cancels near a zero of the value and, for the paper's dv_z, on
+    all of 0.5 <= omega <= 2 (-4 + 3L with L near 1); there the double result carries
+    ``condition`` times L's own rounding.  With ``extended`` the entries whose
+    condition exceeds REFINE_ABOVE are recomputed in ``np.longdouble`` (64-bit mantissa on x86;
+    skipped where longdouble is double), which keeps them within a few ulp unless
+    the condition exceeds about 2000.  Where A and B have a cancelling pole
+    (|t| < SERIES_RADIUS about t = 0) the Taylor series of the whole form is used.
+    Entries where A or B overflow (omega^6 beyond 1e308) are evaluated in arb.
     """
     shape = np.shape(omega)
     w = np.asarray(omega, dtype=float).reshape(-1)  # 1-d inside, so masks can assign
-    a_fn, b_fn, s_fn, L_fn, series, (cost_a, cost_b) = _double_plan(ef)
+    plan, series, (cost_a, cost_b) = _double_plan(ef)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        s = np.broadcast_to(s_fn(w), w.shape).astype(float)
-        a = np.broadcast_to(np.asarray(a_fn(w), dtype=float), w.shape)
-        bl = b_fn(w) * L_fn(s)
+        a, bl = _sum(plan["numpy"], w)
         value = a + bl
         size_a, size_bl = np.abs(a), np.abs(bl)
-        error = _U * (cost_a * size_a + cost_b * size_bl + np.abs(value))
-        condition = (size_a + size_bl) / np.abs(value)
+        size_v = np.abs(value)
+        condition = size_a + size_bl
+        condition /= size_v
+        error = cost_a * size_a
+        error += cost_b * size_bl
+        error += size_v
+        error *= _U
+        near = np.zeros(w.shape, dtype=bool)
         if series is not None:
-            t = s - 1.0
+            t = np.broadcast_to(plan["numpy"][2](w), w.shape) - 1.0  # s - 1
             near = np.abs(t) < SERIES_RADIUS
             if near.any():
                 tn = t[near]
@@ -299,6 +326,30 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray) -> DoubleEstimate:
                 value[near] = total
                 error[near] = 2 * len(series) * _U * magnitude + tail
                 condition[near] = magnitude / np.abs(total)
+        if extended and _EXTENDED:
+            redo = condition > REFINE_ABOVE  # False where condition is nan (value nan or inf)
+            if series is not None:
+                redo &= ~near
+            if redo.any():
+                al, bll = _sum(plan["longdouble"], w[redo].astype(np.longdouble))
+                vl = al + bll
+                value[redo] = vl.astype(float)
+                error[redo] = (_UL * (cost_a * np.abs(al) + cost_b * np.abs(bll))).astype(float) + _U * np.abs(value[redo])
+        bad = ~np.isfinite(value + error)  # one pass; a finite but huge sum only costs an arb call
+        for i in np.nonzero(bad)[0]:
+            value[i], error[i] = _arb_entry(ef, float(w[i]))
     kind = "atan" if ef.basis.__name__ == "AtanRatio" else "asinh"
     value, error, condition = (np.asarray(x).reshape(shape) for x in (value, error, condition))
     return DoubleEstimate(w.reshape(shape), value, error, f"closed form ({kind}), numpy double", condition)
+
+
+def _arb_entry(ef: ElementaryForm, x: float) -> tuple[float, float]:
+    """One entry in arb, where double over- or underflows: the double nearest and its error."""
+    f = _compiled(ef.expr, (ef.param,), "arb")
+    for prec in (128, 512, 2048):
+        with ctx.workprec(prec):
+            v = f(to_arb(Fraction(x)))
+            if v.is_finite() and v.rel_accuracy_bits() >= 60:
+                near = float(v.mid())
+                return near, float((v - arb(near)).abs_upper())
+    return float("nan"), float("nan")

@@ -213,14 +213,16 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = Fraction(
 
 
 def values(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
-           convention: str | Convention = "paper") -> DoubleEstimate:
+           convention: str | Convention = "paper", extended: bool = True) -> DoubleEstimate:
     """dvx or dvz at every omega of an array, in double precision, with error estimates.
 
     The fast path for sweeps: A + B L(s) in numpy (about 10^7 values per second on
     one core).  ``error`` is an a-priori rounding estimate, not an enclosure.
-    ``condition`` says how much the final sum A + B L cancels: where it is small
-    (<= 2) the error is a few ulp of the value; near a sign change it is large and
-    the error is absolute (about 1e-15 times the size of the terms).  Use
+    ``condition`` says how much the final sum A + B L cancels.  Entries with a
+    condition above 3 are recomputed in ``np.longdouble`` (``extended=False`` skips
+    that: about twice as fast, but the error then grows with the condition), which
+    keeps them within a few ulp up to a condition of about 1000; closer to a sign
+    change the error is absolute (about 1e-19 times the size of the terms).  Use
     :func:`value` for certified digits.
 
     Examples
@@ -245,7 +247,7 @@ def values(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
     d = derive(q.name, conv)
     if d.elementary is None:
         raise inputs.InputError(f"no double-precision path under {conv.name} (no A + B L form); use value()")
-    est = closed_form_double(d.elementary, w)
+    est = closed_form_double(d.elementary, w, extended=extended)
     factor = float(g - 1)
     scaled = est.value * factor
     # The rounding of gamma - 1 and of the product: one unit roundoff each.

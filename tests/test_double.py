@@ -51,18 +51,37 @@ def test_double_at_the_ends(w, quantity):
 
 
 @pytest.mark.parametrize("quantity", ["dvx", "dvz"])
-def test_four_ulp_where_well_conditioned(quantity):
-    """The README's claim: <= 4 ulp wherever the final sum is well conditioned (condition <= 2)."""
+def test_four_ulp_up_to_condition_1000(quantity):
+    """The README's claim: <= 4 ulp wherever the condition of the final sum is <= 1000.
+
+    Half the points are on 0.5 <= omega <= 2, where dv_z's sum -4 + 3L cancels everywhere.
+    """
     rng = np.random.default_rng(11)
-    w = np.concatenate([10 ** rng.uniform(-6, 6, 150), 1 + rng.uniform(-1, 1, 50) * 10.0 ** rng.integers(-15, -1, 50)])
+    w = np.concatenate([10 ** rng.uniform(-6, 6, 100), rng.uniform(0.5, 2, 100),
+                        1 + rng.uniform(-1, 1, 50) * 10.0 ** rng.integers(-15, -1, 50)])
     r = values(quantity, w)
+    assert np.sum(r.condition <= 1000) > 200
     worst = 0.0
-    assert np.sum(r.condition <= 2) > 100  # most of the sample is well conditioned
     for x, v, c in zip(w, r.value, r.condition):
         ref = _reference(quantity, "paper", float(x))
-        if c <= 2:
+        if c <= 1000:
             worst = max(worst, float(abs(mpmath.mpf(float(v)) - ref)) / np.spacing(abs(float(ref))))
     assert worst <= 4
+
+
+@settings(max_examples=30)
+@given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]))
+def test_double_without_extended_within_its_estimate(w, quantity):
+    x = float(w)
+    r = values(quantity, np.array([x]), extended=False)
+    assert abs(mpmath.mpf(float(r.value[0])) - _reference(quantity, "paper", x)) <= r.error[0]
+
+
+def test_overflowing_terms_fall_back_to_arb():
+    # A has omega^6 under reciprocal-volume-ratio: beyond 1e51 it overflows in double.
+    r = values("dvx", [1e60, 1e100], convention="reciprocal-volume-ratio")
+    assert np.all(np.isfinite(r.value)) and np.all(np.isfinite(r.error))
+    assert r.value[1] == pytest.approx(-4 / 3, rel=1e-15)
 
 
 def test_rejects_bad_arrays():

@@ -100,3 +100,12 @@ def test_pole_needs_series(convention):
     if ef.pole:
         # The constant term is the sphere's value: -(gamma - 1) C by the divergence theorem.
         assert ef.series[0] == -1
+
+
+@pytest.mark.parametrize("convention, w", [("chain-angular-ratio", "1e-108"), ("reciprocal-volume-ratio", "1e103"),
+                                           ("paper", "1e-400")])
+def test_far_out_omega_is_not_a_float(convention, w):
+    from sphsym import value
+
+    r = value("dvx", w, convention=convention, digits=15)
+    assert r.rigorous and len(r.value.lstrip("-0.").split("E")[0].replace(".", "")) == 15
