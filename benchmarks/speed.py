@@ -271,15 +271,19 @@ def _any_omega(n: int, seed: int = 3) -> np.ndarray:
 
 def _vectorised_rows(quick: bool) -> list[Row]:
     rows = []
-    w = _any_omega(10**6)
+    mixed = _any_omega(10**6)
+    sweep = np.linspace(0.5, 2, 10**6)  # where the paper's dv_z cancels everywhere: all entries refined
     for name in ("dvx", "dvz"):
-        values(name, w[:1000])  # derive and compile outside the timing
-        med, spread, _ = _time(lambda: values(name, w), 3 if quick else 7)
+        values(name, mixed[:1000])  # derive and compile outside the timing
         acc = double_accuracy(name, 2000 if quick else 20000)
-        # Digits from the worst relative error where well conditioned (1 ulp <= 2^-52 relative).
+        # Digits from the worst relative error up to condition 1000 (1 ulp <= 2^-52 relative).
         good = float(-np.log10(max(acc["max_ulp"], 1.0) * 2.0**-52))
-        rows.append(Row(name, "sphsym.values (numpy, vectorised)", 16, "mixed 1e-12..1e12", med / w.size,
-                        spread / w.size, good, values_per_second=w.size / med))
+        for label, w, extended in (("mixed 1e-12..1e12", mixed, True), ("0.5..2", sweep, True),
+                                   ("mixed 1e-12..1e12", mixed, False)):
+            med, spread, _ = _time(lambda: values(name, w, extended=extended), 3 if quick else 7)
+            method = "sphsym.values (numpy, vectorised)" + ("" if extended else ", extended=False")
+            rows.append(Row(name, method, 16, label, med / w.size, spread / w.size,
+                            good if extended else float("nan"), values_per_second=w.size / med))
     return rows
 
 
@@ -336,7 +340,11 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       f"{t[0] * 1e3:.2f} ms (slowest: {t[1]} at omega = {t[2]})", t[0] < 0.010,
                       "sphsym.value(..., digits=1000), median of 9, omega in 1/2, 2, 1e6"))
     # 3. Double precision.
-    speed = min(r.values_per_second for r in rows if r.method.startswith("sphsym.values"))
+    speed = min(r.values_per_second for r in rows
+                if r.method == "sphsym.values (numpy, vectorised)" and r.omega.startswith("mixed"))
+    sweep = min(r.values_per_second for r in rows if r.method == "sphsym.values (numpy, vectorised)"
+                and r.omega == "0.5..2")
+    plain = min(r.values_per_second for r in rows if r.method.endswith("extended=False"))
     acc = {name: double_accuracy(name, 2000 if quick else 20000) for name in ("dvx", "dvz")}
     max_ulp = max(a["max_ulp"] for a in acc.values())
     max_abs = max(a["max_abs_near_roots"] for a in acc.values())
@@ -345,7 +353,9 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       f"absolute {max_abs:.1e} closer to the roots", speed >= 1e7 and max_ulp <= 4,
                       "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 1000"
                                 for n, a in acc.items())
-                      + "; speed on a 1e6 array mixing 1e-12..1e12, 1 +- tiny and the roots (slowest of dvx, dvz)"))
+                      + "; speed on a 1e6 array mixing 1e-12..1e12, 1 +- tiny and the roots (slowest of dvx, dvz); "
+                      f"{sweep:.3g} values/s on 0.5..2 (every entry refined in longdouble); "
+                      f"{plain:.3g} values/s with extended=False (error then grows with the condition)"))
     # 4. Table.
     omegas = grid("0.5", "2", 1000)
     med, _, _ = _time(lambda: table(["dvx", "dvz"], omegas, digits=50, progress=False), 1 if quick else 3)
@@ -422,7 +432,8 @@ def pareto_plot(report: Report, path: Path) -> bool:
             if pts:
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=colours[m], label=m)
         for r in report.rows:  # the vectorised path: time per value within a 1e6 array
-            if r.quantity == name and r.values_per_second:
+            if r.quantity == name and r.values_per_second and r.correct_digits == r.correct_digits \
+                    and r.omega.startswith("mixed"):
                 ax.plot([r.correct_digits], [r.seconds], marker="*", markersize=14, color="black", linestyle="")
         ax.set_yscale("log")
         ax.set_xlabel(f"correct significant digits ({name}, omega = 2)")

@@ -259,16 +259,38 @@ def _operations(expr: sp.Expr) -> int:
 _EXTENDED = np.finfo(np.longdouble).nmant >= 63
 _UL = float(np.finfo(np.longdouble).eps) / 2
 #: Condition above which an entry is redone in longdouble (at or below it double stays within 4 ulp).
-REFINE_ABOVE = 3.0
+REFINE_ABOVE = 2.0
+
+
+def _in_s(ef: ElementaryForm, expr: sp.Expr, sigma: sp.Symbol) -> sp.Expr | None:
+    """``expr`` as a function of s (for the ellipsoid 3/omega^3 becomes 3 s), or None.
+
+    Saves recomputing powers of omega for A and B in the double path; accepted only
+    if it agrees with ``expr`` at a few omega.
+    """
+    for root in sp.solve(sp.Eq(ef.s, sigma), ef.param):
+        candidate = sp.simplify(expr.subs(ef.param, root))
+        points = (sp.Rational(1, 3), sp.Rational(7, 5), sp.Integer(4))
+        if all(abs(sp.N(candidate.subs(sigma, ef.s.subs(ef.param, w)) - expr.subs(ef.param, w), 30)) < 1e-25
+               for w in points):
+            return candidate
+    return None
 
 
 @lru_cache(maxsize=64)
 def _double_plan(ef: ElementaryForm) -> tuple:
     x = sp.Dummy("s")
+    sigma = sp.Symbol("sigma", positive=True)
+    a_s, b_s = _in_s(ef, ef.a, sigma), _in_s(ef, ef.b, sigma)
     plan = {}
     for backend in ("numpy", "longdouble"):
-        plan[backend] = tuple(_compiled(e, (ef.param,), backend) for e in (ef.a, ef.b, ef.s)) + (
-            compile_expr(ef.basis(x), (x,), backend),)
+        if a_s is not None and b_s is not None:
+            fa, fb = _compiled(a_s, (sigma,), backend), _compiled(b_s, (sigma,), backend)
+            a_fn, b_fn = (lambda f: lambda w, s: f(s))(fa), (lambda f: lambda w, s: f(s))(fb)
+        else:
+            fa, fb = _compiled(ef.a, (ef.param,), backend), _compiled(ef.b, (ef.param,), backend)
+            a_fn, b_fn = (lambda f: lambda w, s: f(w))(fa), (lambda f: lambda w, s: f(w))(fb)
+        plan[backend] = (a_fn, b_fn, _compiled(ef.s, (ef.param,), backend), compile_expr(ef.basis(x), (x,), backend))
     series = np.array([float(c) for c in ef.series][::-1]) if ef.pole else None
     # L has at most 4 roundings of its own (tested) plus the error s brings in (|s L'/L| <= 1).
     cost = (_operations(ef.a) + 1, _operations(ef.b) + _operations(ef.s) + 6)
@@ -281,8 +303,8 @@ def _sum(plan: tuple, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     s = np.asarray(s_fn(w), dtype=w.dtype)
     if s.shape != w.shape:
         s = np.broadcast_to(s, w.shape)
-    a = np.broadcast_to(np.asarray(a_fn(w), dtype=w.dtype), w.shape)
-    return a, b_fn(w) * L_fn(s)
+    a = np.broadcast_to(np.asarray(a_fn(w, s), dtype=w.dtype), w.shape)
+    return a, b_fn(w, s) * L_fn(s)
 
 
 def closed_form_double(ef: ElementaryForm, omega: np.ndarray, *, extended: bool = True) -> DoubleEstimate:

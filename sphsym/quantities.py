@@ -219,7 +219,7 @@ def values(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
     The fast path for sweeps: A + B L(s) in numpy (about 10^7 values per second on
     one core).  ``error`` is an a-priori rounding estimate, not an enclosure.
     ``condition`` says how much the final sum A + B L cancels.  Entries with a
-    condition above 3 are recomputed in ``np.longdouble`` (``extended=False`` skips
+    condition above 2 are recomputed in ``np.longdouble`` (``extended=False`` skips
     that: about twice as fast, but the error then grows with the condition), which
     keeps them within a few ulp up to a condition of about 1000; closer to a sign
     change the error is absolute (about 1e-19 times the size of the terms).  Use
@@ -248,10 +248,15 @@ def values(quantity_name: str, omega: object, *, gamma: object = Fraction(5, 3),
     if d.elementary is None:
         raise inputs.InputError(f"no double-precision path under {conv.name} (no A + B L form); use value()")
     est = closed_form_double(d.elementary, w, extended=extended)
-    factor = float(g - 1)
-    scaled = est.value * factor
-    # The rounding of gamma - 1 and of the product: one unit roundoff each.
-    error = est.error * abs(factor) + 2 * 2.0**-53 * np.abs(scaled)
+    p, q = (g - 1).numerator, (g - 1).denominator
+    factor = p / q
+    if p & (p - 1) == 0 and abs(p) < 2**52:  # p a power of two: value * p is exact, / q rounds once
+        scaled = est.value * float(p) / float(q)
+        roundings = 1
+    else:  # the rounding of gamma - 1 and of the product
+        scaled = est.value * factor
+        roundings = 2
+    error = est.error * abs(factor) + roundings * 2.0**-53 * np.abs(scaled)
     return DoubleEstimate(w, scaled, error, est.method, est.condition, est.rigorous)
 
 
