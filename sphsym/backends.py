@@ -81,30 +81,38 @@ def _np_atan_ratio(s: Any) -> Any:
     return _branches(_floats(s), lambda x, s: np.arctan(x), lambda x, s: np.log1p(x) - 0.5 * np.log(s))
 
 
-def _mp_atan_ratio(s: Any) -> Any:
+def _mp_branches(s: Any, above: Callable, below: Callable) -> Any:
+    """The mpmath counterpart of :func:`_branches`."""
     t = s - 1
     if t == 0:
         return mpmath.mpf(1)
     x = mpmath.sqrt(abs(t))
-    if t > 0:
-        return mpmath.atan(x) / x
-    return (mpmath.log1p(x) - mpmath.log(s) / 2) / x
+    return (above(x, s) if t > 0 else below(x, s)) / x
 
 
-def _arb_atan_ratio(s: arb) -> arb:
+def _mp_atan_ratio(s: Any) -> Any:
+    return _mp_branches(s, lambda x, s: mpmath.atan(x), lambda x, s: mpmath.log1p(x) - mpmath.log(s) / 2)
+
+
+def _arb_branches(s: arb, coefficient: Callable[[int], fmpq], above: Callable, below: Callable) -> arb:
+    """The arb counterpart of :func:`_branches`; near s = 1 the series with its tail as a ball,
+    so that t = 0 (and balls straddling 0) need no division by x."""
     t = s - 1
     size = t.abs_upper()
     if size < arb(2) ** -8:
-        # The series sum (-t)^k/(2k+1), with its tail as a ball, so that t = 0 (and
-        # balls straddling 0) need no division by x.
-        return _arb_series(t, size, lambda k: fmpq(1, 2 * k + 1))
+        return _arb_series(t, size, coefficient)
     if t > 0:
         x = t.sqrt()
-        return x.atan() / x
+        return above(x, s) / x
     if t < 0:
         x = (-t).sqrt()
-        return (x.log1p() - s.log() / 2) / x
+        return below(x, s) / x
     return arb.nan()
+
+
+def _arb_atan_ratio(s: arb) -> arb:
+    # series: sum (-t)^k/(2k+1)
+    return _arb_branches(s, lambda k: fmpq(1, 2 * k + 1), lambda x, s: x.atan(), lambda x, s: x.log1p() - s.log() / 2)
 
 
 # K(s) = int_0^1 du / sqrt(1 + (s - 1) u^2): asinh(x)/x for t > 0; for t < 0, asin(x)/x
@@ -116,13 +124,7 @@ def _np_asinh_ratio(s: Any) -> Any:
 
 
 def _mp_asinh_ratio(s: Any) -> Any:
-    t = s - 1
-    if t == 0:
-        return mpmath.mpf(1)
-    x = mpmath.sqrt(abs(t))
-    if t > 0:
-        return mpmath.asinh(x) / x
-    return mpmath.atan2(x, mpmath.sqrt(s)) / x
+    return _mp_branches(s, lambda x, s: mpmath.asinh(x), lambda x, s: mpmath.atan2(x, mpmath.sqrt(s)))
 
 
 def _arb_series(t: arb, size: arb, coefficient: Callable[[int], fmpq]) -> arb:
@@ -140,18 +142,9 @@ def _arb_series(t: arb, size: arb, coefficient: Callable[[int], fmpq]) -> arb:
 
 
 def _arb_asinh_ratio(s: arb) -> arb:
-    t = s - 1
-    size = t.abs_upper()
-    if size < arb(2) ** -8:
-        # binomial(-1/2, k) (-1)^k ... : |(1/2)_k / k!| <= 1
-        return _arb_series(t, size, lambda k: fmpq(math.comb(2 * k, k), 4**k * (2 * k + 1)))
-    if t > 0:
-        x = t.sqrt()
-        return x.asinh() / x
-    if t < 0:
-        x = (-t).sqrt()
-        return arb.atan2(x, s.sqrt()) / x
-    return arb.nan()
+    # series: sum binomial(2k, k)/4^k (-t)^k/(2k+1); binomial(2k, k)/4^k <= 1
+    return _arb_branches(s, lambda k: fmpq(math.comb(2 * k, k), 4**k * (2 * k + 1)),
+                         lambda x, s: x.asinh(), lambda x, s: arb.atan2(x, s.sqrt()))
 
 
 def _acb_asinh_ratio(s: acb) -> acb:
