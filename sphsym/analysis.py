@@ -130,12 +130,7 @@ def _near(d, where: sp.Expr) -> sp.Expr:
     if ef is None or ef.b == 0:
         return d.closed_form.elementary() if ef is None else ef.a
     above = bool(sp.limit(ef.s, omega, where) > 1)
-    x = sp.sqrt(ef.s - 1) if above else sp.sqrt(1 - ef.s)
-    if ef.basis.__name__ == "AtanRatio":
-        f = sp.atan(x) / x if above else sp.atanh(x) / x
-    else:
-        f = sp.asinh(x) / x if above else sp.asin(x) / x
-    return ef.a + ef.b * f
+    return ef.a + ef.b * ef.basis.real_form(ef.s, above)
 
 
 def _leading(expr: sp.Expr, where: sp.Expr) -> sp.Expr | None:

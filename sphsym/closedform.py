@@ -196,6 +196,13 @@ class AtanRatio(_Basis):
     """
 
     n = sp.Integer(1)
+    kind = "atan"
+
+    @staticmethod
+    def real_form(s: sp.Expr, above: bool) -> sp.Expr:
+        """L in real elementary functions on the side s > 1 (``above``) or s < 1."""
+        x = sp.sqrt(s - 1) if above else sp.sqrt(1 - s)
+        return (sp.atan(x) if above else sp.atanh(x)) / x
 
     def _eval_rewrite_as_atan(self, s, **kwargs):
         return sp.atan(sp.sqrt(s - 1)) / sp.sqrt(s - 1)
@@ -212,6 +219,13 @@ class AsinhRatio(_Basis):
     """
 
     n = sp.Rational(1, 2)
+    kind = "asinh"
+
+    @staticmethod
+    def real_form(s: sp.Expr, above: bool) -> sp.Expr:
+        """K in real elementary functions on the side s > 1 (``above``) or s < 1."""
+        x = sp.sqrt(s - 1) if above else sp.sqrt(1 - s)
+        return (sp.asinh(x) if above else sp.asin(x)) / x
 
     def _eval_rewrite_as_asinh(self, s, **kwargs):
         return sp.asinh(sp.sqrt(s - 1)) / sp.sqrt(s - 1)

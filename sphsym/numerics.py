@@ -69,7 +69,7 @@ def _form(cf: ClosedForm, elementary: ElementaryForm | None, omega: Fraction) ->
             t = _compiled(cf.t, (cf.param,), "mpmath")(to_mpf(omega))
         if abs(t) < 0.25:  # A and B cancel here; 2F1 is fast for small |t|
             return cf.expr, "2F1"
-    return elementary.expr, "atan" if elementary.basis.__name__ == "AtanRatio" else "asinh"
+    return elementary.expr, elementary.basis.kind
 
 
 def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
@@ -360,7 +360,7 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray, *, extended: bool 
         bad = ~np.isfinite(value + error)  # one pass; a finite but huge sum only costs an arb call
         for i in np.nonzero(bad)[0]:
             value[i], error[i] = _arb_entry(ef, float(w[i]))
-    kind = "atan" if ef.basis.__name__ == "AtanRatio" else "asinh"
+    kind = ef.basis.kind
     value, error, condition = (np.asarray(x).reshape(shape) for x in (value, error, condition))
     return DoubleEstimate(w.reshape(shape), value, error, f"closed form ({kind}), numpy double", condition)
 
