@@ -29,17 +29,18 @@ import scipy.integrate
 import sympy as sp
 from flint import arb, ctx
 
-import sphsym
-from sphsym.backends import compile_expr, to_arb
-from sphsym.conventions import parse
-from sphsym.integrand import Integrand, u
-from sphsym.noise import derive as derive_noise
-from sphsym.noise import noise_expression
-from sphsym.numerics import closed_form_arb, closed_form_mpmath, quad_arb, quad_mpmath
-from sphsym.quantities import derive, values
-from sphsym.shape import omega as omega_symbol
-from sphsym.shape import paper_ellipsoid, theta
-from sphsym.tables import grid, table
+from sphsym.api.quantities import integral
+from sphsym.api.values import value, values
+from sphsym.apps.tables import grid, table
+from sphsym.derivation.integrand import Integrand, u
+from sphsym.derivation.noise import derive as derive_noise
+from sphsym.derivation.noise import noise_expression
+from sphsym.evaluation.backends import compile_expr, to_arb
+from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
+from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
+from sphsym.model.conventions import parse
+from sphsym.model.shape import omega as omega_symbol
+from sphsym.model.shape import paper_ellipsoid, theta
 
 OMEGAS = (Fraction(1, 2), Fraction(2), Fraction(10**6))
 QUICK_DIGITS = (8, 15, 30, 50)
@@ -122,7 +123,7 @@ def _plain_quad(integrand: sp.Expr, var: sp.Symbol, interval: tuple, w: Fraction
 
 def velocity_case(name: str) -> Case:
     conv = parse("paper")
-    d = derive(name, conv)
+    d = integral(name, conv)
     cf, ef = d.closed_form, d.elementary
     printed = Integrand(paper_ellipsoid(), conv).reduced(*((0, 0) if name == "dvx" else (2, 2)))
     g_np = compile_expr(d.integrand, (u, omega_symbol), "numpy")
@@ -298,7 +299,7 @@ def double_accuracy(name: str, n: int) -> dict[str, float]:
     """
     w = _any_omega(n, seed=5)
     r = values(name, w)
-    d = derive(name, parse("paper"))
+    d = integral(name, parse("paper"))
     f = compile_expr(d.elementary.expr, (omega_symbol,), "arb")
     worst_ulp, worst_abs, conditioned = 0.0, 0.0, 0
     with ctx.workprec(256):
@@ -322,7 +323,7 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
         for w in ("1/2", "2"):
             plain = [r.seconds for r in rows if r.quantity == name and r.omega == w and r.digits == 50
                      and r.method.startswith("plain")]
-            med, _, _ = _time(lambda: sphsym.value(name, Fraction(w), digits=50), 50)
+            med, _, _ = _time(lambda: value(name, Fraction(w), digits=50), 50)
             if plain:
                 ratios.append((plain[0] / med, name, w, med, plain[0]))
     worst = min(ratios)
@@ -333,7 +334,7 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     slow = []
     for name in ("dvx", "dvz"):
         for w in OMEGAS:
-            med, _, _ = _time(lambda: sphsym.value(name, w, digits=1000), 9)
+            med, _, _ = _time(lambda: value(name, w, digits=1000), 9)
             slow.append((med, name, w))
     t = max(slow)
     out.append(Target("1000 digits", "a certified 1000-digit dvx or dvz in under 10 ms",

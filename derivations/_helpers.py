@@ -7,11 +7,11 @@ from dataclasses import dataclass
 import mpmath
 import sympy as sp
 
-from sphsym.backends import compile_expr
-from sphsym.compare import Comparison, equal
-from sphsym.shape import h0, omega, phi, theta
+from sphsym.evaluation.backends import compile_expr
+from sphsym.evaluation.compare import Comparison, equal
+from sphsym.model.shape import h0, omega, phi, theta
+from sphsym.model.symbols import gamma
 
-gamma = sp.Symbol("gamma", positive=True)
 s, c = sp.sin(theta), sp.cos(theta)
 
 __all__ = ["Line", "c", "chain_verdicts", "gamma", "h0", "omega", "phi", "s", "stage_equal", "theta"]

@@ -9,14 +9,14 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from sphsym import cartesian
-from sphsym.compare import equal
-from sphsym.conventions import ALL, PRESETS, parse
-from sphsym.integrand import Integrand, r
-from sphsym.ledger import Check
-from sphsym.profile import monaghan_lattanzio, q
-from sphsym.quantities import value
-from sphsym.shape import (
+from sphsym.api.checks import Check
+from sphsym.api.values import value
+from sphsym.derivation import cartesian
+from sphsym.derivation.integrand import Integrand, r
+from sphsym.evaluation.compare import equal
+from sphsym.model.conventions import ALL, PRESETS, parse
+from sphsym.model.profile import monaghan_lattanzio, q
+from sphsym.model.shape import (
     AXES,
     UNIT,
     custom,

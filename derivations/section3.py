@@ -9,13 +9,13 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from sphsym.analysis import limits, roots
-from sphsym.compare import equal
-from sphsym.conventions import ALL, parse
-from sphsym.integrand import Integrand
-from sphsym.ledger import Check
-from sphsym.quantities import value
-from sphsym.shape import UNIT, h0, paper_ellipsoid, phi, theta
+from sphsym.api.analysis import limits, roots
+from sphsym.api.checks import Check
+from sphsym.api.values import value
+from sphsym.derivation.integrand import Integrand
+from sphsym.evaluation.compare import equal
+from sphsym.model.conventions import ALL, parse
+from sphsym.model.shape import UNIT, h0, paper_ellipsoid, phi, theta
 
 from ._helpers import Line, c, chain_verdicts, gamma, omega, s, stage_equal
 

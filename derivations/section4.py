@@ -5,16 +5,16 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from sphsym.analysis import roots
-from sphsym.backends import compile_expr
-from sphsym.compare import equal
-from sphsym.conventions import parse
-from sphsym.integrand import Integrand
-from sphsym.ledger import Check
-from sphsym.noise import derive as derive_noise
-from sphsym.noise import noise_expression
-from sphsym.quantities import value
-from sphsym.shape import h0, paper_ellipsoid, theta
+from sphsym.api.analysis import roots
+from sphsym.api.checks import Check
+from sphsym.api.values import value
+from sphsym.derivation.integrand import Integrand
+from sphsym.derivation.noise import derive as derive_noise
+from sphsym.derivation.noise import noise_expression
+from sphsym.evaluation.backends import compile_expr
+from sphsym.evaluation.compare import equal
+from sphsym.model.conventions import parse
+from sphsym.model.shape import h0, paper_ellipsoid, theta
 
 from ._helpers import c, gamma, omega, s
 

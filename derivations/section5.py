@@ -6,13 +6,13 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from sphsym import cartesian
-from sphsym.compare import equal
-from sphsym.conventions import parse
-from sphsym.integrand import Integrand
-from sphsym.ledger import Check
-from sphsym.shape import custom, h0, phi, pythagorean_rotation, rotated, theta
-from sphsym.twobody import VARIANTS, cartesian_check, coefficient
+from sphsym.api.checks import Check
+from sphsym.derivation import cartesian
+from sphsym.derivation.integrand import Integrand
+from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
+from sphsym.evaluation.compare import equal
+from sphsym.model.conventions import parse
+from sphsym.model.shape import custom, h0, phi, pythagorean_rotation, rotated, theta
 
 from ._helpers import gamma
 
@@ -77,7 +77,7 @@ def check_eq31_35():
     out = [Check(id="eq31", equation="Eq. 31", paper="h = h_0 + dh/dx^l|_0 x^l", derived={"all": "definition"},
                  verdict="not-checkable", verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
                  evidence="The premise of Eq. 32; its readings are the Eq. 32 variants.")]
-    from sphsym.profile import monaghan_lattanzio
+    from sphsym.model.profile import monaghan_lattanzio
 
     prof = monaghan_lattanzio()
     radial = prof.normalisation * prof.derivative_moment(2)

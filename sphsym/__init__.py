@@ -6,9 +6,10 @@
 ('-2.21231127510516', '2.2E-15', 'closed form (atan), arb')
 """
 
-from .conventions import PRESETS, Convention
-from .quantities import QUANTITIES, value, values
-from .result import Result
+from sphsym.api.quantities import QUANTITIES
+from sphsym.api.result import Result
+from sphsym.api.values import value, values
+from sphsym.model.conventions import PRESETS, Convention
+from sphsym.version import __version__
 
-__version__ = "0.1.0"
 __all__ = ["PRESETS", "QUANTITIES", "Convention", "Result", "__version__", "value", "values"]

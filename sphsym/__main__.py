@@ -1,3 +1,3 @@
-from .cli import main
+from sphsym.apps.cli import main
 
 raise SystemExit(main())

@@ -2,7 +2,7 @@
 
 import json
 
-from sphsym.bench import load
+from sphsym.apps.bench import load
 
 
 def test_bench_loads_and_formats():

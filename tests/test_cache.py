@@ -2,7 +2,7 @@
 
 import sympy as sp
 
-from sphsym import cache
+from sphsym.derivation import cache
 
 
 def test_cache_reuses_detects_corruption_and_clears(tmp_path, monkeypatch):

@@ -7,7 +7,7 @@ from fractions import Fraction
 
 import pytest
 
-from sphsym.cli import main
+from sphsym.apps.cli import main
 
 
 def run(*args, env=None):

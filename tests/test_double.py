@@ -11,18 +11,19 @@ from hypothesis import strategies as st
 from strategies import omegas
 
 import sphsym
-import sphsym.quantities
-from sphsym.conventions import parse
-from sphsym.inputs import InputError
-from sphsym.numerics import closed_form_arb
-from sphsym.quantities import derive, values
+import sphsym.api.values
+from sphsym.api.quantities import integral
+from sphsym.api.values import values
+from sphsym.evaluation.closed import closed_form_arb
+from sphsym.model.conventions import parse
+from sphsym.model.inputs import InputError
 
 U = 2.0**-53
 
 
 def _reference(quantity: str, convention: str, w: float) -> mpmath.mpf:
     """arb at the double w itself (exactly), by the 2F1 form: not the path under test."""
-    d = derive(quantity, parse(convention))
+    d = integral(quantity, parse(convention))
     with mpmath.workdps(60):
         est = closed_form_arb(d.closed_form, Fraction(w), 30, max_bits=40_000)
         return est.mid * mpmath.mpf(2) / 3
@@ -44,7 +45,7 @@ def test_double_at_the_ends(w, quantity):
     x = float(w)
     r = values(quantity, np.array([x]))
     with mpmath.workdps(60):
-        d = derive(quantity, parse("paper"))
+        d = integral(quantity, parse("paper"))
         ref = closed_form_arb(d.closed_form, Fraction(x), 30, elementary=d.elementary).mid * mpmath.mpf(2) / 3
         assert abs(mpmath.mpf(float(r.value[0])) - ref) <= r.error[0]
         assert abs(mpmath.mpf(float(r.value[0])) - ref) <= 8 * U * abs(ref)
@@ -101,12 +102,12 @@ def test_docstring_examples():
        method=st.sampled_from(["closed-mpmath", "closed-mpmath-2f1", "quad-mpmath"]))
 def test_mpmath_paths_within_their_estimates(w, quantity, method):
     """The estimate-only paths (mpmath) against an arb enclosure, biased to the hard points."""
-    from sphsym.quantities import estimate
+    from sphsym.api.quantities import estimate
 
     if method == "quad-mpmath" and not Fraction(1, 10**6) <= w <= 10**6:
         w = min(max(w, Fraction(1, 10**6)), Fraction(10**6))  # tanh-sinh panels take seconds beyond
     conv = parse("paper")
-    d = derive(quantity, conv)
+    d = integral(quantity, conv)
     with mpmath.workdps(60):
         got = estimate(quantity, w, conv, 30, method=method)
         ref = closed_form_arb(d.closed_form, w, 40, elementary=d.elementary)

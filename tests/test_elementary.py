@@ -10,12 +10,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from strategies import omegas
 
-from sphsym.backends import TABLES
-from sphsym.closedform import NoElementaryForm, elementary_form
-from sphsym.conventions import ALL, parse
-from sphsym.numerics import closed_form_arb, quad_arb
-from sphsym.quantities import derive
-from sphsym.shape import omega
+from sphsym.api.quantities import integral
+from sphsym.derivation.closedform import NoElementaryForm, elementary_form
+from sphsym.evaluation.backends import TABLES
+from sphsym.evaluation.closed import closed_form_arb
+from sphsym.evaluation.quadrature import quad_arb
+from sphsym.model.conventions import ALL, parse
+from sphsym.model.shape import omega
 
 WITH_FORM = ["paper", "chain-angular-ratio", "consistent", "reciprocal-volume-ratio", "chain-volume-ratio"]
 
@@ -24,7 +25,7 @@ def test_every_convention_has_the_form():
     bases = {}
     for conv in ALL:
         for q in ("dvx", "dvz"):
-            d = derive(q, conv)
+            d = integral(q, conv)
             try:
                 bases[conv.name, q] = elementary_form(d.closed_form).basis.__name__
             except NoElementaryForm:  # only a mix of integer and half-integer n is refused
@@ -37,7 +38,7 @@ def test_every_convention_has_the_form():
 @given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]),
        convention=st.sampled_from(WITH_FORM), digits=st.sampled_from([15, 50, 200]))
 def test_elementary_against_hypergeometric(w, quantity, convention, digits):
-    d = derive(quantity, parse(convention))
+    d = integral(quantity, parse(convention))
     with mpmath.workdps(digits + 30):
         fast = closed_form_arb(d.closed_form, w, digits, elementary=d.elementary)
         slow = closed_form_arb(d.closed_form, w, digits, max_bits=60_000)
@@ -48,7 +49,7 @@ def test_elementary_against_hypergeometric(w, quantity, convention, digits):
 @settings(max_examples=8)
 @given(w=omegas(near_one=False, near_roots=False), quantity=st.sampled_from(["dvx", "dvz"]))
 def test_elementary_at_the_ends_against_acb_integral(w, quantity):
-    d = derive(quantity, parse("paper"))
+    d = integral(quantity, parse("paper"))
     with mpmath.workdps(60):
         fast = closed_form_arb(d.closed_form, w, 30, elementary=d.elementary)
         quad = quad_arb(d.integrand, omega, w, 30)
@@ -95,7 +96,7 @@ def test_basis_ball_straddling_one(name):
 
 @pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio", "reciprocal-volume-ratio"])
 def test_pole_needs_series(convention):
-    ef = derive("dvx", parse(convention)).elementary
+    ef = integral("dvx", parse(convention)).elementary
     assert ef.pole == (convention != "paper")
     if ef.pole:
         # The constant term is the sphere's value: -(gamma - 1) C by the divergence theorem.

@@ -4,7 +4,7 @@ from fractions import Fraction
 import mpmath
 import pytest
 
-from sphsym import inputs
+from sphsym.model import inputs
 
 
 @pytest.mark.parametrize("given", ["0.7", 0.7, Decimal("0.7"), "7/10", Fraction(7, 10)])

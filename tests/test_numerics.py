@@ -7,10 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphsym.conventions import parse
-from sphsym.numerics import closed_form_arb, quad_arb, quad_mpmath
-from sphsym.quantities import derive
-from sphsym.shape import omega
+from sphsym.api.quantities import integral
+from sphsym.evaluation.closed import closed_form_arb
+from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
+from sphsym.model.conventions import parse
+from sphsym.model.shape import omega
 
 CONVENTIONS = ["paper", "consistent", "chain-angular-ratio", "reciprocal-volume-ratio", "chain-volume-ratio"]
 
@@ -29,7 +30,7 @@ def _omega(exponent: float) -> Fraction:
     convention=st.sampled_from(CONVENTIONS),
 )
 def test_closed_form_against_arb_quadrature(exponent, digits, quantity, convention):
-    d = derive(quantity, parse(convention))
+    d = integral(quantity, parse(convention))
     w = _omega(exponent)
     with mpmath.workdps(digits + 20):
         closed = closed_form_arb(d.closed_form, w, digits)
@@ -48,7 +49,7 @@ def test_closed_form_against_arb_quadrature(exponent, digits, quantity, conventi
     convention=st.sampled_from(["paper", "chain-angular-ratio"]),
 )
 def test_mpmath_quadrature_within_its_stated_error(exponent, digits, quantity, convention):
-    d = derive(quantity, parse(convention))
+    d = integral(quantity, parse(convention))
     w = _omega(exponent)
     with mpmath.workdps(digits + 20):
         closed = closed_form_arb(d.closed_form, w, digits + 5)
@@ -60,7 +61,7 @@ def test_mpmath_quadrature_within_its_stated_error(exponent, digits, quantity, c
 @pytest.mark.parametrize("w", ["0.999999999999", "1.000000000001", "1"])
 @pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio"])
 def test_no_cancellation_near_omega_one(w, convention):
-    d = derive("dvx", parse(convention))
+    d = integral("dvx", parse(convention))
     x = Fraction(w)
     with mpmath.workdps(60):
         closed = closed_form_arb(d.closed_form, x, 40)

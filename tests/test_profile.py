@@ -4,7 +4,7 @@ import mpmath
 import pytest
 import sympy as sp
 
-from sphsym.profile import monaghan_lattanzio, q
+from sphsym.model.profile import monaghan_lattanzio, q
 
 
 def _quad(expr, n):

@@ -7,13 +7,13 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphsym import cartesian
-from sphsym.compare import equal
-from sphsym.conventions import ALL, parse
-from sphsym.integrand import Integrand, r
-from sphsym.profile import monaghan_lattanzio, q
-from sphsym.quantities import value
-from sphsym.shape import (
+from sphsym.api.values import value
+from sphsym.derivation import cartesian
+from sphsym.derivation.integrand import Integrand, r
+from sphsym.evaluation.compare import equal
+from sphsym.model.conventions import ALL, parse
+from sphsym.model.profile import monaghan_lattanzio, q
+from sphsym.model.shape import (
     custom,
     h0,
     paper_ellipsoid,

@@ -6,7 +6,7 @@ import mpmath
 import pytest
 
 from sphsym import value
-from sphsym.twobody import VARIANTS, cartesian_check, coefficient
+from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
 
 
 def _printed_dv(axis, w):

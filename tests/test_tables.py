@@ -6,7 +6,7 @@ from fractions import Fraction
 
 import mpmath
 
-from sphsym.tables import grid, table
+from sphsym.apps.tables import grid, table
 
 
 def test_table_rows_agree_with_quadrature_of_printed_eq20():

@@ -25,7 +25,7 @@ import scipy.special
 import sympy as sp
 from flint import acb, arb, fmpq
 
-from .closedform import AsinhRatio, AtanRatio, Moment
+from sphsym.derivation.closedform import AsinhRatio, AtanRatio, Moment
 
 Env = dict[str, Any]
 Node = Callable[[Env], Any]

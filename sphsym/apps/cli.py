@@ -1,7 +1,8 @@
-"""Command line: ``sphsym value``, ``sphsym roots``, ``sphsym check``.
+"""Command line: ``sphsym value``, ``roots``, ``check``, ``table``, ``bench``, ``cache``.
 
-Bad input gives one line on stderr naming what is wrong and what is accepted, and
-exit status 2; files are written to a temporary name and renamed.
+Every error becomes one line on stderr: bad input or an option that does not apply
+exits 2, a value that could not be certified 3, an unwritable output 2, a bug 70;
+files are written to a temporary name and renamed.
 """
 
 from __future__ import annotations
@@ -13,7 +14,14 @@ import sys
 import tempfile
 from pathlib import Path
 
-from . import inputs
+from sphsym.api.quantities import QUANTITIES
+from sphsym.api.result import JSON_KEYS
+from sphsym.errors import SphsymError
+from sphsym.evaluation.methods import METHODS
+from sphsym.model import inputs
+
+#: Exit status for an unexpected exception (a bug), after one line on stderr (sysexits' EX_SOFTWARE).
+INTERNAL_ERROR = 70
 
 
 class _Parser(argparse.ArgumentParser):
@@ -47,12 +55,12 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     v = sub.add_parser("value", help="a certified value of a quantity")
-    v.add_argument("quantity", help="dvx, dvz, Sxx, Szz, Ez, Ezcorr or eq32.VARIANT")
-    v.add_argument("--omega", help="axis ratio (decimal, exact), > 0; not needed for eq32.*")
-    v.add_argument("--gamma", default="5/3", help="adiabatic index (default 5/3)")
+    v.add_argument("quantity", help=", ".join(QUANTITIES))
+    v.add_argument("--omega", help="axis ratio (decimal, exact), > 0; not taken by eq32.*")
+    v.add_argument("--gamma", help="adiabatic index (default 5/3); dvx and dvz only")
     v.add_argument("--digits", default="30", help=f"significant digits, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS}")
-    v.add_argument("--convention", default="paper", help="paper, consistent or J-N-G (see README)")
-    v.add_argument("--method", default="auto", help="auto (certified closed form) or a named method")
+    v.add_argument("--convention", help="paper (default), consistent or J-N-G (see README); not taken by eq32.*")
+    v.add_argument("--method", help="auto (default: certified) or, for dvx and dvz, one of " + ", ".join(METHODS))
     v.add_argument("--json", action="store_true", help="print one JSON object")
 
     r = sub.add_parser("roots", help="certified sign changes of dvx and dvz in omega")
@@ -87,7 +95,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from .bench import load
+    from sphsym.apps.bench import load
 
     if not Path(args.out).is_dir():
         raise inputs.InputError(f"cannot write to {args.out}: not a folder")
@@ -104,7 +112,7 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _table(args: argparse.Namespace) -> int:
-    from .tables import grid, table
+    from sphsym.apps.tables import grid, table
 
     try:
         points = int(args.points)
@@ -123,7 +131,7 @@ def _table(args: argparse.Namespace) -> int:
 
 
 def _cache(args: argparse.Namespace) -> int:
-    from . import cache
+    from sphsym.derivation import cache
 
     if args.action == "path":
         print(cache.cache_dir() or "disabled (SPHSYM_CACHE_DIR=off)")
@@ -133,17 +141,13 @@ def _cache(args: argparse.Namespace) -> int:
 
 
 def _value(args: argparse.Namespace) -> int:
-    from .quantities import value
+    from sphsym.api.values import value
 
-    if args.omega is None and not args.quantity.startswith("eq32."):
-        raise inputs.InputError(f"{args.quantity} needs --omega W with W > 0")
     result = value(args.quantity, args.omega, gamma=args.gamma, digits=args.digits,
                    convention=args.convention, method=args.method)
     if args.json:
         d = result.as_dict()
-        keys = ["quantity", "omega", "gamma", "convention", "digits", "value", "error_bound", "method",
-                "bound", "rigorous"]
-        print(json.dumps({k: d[k] for k in keys}))
+        print(json.dumps({k: d[k] for k in JSON_KEYS}))
     else:
         bound = "<=" if result.rigorous else "~ (mpmath's estimate, not a bound)"
         print(f"{result.quantity}(omega={result.omega}, gamma={result.gamma}, {result.convention}) = "
@@ -152,14 +156,14 @@ def _value(args: argparse.Namespace) -> int:
 
 
 def _roots(args: argparse.Namespace) -> int:
-    from .analysis import roots
-    from .quantities import resolve_convention
+    from sphsym.api.analysis import roots
+    from sphsym.model.conventions import parse
 
-    conv = resolve_convention(args.convention)
+    conv = parse(args.convention)
     digits = inputs.digits_value(args.digits)
     out = {name: roots(name, conv, digits) for name in ("dvx", "dvz")}
     if args.json:
-        print(json.dumps({name: [r.__dict__ for r in rs] for name, rs in out.items()}))
+        print(json.dumps({name: [r.as_dict() for r in rs] for name, rs in out.items()}))
         return 0
     for name, rs in out.items():
         if not rs:
@@ -170,8 +174,8 @@ def _roots(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from . import ledger
-    from .report import text_table
+    from sphsym.apps.report import text_table
+    from sphsym.ledger import run as ledger
 
     for target in (args.json, args.markdown):
         if target and not Path(target).parent.is_dir():
@@ -180,7 +184,7 @@ def _check(args: argparse.Namespace) -> int:
     if args.json:
         atomic_write(args.json, json.dumps([c.as_dict() for c in checks], indent=2) + "\n")
     if args.markdown:
-        from .report import markdown_table
+        from sphsym.apps.report import markdown_table
 
         atomic_write(args.markdown, "# sphsym check\n\n" + markdown_table(checks) + "\n")
     if not args.quiet:
@@ -197,19 +201,22 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .conventions import ConventionError
-    from .shape import ShapeError
-
     args = _parser().parse_args(argv)
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table}[args.command](args)
-    except (inputs.InputError, ConventionError, ShapeError) as err:
+    except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
+        return err.exit_status
+    except OSError as err:  # an output that cannot be written
+        print(f"sphsym: cannot write {err.filename or 'the output'}: {err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("sphsym: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:  # noqa: BLE001 - a bug: still one line, and a status that says so
+        print(f"sphsym: internal error ({type(err).__name__}: {err}); please report it", file=sys.stderr)
+        return INTERNAL_ERROR
 
 
 if __name__ == "__main__":

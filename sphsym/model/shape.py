@@ -11,17 +11,15 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-theta = sp.Symbol("theta", real=True)
-phi = sp.Symbol("phi", real=True)
-h0 = sp.Symbol("h_0", positive=True)
-omega = sp.Symbol("omega", positive=True)
+from sphsym.errors import InputError
+from sphsym.model.symbols import h0, omega, phi, theta
 
 #: The radial unit vector in the paper's spherical coordinates (Eq. 4).
 UNIT = (sp.sin(theta) * sp.cos(phi), sp.sin(theta) * sp.sin(phi), sp.cos(theta))
 AXES = ("x", "y", "z")
 
 
-class ShapeError(ValueError):
+class ShapeError(InputError):
     """A shape that the engine cannot use, with what would be accepted."""
 
 

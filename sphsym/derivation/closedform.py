@@ -19,7 +19,7 @@ from functools import cached_property
 
 import sympy as sp
 
-from .integrand import u
+from sphsym.derivation.integrand import u
 
 
 class NoClosedForm(ValueError):

@@ -15,9 +15,9 @@ from functools import lru_cache
 
 import sympy as sp
 
-from .conventions import Convention
-from .integrand import Integrand
-from .shape import h0, omega, paper_ellipsoid, theta
+from sphsym.derivation.integrand import Integrand
+from sphsym.model.conventions import Convention
+from sphsym.model.shape import h0, omega, paper_ellipsoid, theta
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class Noise:
 
 @lru_cache(maxsize=16)
 def derive(conv: Convention) -> Noise:
-    from .cache import cached
+    from sphsym.derivation.cache import cached
 
     return cached("noise", (conv.code,), lambda: _derive(conv))
 

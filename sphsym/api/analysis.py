@@ -1,31 +1,35 @@
 """Roots, limits and leading asymptotics of the derived quantities.
 
-Roots are located on a log-spaced scan of the double-precision closed form,
-refined in mpmath and then certified with arb: a root is reported only when arb
-proves opposite signs at both ends of an interval of relative width 10**-digits.
+Roots are located on a log-spaced scan whose signs arb proves, then narrowed by
+bisection in arb: every bracket is certified by opposite signs at its ends, so a
+root is reported only inside an interval of relative width 10**-digits that arb
+proved to hold a sign change.  No double or mpmath step decides anything (a double
+2F1 scan gave NaN and false sign changes under the reciprocal-volume conventions).
 Limits are taken by SymPy on the elementary closed form and checked against arb
 enclosures far out.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import lru_cache
 
-import mpmath
 import numpy as np
 import sympy as sp
 from flint import ctx
 
-from .backends import compile_expr, to_arb, to_mpf
-from .conventions import Convention
-from .numerics import Estimate, closed_form_double
-from .quantities import derive
-from .result import certified_decimal
-from .shape import omega
+from sphsym.api.quantities import integral, integral_names
+from sphsym.derivation.cache import cached
+from sphsym.errors import NotCertified, Unsupported
+from sphsym.evaluation.backends import compile_expr, to_arb
+from sphsym.evaluation.closed import ball_at
+from sphsym.evaluation.estimate import Estimate, render
+from sphsym.model.conventions import Convention
+from sphsym.model.symbols import omega
 
 SCAN = (-6.0, 6.0, 1201)  # log10 omega range and points of the scan
+ROOT_METHOD = "arb sign scan, arb bisection"
 
 
 @dataclass(frozen=True)
@@ -35,59 +39,56 @@ class Root:
     value: str
     error_bound: str
     method: str
+    estimate: Estimate | None = field(default=None, repr=False, compare=False)
+
+    def as_dict(self) -> dict:
+        return {k: getattr(self, k) for k in ("quantity", "convention", "value", "error_bound", "method")}
 
 
-def _arb_sign(f, x: Fraction, prec: int) -> int:
-    with ctx.workprec(prec):
-        v = f(to_arb(x))
-    if v > 0:
-        return 1
-    if v < 0:
-        return -1
+def _sign(d, x: Fraction, *, cap: int = 1 << 15) -> int:
+    """The sign of the integral at x, proved by arb (0 only if arb cannot tell below ``cap`` bits)."""
+    at, _ = ball_at(d.closed_form, d.elementary, x)
+    prec = 64
+    while prec <= cap:
+        v = at(prec)
+        if v > 0:
+            return 1
+        if v < 0:
+            return -1
+        prec *= 2
     return 0
 
 
 def roots(name: str, conv: Convention, digits: int = 30) -> list[Root]:
-    """Certified sign changes in omega of ``name`` (gamma - 1 > 0 does not move them)."""
-    d = derive(name, conv)
+    """Certified sign changes in omega of ``name`` for 1e-6 <= omega <= 1e6 (gamma - 1 > 0 does not move them)."""
+    if name not in integral_names():
+        raise Unsupported(f"roots are found for {', '.join(integral_names())}, not {name}")
+    d = integral(name, conv)
     if d.closed_form is None:
-        raise ValueError(f"{name} under {conv.name} has no closed form; roots need one")
-    # A + B L(s) where it has no cancelling pole (then it is also what the scan uses), else 2F1.
-    ef = d.elementary if d.elementary is not None and not d.elementary.pole else None
-    expr = ef.expr if ef is not None else d.closed_form.expr
-    f_mp = compile_expr(expr, (omega,), "mpmath")
-    f_arb = compile_expr(expr, (omega,), "arb")
-    grid = np.logspace(*SCAN)
-    if ef is not None:
-        values = closed_form_double(ef, grid).value
-    else:
-        f_np = compile_expr(expr, (omega,), "numpy")
-        with np.errstate(all="ignore"):
-            values = np.array([f_np(w) for w in grid], dtype=float)
+        raise Unsupported(f"{name} under {conv.name} has no closed form; roots need one")
+    grid = [Fraction(float(w)) for w in np.logspace(*SCAN)]
+    signs = [_sign(d, w) for w in grid]
     found: list[Root] = []
-    for i in np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)[0]:
-        with mpmath.workdps(digits + 15):
-            lo, hi = mpmath.mpf(grid[i]), mpmath.mpf(grid[i + 1])
-            x = mpmath.findroot(f_mp, (lo, hi), solver="anderson")
-            half = abs(x) * mpmath.mpf(10) ** (-(digits + 1))
-            a = _to_fraction(x - half)
-            b = _to_fraction(x + half)
-        bits = int(digits * 3.33) + 64
-        sa, sb = _arb_sign(f_arb, a, bits), _arb_sign(f_arb, b, bits)
-        if sa * sb >= 0:
-            raise ArithmeticError(f"could not certify the root of {name} near {x}")
-        mid = (a + b) / 2
-        with mpmath.workdps(digits + 20):
-            est = Estimate(to_mpf(mid), to_mpf((b - a) / 2), "", True)
-            text, bound = certified_decimal(est, digits)
-        found.append(Root(name, conv.name, text, bound,
-                          "scan of closed form (double), mpmath findroot, arb sign certificate"))
+    for i in range(len(grid) - 1):
+        if signs[i] * signs[i + 1] >= 0:
+            if signs[i] == 0 or signs[i + 1] == 0:
+                raise NotCertified(f"arb could not decide the sign of {name} near omega = {float(grid[i]):.6g}")
+            continue
+        lo, hi, s_lo = grid[i], grid[i + 1], signs[i]
+        tolerance = Fraction(1, 10 ** (digits + 1))
+        while hi - lo > tolerance * lo:
+            mid = (lo + hi) / 2
+            s = _sign(d, mid)
+            if s == 0:
+                raise NotCertified(f"arb could not decide the sign of {name} at omega = {float(mid):.17g}")
+            if s == s_lo:
+                lo = mid
+            else:
+                hi = mid
+        est = Estimate((lo + hi) / 2, (hi - lo) / 2, ROOT_METHOD, True)
+        text, bound, _ = render(est, digits)
+        found.append(Root(name, conv.name, text, bound, ROOT_METHOD, est))
     return found
-
-
-def _to_fraction(x: mpmath.mpf) -> Fraction:
-    sign, man, exp, _ = x._mpf_
-    return (-1) ** sign * Fraction(int(man)) * Fraction(2) ** int(exp)
 
 
 @dataclass(frozen=True)
@@ -100,11 +101,9 @@ class Limit:
 @lru_cache(maxsize=32)
 def limits(name: str, conv: Convention) -> tuple[Limit, Limit]:
     """Limits as omega -> 0 and omega -> oo, with the leading term of a divergence."""
-    from .cache import cached
-
-    d = derive(name, conv)
+    d = integral(name, conv)
     if d.closed_form is None:
-        raise ValueError(f"{name} under {conv.name} has no closed form; limits need one")
+        raise Unsupported(f"{name} under {conv.name} has no closed form; limits need one")
 
     def build() -> tuple:
         out = []
@@ -151,7 +150,7 @@ def _leading(expr: sp.Expr, where: sp.Expr) -> sp.Expr | None:
 
 def check_limit_numerically(name: str, conv: Convention, lim: Limit, *, digits: int = 20) -> dict:
     """arb enclosures at omega = 10**-+k against the limit or the leading term."""
-    d = derive(name, conv)
+    d = integral(name, conv)
     f = compile_expr(d.closed_form.expr, (omega,), "arb")
     target = lim.leading if lim.leading is not None else lim.value
     g = compile_expr(target, (omega,), "arb")

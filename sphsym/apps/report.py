@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import textwrap
 
-from .ledger import Check
+from sphsym.api.checks import Check
 
 
 def _short(text: str, width: int) -> str:

@@ -12,47 +12,11 @@ import importlib
 import sys
 import tomllib
 from collections.abc import Callable, Iterable
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-VERDICTS = ("follows", "does-not-follow", "typo", "not-checkable")
+from sphsym.api.checks import Check
+
 SECTIONS = ("derivations.section2", "derivations.section3", "derivations.section4", "derivations.section5")
-
-
-@dataclass
-class Check:
-    """One row of ``sphsym check``.
-
-    ``derived`` maps a convention name to the value or expression derived under it;
-    ``verdicts`` maps a convention to the verdict under it; ``verdict`` is the
-    verdict against exact calculus from the paper's premises (the ``consistent``
-    reading) unless the entry says otherwise in ``evidence``.
-    ``crosscheck`` is False when two independent methods disagreed.
-    """
-
-    id: str
-    equation: str
-    paper: str
-    derived: dict[str, str]
-    verdict: str
-    evidence: str
-    verdicts: dict[str, str] = field(default_factory=dict)
-    crosscheck: bool = True
-    recorded: str | None = None
-
-    def __post_init__(self) -> None:
-        for v in (self.verdict, *self.verdicts.values()):
-            if v not in VERDICTS:
-                raise ValueError(f"verdict {v!r} of {self.id} is not one of {', '.join(VERDICTS)}")
-
-    @property
-    def matches_record(self) -> bool:
-        return self.recorded is None or self.recorded == self.verdict
-
-    def as_dict(self) -> dict:
-        d = asdict(self)
-        d["matches_record"] = self.matches_record
-        return d
 
 
 def ledger_path() -> Path:
@@ -100,7 +64,7 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     on-disk cache instead of recomputed; its result is a deterministic function of
     those inputs.  ``reuse=False`` recomputes every group.
     """
-    from .cache import cached
+    from sphsym.derivation.cache import cached
 
     record = recorded()
     factories = check_factories()

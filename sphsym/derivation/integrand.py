@@ -17,13 +17,12 @@ from functools import cached_property
 
 import sympy as sp
 
-from .conventions import Convention, ConventionError
-from .profile import KernelProfile, monaghan_lattanzio
-from .shape import AXES, UNIT, Shape, h0, phi, theta
+from sphsym.model.conventions import Convention, ConventionError
+from sphsym.model.profile import KernelProfile, monaghan_lattanzio
+from sphsym.model.shape import AXES, UNIT, Shape, h0, phi, theta
+from sphsym.model.symbols import q as _q
+from sphsym.model.symbols import r, u
 
-r = sp.Symbol("r", positive=True)
-u = sp.Symbol("u", real=True)
-_q = sp.Symbol("q", positive=True)
 _f = sp.Function("f")
 _F0, _F1 = sp.symbols("F_0 F_1")
 

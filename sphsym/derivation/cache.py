@@ -41,10 +41,10 @@ def _source_hash() -> str:
     import sys
     from importlib.metadata import PackageNotFoundError, version
 
-    here = Path(__file__).parent
+    here = Path(__file__).parents[1]  # the whole package: any stage can change a derivation
     h = hashlib.sha256()
-    for path in sorted(here.glob("*.py")):
-        h.update(path.name.encode())
+    for path in sorted(here.rglob("*.py")):
+        h.update(str(path.relative_to(here)).encode())
         h.update(path.read_bytes())
     h.update(sys.version.encode())
     for lib in ("sympy", "mpmath", "numpy", "scipy", "python-flint", "gmpy2"):
@@ -58,7 +58,7 @@ def _source_hash() -> str:
 def key(namespace: str, *parts: Any) -> str:
     import sympy as sp
 
-    from . import __version__
+    from sphsym.version import __version__
 
     h = hashlib.sha256()
     for item in (namespace, __version__, _source_hash(), *parts):

@@ -15,12 +15,13 @@ from numbers import Rational
 
 import mpmath
 
+from sphsym.errors import InputError
+
 MIN_DIGITS, MAX_DIGITS = 1, 5000
 _FRACTION = re.compile(r"^\s*([+-]?\d+)\s*/\s*(\d+)\s*$")
 
 
-class InputError(ValueError):
-    """Bad user input; the message names what is wrong and what is accepted."""
+__all__ = ["InputError", "digits_value", "exact", "gamma_value", "positive", "text"]
 
 
 def exact(value: object, what: str) -> Fraction:

@@ -14,6 +14,8 @@ import itertools
 from dataclasses import dataclass
 from typing import Literal
 
+from sphsym.errors import InputError
+
 Jacobian = Literal["chain", "reciprocal"]
 Normalisation = Literal["angular", "volume"]
 Gradient = Literal["ratio", "full"]
@@ -23,7 +25,7 @@ NORMALISATIONS: tuple[str, ...] = ("angular", "volume")
 GRADIENTS: tuple[str, ...] = ("ratio", "full")
 
 
-class ConventionError(ValueError):
+class ConventionError(InputError):
     """An unknown convention, or a convention that is undefined for a shape."""
 
 

@@ -12,7 +12,7 @@ from functools import cached_property
 
 import sympy as sp
 
-q = sp.Symbol("q", nonnegative=True)
+from sphsym.model.symbols import q
 
 
 @dataclass(frozen=True)

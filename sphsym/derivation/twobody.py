@@ -26,7 +26,9 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from .profile import KernelProfile, monaghan_lattanzio
+from sphsym.errors import InputError
+from sphsym.model.profile import KernelProfile, monaghan_lattanzio
+from sphsym.model.symbols import h0
 
 G = sp.symbols("G_x G_y G_z", real=True)
 X = sp.symbols("X_x X_y X_z", real=True)  # the unit vector x_hat as three Cartesian numbers
@@ -66,10 +68,9 @@ def _sphere_average(poly: sp.Expr) -> sp.Expr:
 def coefficient(variant: str, profile: KernelProfile | None = None) -> Coefficient:
     """K in dv^k/dt = K (gamma - 1) u G_k / h_0^2 + O(G^2), for axis k = z (isotropic)."""
     if variant not in VARIANTS:
-        raise ValueError(f"unknown Eq. 32 variant {variant!r}; accepted: {', '.join(VARIANTS)}")
+        raise InputError(f"unknown Eq. 32 variant {variant!r}; accepted: {', '.join(VARIANTS)}")
     profile = profile or monaghan_lattanzio()
     kappa = profile.normalisation
-    h0 = sp.Symbol("h_0", positive=True)
     k = 2
     if variant.startswith("position"):
         # Divergence theorem: the full gradient integrates to zero, so the r/h-only
@@ -102,7 +103,7 @@ def coefficient(variant: str, profile: KernelProfile | None = None) -> Coefficie
 
 def _profile_numpy(profile: KernelProfile):
     """f(q) and f'(q) as numpy functions, from the profile's own pieces (not retyped)."""
-    from .profile import q as qsym
+    from sphsym.model.symbols import q as qsym
 
     pieces = [(sp.lambdify(qsym, p, "numpy"), sp.lambdify(qsym, sp.diff(p, qsym), "numpy"), float(end))
               for p, end in profile.pieces]

@@ -12,8 +12,9 @@ import sys
 
 import mpmath
 
-from . import inputs
-from .quantities import value
+from sphsym.api.quantities import QUANTITIES, quantity
+from sphsym.api.values import value
+from sphsym.model import inputs
 
 
 def grid(omega_min: str, omega_max: str, points: int) -> list[str]:
@@ -32,6 +33,8 @@ def grid(omega_min: str, omega_max: str, points: int) -> list[str]:
 
 def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convention: str = "paper",
           gamma: str = "5/3", progress: bool | None = None) -> str:
+    for q in quantities:
+        quantity(q)  # an unknown name fails before any row is computed
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
     header = ["omega"]
@@ -43,7 +46,8 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
     for i, w in enumerate(omegas):
         row = [w]
         for q in quantities:
-            r = value(q, w, digits=digits, convention=convention, gamma=gamma)
+            r = value(q, w, digits=digits, convention=convention,
+                      gamma=gamma if QUANTITIES[q].uses_gamma else None)
             row += [r.value, r.error_bound]
             method = r.method
         writer.writerow(row + [method])

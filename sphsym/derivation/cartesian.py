@@ -15,11 +15,10 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from .conventions import Convention
-from .profile import KernelProfile, monaghan_lattanzio, q
-from .shape import Shape, h0, phi, theta
-
-X = sp.symbols("x y z", real=True)
+from sphsym.model.conventions import Convention
+from sphsym.model.profile import KernelProfile, monaghan_lattanzio, q
+from sphsym.model.shape import Shape, h0, phi, theta
+from sphsym.model.symbols import X
 
 
 def h_cartesian(shape: Shape) -> sp.Expr:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import mpmath
 import sympy as sp
 
-from .backends import compile_expr
+from sphsym.evaluation.backends import compile_expr
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,7 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
     diff = lhs - rhs
     sym: bool | None = None
     if symbolic:
-        from .cache import cached  # simplify is the slow half: its verdict is a derivation
+        from sphsym.derivation.cache import cached  # simplify is the slow half: its verdict is a derivation
 
         sym = cached("simplify", (diff,), lambda: _simplifies_to_zero(diff))
     symbols = tuple(sorted(diff.free_symbols | lhs.free_symbols | rhs.free_symbols, key=str))

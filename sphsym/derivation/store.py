@@ -1,0 +1,71 @@
+"""Derived integrals, computed once and kept: the one place quantity derivations meet the disk cache.
+
+``derive(k, l, convention)`` is the u-integrand of int x^l dw/dx^k d^3x (without
+gamma - 1) for the paper's ellipsoid and the Monaghan & Lattanzio profile, its
+closed form and the elementary form A + B L(s) of that.  Memory first
+(``lru_cache``), then disk (:mod:`sphsym.derivation.cache`), then SymPy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import sympy as sp
+
+from sphsym.derivation.cache import cached
+from sphsym.derivation.closedform import (
+    ClosedForm,
+    ElementaryForm,
+    NoClosedForm,
+    NoElementaryForm,
+    elementary_form,
+    reduce,
+)
+from sphsym.derivation.integrand import Integrand
+from sphsym.model.conventions import Convention
+from sphsym.model.profile import KernelProfile, monaghan_lattanzio
+from sphsym.model.shape import Shape, paper_ellipsoid
+from sphsym.model.symbols import omega
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """The u-integrand (without gamma - 1), its closed form and the form A + B L(s) of it.
+
+    ``closed_form`` is None where the integrand has no hypergeometric reduction;
+    ``elementary`` is None where the reduction has no single elementary basis.
+    """
+
+    k: int
+    l: int
+    convention: Convention
+    integrand: sp.Expr
+    closed_form: ClosedForm | None
+    elementary: ElementaryForm | None = None
+
+
+@lru_cache(maxsize=64)
+def derive(k: int, l: int, conv: Convention, shape: Shape | None = None,
+           profile: KernelProfile | None = None) -> Derivation:
+    """The derivation of int x^l dw/dx^k d^3x under ``conv`` (memory, then disk cache, then SymPy)."""
+    shape = shape or paper_ellipsoid()
+    profile = profile or monaghan_lattanzio()
+
+    def build() -> tuple:
+        integrand = Integrand(shape, conv, profile).in_u(k, l)
+        try:
+            cf = reduce(integrand, omega)
+        except NoClosedForm:
+            return integrand, None, None
+        try:
+            ef = elementary_form(cf)
+        except NoElementaryForm:
+            ef = None
+        return integrand, cf, ef
+
+    integrand, cf, ef = cached("derive", (k, l, conv.code, shape.h, profile.pieces), build)
+    return Derivation(k, l, conv, integrand, cf, ef)
+
+
+__all__ = ["Derivation", "derive"]

@@ -1,0 +1,231 @@
+"""The one result type of every numeric path: an exact midpoint, a radius, and how it was made.
+
+An :class:`Estimate` keeps its midpoint and radius as exact rationals (``Fraction``)
+for a single value, or as arrays of doubles (each double is itself an exact number)
+for the vectorised path.  Conversions from arb balls and mpmath numbers are exact,
+so no rounding happens between the backend and the printed decimal; the only
+rounding is the final one to D digits (:func:`render`), and it is added to the bound.
+
+Nothing here reads the caller's global mpmath or arb precision.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from decimal import Decimal
+from fractions import Fraction
+from typing import Any
+
+import mpmath
+import numpy as np
+
+#: ``relative``: the radius is small against the value (a relative bound was reached);
+#: ``absolute``: only an absolute bound was reached (at or next to a zero);
+#: ``exact``: the value is an exact rational.
+STATUSES = ("relative", "absolute", "exact")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A value, a bound on |value - truth|, the method, whether the bound is rigorous, a status.
+
+    For one value ``mid`` and ``radius`` are exact ``Fraction`` objects.  For an array
+    (:func:`sphsym.api.quantities.values`) they are numpy arrays of doubles, ``omega``
+    holds the inputs and ``condition`` says how much the final sum cancelled.
+
+    ``rigorous`` is True only for enclosures (arb) and exact rationals; mpmath's error
+    and the double path's rounding count are estimates.
+    """
+
+    mid: Any
+    radius: Any
+    method: str
+    rigorous: bool
+    status: str = "relative"
+    omega: np.ndarray | None = None
+    condition: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"status {self.status!r} is not one of {', '.join(STATUSES)}")
+
+    # Array spelling: the double path's users read value/error.
+    @property
+    def value(self) -> Any:
+        return self.mid
+
+    @property
+    def error(self) -> Any:
+        return self.radius
+
+    @property
+    def relative(self) -> bool:
+        return self.status != "absolute"
+
+    def contains(self, other: object, *, slack: float = 1.0) -> bool:
+        """Whether this interval meets ``other`` (an Estimate or a number), both widened by ``slack``."""
+        if isinstance(other, Estimate):
+            return abs(self.mid - other.mid) <= Fraction(slack) * (self.radius + other.radius)
+        return abs(self.mid - exact(other)) <= Fraction(slack) * self.radius
+
+    def scaled(self, factor: Fraction) -> Estimate:
+        """``factor`` times this value: exact in rationals, so the radius only scales."""
+        return replace(self, mid=self.mid * factor, radius=self.radius * abs(factor))
+
+    def reciprocal(self, method: str) -> Estimate:
+        """1/value; the radius is the exact worst case over the ball."""
+        m = abs(self.mid)
+        if m <= self.radius:
+            raise ZeroDivisionError("the ball contains zero")
+        return replace(self, mid=1 / self.mid, radius=self.radius / (m * (m - self.radius)), method=method,
+                       status="relative" if self.status != "exact" else "exact")
+
+    def times(self, other: Estimate, method: str) -> Estimate:
+        """The product of two values; the radius bounds every product of points in the two balls."""
+        radius = abs(self.mid) * other.radius + abs(other.mid) * self.radius + self.radius * other.radius
+        exact_both = self.status == other.status == "exact"
+        return Estimate(self.mid * other.mid, radius, method, self.rigorous and other.rigorous,
+                        "exact" if exact_both else "relative")
+
+    def absolute(self) -> Estimate:
+        return replace(self, mid=abs(self.mid))
+
+
+def exact(x: object) -> Fraction:
+    """An exact rational from an arb ball's midpoint, an mpmath number, an int, float or Fraction.
+
+    The arb and mpmath cases read the binary mantissa and exponent, so nothing is rounded.
+    """
+    if isinstance(x, Fraction):
+        return x
+    if isinstance(x, int | float):
+        return Fraction(x)
+    if isinstance(x, mpmath.mpf):
+        sign, man, exp, _ = x._mpf_
+        if not man:
+            if exp:  # +-inf or nan: an mpf with zero mantissa and a nonzero special exponent
+                raise ArithmeticError(f"{x} is not a finite number")
+            return Fraction(0)
+        return _binary(-int(man) if sign else int(man), int(exp))
+    man_exp = getattr(x, "man_exp", None)  # flint arb (its midpoint) or arf-like
+    if man_exp is not None:
+        if not x.is_finite():
+            raise ArithmeticError(f"{x} is not a finite number")
+        man, exp = x.mid().man_exp() if hasattr(x, "mid") else man_exp()
+        return _binary(int(man), int(exp))
+    raise TypeError(f"cannot convert {type(x).__name__} exactly")
+
+
+def _binary(man: int, exp: int) -> Fraction:
+    return Fraction(man << exp) if exp >= 0 else Fraction(man, 1 << -exp)
+
+
+def radius_of(ball: Any) -> Fraction:
+    """An arb ball's radius as an exact rational (arb stores it as a short binary number)."""
+    man, exp = ball.rad().mid().man_exp()
+    return _binary(int(man), int(exp))
+
+
+def from_arb(ball: Any, method: str, *, status: str = "relative") -> Estimate:
+    """An arb ball as an Estimate, exactly: the same midpoint and radius, no rounding."""
+    return Estimate(exact(ball), radius_of(ball), method, True, status)
+
+
+def from_mpmath(value: mpmath.mpf, error: mpmath.mpf, method: str) -> Estimate:
+    """An mpmath value and mpmath's own error estimate (not a bound)."""
+    return Estimate(exact(value), exact(abs(error)), method, False)
+
+
+def floor_log10(x: Fraction) -> int:
+    """floor(log10(x)) for x > 0, exactly, without a logarithm at the precision of x.
+
+    The bit lengths give the answer to within one; two exact comparisons settle it.
+    Costs two big-integer powers of ten, not a multiprecision log10.
+    """
+    if x <= 0:
+        raise ValueError("floor_log10 needs x > 0")
+    guess = int((x.numerator.bit_length() - x.denominator.bit_length()) * 0.30102999566398120)
+    for k in (guess - 1, guess, guess + 1):
+        if _ge_power10(x, k) and not _ge_power10(x, k + 1):
+            return k
+    # The guess is off by more than one only in pathological bit patterns: walk.
+    k = guess
+    while _ge_power10(x, k + 1):
+        k += 1
+    while not _ge_power10(x, k):
+        k -= 1
+    return k
+
+
+def _ge_power10(x: Fraction, k: int) -> bool:
+    """x >= 10**k, exactly."""
+    if k >= 0:
+        return x.numerator >= 10**k * x.denominator
+    return x.numerator * 10**-k >= x.denominator
+
+
+def _round_half_even(x: Fraction) -> int:
+    n, rem = divmod(x.numerator, x.denominator)
+    twice = 2 * rem
+    if twice > x.denominator or (twice == x.denominator and n % 2):
+        n += 1
+    return n
+
+
+def round_up(x: Fraction, digits: int = 2) -> str:
+    """x rounded up to ``digits`` significant digits, in E notation ("0" for zero)."""
+    if x == 0:
+        return "0"
+    e = floor_log10(x)
+    unit = Fraction(10) ** (e - digits + 1)
+    n = -((-x) // unit)  # ceiling
+    if n >= 10**digits:  # 9.99 -> 10.0: one more digit before the point
+        e += 1
+        unit *= 10
+        n = -((-x) // unit)
+    text = str(n)
+    return f"{text[0]}.{text[1:]}E{'+' if e >= 0 else '-'}{abs(e):02d}"
+
+
+def render(est: Estimate, digits: int) -> tuple[str, str, str]:
+    """(value, error_bound, status) strings: ``est`` rounded to ``digits`` digits, the bound on the printed value.
+
+    With status ``relative`` the value gets ``digits`` significant digits, fewer if
+    the radius does not certify them (the radius stays below half a unit in the last
+    printed place); with ``absolute`` it gets ``digits`` decimal places.  The bound is
+    the radius plus the rounding to the printed decimal, rounded up to two digits.
+    """
+    mid, rad = Fraction(est.mid), Fraction(est.radius)
+    status = est.status
+    if status == "exact" and mid == 0:
+        return "0", "0", "exact"
+    if status != "absolute" and mid != 0:
+        if rad > 0:
+            allowed = floor_log10(abs(mid) / (2 * rad)) + 1
+            digits = max(1, min(digits, allowed))
+        e = floor_log10(abs(mid))
+        n = _round_half_even(mid / Fraction(10) ** (e - digits + 1))
+        if abs(n) >= 10**digits:  # rounding carried into a new leading digit
+            e += 1
+            n = _round_half_even(mid / Fraction(10) ** (e - digits + 1))
+        printed = Decimal(f"{n}E{e - digits + 1}")  # exact: the context's 28 digits do not apply
+        text = _plain(printed, digits)
+    else:
+        n = _round_half_even(mid * 10**digits)
+        printed = Decimal(f"{n}E{-digits}")
+        text = format(printed, "f")
+        status = "absolute" if status != "exact" or mid != 0 else status
+    error = rad + abs(Fraction(printed) - mid)
+    return text, round_up(error), status
+
+
+def _plain(d: Decimal, digits: int) -> str:
+    """Fixed notation when it is short, scientific otherwise; keeps trailing zeros."""
+    exponent = d.adjusted()
+    if -6 <= exponent < digits:
+        return format(d, "f")
+    return format(d, "E")
+
+
+__all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render",
+           "round_up"]

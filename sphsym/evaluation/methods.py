@@ -1,0 +1,84 @@
+"""The registry of numeric methods: each entry says what it needs, whether it is rigorous, and how to run it.
+
+A method takes a :class:`~sphsym.derivation.store.Derivation`, an exact omega and a
+number of digits and returns an :class:`~sphsym.evaluation.estimate.Estimate`.
+Adding a method is one entry in :data:`METHODS`; ``value``, the command line's
+``--method`` choices and the benchmark read this table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+from sphsym.derivation.store import Derivation
+from sphsym.errors import InputError, Unsupported
+from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
+from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
+from sphsym.model.symbols import omega as _omega
+
+#: What a method needs from the derivation.
+NEEDS = ("closed form", "integrand")
+
+
+@dataclass(frozen=True)
+class Method:
+    """A way to evaluate a derived integral.
+
+    ``rigorous`` methods return enclosures; the others return an estimate of their
+    own error (labelled as such), not a bound.
+    """
+
+    name: str
+    description: str
+    rigorous: bool
+    needs: str
+    run: Callable[[Derivation, Fraction, int], Estimate]
+
+    def applies(self, d: Derivation) -> bool:
+        return self.needs == "integrand" or d.closed_form is not None
+
+    def __call__(self, d: Derivation, omega: Fraction, digits: int) -> Estimate:
+        if not self.applies(d):
+            raise Unsupported(f"method {self.name} needs a closed form, and under {d.convention.name} there is none; "
+                              "use quad-arb or quad-mpmath")
+        return self.run(d, omega, digits)
+
+
+def _auto(d: Derivation, w: Fraction, digits: int) -> Estimate:
+    if d.closed_form is not None:
+        return closed_form_arb(d.closed_form, w, digits, elementary=d.elementary)
+    return quad_arb(d.integrand, _omega, w, digits)
+
+
+_ENTRIES = (
+    Method("auto", "certified: the arb closed form (A + B L(s) where it exists), else acb.integral", True,
+           "integrand", _auto),
+    Method("closed-arb", "closed form in arb, A + B L(s) where it exists", True, "closed form",
+           lambda d, w, n: closed_form_arb(d.closed_form, w, n, elementary=d.elementary)),
+    Method("closed-arb-2f1", "closed form in arb, always the 2F1 sum", True, "closed form",
+           lambda d, w, n: closed_form_arb(d.closed_form, w, n)),
+    Method("closed-mpmath", "closed form in mpmath, A + B L(s) where it exists", False, "closed form",
+           lambda d, w, n: closed_form_mpmath(d.closed_form, w, n, elementary=d.elementary)),
+    Method("closed-mpmath-2f1", "closed form in mpmath, always the 2F1 sum", False, "closed form",
+           lambda d, w, n: closed_form_mpmath(d.closed_form, w, n)),
+    Method("quad-arb", "acb.integral of the u-integrand", True, "integrand",
+           lambda d, w, n: quad_arb(d.integrand, _omega, w, n)),
+    Method("quad-mpmath", "mpmath tanh-sinh of the u-integrand on fitted panels", False, "integrand",
+           lambda d, w, n: quad_mpmath(d.integrand, _omega, w, n)),
+    Method("quad-mpmath-gl", "mpmath Gauss-Legendre of the u-integrand on fitted panels", False, "integrand",
+           lambda d, w, n: quad_mpmath(d.integrand, _omega, w, n, method="gauss-legendre")),
+)
+METHODS: dict[str, Method] = {m.name: m for m in _ENTRIES}
+
+
+def method(name: str) -> Method:
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise InputError(f"unknown method {name!r}; accepted: {', '.join(METHODS)}") from None
+
+
+__all__ = ["METHODS", "Method", "method"]

@@ -1,0 +1,62 @@
+"""The one precision-raising loop: every arb method asks it for a certified ball.
+
+A method supplies ``at(prec) -> arb``, an evaluation at a working precision of
+``prec`` bits that sets and restores that precision itself; the loop raises the
+precision by what cancellation cost until the ball is tight enough, and never reads
+the caller's global arb or mpmath precision.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from fractions import Fraction
+from typing import Any
+
+from sphsym.errors import NotCertified
+from sphsym.evaluation.estimate import radius_of
+
+
+def bits(digits: int) -> int:
+    """Working bits for ``digits`` decimal digits, with ten guard bits."""
+    return int(math.ceil(digits * math.log2(10))) + 10
+
+
+def certify(at: Callable[[int], Any], *, digits: int, what: str, absolute: bool = True,
+            start_bits: int | None = None, cap_bits: int | None = None) -> tuple[Any, str]:
+    """(ball, status): ``at`` at rising precision until its relative radius is below 10**-digits.
+
+    Each retry adds the bits that cancellation cost (``goal - accuracy``) plus a guard,
+    at most doubling the precision.  Past the cap for a relative bound, a ball whose
+    radius is below 10**-digits is returned with status ``absolute`` (the value is at
+    or next to a zero) when ``absolute`` allows it; beyond eight times that cap the
+    loop gives up with :class:`NotCertified`.
+
+    Fails when the value is zero or so close to it that even an absolute bound needs
+    more than the cap, or when ``at`` never returns a finite ball.
+    """
+    goal = bits(digits)
+    prec = start_bits or goal + 30
+    relative_cap = cap_bits or 8 * goal + 2000
+    absolute_cap = 8 * relative_cap if absolute else relative_cap
+    tolerance = Fraction(1, 10**digits)
+    last = None
+    while prec <= absolute_cap:
+        ball = at(prec)
+        if ball.is_finite():
+            last = ball
+            accuracy = ball.rel_accuracy_bits()
+            if accuracy >= goal:
+                return ball, "relative"
+            if absolute and prec >= relative_cap and radius_of(ball) < tolerance:
+                return ball, "absolute"
+            prec += min(prec, max(32, goal - accuracy + 32))
+        else:
+            prec *= 2
+    if last is None:
+        raise NotCertified(f"{what}: arb gave no finite enclosure up to {absolute_cap} bits")
+    raise NotCertified(f"{what}: only certified to +/- {float(radius_of(last)):.3g} at {absolute_cap} bits; "
+                       "ask for fewer digits or use an estimate method (closed-mpmath)")
+
+
+__all__ = ["bits", "certify"]

@@ -1,0 +1,104 @@
+"""Quadrature of the u-integrand: mpmath (tanh-sinh, Gauss-Legendre; an estimate) and acb.integral (certified).
+
+The independent check on every closed form: these integrate the integrand itself,
+on panels fitted to its peak, and share no algebra with the hypergeometric reduction.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from fractions import Fraction
+
+import mpmath
+import sympy as sp
+from flint import acb, arb, ctx
+
+from sphsym.evaluation.backends import compile_expr, to_arb, to_mpf
+from sphsym.evaluation.closed import compiled
+from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath
+from sphsym.evaluation.precision import bits, certify
+from sphsym.model.symbols import u
+
+
+def panels(w: mpmath.mpf) -> list[mpmath.mpf]:
+    """Interior break points in u for the ellipsoid integrands at omega = ``w``.
+
+    The denominator a + (1 - a) u^2, a = omega^3, is small near u = 0 (width
+    omega^(3/2)) for omega < 1 and near u = +-1 (distance omega^-3) for omega > 1;
+    between that scale and 1 the integrand decays like a power, so one panel per
+    decade keeps every panel smooth.
+    """
+    cube = w**3
+    scale = mpmath.sqrt(cube) if cube < 1 else 1 / cube
+    decades = int(mpmath.ceil(-mpmath.log10(scale))) + 2 if scale < 1 else 0
+    steps = [scale * mpmath.mpf(10) ** j for j in range(-1, decades) if scale * 10**j < 1]
+    marks = steps if cube < 1 else [1 - s for s in steps]
+    return sorted({*(-m for m in marks), mpmath.mpf(0), *marks})
+
+
+def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
+                method: str = "tanh-sinh", var: sp.Symbol = u,
+                interval: tuple = (-1, 1)) -> Estimate:
+    """mpmath.quad of int integrand d(var) with its own error estimate.
+
+    Fails silently (a wrong value with a small error estimate) when the integrand
+    varies on a scale far below the interval -- far out in omega the u-integrand
+    has a peak of width ~omega^(-3/2); the interval is therefore split at the peak.
+    """
+    f = compiled(integrand, (var, param), "mpmath")
+    with mpmath.workdps(digits + 10):
+        w = to_mpf(omega)
+        a, b = (mpmath.mpf(x) if not isinstance(x, sp.Expr) else mpmath.mpf(sp.N(x, digits + 20))
+                for x in interval)
+        points = [a, *[p for p in panels(w) if a < p < b], b] if var == u else [a, b]
+        value, err = mpmath.quad(lambda x: f(x, w), points, method=method, error=True)
+    # mpmath's own estimate can be optimistic near a peak (seen: 3e-21 actual against
+    # 2e-21 stated at omega = 1e7); a second run at more precision and degree is added.
+    with mpmath.workdps(digits + 20):
+        w = to_mpf(omega)
+        again = mpmath.quad(lambda x: f(x, w), [mpmath.mpf(p) for p in points], method=method,
+                            maxdegree=10)
+        err = 2 * (abs(err) + abs(again - value))
+    return from_mpmath(again, err, f"quadrature, mpmath {method}")
+
+
+def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
+             var: sp.Symbol = u, interval: tuple = (-1, 1)) -> Estimate:
+    """Rigorous enclosure by python-flint's ``acb.integral``.
+
+    ``acb.integral`` does not raise when it fails to converge; it returns a wide
+    ball.  The radius is checked by :func:`~sphsym.evaluation.precision.certify` and a
+    failure reported as :class:`~sphsym.errors.NotCertified`.
+    """
+    f = compiled(integrand, (var, param), "acb")
+    start = bits(digits) + 20
+    ball, status = certify(lambda prec: _acb_integral(f, omega, interval, var, prec, digits), digits=digits,
+                           absolute=False, start_bits=start, cap_bits=4 * start + 256,
+                           what=f"acb.integral at omega = {omega}")
+    return from_arb(ball, "quadrature, arb acb.integral", status=status)
+
+
+def _acb_integral(f: Callable, omega: Fraction, interval: tuple, var: sp.Symbol, prec: int,
+                  digits: int) -> arb:
+    with ctx.workprec(prec):
+        w = acb(to_arb(omega))
+        ends = [acb(to_arb(Fraction(int(x.p), int(x.q)))) if isinstance(x, sp.Rational)
+                else acb(to_arb(Fraction(x))) if isinstance(x, int)
+                else _arb_of_const(x) for x in interval]
+
+        def g(x: acb, analytic: bool) -> acb:
+            return f(x, w, analytic=analytic)
+
+        cuts = [ends[0]]
+        if var == u:
+            with mpmath.workdps(digits + 20):
+                cuts += [acb(arb(p)) for p in panels(to_mpf(omega)) if -1 < p < 1]
+        cuts.append(ends[1])
+        return sum((acb.integral(g, lo, hi) for lo, hi in zip(cuts, cuts[1:])), acb(0)).real
+
+
+def _arb_of_const(x: sp.Expr) -> acb:
+    return acb(compile_expr(x, (), "arb")())
+
+
+__all__ = ["panels", "quad_arb", "quad_mpmath"]

@@ -1,0 +1,126 @@
+"""The package's imports run one way: base -> model -> derivation -> evaluation -> api
+-> derivations/ -> ledger -> apps, with no cycle.
+
+Every ``import`` statement is read from the source (function-level ones too, since a
+lazy import is still a dependency), so a module that reaches back up the chain fails
+here even if it imports lazily to dodge a cycle at run time.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Stage of each top-level part; a module may import its own stage or a lower one.
+STAGES = {
+    "sphsym.errors": 0, "sphsym.version": 0,
+    "sphsym.model": 1,
+    "sphsym.derivation": 2,
+    "sphsym.evaluation": 3,
+    "sphsym.api": 4,
+    "derivations": 5,
+    "sphsym.ledger": 6,
+    "sphsym.apps": 7, "benchmarks": 7,
+    "sphsym": 8,  # the package face (__init__, __main__): imported by nobody inside
+}
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _stage(module: str) -> int | None:
+    best = None
+    for prefix, stage in STAGES.items():
+        if (module == prefix or module.startswith(prefix + ".")) and (best is None or len(prefix) > len(best[0])):
+            best = (prefix, stage)
+    return None if best is None else best[1]
+
+
+def _imports(path: Path, module: str) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                target = ".".join([*base, node.module] if node.module else base)
+            else:
+                target = node.module or ""
+            out.add(target)
+            out |= {f"{target}.{a.name}" for a in node.names}  # "from pkg import module"
+    return {m for m in out if _stage(m) is not None}
+
+
+def _graph() -> dict[str, set[str]]:
+    files = [*ROOT.joinpath("sphsym").rglob("*.py"), *ROOT.joinpath("derivations").glob("*.py"),
+             *ROOT.joinpath("benchmarks").glob("*.py")]
+    modules = {_module_name(p): p for p in files}
+    graph = {}
+    for name, path in modules.items():
+        deps = set()
+        for target in _imports(path, name):
+            # Resolve "pkg.attr" to the deepest module that exists.
+            while target and target not in modules:
+                target = target.rpartition(".")[0]
+            if target and target != name:
+                deps.add(target)
+        graph[name] = deps
+    return graph
+
+
+GRAPH = _graph()
+
+
+def test_the_walk_sees_the_package():
+    assert "sphsym.api.quantities" in GRAPH and "sphsym.model.shape" in GRAPH["sphsym.derivation.integrand"]
+
+
+@pytest.mark.parametrize("module", sorted(GRAPH))
+def test_no_upward_import(module):
+    mine = _stage(module)
+    upward = sorted(d for d in GRAPH[module] if _stage(d) > mine)
+    assert not upward, f"{module} (stage {mine}) imports {upward} from a higher stage"
+
+
+def test_no_import_of_the_package_face_from_inside():
+    inside = [m for m, deps in GRAPH.items() if m not in ("sphsym", "sphsym.__main__") and "sphsym" in deps]
+    assert not inside, f"these import the package face: {inside}"
+
+
+def test_no_import_cycle():
+    state: dict[str, int] = {}
+    path: list[str] = []
+
+    def visit(node: str) -> None:
+        state[node] = 1
+        path.append(node)
+        for dep in sorted(GRAPH.get(node, ())):
+            if state.get(dep) == 1:
+                cycle = path[path.index(dep):] + [dep]
+                raise AssertionError("import cycle: " + " -> ".join(cycle))
+            if dep not in state:
+                visit(dep)
+        path.pop()
+        state[node] = 2
+
+    for node in sorted(GRAPH):
+        if node not in state:
+            visit(node)
+
+
+def test_no_sys_path_edits():
+    offenders = [str(p.relative_to(ROOT)) for p in ROOT.joinpath("sphsym").rglob("*.py")
+                 if "sys.path" in p.read_text(encoding="utf-8")]
+    assert not offenders
