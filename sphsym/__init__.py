@@ -1,9 +1,12 @@
 """sphsym: equation-by-equation verification of Selhammar's non-spherical SPH kernels.
 
+A spherical kernel (omega = 1) satisfies the momentum equation under every
+convention, dv/dt = -(gamma - 1) C = -2/3 for gamma = 5/3 (Eq. 5):
+
 >>> import sphsym
->>> r = sphsym.value("dvx", "2", digits=15)
->>> r.value, r.error_bound, r.method
-('-2.21231127510516', '2.2E-15', 'closed form (atan), arb')
+>>> r = sphsym.value("dvx", "1", digits=15)
+>>> r.value, r.rigorous
+('-0.666666666666667', True)
 """
 
 from sphsym.api.quantities import QUANTITIES

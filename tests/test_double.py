@@ -26,7 +26,7 @@ def _reference(quantity: str, convention: str, w: float) -> mpmath.mpf:
     d = integral(quantity, parse(convention))
     with mpmath.workdps(60):
         est = closed_form_arb(d.closed_form, Fraction(w), 30, max_bits=40_000)
-        return est.mid * mpmath.mpf(2) / 3
+        return est.mid * Fraction(2, 3)
 
 
 @settings(max_examples=60)
@@ -36,7 +36,7 @@ def test_double_within_its_error_estimate(w, quantity, convention):
     x = float(w)
     r = values(quantity, np.array([x]), convention=convention)
     ref = _reference(quantity, convention, x)
-    assert abs(mpmath.mpf(float(r.value[0])) - ref) <= r.error[0]
+    assert abs(Fraction(float(r.value[0])) - ref) <= r.error[0]
 
 
 @settings(max_examples=10)
@@ -46,9 +46,9 @@ def test_double_at_the_ends(w, quantity):
     r = values(quantity, np.array([x]))
     with mpmath.workdps(60):
         d = integral(quantity, parse("paper"))
-        ref = closed_form_arb(d.closed_form, Fraction(x), 30, elementary=d.elementary).mid * mpmath.mpf(2) / 3
-        assert abs(mpmath.mpf(float(r.value[0])) - ref) <= r.error[0]
-        assert abs(mpmath.mpf(float(r.value[0])) - ref) <= 8 * U * abs(ref)
+        ref = closed_form_arb(d.closed_form, Fraction(x), 30, elementary=d.elementary).mid * Fraction(2, 3)
+        assert abs(Fraction(float(r.value[0])) - ref) <= r.error[0]
+        assert abs(Fraction(float(r.value[0])) - ref) <= 8 * U * abs(ref)
 
 
 @pytest.mark.parametrize("quantity", ["dvx", "dvz"])
@@ -66,7 +66,7 @@ def test_four_ulp_up_to_condition_1000(quantity):
     for x, v, c in zip(w, r.value, r.condition):
         ref = _reference(quantity, "paper", float(x))
         if c <= 1000:
-            worst = max(worst, float(abs(mpmath.mpf(float(v)) - ref)) / np.spacing(abs(float(ref))))
+            worst = max(worst, float(abs(Fraction(float(v)) - ref)) / np.spacing(abs(float(ref))))
     assert worst <= 4
 
 
@@ -75,7 +75,7 @@ def test_four_ulp_up_to_condition_1000(quantity):
 def test_double_without_extended_within_its_estimate(w, quantity):
     x = float(w)
     r = values(quantity, np.array([x]), extended=False)
-    assert abs(mpmath.mpf(float(r.value[0])) - _reference(quantity, "paper", x)) <= r.error[0]
+    assert abs(Fraction(float(r.value[0])) - _reference(quantity, "paper", x)) <= r.error[0]
 
 
 def test_overflowing_terms_fall_back_to_arb():
@@ -92,7 +92,7 @@ def test_rejects_bad_arrays():
 
 
 def test_docstring_examples():
-    for module in (sphsym, sphsym.quantities):
+    for module in (sphsym, sphsym.api.values):
         failures, tried = doctest.testmod(module)
         assert tried > 0 and failures == 0
 
@@ -102,16 +102,16 @@ def test_docstring_examples():
        method=st.sampled_from(["closed-mpmath", "closed-mpmath-2f1", "quad-mpmath"]))
 def test_mpmath_paths_within_their_estimates(w, quantity, method):
     """The estimate-only paths (mpmath) against an arb enclosure, biased to the hard points."""
-    from sphsym.api.quantities import estimate
+    from sphsym.evaluation.methods import METHODS
 
     if method == "quad-mpmath" and not Fraction(1, 10**6) <= w <= 10**6:
         w = min(max(w, Fraction(1, 10**6)), Fraction(10**6))  # tanh-sinh panels take seconds beyond
     conv = parse("paper")
     d = integral(quantity, conv)
     with mpmath.workdps(60):
-        got = estimate(quantity, w, conv, 30, method=method)
+        got = METHODS[method](d, w, 30)
         ref = closed_form_arb(d.closed_form, w, 40, elementary=d.elementary)
-        assert abs(got.mid - ref.mid) <= got.radius + ref.radius + abs(ref.mid) * mpmath.mpf(10) ** -30
+        assert abs(got.mid - ref.mid) <= got.radius + ref.radius + abs(ref.mid) * Fraction(1, 10**30)
 
 
 @pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio", "reciprocal-volume-ratio"])

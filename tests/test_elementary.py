@@ -43,7 +43,7 @@ def test_elementary_against_hypergeometric(w, quantity, convention, digits):
         fast = closed_form_arb(d.closed_form, w, digits, elementary=d.elementary)
         slow = closed_form_arb(d.closed_form, w, digits, max_bits=60_000)
         assert abs(fast.mid - slow.mid) <= fast.radius + slow.radius
-        assert fast.radius <= abs(fast.mid) * mpmath.mpf(10) ** -(digits + 1)
+        assert fast.radius <= abs(fast.mid) * Fraction(1, 10 ** (digits + 1))
 
 
 @settings(max_examples=8)

@@ -34,7 +34,7 @@ def test_closed_form_against_arb_quadrature(exponent, digits, quantity, conventi
     w = _omega(exponent)
     with mpmath.workdps(digits + 20):
         closed = closed_form_arb(d.closed_form, w, digits)
-        assert closed.radius <= abs(closed.mid) * mpmath.mpf(10) ** -(digits + 1) or closed.mid == 0
+        assert closed.radius <= abs(closed.mid) * Fraction(1, 10 ** (digits + 1)) or closed.mid == 0
         enclosure = quad_arb(d.integrand, omega, w, min(digits, 40))
         # Two rigorous enclosures of the same number must overlap (quad_arb raises
         # NotCertified rather than return a wide ball, which fails this test).
@@ -54,7 +54,7 @@ def test_mpmath_quadrature_within_its_stated_error(exponent, digits, quantity, c
     with mpmath.workdps(digits + 20):
         closed = closed_form_arb(d.closed_form, w, digits + 5)
         quad = quad_mpmath(d.integrand, omega, w, digits)
-        tolerance = max(quad.radius, abs(closed.mid) * mpmath.mpf(10) ** -digits) + closed.radius
+        tolerance = max(quad.radius, abs(closed.mid) * Fraction(1, 10**digits)) + closed.radius
         assert abs(quad.mid - closed.mid) <= tolerance, (float(quad.mid), float(closed.mid), float(quad.radius))
 
 
@@ -67,4 +67,4 @@ def test_no_cancellation_near_omega_one(w, convention):
         closed = closed_form_arb(d.closed_form, x, 40)
         quad = quad_arb(d.integrand, omega, x, 40)
         assert abs(closed.mid - quad.mid) <= closed.radius + quad.radius
-        assert closed.radius < mpmath.mpf(10) ** -40
+        assert closed.radius < Fraction(1, 10**40)

@@ -121,7 +121,7 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
     The sphere (omega = 1) gives -(gamma - 1) = -2/3 under every convention:
 
     >>> r = values("dvz", [1.0, 1.0])
-    >>> [abs(v + 2 / 3) < 1e-15 for v in r.value]
+    >>> [bool(abs(v + 2 / 3) < 1e-15) for v in r.value]
     [True, True]
     """
     q = quantity(quantity_name)

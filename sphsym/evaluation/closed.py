@@ -51,7 +51,8 @@ def ball_at(cf: ClosedForm, elementary: ElementaryForm | None, omega: Fraction) 
 
 
 def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
-                    elementary: ElementaryForm | None = None, absolute: bool = True) -> Estimate:
+                    elementary: ElementaryForm | None = None, absolute: bool = True,
+                    max_bits: int | None = None) -> Estimate:
     """Certified closed form: a ball whose relative radius is below 10**-digits.
 
     With ``elementary`` the form A + B L(s) is used.  Near a zero of the value only an
@@ -59,7 +60,8 @@ def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
     ``absolute`` is False, in which case :class:`~sphsym.errors.NotCertified` is raised.
     """
     at, kind = ball_at(cf, elementary, omega)
-    ball, status = certify(at, digits=digits, absolute=absolute, what=f"closed form at omega = {omega}")
+    ball, status = certify(at, digits=digits, absolute=absolute, cap_bits=max_bits,
+                           what=f"closed form at omega = {omega}")
     suffix = " (absolute bound)" if status == "absolute" else ""
     return from_arb(ball, f"closed form ({kind}), arb{suffix}", status=status)
 
