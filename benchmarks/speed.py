@@ -77,7 +77,13 @@ class Report:
     targets: list[Target] = field(default_factory=list)
 
 
+def _mp(x: object) -> mpmath.mpf:
+    """An mpmath number from an Estimate's exact midpoint (Fraction) or anything mpmath reads."""
+    return mpmath.mpf(x.numerator) / x.denominator if isinstance(x, Fraction) else mpmath.mpf(x)
+
+
 def _correct(value: mpmath.mpf, reference: mpmath.mpf, digits: int) -> float:
+    value, reference = _mp(value), _mp(reference)
     if value == reference:
         return float(digits)
     err = abs(value - reference) / abs(reference)
@@ -87,9 +93,9 @@ def _correct(value: mpmath.mpf, reference: mpmath.mpf, digits: int) -> float:
 def _time(fn: Callable[[], object], repeats: int) -> tuple[float, float, object]:
     times, out = [], None
     for _ in range(repeats):
-        t = time.perf_counter()
+        t = time.process_time()
         out = fn()
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
     return statistics.median(times), (max(times) - min(times)) / 2, out
 
 
@@ -110,13 +116,18 @@ class Case:
 
 def _plain_quad(integrand: sp.Expr, var: sp.Symbol, interval: tuple, w: Fraction, digits: int,
                 post: Callable = lambda x: x) -> Callable[[], object]:
-    """mpmath.quad of the integrand with no help: the baseline a user would write first."""
-    f = compile_expr(integrand, (var, omega_symbol), "mpmath")
+    """mpmath.quad of the integrand with no help: the baseline a user would write first.
+
+    Written as a user would: ``sympy.lambdify`` to mpmath (pi becomes ``mpmath.pi``,
+    not a SymPy evaluation per call) and the interval's ends computed once.
+    """
+    f = sp.lambdify((var, omega_symbol), integrand, "mpmath")
+    with mpmath.workdps(digits):
+        a, b = (mpmath.mpf(sp.N(e, digits + 5)) for e in interval)
 
     def go():
         with mpmath.workdps(digits):
             x = mpmath.mpf(w.numerator) / w.denominator
-            a, b = (mpmath.mpf(sp.N(e, digits + 5)) for e in interval)
             return post(mpmath.quad(lambda t: f(t, x), [a, b]))
     return go
 
@@ -235,7 +246,7 @@ def run(*, quick: bool = False, progress: bool | None = None) -> Report:
                     try:
                         with mpmath.workdps(2 * digits + 20):
                             med, spread, value = _time(fn, repeats if digits <= 100 or "closed" in method else 1)
-                            good = _correct(mpmath.mpf(value), reference, digits)
+                            good = _correct(value, reference, digits)
                     except (ArithmeticError, ValueError):
                         continue
                     report.rows.append(Row(case.name, method, digits, str(w), med, spread, good))
@@ -381,10 +392,10 @@ def check_times() -> tuple[float, float, bool]:
     with tempfile.TemporaryDirectory() as folder:
         env = {**os.environ, "SPHSYM_CACHE_DIR": folder}
         for _ in range(2):
-            t = time.perf_counter()
+            t = time.process_time()
             done = subprocess.run([sys.executable, "-m", "sphsym", "check", "--quiet"], env=env, check=False,
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            times.append(time.perf_counter() - t)
+            times.append(time.process_time() - t)
             ok = ok and done.returncode == 0
     return times[0], times[1], ok
 
