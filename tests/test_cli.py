@@ -36,12 +36,25 @@ def test_value_json_has_the_documented_keys():
     (["roots", "--convention", "nope"], "unknown convention"),
     (["check", "--json", "/no/such/folder/x.json"], "does not exist"),
 ])
-def test_bad_input_is_one_line_and_exit_2(args, fragment):
-    p = run(*args)
-    assert p.returncode == 2
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and fragment in lines[0], p.stderr
-    assert "Traceback" not in p.stderr
+def test_bad_input_is_one_line_and_exit_2(args, fragment, capsys):
+    # In process: the same main() that the console script calls (one subprocess test covers python -m sphsym).
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["value", "Sxx", "--omega", "2", "--method", "quad-arb"], "accepted: auto"),
+    (["value", "eq32.position-full", "--omega", "banana"], "takes no omega"),
+    (["value", "Ez", "--omega", "2", "--gamma", "7/5"], "does not depend on gamma"),
+    (["value", "dvx", "--omega", "2", "--method", "nope"], "unknown method"),
+])
+def test_options_that_do_not_apply_are_one_line_and_exit_2(args, fragment, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err, err
 
 
 def test_roots_json_paper_and_consistent(capsys):
