@@ -13,14 +13,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import lru_cache
 
 import numpy as np
-import sympy as sp
 from flint import ctx
 
 from sphsym.api.quantities import integral, integral_names
-from sphsym.derivation.cache import cached
+from sphsym.derivation.limits import Limit, limits_of
 from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr, to_arb
 from sphsym.evaluation.closed import ball_at
@@ -91,61 +89,12 @@ def roots(name: str, conv: Convention, digits: int = 30) -> list[Root]:
     return found
 
 
-@dataclass(frozen=True)
-class Limit:
-    where: str  # "0" or "oo"
-    value: sp.Expr  # the limit of the integral (without gamma - 1): a number or +-oo
-    leading: sp.Expr | None  # leading term when divergent, in omega
-
-
-@lru_cache(maxsize=32)
 def limits(name: str, conv: Convention) -> tuple[Limit, Limit]:
-    """Limits as omega -> 0 and omega -> oo, with the leading term of a divergence."""
+    """Limits of ``name`` as omega -> 0 and omega -> oo, with the leading term of a divergence."""
     d = integral(name, conv)
     if d.closed_form is None:
         raise Unsupported(f"{name} under {conv.name} has no closed form; limits need one")
-
-    def build() -> tuple:
-        out = []
-        for where in (sp.Integer(0), sp.oo):
-            expr = _near(d, where)
-            value = sp.limit(expr, omega, where)
-            leading = _leading(expr, where) if value in (sp.oo, -sp.oo) else None
-            out.append(Limit("0" if where == 0 else "oo", value, leading))
-        return tuple(out)
-
-    return cached("limits", (name, conv.code, d.closed_form.expr), build)  # type: ignore[return-value]
-
-
-def _near(d, where: sp.Expr) -> sp.Expr:
-    """The closed form in elementary functions, written for the side of omega = 1 that ``where`` is on.
-
-    With A + B L(s): L = atan(x)/x, x = sqrt(s - 1), where s > 1, and atanh(x)/x,
-    x = sqrt(1 - s), where s < 1 (asinh and asin for K); SymPy takes limits of these
-    far faster than of the simplified hyperexpansion, and no branch of sqrt(s - 1) is
-    involved.
-    """
-    ef = d.elementary
-    if ef is None or ef.b == 0:
-        return d.closed_form.elementary() if ef is None else ef.a
-    above = bool(sp.limit(ef.s, omega, where) > 1)
-    return ef.a + ef.b * ef.basis.real_form(ef.s, above)
-
-
-def _leading(expr: sp.Expr, where: sp.Expr) -> sp.Expr | None:
-    """The first power omega**p (p in halves) or log(omega) with a finite nonzero ratio."""
-    candidates = []
-    for twice in range(1, 13):
-        p = sp.Rational(twice, 2)
-        candidates.append(omega ** (-p) if where == 0 else omega**p)
-    candidates.append(sp.log(omega) if where == sp.oo else -sp.log(omega))
-    for c in sorted(candidates, key=lambda c: 0 if c.has(sp.log) else 1):
-        ratio = sp.limit(expr / c, omega, where)
-        if ratio.is_finite and ratio != 0:
-            lead = ratio * c
-            rest = sp.limit(expr - lead, omega, where)
-            return lead + rest if rest.is_finite else lead
-    return None
+    return limits_of(d)
 
 
 def check_limit_numerically(name: str, conv: Convention, lim: Limit, *, digits: int = 20) -> dict:

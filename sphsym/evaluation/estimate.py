@@ -19,6 +19,8 @@ from typing import Any
 import mpmath
 import numpy as np
 
+from sphsym.model import inputs
+
 #: ``relative``: the radius is small against the value (a relative bound was reached);
 #: ``absolute``: only an absolute bound was reached (at or next to a zero);
 #: ``exact``: the value is an exact rational.
@@ -101,12 +103,7 @@ def exact(x: object) -> Fraction:
     if isinstance(x, int | float):
         return Fraction(x)
     if isinstance(x, mpmath.mpf):
-        sign, man, exp, _ = x._mpf_
-        if not man:
-            if exp:  # +-inf or nan: an mpf with zero mantissa and a nonzero special exponent
-                raise ArithmeticError(f"{x} is not a finite number")
-            return Fraction(0)
-        return _binary(-int(man) if sign else int(man), int(exp))
+        return inputs.exact(x, "value")  # the one mpf -> Fraction conversion (binary mantissa and exponent)
     man_exp = getattr(x, "man_exp", None)  # flint arb (its midpoint) or arf-like
     if man_exp is not None:
         if not x.is_finite():
