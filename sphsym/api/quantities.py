@@ -27,6 +27,7 @@ from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, from_arb
 from sphsym.evaluation.methods import METHODS, method
 from sphsym.evaluation.precision import certify
+from sphsym.model import inputs
 from sphsym.model.conventions import Convention
 from sphsym.model.symbols import omega as _omega
 
@@ -83,7 +84,7 @@ def _reciprocal_integral(k: int, l: int, label: str) -> Callable[[Request], Esti
     def evaluate(req: Request) -> Estimate:
         base = METHODS["auto"](derive(k, l, req.convention), req.omega, req.digits + 4)
         if abs(base.mid) <= base.radius:
-            raise Unsupported(f"{label} is singular at omega = {req.omega} (dv = 0 there); give another omega")
+            raise Unsupported(f"{label} is singular at omega = {inputs.short(req.omega)} (dv = 0 there); give another omega")
         return base.reciprocal("closed form, arb; reciprocal").scaled(Fraction(-1))
 
     return evaluate
@@ -102,7 +103,7 @@ def _noise(req: Request) -> Estimate:
         with ctx.workprec(prec):
             return f(to_arb(w))
 
-    ball, status = certify(at, digits=req.digits + 2, what=f"E_z at omega = {w}")
+    ball, status = certify(at, digits=req.digits + 2, what=f"E_z at omega = {inputs.short(w)}")
     return from_arb(ball, "closed form (SymPy integral of I_z^2), arb", status=status)
 
 

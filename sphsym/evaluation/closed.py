@@ -19,6 +19,7 @@ from sphsym.derivation.closedform import ClosedForm, ElementaryForm
 from sphsym.evaluation.backends import compile_expr, to_arb, to_mpf
 from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath
 from sphsym.evaluation.precision import certify
+from sphsym.model import inputs
 
 
 @lru_cache(maxsize=256)
@@ -61,7 +62,7 @@ def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
     """
     at, kind = ball_at(cf, elementary, omega)
     ball, status = certify(at, digits=digits, absolute=absolute, cap_bits=max_bits,
-                           what=f"closed form at omega = {omega}")
+                           what=f"closed form at omega = {inputs.short(omega)}")
     suffix = " (absolute bound)" if status == "absolute" else ""
     return from_arb(ball, f"closed form ({kind}), arb{suffix}", status=status)
 

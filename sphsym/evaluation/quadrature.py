@@ -17,6 +17,7 @@ from sphsym.evaluation.backends import compile_expr, to_arb, to_mpf
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath
 from sphsym.evaluation.precision import bits, certify
+from sphsym.model import inputs
 from sphsym.model.symbols import u
 
 
@@ -74,7 +75,7 @@ def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int,
     start = bits(digits) + 20
     ball, status = certify(lambda prec: _acb_integral(f, omega, interval, var, prec, digits), digits=digits,
                            absolute=False, start_bits=start, cap_bits=4 * start + 256,
-                           what=f"acb.integral at omega = {omega}")
+                           what=f"acb.integral at omega = {inputs.short(omega)}")
     return from_arb(ball, "quadrature, arb acb.integral", status=status)
 
 

@@ -21,7 +21,7 @@ MIN_DIGITS, MAX_DIGITS = 1, 5000
 _FRACTION = re.compile(r"^\s*([+-]?\d+)\s*/\s*(\d+)\s*$")
 
 
-__all__ = ["InputError", "digits_value", "exact", "gamma_value", "positive", "text"]
+__all__ = ["InputError", "digits_value", "exact", "gamma_value", "positive", "short", "text"]
 
 
 def exact(value: object, what: str) -> Fraction:
@@ -106,3 +106,13 @@ def text(x: Fraction) -> str:
             context.prec = len(str(x.denominator)) * 4 + len(str(x.numerator)) + 10
             return format(Decimal(x.numerator) / Decimal(x.denominator), "f")
     return f"{x.numerator}/{x.denominator}"
+
+
+def short(x: Fraction, width: int = 24) -> str:
+    """``text(x)`` when it is short, else x to 6 significant digits (for messages, not for values)."""
+    exact_text = text(x) if x.denominator.bit_length() < 4000 else ""
+    if exact_text and len(exact_text) <= width:
+        return exact_text
+    with localcontext() as context:
+        context.prec = 6
+        return format(Decimal(x.numerator) / Decimal(x.denominator), "E") + " (approx.)"
