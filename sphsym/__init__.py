@@ -9,10 +9,15 @@ convention, dv/dt = -(gamma - 1) C = -2/3 for gamma = 5/3 (Eq. 5):
 ('-0.666666666666667', True)
 """
 
+from sphsym.api.analysis import limits, roots
 from sphsym.api.quantities import QUANTITIES
 from sphsym.api.result import Result
 from sphsym.api.values import value, values
+from sphsym.errors import InputError, NotCertified, SphsymError, Unsupported
+from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.methods import METHODS
 from sphsym.model.conventions import PRESETS, Convention
 from sphsym.version import __version__
 
-__all__ = ["PRESETS", "QUANTITIES", "Convention", "Result", "__version__", "value", "values"]
+__all__ = ["METHODS", "PRESETS", "QUANTITIES", "Convention", "Estimate", "InputError", "NotCertified", "Result",
+           "SphsymError", "Unsupported", "__version__", "limits", "roots", "value", "values"]
