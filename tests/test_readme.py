@@ -1,0 +1,32 @@
+"""The README states what the measurements show: figures are read from the reports, not retyped."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+
+
+def test_double_path_worst_case_is_the_measured_one():
+    """Old main claimed 'measured maximum 3.8 ulp' and '<= 5e-19'; the measured worst cases must appear instead."""
+    report = json.loads((ROOT / "reports" / "double-accuracy.json").read_text())
+    worst = report["overall"]["max_ulp_conditioned"]
+    near = report["overall"]["max_abs_ill_conditioned"]
+    assert f"{worst['ulp']:.2f}" in README and worst["omega"] in README
+    assert near["omega"] in README
+    assert report["overall"]["estimate_exceeded"] == 0
+    for row in report["rows"]:  # every convention's worst case is in the README's table
+        if row["max_ulp"]["ulp"] > 1:
+            assert f"{row['max_ulp']['ulp']:.2f}" in README and row["max_ulp"]["omega"] in README, row["convention"]
+
+
+def test_readme_module_map_names_existing_modules():
+    import re
+
+    for path in set(re.findall(r"`(sphsym/[\w/]+\.py)`", README)):
+        assert (ROOT / path).is_file(), path
+    for name in ("model", "derivation", "evaluation", "api", "ledger", "apps"):
+        assert (ROOT / "sphsym" / name / "__init__.py").is_file()
+        assert f"sphsym/{name}/" in README
