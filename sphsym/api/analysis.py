@@ -23,6 +23,7 @@ from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr, to_arb
 from sphsym.evaluation.closed import ball_at
 from sphsym.evaluation.estimate import Estimate, render
+from sphsym.evaluation.precision import certify
 from sphsym.model.conventions import Convention
 from sphsym.model.symbols import omega
 
@@ -44,17 +45,17 @@ class Root:
 
 
 def _sign(d, x: Fraction, *, cap: int = 1 << 15) -> int:
-    """The sign of the integral at x, proved by arb (0 only if arb cannot tell below ``cap`` bits)."""
+    """The sign of the integral at x, proved by arb (0 only if arb cannot tell below ``cap`` bits).
+
+    A relative accuracy of one digit excludes zero from the ball, so the shared
+    precision loop with ``digits=1`` is a sign certificate.
+    """
     at, _ = ball_at(d.closed_form, d.elementary, x)
-    prec = 64
-    while prec <= cap:
-        v = at(prec)
-        if v > 0:
-            return 1
-        if v < 0:
-            return -1
-        prec *= 2
-    return 0
+    try:
+        ball, _ = certify(at, digits=1, absolute=False, start_bits=64, cap_bits=cap, what="sign")
+    except NotCertified:
+        return 0
+    return 1 if ball > 0 else -1
 
 
 def roots(name: str, conv: Convention, digits: int = 30) -> list[Root]:

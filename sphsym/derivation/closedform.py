@@ -20,9 +20,10 @@ from functools import cached_property
 import sympy as sp
 
 from sphsym.derivation.integrand import u
+from sphsym.errors import Unsupported
 
 
-class NoClosedForm(ValueError):
+class NoClosedForm(Unsupported):
     """The integrand is not of the form P(u) (alpha + beta u^2)^(-n)."""
 
 
@@ -170,7 +171,7 @@ def reduce(integrand: sp.Expr, param: sp.Symbol) -> ClosedForm:
 # Taylor series in t, derived here as well.
 
 
-class NoElementaryForm(ValueError):
+class NoElementaryForm(Unsupported):
     """The closed form mixes integer and half-integer n: no single basis function."""
 
 

@@ -17,6 +17,7 @@ from functools import cached_property
 
 import sympy as sp
 
+from sphsym.errors import InputError, Unsupported
 from sphsym.model.conventions import Convention, ConventionError
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
 from sphsym.model.shape import AXES, UNIT, Shape, h0, phi, theta
@@ -30,10 +31,10 @@ _F0, _F1 = sp.symbols("F_0 F_1")
 def axis_index(k: int | str) -> int:
     if isinstance(k, str):
         if k not in AXES:
-            raise ValueError(f"axis {k!r} is not one of x, y, z")
+            raise InputError(f"axis {k!r} is not one of x, y, z")
         return AXES.index(k)
     if k not in (0, 1, 2):
-        raise ValueError(f"axis {k!r} is not one of 0, 1, 2")
+        raise InputError(f"axis {k!r} is not one of 0, 1, 2")
     return k
 
 
@@ -127,7 +128,7 @@ class Integrand:
     def reduced(self, k: int | str, l: int | str) -> sp.Expr:
         """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta."""
         if not self.shape.is_axisymmetric:
-            raise ValueError(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
+            raise Unsupported(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
         a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
         reduced = sp.integrate(a, (phi, 0, 2 * sp.pi))
         return sp.simplify(sp.sin(theta) * reduced)

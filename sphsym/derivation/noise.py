@@ -16,6 +16,7 @@ from functools import lru_cache
 import sympy as sp
 
 from sphsym.derivation.integrand import Integrand
+from sphsym.errors import Unsupported
 from sphsym.model.conventions import Convention
 from sphsym.model.shape import h0, omega, paper_ellipsoid, theta
 
@@ -42,7 +43,7 @@ def _derive(conv: Convention) -> Noise:
     square = sp.expand(sp.cancel(sp.expand_trig(contribution**2)))
     second = sp.simplify(sp.integrate(square, (theta, 0, sp.pi)))
     if second.has(sp.Integral):
-        raise ArithmeticError(f"no closed form for int I_z^2 under {conv.code}")
+        raise Unsupported(f"no closed form for int I_z^2 under {conv.code}")
     return Noise(conv, contribution, second)
 
 

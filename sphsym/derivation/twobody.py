@@ -26,7 +26,7 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from sphsym.errors import InputError
+from sphsym.errors import InputError, Unsupported
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
 from sphsym.model.symbols import h0
 
@@ -129,7 +129,7 @@ def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 16,
     and ``position`` variants.  Central difference in the size of the variation.
     """
     if variant.endswith("paper-xhat"):
-        raise ValueError("the paper's d x_hat^n/d x_hat^k = delta is not a derivative; "
+        raise Unsupported("the paper's d x_hat^n/d x_hat^k = delta is not a derivative; "
                          "it has no Cartesian counterpart")
     full = "-full" in variant
     position = variant.startswith("position")

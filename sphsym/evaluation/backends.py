@@ -26,6 +26,7 @@ import sympy as sp
 from flint import acb, arb, fmpq
 
 from sphsym.derivation.closedform import AsinhRatio, AtanRatio, Moment
+from sphsym.errors import InputError, Unsupported
 
 Env = dict[str, Any]
 Node = Callable[[Env], Any]
@@ -213,7 +214,7 @@ _FUNCTIONS = {
 }
 
 
-class UnsupportedExpression(TypeError):
+class UnsupportedExpression(Unsupported, TypeError):
     pass
 
 
@@ -327,7 +328,7 @@ def _analytic_sqrt_power(b: Node, n: int, table: dict[str, Any], name: str) -> N
 def compile_expr(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], backend: str) -> Callable[..., Any]:
     """f(*values, analytic=False) evaluating ``expr`` with ``backend``'s table."""
     if backend not in TABLES:
-        raise ValueError(f"unknown backend {backend!r}; accepted: {', '.join(TABLES)}")
+        raise InputError(f"unknown backend {backend!r}; accepted: {', '.join(TABLES)}")
     node = _build(sp.sympify(expr), TABLES[backend], backend)
     names = [s.name for s in symbols]
 

@@ -16,9 +16,11 @@ import sympy as sp
 from flint import arb, ctx
 
 from sphsym.derivation.closedform import ElementaryForm
+from sphsym.errors import NotCertified
 from sphsym.evaluation.backends import compile_expr, to_arb
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.precision import certify
 from sphsym.model.symbols import sigma as _sigma
 
 _U = 2.0**-53
@@ -144,13 +146,18 @@ def closed_form_double(ef: ElementaryForm, omega: np.ndarray, *, extended: bool 
 def _arb_entry(ef: ElementaryForm, x: float) -> tuple[float, float]:
     """One entry in arb, where double over- or underflows: the double nearest and its error."""
     f = compiled(ef.expr, (ef.param,), "arb")
-    for prec in (128, 512, 2048):
+
+    def at(prec: int):
         with ctx.workprec(prec):
-            v = f(to_arb(Fraction(x)))
-            if v.is_finite() and v.rel_accuracy_bits() >= 60:
-                near = float(v.mid())
-                return near, float((v - arb(near)).abs_upper())
-    return float("nan"), float("nan")
+            return f(to_arb(Fraction(x)))
+
+    try:
+        v, _ = certify(at, digits=17, absolute=False, start_bits=128, cap_bits=2048, what="double path overflow entry")
+    except NotCertified:
+        return float("nan"), float("nan")
+    with ctx.workprec(v.rel_accuracy_bits() + 64):
+        near = float(v.mid())
+        return near, float((v - arb(near)).abs_upper())
 
 
 __all__ = ["REFINE_ABOVE", "SERIES_RADIUS", "closed_form_double"]
