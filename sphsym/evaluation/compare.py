@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import mpmath
 import sympy as sp
 
+from sphsym.derivation.cache import cached
 from sphsym.evaluation.backends import compile_expr
 
 
@@ -26,6 +27,7 @@ class Comparison:
     samples: int
     max_difference: float
     witness: dict[str, float] | None  # a point where they differ
+    attempted: bool = True  # False: simplify was not asked (not wanted, or a numeric witness refuted)
 
     @property
     def equal(self) -> bool:
@@ -38,7 +40,8 @@ class Comparison:
 
     def describe(self) -> str:
         sym = {True: "simplifies to 0", None: "simplify inconclusive", False: "simplifies to nonzero"}
-        text = f"{sym[self.symbolic]}; numerically {'equal' if self.numeric else 'different'} at "
+        head = sym[self.symbolic] if self.attempted else "simplify not asked"
+        text = f"{head}; numerically {'equal' if self.numeric else 'different'} at "
         text += f"{self.samples} random points (max |diff| {self.max_difference:.1e})"
         if self.witness and not self.numeric:
             point = ", ".join(f"{k}={v:.3g}" for k, v in self.witness.items())
@@ -57,11 +60,6 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
           rtol: float = 1e-20) -> Comparison:
     """Compare ``lhs`` and ``rhs`` symbolically and at ``samples`` random points."""
     diff = lhs - rhs
-    sym: bool | None = None
-    if symbolic:
-        from sphsym.derivation.cache import cached  # simplify is the slow half: its verdict is a derivation
-
-        sym = cached("simplify", (diff,), lambda: _simplifies_to_zero(diff))
     symbols = tuple(sorted(diff.free_symbols | lhs.free_symbols | rhs.free_symbols, key=str))
     rng = random.Random(seed)
     limits = {**DEFAULT_RANGES, **(ranges or {})}
@@ -85,13 +83,21 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
                 witness = point
             if d > rtol:
                 ok = False
-    return Comparison(sym, ok, samples, worst, witness if not ok else None)
+    sym: bool | None = None
+    # A numeric witness at 40 digits already refutes equality; simplify (the slow half, a
+    # minute of a cold check) is asked only to confirm an equality the samples suggest.
+    if symbolic and ok:
+        sym = cached("simplify", (diff,), lambda: _simplifies_to_zero(diff))
+    return Comparison(sym, ok, samples, worst, witness if not ok else None, attempted=symbolic and ok)
 
 
 def _simplifies_to_zero(diff: sp.Expr) -> bool | None:
     """True if SymPy simplifies ``diff`` to 0, False if to a nonzero number, else None."""
     try:
-        simplified = sp.simplify(sp.expand(diff))
+        expanded = sp.expand(diff)
+        if expanded == 0:  # most true identities here need no more than this
+            return True
+        simplified = sp.simplify(expanded)
         if simplified == 0:
             return True
         if not simplified.free_symbols and simplified.is_number:
