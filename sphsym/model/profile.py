@@ -8,7 +8,7 @@ derived here by SymPy from the piecewise definition; nothing is typed in.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import sympy as sp
 
@@ -68,6 +68,7 @@ class KernelProfile:
         return sp.simplify(self.pieces[-1][0].subs(q, self.support)) == 0
 
 
+@lru_cache(maxsize=1)  # one instance, so its derived moments (cached properties) are computed once
 def monaghan_lattanzio() -> KernelProfile:
     """The cubic B-spline of Monaghan & Lattanzio (1985), the paper's Eq. 8."""
     return KernelProfile(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import sympy as sp
 
@@ -86,11 +87,18 @@ def ellipsoid_from_axes(name: str, axes: tuple[sp.Expr, sp.Expr, sp.Expr],
     A point r * x_hat lies on the surface when sum (r x'_i / a_i)**2 = 1, with
     x' = R^T x_hat the direction in the ellipsoid's own frame; solving for r gives h.
     """
+    frozen = None if rotation is None else sp.ImmutableMatrix(rotation)
+    return Shape(name, _surface(tuple(axes), frozen), params or {})
+
+
+@lru_cache(maxsize=64)
+def _surface(axes: tuple[sp.Expr, sp.Expr, sp.Expr], rotation: sp.ImmutableMatrix | None) -> sp.Expr:
+    """h = 1/sqrt(sum (x'_i/a_i)^2); trigsimp takes 0.3 s, and the same ellipsoid is asked for often."""
     xhat = sp.Matrix(UNIT)
     if rotation is not None:
         xhat = rotation.T * xhat
     quad = sp.trigsimp(sp.expand(sum((xhat[i] / axes[i]) ** 2 for i in range(3))))
-    return Shape(name, 1 / sp.sqrt(quad), params or {})
+    return 1 / sp.sqrt(quad)
 
 
 def paper_ellipsoid(w: sp.Expr = omega) -> Shape:
