@@ -14,7 +14,7 @@ from sphsym.model.symbols import gamma
 
 s, c = sp.sin(theta), sp.cos(theta)
 
-__all__ = ["Line", "c", "chain_verdicts", "gamma", "h0", "omega", "phi", "s", "stage_equal", "theta"]
+__all__ = ["Line", "c", "chain_steps", "gamma", "h0", "omega", "phi", "s", "stage_equal", "theta"]
 
 
 @dataclass(frozen=True)
@@ -69,25 +69,22 @@ def stage_equal(line: Line, reference_tp: sp.Expr, reference_t: sp.Expr) -> tupl
         "; equal after the phi integral" if same else "; different after the phi integral")
 
 
-def chain_verdicts(statuses: list[str]) -> list[str]:
-    """Step verdicts from each line's status ("exact", "paper" or "neither").
+def chain_steps(statuses: list[str]) -> list[tuple[bool, bool]]:
+    """(step_ok, resumes) for each line of a chain from its status.
 
-    A line matching neither reading is a typo when a later line resumes the chain;
-    the first line that matches only the paper's reading after an exact one (the
-    chain starts exact) is where the derivation breaks.
+    A status is "exact" (the line is what a correct step from the previous printed
+    line gives), "paper" (it matches only the paper's own reading of the step) or
+    "neither".  The chain starts exact; a "paper" line follows when the line before it
+    was "paper" too (the error was made earlier), and is the break otherwise.  A
+    "neither" line never follows; for it alone ``resumes`` says whether a later line
+    matches again (a typo).  A line that matches a reading does not resume anything.
     """
-    verdicts = []
+    out = []
     previous = "exact"
     for i, status in enumerate(statuses):
         if status == "neither":
-            resumes = any(st != "neither" for st in statuses[i + 1:])
-            verdicts.append("typo" if resumes else "does-not-follow")
+            out.append((False, any(st != "neither" for st in statuses[i + 1:])))
             continue
-        if status == "exact":
-            verdicts.append("follows")
-        elif previous == "exact":
-            verdicts.append("does-not-follow")
-        else:
-            verdicts.append("follows")
+        out.append((status == "exact" or previous == "paper", False))
         previous = status
-    return verdicts
+    return out

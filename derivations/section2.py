@@ -14,7 +14,7 @@ from sphsym.api.values import value
 from sphsym.derivation import cartesian
 from sphsym.derivation.integrand import Integrand, r
 from sphsym.evaluation.compare import equal
-from sphsym.model.conventions import ALL, PRESETS, parse
+from sphsym.model.conventions import ALL, PRESETS, ConventionError, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.shape import (
     AXES,
@@ -27,6 +27,7 @@ from sphsym.model.shape import (
     rotated,
     sphere,
     theta,
+    triaxial,
 )
 
 from ._helpers import gamma, omega
@@ -94,9 +95,7 @@ def check_eq8():
     return [Check(
         id="eq8", equation="Eq. 8", paper="w = f(r/h)/(pi h^3), f the M&L cubic spline",
         derived={"all": f"kappa = 1/(4 pi m2) = {derived}"},
-        verdict="follows" if ok else "does-not-follow",
-        verdicts={"paper": "follows" if ok else "does-not-follow",
-                  "consistent": "follows" if ok else "does-not-follow"},
+        step_ok=ok, exact_ok=ok,
         evidence=(f"SymPy: 1/(4 pi int q^2 f dq) = {derived}; mpmath: 4 pi int q^2 w d q = "
                   f"{mpmath.nstr(total, 25)} for h = 1; profile continuous: {profile.is_continuous()}"),
         crosscheck=sym == numeric,
@@ -137,9 +136,8 @@ def check_eq9():
         paper="dw/dx^k = (x_hat^k/h - (1/h^2) dh/dx_hat^k) dw/d(r/h)",
         derived={"paper": "equal to the gradient through r/h (Cartesian and spherical)",
                  "consistent": "adds f(r/h) d(1/(pi h^3))/dx^k = -3 f/(pi h^4) dh/dx^k"},
-        verdict="does-not-follow" if ok_ratio and differs_full else "follows",
-        verdicts={"paper": "follows" if ok_ratio else "does-not-follow",
-                  "consistent": "does-not-follow" if differs_full else "follows"},
+        # Eq. 8's w is N(h) f(r/h): its derivative is the full gradient, as printed and exactly.
+        step_ok=not differs_full, exact_ok=not differs_full,
         evidence=("Eq. 9 differentiates only r/h; with h = h(theta, phi) the normalisation "
                   "1/(pi h^3) depends on direction too and its derivative is dropped. " + "; ".join(details)),
         crosscheck=ok_ratio,
@@ -165,9 +163,7 @@ def check_eq10():
     return [Check(
         id="eq10", equation="Eq. 10", paper="dw/dx^k is odd if h(x) = h(-x)",
         derived={"paper": "odd for even h", "consistent": "odd for even h"},
-        verdict="follows" if ok else "does-not-follow",
-        verdicts={"paper": "follows" if ok else "does-not-follow",
-                  "consistent": "follows" if ok else "does-not-follow"},
+        step_ok=ok, exact_ok=ok,
         evidence="; ".join(rows), crosscheck=True,
     )]
 
@@ -186,9 +182,7 @@ def check_eq11():
         id="eq11.radial", equation="Eq. 11, radial integral",
         paper="int_0^oo dr r^3 dw/d(r/h) = -3h/(4 pi)",
         derived={"all": f"kappa m'_3 h = {radial} h"},
-        verdict="follows" if rad_ok else "does-not-follow",
-        verdicts={"paper": "follows" if rad_ok else "does-not-follow",
-                  "consistent": "follows" if rad_ok else "does-not-follow"},
+        step_ok=rad_ok, exact_ok=rad_ok,
         evidence=f"SymPy moment {radial}; mpmath quadrature {mpmath.nstr(num, 20)}",
         crosscheck=rad_ok == rad_num,
     )]
@@ -210,10 +204,10 @@ def check_eq11():
         paper="dv^k/dt = -3(gamma-1)C^l/(4 pi) int int sin(theta) (x^k x^l - dh/dx^k x^l/h)",
         derived={"paper": "the same (gradient through r/h only)",
                  "consistent": "-3(gamma-1)C^l/(4 pi) int int sin(theta) x^k x^l = -(gamma-1) C^k for every shape"},
-        verdict="does-not-follow" if ratio_ok and consistent_differs else "follows",
-        verdicts={"paper": "follows" if ratio_ok else "does-not-follow",
-                  "consistent": "does-not-follow" if consistent_differs else "follows"},
-        evidence=("With the full gradient the dh/dx_hat term is cancelled pointwise by the derivative "
+        # Step: Eq. 9 as printed substituted; exact: the full gradient of Eq. 8's kernel.
+        step_ok=ratio_ok, exact_ok=not consistent_differs,
+        evidence=("Follows from Eq. 9 as printed; inherits its dropped derivative. With the full gradient "
+                  "the dh/dx_hat term is cancelled pointwise by the derivative "
                   "of 1/(pi h^3): integral of x^l dw/dx^k = -delta_kl int w = -delta_kl. "
                   f"Ellipsoid, consistent: dvx(2) = {vx.value} +/- {vx.error_bound}, "
                   f"dvz(1/2) = {vz.value} +/- {vz.error_bound}. " + "; ".join(rows)),
@@ -235,35 +229,132 @@ def check_spherical_and_iff():
         id="claim.spherical", equation="text after Eq. 11",
         paper="spherical kernel: dv^k/dt = -(gamma-1) C^k",
         derived={c: "-(gamma-1) C^k" for c in PRESETS},
-        verdict="follows" if ok else "does-not-follow",
-        verdicts={c: "follows" if ok else "does-not-follow" for c in PRESETS},
+        step_ok=ok, exact_ok=ok,
         evidence="SymPy double integral equals -1 for k = x, z under " + ", ".join(rows)
                  + "; the paper ellipsoid at omega = 1 is checked numerically in claim.omega1",
         crosscheck=True,
     )]
-    paper_v = value("dvx", "2", convention="paper", digits=15)
-    cons_v = value("dvx", "2", convention="consistent", digits=15)
-    spherical = value("dvx", "1", convention="consistent", digits=15)
-    deviates = paper_v.value != spherical.value
-    exact = cons_v.value == spherical.value
-    checks.append(Check(
-        id="claim.iff", equation="text after Eq. 11",
-        paper="Eq. 11 satisfies the momentum equation if and only if dh/dx^k = 0",
-        derived={"paper": f"dvx(omega=2) = {paper_v.value} != {spherical.value}",
-                 "consistent": f"dvx(omega=2) = {cons_v.value} = -(gamma-1)"},
-        verdict="does-not-follow" if exact else "follows",
-        verdicts={"paper": "follows" if deviates else "does-not-follow",
-                  "consistent": "does-not-follow" if exact else "follows"},
-        evidence=("The 'only if' rests on Eq. 9 dropping the derivative of 1/(pi h^3); with it, any "
-                  "normalised kernel gives -(gamma-1)C^k (divergence theorem), dh/dx^k = 0 or not."),
-        crosscheck=True,
-    ))
+    checks.append(_check_iff())
     return checks
 
 
+#: The amplitude of the Legendre-P4 shape of claim.iff, kept symbolic while the engine
+#: derives (SymPy does not cancel exp(a) exp(-a) for a sum a, so h = h0 exp(0.2 P4) with
+#: the number inside would leave r/h uncancelled); its value is put in afterwards.
+_EPS = sp.Symbol("epsilon", positive=True)
+IFF_EPS = sp.Rational(1, 5)
+_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+def _iff_shapes():
+    """Shapes with dh/dx^k != 0: the paper's ellipsoid, a triaxial and a rotated one, and
+    h = h0 exp(eps P4(cos theta)), even, axisymmetric and not an ellipsoid."""
+    half = sp.Rational(1, 2)
+    p4 = sp.legendre(4, sp.cos(theta))
+    return [
+        paper_ellipsoid(sp.Integer(2)),
+        triaxial(half, sp.Integer(1), sp.Integer(2)),
+        rotated((half, sp.Integer(1), sp.Integer(2)), pythagorean_rotation()),
+        custom("exp-P4", h0 * sp.exp(_EPS * p4), {_EPS: "amplitude"}),
+    ]
+
+
+def _grid(n_u: int = 96, n_phi: int = 64):
+    """Gauss-Legendre in u = cos(theta) times midpoints in phi: spectral for smooth h."""
+    import numpy as np
+
+    gu, wu = np.polynomial.legendre.leggauss(n_u)
+    ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
+    T, P = np.meshgrid(np.arccos(gu), ph, indexing="ij")
+    return T, P, np.outer(wu, np.full(n_phi, 2 * np.pi / n_phi))
+
+
+def _sphere_integral(expr: sp.Expr, grid) -> float:
+    """int over the unit sphere of expr(theta, phi) (h_0 = 1, eps = IFF_EPS)."""
+    import numpy as np
+
+    T, P, W = grid
+    f = sp.lambdify((theta, phi), expr.subs({h0: 1, _EPS: IFF_EPS}), "numpy")
+    with np.errstate(all="ignore"):
+        v = f(T, P) * np.ones_like(T)
+    return float(np.sum(W * v))
+
+
+def _moment_matrix(shape, conv, grid) -> dict[tuple[int, int], float] | None:
+    """M_kl = int x^l dw/dx^k d^3x = int sin(theta) A_kl; None where the convention is
+    undefined for the shape (the reciprocal Jacobian of a phi-dependent h).  The
+    reciprocal reading is singular off the diagonal, so only M_kk is formed there."""
+    if conv.jacobian == "reciprocal" and shape.h.has(phi):
+        return None  # the engine raises ConventionError for axis z, after a slow symmetry test
+    integ = Integrand(shape, conv)
+    pairs = _PAIRS if conv.jacobian == "chain" else _PAIRS[:3]
+    try:
+        return {(k, l): _sphere_integral(integ.angular(k, l), grid) for k, l in pairs}
+    except ConventionError:
+        return None
+
+
+def _check_iff() -> Check:
+    """'Eq. 11 satisfies the momentum equation if and only if dh/dx^k = 0': the 'only if'
+    against four non-spherical shapes under every convention.
+
+    Under Eq. 11 as printed (chain Jacobian, r/h-only gradient) the sphere-surface
+    integration by parts gives int (dh/dx_hat^k) x_hat^l / h dOmega
+    = int ln(h) (3 x_hat^k x_hat^l - delta_kl) dOmega, so dv^k/dt = -(gamma-1)C^k exactly
+    when ln h has no l = 2 spherical harmonic; h0 exp(eps P4) is such a shape.
+    """
+    grid = _grid()
+    shapes = _iff_shapes()
+    hits: dict[str, list[str]] = {}
+    rows, identity_ok = [], True
+    for conv in ALL:
+        hits[conv.code] = []
+        for shape in shapes:
+            m = _moment_matrix(shape, conv, grid)
+            if m is None:
+                rows.append(f"{shape.name} {conv.code}: undefined")
+                continue
+            dev = max(abs(v + (1 if k == l else 0)) for (k, l), v in m.items())
+            if dev < 1e-10:
+                hits[conv.code].append(shape.name)
+            rows.append(f"{shape.name} {conv.code}: max|M + delta| = {dev:.1e}")
+            if conv.code == "chain-angular-ratio":  # independent: the ln h identity above
+                for (k, l), v in m.items():
+                    delta = int(k == l)
+                    rhs = -delta + 3 / (4 * float(sp.pi)) * _sphere_integral(
+                        sp.log(shape.h) * (3 * UNIT[k] * UNIT[l] - delta), grid)
+                    identity_ok &= abs(v - rhs) < 1e-9
+    # Exact for every eps: SymPy integrates the P4 shape's printed Eq. 11 to -1.
+    p4 = shapes[-1]
+    integ = Integrand(p4, parse("chain-angular-ratio"))
+    exact_p4 = [sp.simplify(sp.integrate(sp.integrate(sp.expand(integ.angular(k, k)) * sp.sin(theta),
+                                                      (phi, 0, 2 * sp.pi)), (theta, 0, sp.pi)))
+                for k in (0, 2)]
+    printed, full = hits["chain-angular-ratio"], hits[PRESETS["consistent"].code]
+    return Check(
+        id="claim.iff", equation="text after Eq. 11",
+        paper="Eq. 11 satisfies the momentum equation if and only if dh/dx^k = 0",
+        derived={conv: "-(gamma-1)C^k for " + (", ".join(found) or "none of the non-spherical shapes")
+                 for conv, found in hits.items()} | {name: ", ".join(hits[c.code]) or "none"
+                                                     for name, c in PRESETS.items()},
+        # 'Only if' holds when no shape with dh/dx^k != 0 gives -(gamma-1)C^k.
+        step_ok=not printed, exact_ok=not full,
+        evidence=(f"Counterexamples to 'only if' (dh/dx^k != 0, M_kl = -delta_kl to 1e-10): Eq. 11 as printed "
+                  f"(chain-angular-ratio): {', '.join(printed) or 'none'}; consistent: {', '.join(full) or 'none'}. "
+                  f"h = h0 exp(eps P4(cos theta)), eps = {IFF_EPS}, is even, axisymmetric and not an ellipsoid, and "
+                  f"Eq. 11 as printed gives M_xx, M_zz = {exact_p4[0]}, {exact_p4[1]} for every eps (SymPy): "
+                  "int (dh/dx_hat^k) x_hat^l/h dOmega = int ln h (3 x_hat^k x_hat^l - delta_kl) dOmega vanishes "
+                  "whenever ln h has no l = 2 harmonic (checked against the quadrature for every shape: "
+                  f"{identity_ok}). Ellipsoids have one, so the r/h-only gradient misses -(gamma-1)C^k for them; "
+                  "the full gradient gives it for every normalised shape (divergence theorem). "
+                  "Product-grid quadrature (96 Gauss-Legendre u x 64 phi) of the engine's A_kl: " + "; ".join(rows)),
+        crosscheck=identity_ok and all(sp.simplify(v + 1) == 0 for v in exact_p4) == ("exp-P4" in printed),
+    )
+
+
 def _definition(id_: str, eq: str, paper: str, why: str) -> Check:
-    return Check(id=id_, equation=eq, paper=paper, derived={"all": "-"}, verdict="not-checkable",
-                 verdicts={"paper": "not-checkable", "consistent": "not-checkable"}, evidence=why)
+    return Check(id=id_, equation=eq, paper=paper, derived={"all": "-"}, evidence=why,
+                 step_ok=None, exact_ok=None)
 
 
 def check_eq1_7():
@@ -280,9 +371,7 @@ def check_eq1_7():
     jac = sp.simplify(cart.jacobian([rr, th, ph]).det())
     ok4 = sp.simplify(jac - rr**2 * sp.sin(th)) == 0
     out.append(Check(id="eq4", equation="Eq. 4", paper="d^3x = r^2 sin(theta) dr dtheta dphi",
-                     derived={"all": str(jac)}, verdict="follows" if ok4 else "does-not-follow",
-                     verdicts={"paper": "follows" if ok4 else "does-not-follow",
-                               "consistent": "follows" if ok4 else "does-not-follow"},
+                     derived={"all": str(jac)}, step_ok=ok4, exact_ok=ok4,
                      evidence="Jacobian determinant of (r, theta, phi) -> x by SymPy."))
     x = sp.Symbol("x")
     u, rho = sp.Function("u")(x), sp.Function("rho")(x)
@@ -291,9 +380,7 @@ def check_eq1_7():
     cmp5 = equal(sp.simplify(lhs - rhs), sp.Integer(0), symbolic=True, samples=1)
     ok5 = sp.simplify(lhs - rhs) == 0
     out.append(Check(id="eq5", equation="Eq. 5", paper="dv/dt = -(gamma-1)(du/dx + (u/rho) drho/dx)",
-                     derived={"all": "p = (gamma-1) u rho in Eq. 2"}, verdict="follows" if ok5 else "does-not-follow",
-                     verdicts={"paper": "follows" if ok5 else "does-not-follow",
-                               "consistent": "follows" if ok5 else "does-not-follow"},
+                     derived={"all": "p = (gamma-1) u rho in Eq. 2"}, step_ok=ok5, exact_ok=ok5,
                      evidence="SymPy: difference simplifies to 0. " + cmp5.describe()))
     out.append(_definition("eq6", "Eq. 6", "rho, u linear about the origin", "The linear-expansion premise."))
     # Eq. 7: the constant terms drop when int dw/dx^k = 0 (even h, Eq. 10).
@@ -308,9 +395,7 @@ def check_eq1_7():
     out.append(Check(id="eq7", equation="Eq. 7",
                      paper="(gamma-1)(du/dx^l + (u/rho) drho/dx^l) int x^l dw/dx^k (odd terms dropped)",
                      derived={"all": f"int dw/dz d^3x = {mpmath.nstr(zeroth[0], 3)}, {mpmath.nstr(zeroth[1], 3)}"},
-                     verdict="follows" if ok7 else "does-not-follow",
-                     verdicts={"paper": "follows" if ok7 else "does-not-follow",
-                               "consistent": "follows" if ok7 else "does-not-follow"},
+                     step_ok=ok7, exact_ok=ok7,
                      evidence="The constant 2u_0 multiplies int dw/dx^k, zero for the even ellipsoid (engine "
                               "integrand, mpmath) under both gradients; the rest is Eq. 6 substituted."))
     out.append(_definition("eq12", "Eq. 12", "C^l = du/dx^l + (u/rho) drho/dx^l", "A definition."))

@@ -17,7 +17,7 @@ from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.shape import UNIT, h0, paper_ellipsoid, phi, theta
 
-from ._helpers import Line, c, chain_verdicts, gamma, omega, s, stage_equal
+from ._helpers import Line, c, chain_steps, gamma, omega, s, stage_equal
 
 # --- The paper, as printed ---------------------------------------------------------
 x, y, z = sp.symbols("x y z", real=True)
@@ -98,9 +98,9 @@ def check_shape():
 
 
 def _simple(id_: str, eq: str, paper: str, derived: str, ok: bool, evidence: str, cross: bool = True) -> Check:
-    verdict = "follows" if ok else "does-not-follow"
-    return Check(id=id_, equation=eq, paper=paper, derived={"all": derived}, verdict=verdict,
-                 verdicts={"paper": verdict, "consistent": verdict}, evidence=evidence, crosscheck=cross)
+    """A line about the shape alone: no gradient enters, so the printed and exact readings agree."""
+    return Check(id=id_, equation=eq, paper=paper, derived={"all": derived}, step_ok=ok, exact_ok=ok,
+                 evidence=evidence, crosscheck=cross)
 
 
 def _references(k: int):
@@ -126,22 +126,23 @@ def _chain(eq: str, lines: list[Line], k: int, quantity: str) -> list[Check]:
         statuses.append("exact" if exact else "paper" if paper else "neither")
         evidence.append({n: r[1] for n, r in results.items()})
         per.append({n: r[0] for n, r in results.items()})
-    steps = chain_verdicts(statuses)
+    steps = chain_steps(statuses)
     checks = []
-    for line, status, step, ev, p in zip(lines, statuses, steps, evidence, per):
-        reason = {
-            "typo": "matches no reading of Eq. 19 while the next line does",
-            "does-not-follow": "matches Eq. 19 only with d(theta)/dx_hat^k = 1/(d x_hat^k/d theta); "
-                               "the chain rule gives r d(theta)/dx^k = d x_hat^k/d theta",
-            "follows": "equal to the previous line",
-        }[step]
+    for line, status, (step_ok, resumes), ev, p in zip(lines, statuses, steps, evidence, per):
+        if status == "neither":
+            reason = "matches no reading of Eq. 19" + (" while a later line does" if resumes else "")
+        elif not step_ok:
+            reason = ("matches Eq. 19 only with d(theta)/dx_hat^k = 1/(d x_hat^k/d theta); "
+                      "the chain rule gives r d(theta)/dx^k = d x_hat^k/d theta")
+        else:
+            reason = "follows from the previous printed line"
+        if not p["consistent"]:
+            reason += "; under exact calculus (full gradient) the line is untrue"
         checks.append(Check(
             id=f"{eq}.{line.label}", equation=f"Eq. {eq[2:]}, {line.label.replace('line', 'line ')}",
             paper=str(line.integrand) + (f"  [{line.note}]" if line.note else ""),
             derived={n: ("equal" if ok else "different") for n, ok in p.items()},
-            verdict=step,
-            verdicts={"paper": "follows" if p["paper"] else ("typo" if status == "neither" else "does-not-follow"),
-                      "consistent": "follows" if p["consistent"] else "does-not-follow"},
+            step_ok=step_ok, exact_ok=p["consistent"], resumes=resumes,
             evidence=f"{reason}. " + " | ".join(f"vs {n}: {e}" for n, e in ev.items()),
             crosscheck=True,
         ))
@@ -163,11 +164,10 @@ def _chain(eq: str, lines: list[Line], k: int, quantity: str) -> list[Check]:
     checks.append(Check(
         id=eq, equation=f"Eq. {eq[2:]}", paper=str(lines[-1].integrand),
         derived={"paper": rows[0].split(": ", 1)[1], "consistent": rows[-1].split(": ", 1)[1]},
-        verdict="follows" if agree["consistent"] else "does-not-follow",
-        verdicts={"paper": "follows" if agree["paper"] else "does-not-follow",
-                  "consistent": "follows" if agree["consistent"] else "does-not-follow"},
+        # Step: the printed end is what a correct derivation from Eq. 19 as printed gives.
+        step_ok=agree["chain-angular-ratio"], exact_ok=agree["consistent"],
         evidence=("closed form (arb) against mpmath quadrature of the printed end: " + "; ".join(rows)
-                  + f". Break at {next((l.label for l, st in zip(lines, steps) if st == 'does-not-follow'), 'none')}"),
+                  + f". Break at {next((l.label for l, (ok, _) in zip(lines, steps) if not ok), 'none')}"),
         crosscheck=agree["paper"],
     ))
     return checks
@@ -190,9 +190,7 @@ def check_eq19():
         paper="-3(gamma-1)C^l/(4 pi) int int sin (x^k x^l - dh/dtheta dtheta/dx_hat^k x^l/h)",
         derived={"paper": "Eq. 11 with dh/dx_hat^k = dh/dtheta dtheta/dx_hat^k (h independent of phi)",
                  "consistent": "-3(gamma-1)C^l/(4 pi) int int sin x^k x^l"},
-        verdict="does-not-follow" if differs else "follows",
-        verdicts={"paper": "follows" if ok else "does-not-follow",
-                  "consistent": "does-not-follow" if differs else "follows"},
+        step_ok=ok, exact_ok=not differs,
         evidence="Eq. 19 with r d(theta)/dx^k from the chain rule equals the engine's Eq. 11: " + "; ".join(rows)
                  + ". It inherits Eq. 11's dropped normalisation derivative.",
         crosscheck=ok,
@@ -233,9 +231,8 @@ def check_roots():
             id=cid, equation="text after Eq. 21",
             paper=f"{'dv_x' if q == 'dvx' else 'dv_z'}/dt changes sign at omega = {printed}",
             derived=derived,
-            verdict="follows" if found["consistent"] else "does-not-follow",
-            verdicts={"paper": "follows" if ok_paper else "does-not-follow",
-                      "consistent": "follows" if found["consistent"] else "does-not-follow"},
+            step_ok=ok_paper,
+            exact_ok=len(found["consistent"]) == 1 and _printed_number_matches(printed, found["consistent"][0].value),
             evidence=(f"paper: arb-certified root {paper_roots[0].value if paper_roots else 'none'} "
                       f"(+/- {paper_roots[0].error_bound if paper_roots else '-'}), and the mpmath quadrature of the "
                       f"printed end changes sign at root*(1 -+ 1e-25): {cross}. Under exact calculus "
@@ -276,9 +273,7 @@ def check_limits():
                 id=f"claim.limit_{q[-1]}_{'0' if where == '0' else 'inf'}", equation="text after Eq. 21",
                 paper=f"{q} -> {printed} as omega -> {'0' if where == '0' else 'oo'}",
                 derived={n: text(lim) for n, lim in got.items()},
-                verdict="follows" if matches(got["consistent"]) else "does-not-follow",
-                verdicts={"paper": "follows" if matches(got["paper"]) else "does-not-follow",
-                          "consistent": "follows" if matches(got["consistent"]) else "does-not-follow"},
+                step_ok=matches(got["paper"]), exact_ok=matches(got["consistent"]),
                 evidence=(f"SymPy limit of the elementary closed form (gamma = 5/3); arb at omega = {w}: "
                           f"{far.value} (+/- {far.error_bound})"),
                 crosscheck=bool(cross),
@@ -305,8 +300,7 @@ def check_omega1():
         id="claim.omega1", equation="Eqs. 20-21 at omega = 1",
         paper="omega = 1 recovers dv^k/dt = -(gamma-1)C^k",
         derived={"all": "-(gamma-1) for dvx and dvz, gamma = 5/3 and 7/5"},
-        verdict="follows" if ok else "does-not-follow",
-        verdicts={"paper": "follows" if ok else "does-not-follow", "consistent": "follows" if ok else "does-not-follow"},
+        step_ok=ok, exact_ok=ok,
         evidence=f"arb closed form under {', '.join(rows)}; mpmath quadrature of the printed ends: {mpmath.nstr(a, 20)}, {mpmath.nstr(b, 20)}",
         crosscheck=bool(cross),
     )]
@@ -314,7 +308,8 @@ def check_omega1():
 
 def check_not_integrable():
     """'For omega = 0 and omega = oo the integrands are not piecewise continuous, and
-    therefore not integrable': the pointwise limits of the printed integrands."""
+    therefore not integrable': the pointwise limits of the printed integrands, and of
+    the integrands of exact calculus (consistent)."""
     rows, claim_true_everywhere = [], True
     for eq, lines in (("Eq. 20", EQ20), ("Eq. 21", EQ21)):
         integrand = lines[-1].integrand.subs(gamma, FIG1_GAMMA)
@@ -324,15 +319,22 @@ def check_not_integrable():
             finite = total.is_finite
             claim_true_everywhere &= not finite
             rows.append(f"{eq}, omega -> {where}: limit integrand {limit}, integral {total}")
+    exact_rows, claim_true_exactly = [], True
+    for k in (0, 2):
+        g = sp.simplify(Integrand(paper_ellipsoid(), parse("consistent")).reduced(k, k).subs(gamma, FIG1_GAMMA))
+        for where in (0, sp.oo):
+            total = sp.integrate(sp.limit(g, omega, where), (theta, 0, sp.pi))
+            claim_true_exactly &= not total.is_finite
+            exact_rows.append(f"dv_{'xyz'[k]}, omega -> {where}: integral {total}")
     return [Check(
         id="claim.not_integrable", equation="text after Eq. 21",
         paper="for omega = 0 and omega = oo the integrands are not piecewise continuous, therefore not integrable",
-        derived={"paper": "; ".join(rows), "consistent": "the integrand does not depend on omega"},
-        verdict="does-not-follow",
-        verdicts={"paper": "follows" if claim_true_everywhere else "does-not-follow", "consistent": "does-not-follow"},
+        derived={"paper": "; ".join(rows), "consistent": "; ".join(exact_rows)},
+        step_ok=claim_true_everywhere, exact_ok=claim_true_exactly,
         evidence=("Only the two divergent cases (Eq. 20 at 0, Eq. 21 at oo) have non-integrable limits (1/cos^2, "
                   "1/sin); the other two limits are continuous and integrate to the finite asymptotes -8/3. "
-                  "SymPy limit and integrate; the finite values agree with claim.limit_*."),
+                  "Under exact calculus the integrand does not depend on omega: " + "; ".join(exact_rows)
+                  + ". SymPy limit and integrate; the finite values agree with claim.limit_*."),
     )]
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import mpmath
 import sympy as sp
 
@@ -16,7 +18,7 @@ from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import parse
 from sphsym.model.shape import h0, paper_ellipsoid, theta
 
-from ._helpers import c, gamma, omega, s
+from ._helpers import c, chain_steps, gamma, omega, s
 
 # --- The paper, as printed ---------------------------------------------------------
 A = omega**3 * s**2 + c**2
@@ -74,38 +76,47 @@ def _numeric(expr: sp.Expr, w: str, t: str = "0.7") -> mpmath.mpf:
 
 def _line_checks(eq: str, lines: list[sp.Expr], derived: sp.Expr, what: str,
                  points=(("0.5", "0.4"), ("0.8", "1.3"), ("2", "2.6")), first: int = 1,
-                 magnitude: bool = False) -> list[Check]:
+                 magnitude: bool = False, exact: sp.Expr | None = None) -> list[Check]:
     """Each printed line against the derived expression, by value at several (omega, theta).
 
-    ``magnitude`` compares |line| (a printed square root carried as a signed factor).
+    ``derived`` is what the previous printed lines give (the step); ``exact`` is the same
+    quantity under exact calculus (consistent), or None where no gradient enters and the
+    two coincide.  ``magnitude`` compares |line| (a printed square root carried as a
+    signed factor).
     """
-    out = []
-    ok_lines = []
-    for expr in lines:
-        diffs = [abs((abs(_numeric(expr, w, t)) if magnitude else _numeric(expr, w, t)) - _numeric(derived, w, t))
-                 for w, t in points]
+    def close(expr: sp.Expr, target: sp.Expr) -> bool:
         # SymPy's N() of a printed Integral is good to about 15 digits.
-        ok_lines.append(all(d < mpmath.mpf(10) ** -12 for d in diffs))
-    for i, (expr, ok) in enumerate(zip(lines, ok_lines), 1):
-        later = any(ok_lines[i:])
+        return all(abs((abs(_numeric(expr, w, t)) if magnitude else _numeric(expr, w, t))
+                       - _numeric(target, w, t)) < mpmath.mpf(10) ** -12 for w, t in points)
+
+    ok_lines = [close(expr, derived) for expr in lines]
+    exact_lines = ok_lines if exact is None else [close(expr, exact) for expr in lines]
+    steps = chain_steps(["exact" if ok else "neither" for ok in ok_lines])
+    out = []
+    for i, (expr, (step_ok, resumes), exact_ok) in enumerate(zip(lines, steps, exact_lines), 1):
         label = i + first - 1
-        verdict = "follows" if ok else ("typo" if later or ok_lines[-1] else "does-not-follow")
+        against = f"against {what} at (omega, theta) = {points}: " + ", ".join(
+            f"{mpmath.nstr(_numeric(expr, w, t), 12)} vs {mpmath.nstr(_numeric(derived, w, t), 12)}"
+            for w, t in points)
+        if exact is not None:
+            against += "; exact calculus (consistent) gives " + ", ".join(
+                mpmath.nstr(_numeric(exact, w, t), 12) for w, t in points)
         out.append(Check(
             id=f"{eq}.line{label}", equation=f"Eq. {eq[2:]}, line {label}", paper=str(expr)[:200],
-            derived={"paper": "equal" if ok else "different"},
-            verdict=verdict, verdicts={"paper": verdict, "consistent": verdict},
-            evidence=f"against {what} at (omega, theta) = {points}: "
-                     + ", ".join(f"{mpmath.nstr(_numeric(expr, w, t), 12)} vs "
-                                 f"{mpmath.nstr(_numeric(derived, w, t), 12)}" for w, t in points),
+            derived={"paper": "equal" if step_ok else "different",
+                     "consistent": "equal" if exact_ok else "different"},
+            step_ok=step_ok, exact_ok=exact_ok, resumes=resumes, evidence=against,
         ))
     return out
 
 
 def check_eq22_24():
     out = []
+    consistent_roots = {}
     for q, axis in (("Sxx", "x"), ("Szz", "z")):
-        singular = {n: ", ".join(r.value[:12] for r in roots("dv" + axis, parse(n), 20)) or "none"
-                    for n in ("paper", "consistent")}
+        found = {n: roots("dv" + axis, parse(n), 20) for n in ("paper", "consistent")}
+        consistent_roots[axis] = found["consistent"]
+        singular = {n: ", ".join(r.value[:12] for r in rs) or "none" for n, rs in found.items()}
         v = {n: value(q, "2", convention=n, digits=15) for n in ("paper", "consistent")}
         # Independent: the printed ratio of Eq. 22, (4 pi/3) / int int sin(...), by quadrature.
         k = 0 if axis == "x" else 2
@@ -117,21 +128,31 @@ def check_eq22_24():
         out.append(Check(
             id=f"eq22.{q}", equation="Eq. 22", paper=f"S^{axis}{axis} = dv|_1 (dv|_omega)^-1",
             derived={n: f"S(2) = {v[n].value}; singular at {singular[n]}" for n in v},
-            verdict="follows", verdicts={"paper": "follows", "consistent": "follows"},
+            # Step: the printed ratio is dv|_1/dv|_omega of the printed Eqs. 20-21; exact: it is
+            # the S of exact calculus (which is 1).
+            step_ok=cross, exact_ok=abs(printed_ratio - mpmath.mpf(v["consistent"].value)) < 1e-13,
             evidence=(f"arb closed form reciprocal against the printed ratio (4 pi/3)/int int by mpmath: "
-                      f"{mpmath.nstr(printed_ratio, 16)}. Under consistent S = 1 identically."),
+                      f"{mpmath.nstr(printed_ratio, 16)}. Under consistent S = {v['consistent'].value} "
+                      "(1 identically): the printed ratio inherits Eq. 19's error."),
             crosscheck=bool(cross),
         ))
+    # Eq. 23: S dv|_omega = dv|_1 wherever S is finite, under either reading.
+    corrected = {}
+    for n in ("paper", "consistent"):
+        sv = Fraction(value("Szz", "2", convention=n, digits=20).value)
+        dv = Fraction(value("dvz", "2", convention=n, digits=20).value)
+        one = Fraction(value("dvz", "1", convention=n, digits=20).value)
+        corrected[n] = abs(sv * dv - one) < Fraction(1, 10**15)
     out.append(Check(
         id="eq23", equation="Eq. 23", paper="dv_corr = S dv: the scaled acceleration",
         derived={"paper": "-(gamma-1)C^k wherever S is finite", "consistent": "-(gamma-1)C^k (S = 1)"},
-        verdict="follows", verdicts={"paper": "follows", "consistent": "follows"},
-        evidence="By construction S dv|_omega = dv|_1; undefined at the roots of dv (claim.S_singular).",
+        step_ok=corrected["paper"], exact_ok=corrected["consistent"],
+        evidence="By construction S dv|_omega = dv|_1 (arb at omega = 2, z, both readings: "
+                 f"{corrected}); undefined at the roots of dv (claim.S_singular).",
     ))
     out.append(Check(
         id="eq24", equation="Eq. 24", paper="delta_kpqr = 1 if k = p = q = r else 0",
-        derived={"all": "definition"}, verdict="not-checkable",
-        verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
+        derived={"all": "definition"}, step_ok=None, exact_ok=None,
         evidence="A definition; it selects the diagonal S^kk.",
     ))
     paper_roots = {a: roots("dv" + a, parse("paper"), 20) for a in "xz"}
@@ -139,9 +160,11 @@ def check_eq22_24():
         id="claim.S_singular", equation="text after Eq. 24", paper="S^pq goes to infinity for a particular omega",
         derived={"paper": f"at {paper_roots['x'][0].value[:14]} (x), {paper_roots['z'][0].value[:14]} (z)",
                  "consistent": "never: S = 1"},
-        verdict="does-not-follow", verdicts={"paper": "follows", "consistent": "does-not-follow"},
+        # S = dv|_1/dv|_omega is infinite exactly where dv|_omega has a root.
+        step_ok=bool(paper_roots["x"] and paper_roots["z"]),
+        exact_ok=bool(consistent_roots["x"] or consistent_roots["z"]),
         evidence="S = dv|_1/dv|_omega is infinite exactly at the certified roots of the printed Eqs. 20-21; "
-                 "under exact calculus dv|_omega = dv|_1.",
+                 "under exact calculus dv|_omega = dv|_1 has no root on 1e-6..1e6.",
     ))
     return out
 
@@ -157,34 +180,44 @@ def check_eq25_27():
     ok_inner = sp.simplify(inner - 2 * sp.pi * hh**3 / 3) == 0
     out[0].evidence += f"; int_0^h r^2 dr int dphi = {inner} ({'ok' if ok_inner else 'differs'})"
     noise = derive_noise(parse("paper"))
-    out += _line_checks("eq26", EQ26, noise.contribution, "I_z derived (engine Eq. 21 integrand / Eq. 25)")
+    out += _line_checks("eq26", EQ26, noise.contribution, "I_z derived (engine Eq. 21 integrand / Eq. 25)",
+                        exact=derive_noise(parse("consistent")).contribution)
     out.append(Check(
         id="eq27", equation="Eq. 27", paper="I_z,corr = S_zz I_z", derived={"all": "definition"},
-        verdict="not-checkable", verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
-        evidence="A definition of the corrected contribution.",
+        step_ok=None, exact_ok=None, evidence="A definition of the corrected contribution.",
     ))
     return out
 
 
 def check_eq28_29():
     ez = noise_expression(parse("paper"))
+    ez_exact = noise_expression(parse("consistent"))  # S_zz = 1 there, so E_z,corr = E_z
     szz_abs = sp.Abs(sp.Rational(2, 3) / _B)  # |S_zz| = (2/3)/|int sin cos^2 (...)|
     derived_corr = szz_abs * ez
     pts = (("0.5", "0"), ("2", "0"))
     out = _line_checks("eq28", EQ28, derived_corr, "|S_zz| E_z derived, compared in magnitude", pts,
-                       first=2, magnitude=True)
-    out += _line_checks("eq29", EQ29, ez, "E_z from the closed form of int I_z^2", pts, first=2)
-    # Signs: lines 3-4 of Eq. 28 carry the sign of 1/int(...), negative for omega > root.
-    neg = _numeric(EQ28[-1], "2")
+                       first=2, magnitude=True, exact=ez_exact)
+    out += _line_checks("eq29", EQ29, ez, "E_z from the closed form of int I_z^2", pts, first=2, exact=ez_exact)
+    # Signs: lines 3-4 of Eq. 28 carry the sign of 1/int(...), that of S_zz.
+    line4 = {w: _numeric(EQ28[-1], w) for w in ("0.5", "2")}
+    szz = {n: {w: float(value("Szz", w, convention=n, digits=10).value) for w in line4} for n in ("paper", "consistent")}
+    signs = {n: all((line4[w] > 0) == (szz[n][w] > 0) for w in line4) for n in szz}
     out.append(Check(
         id="eq28.sign", equation="Eq. 28", paper="E_z,corr written with [int ...]^-1 (lines 3-4)",
-        derived={"paper": f"at omega = 2 the printed line 4 is {mpmath.nstr(neg, 10)}; the package reports |.|"},
-        verdict="follows", verdicts={"paper": "follows", "consistent": "follows"},
-        evidence="The square root of line 1 makes E_z,corr a magnitude; the printed lines 3-4 equal it for "
-                 "omega below the root of dv_z and its negative above. sphsym reports E_z,corr >= 0 "
-                 "(Ezcorr) and the sign through Szz.",
+        derived={"paper": f"printed line 4 at omega = 0.5, 2: {mpmath.nstr(line4['0.5'], 10)}, "
+                          f"{mpmath.nstr(line4['2'], 10)}; S_zz: {szz['paper']['0.5']:.6g}, {szz['paper']['2']:.6g}",
+                 "consistent": f"S_zz: {szz['consistent']['0.5']:.6g}, {szz['consistent']['2']:.6g}"},
+        step_ok=signs["paper"], exact_ok=signs["consistent"],
+        evidence="The square root of line 1 makes E_z,corr a magnitude; the printed lines 3-4 carry the sign of "
+                 "S_zz (positive below the root of dv_z, negative above). sphsym reports E_z,corr >= 0 "
+                 "(Ezcorr) and the sign through Szz. Under exact calculus S_zz = 1 > 0 and the sign change "
+                 "is the printed Eq. 21's.",
     ))
     return out
+
+
+def _finite(estimate) -> bool:
+    return mpmath.isfinite(mpmath.mpf(estimate.value))
 
 
 def check_section4_claims():
@@ -200,8 +233,8 @@ def check_section4_claims():
         paper=f"E_z,omega,corr is indefinite at omega = {EZCORR_INDEFINITE_AT} where dv_z/dt = 0",
         derived={"paper": f"pole at {paper_root[:14]}: {near[4]:.4g} at root*(1+1e-4), {near[8]:.4g} at root*(1+1e-8)",
                  "consistent": f"finite: {cons.value} at 1.36"},
-        verdict="does-not-follow", verdicts={"paper": "follows" if blew_up else "does-not-follow",
-                                             "consistent": "does-not-follow"},
+        # Step: the printed E_z,corr has a pole at the printed root; exact: S_zz = 1, no pole.
+        step_ok=blew_up, exact_ok=not _finite(cons),
         evidence="S_zz is singular at the root of the printed Eq. 21 (arb detects dv_z's enclosure containing 0); "
                  "under consistent S = 1.",
     ))
@@ -216,17 +249,16 @@ def check_section4_claims():
     out.append(Check(
         id="claim.Ez_grows", equation="text after Eq. 29", paper="E_z grows fast when omega is smaller than one",
         derived={n: "E_z(0.5, 0.7, 1, 1.4, 2) = " + ", ".join(f"{x:.4g}" for x in v) for n, v in vals.items()},
-        verdict="follows" if grows["consistent"] else "does-not-follow",
-        verdicts={n: "follows" if g else "does-not-follow" for n, g in grows.items()},
+        step_ok=grows["paper"], exact_ok=grows["consistent"],
         evidence=f"closed form of int I_z^2 (SymPy) in arb; mpmath quadrature at omega = 0.5: {mpmath.nstr(q, 12)}",
         crosscheck=abs(q - vals["paper"][0]) < 1e-8,
     ))
     e1 = equal(noise_expression(parse("paper")).subs(omega, 1), sp.Integer(1))
+    e1_exact = equal(noise_expression(parse("consistent")).subs(omega, 1), sp.Integer(1))
     out.append(Check(
         id="claim.Ez_one", equation="Eqs. 28-29 at omega = 1", paper="E_z,1 = E_z,1,corr = 1 (relative to a sphere)",
-        derived={"all": "1"}, verdict="follows" if e1.equal else "does-not-follow",
-        verdicts={"paper": "follows" if e1.equal else "does-not-follow", "consistent": "follows"},
-        evidence=e1.describe(),
+        derived={"all": "1"}, step_ok=e1.equal, exact_ok=e1_exact.equal,
+        evidence=e1.describe() + "; exact calculus (consistent): " + e1_exact.describe(),
     ))
     return out
 

@@ -26,26 +26,46 @@ EQ32_COEFFICIENT = sp.Rational(56, 15)
 EQ32_RADIAL = -sp.Rational(7, 10) / sp.pi
 
 
-def _pair_term(xi, xj, hi, hj, dhi, dhj, averaged: bool):
-    """Eq. 30 (or Eq. 33) gradient factor for the pair (i, j), component z, with f' = -1 placeholder."""
+_F, _FP = sp.symbols("f f'")  # f(r/h) and f'(r/h): equal for (i, j) and (j, i) since r is
+
+
+def _pair_term(xi, xj, hi, hj, dhi, dhj, averaged: bool, full: bool = False):
+    """Eq. 30 (or Eq. 33) gradient of w_ij, component z, over the common 1/(pi h^3).
+
+    ``full`` adds the derivative of the normalisation, -3 f dh/dx^k / h (Eq. 9 drops it).
+    """
     d = [a - b for a, b in zip(xi, xj)]
     rr = sp.sqrt(sum(c**2 for c in d))
-    if averaged:
-        H, dH = hi + hj, dhi + dhj
-        return d[2] / (H * rr) - rr * dH / H**2
-    return d[2] / (hi * rr) - rr * dhi / hi**2
+    H, dH = (hi + hj, dhi + dhj) if averaged else (hi, dhi)
+    term = (d[2] / (H * rr) - rr * dH / H**2) * _FP
+    return term - 3 * _F * dH / H if full else term
+
+
+def _eq9_is_exact() -> tuple[bool, sp.Expr]:
+    """Whether Eq. 9's gradient is the derivative of Eq. 8's w = f(r/h)/(pi h^3) for a
+    position-dependent h, and the residual (derivative minus Eq. 9)."""
+    xs = sp.symbols("x y z", real=True)
+    h = sp.Function("h", positive=True)(*xs)
+    f = sp.Function("f")
+    rr = sp.sqrt(sum(v**2 for v in xs))
+    w = f(rr / h) / (sp.pi * h**3)
+    eq9 = (xs[2] / (h * rr) - rr * sp.diff(h, xs[2]) / h**2) * sp.Subs(
+        sp.Derivative(f(sp.Symbol("u")), sp.Symbol("u")), sp.Symbol("u"), rr / h) / (sp.pi * h**3)
+    residual = sp.simplify((sp.diff(w, xs[2]) - eq9).doit())
+    return residual == 0, residual
 
 
 def check_eq30():
     cmp = equal(EQ30_FACTOR[0], EQ30_FACTOR[1])
+    eq9_exact, residual = _eq9_is_exact()
     out = [Check(
         id="eq30", equation="Eq. 30", paper="m(gamma-1)(u_i/rho_i + u_j/rho_j)(x_ij/(h_i r) - r dh/dx|_i/h_i^2) dw/d(r/h)",
         derived={"paper": "prefactor " + cmp.describe(), "consistent": "adds -3 f dh/dx^k/(pi h^4) (Eq. 9)"},
-        verdict="does-not-follow", verdicts={"paper": "follows" if cmp.equal else "does-not-follow",
-                                             "consistent": "does-not-follow"},
+        # Step: Eqs. 3 and 9 as printed give it; exact: only if Eq. 9 is the derivative of Eq. 8's w.
+        step_ok=cmp.equal, exact_ok=cmp.equal and eq9_exact,
         evidence="p = (gamma-1) u rho gives the prefactor; the gradient is Eq. 9's (its last factor inherits "
-                 "the dropped normalisation derivative). The text cites 'Eqs. 3 and 18' for it and calls it "
-                 "'Eq. 22' after: Eq. 9 and Eq. 30 are meant.",
+                 f"the dropped normalisation derivative: d w/dz - Eq. 9 = {residual}). The text cites 'Eqs. 3 "
+                 "and 18' for it and calls it 'Eq. 22' after: Eq. 9 and Eq. 30 are meant.",
     )]
     xi = sp.symbols("x_i y_i z_i", real=True)
     xj = sp.symbols("x_j y_j z_j", real=True)
@@ -58,14 +78,15 @@ def check_eq30():
         # Momentum: m dv_ij + m dv_ji = 0 needs the factor to be odd under i <-> j.
         antisym = equal(a + b, sp.Integer(0), symbolic=True)
         residual = sp.simplify(a + b)
+        exact_sum = sp.simplify(_pair_term(xi, xj, hi, hj, dhi, dhj, averaged, full=True)
+                                + _pair_term(xj, xi, hj, hi, dhj, dhi, averaged, full=True))
         out.append(Check(
             id=cid, equation="text after Eq. 30" if not averaged else "Eq. 33",
             paper=("symmetric in i and j (momentum conserved) if h_i = h_j and dh/dx|_i = dh/dx|_j"
                    if not averaged else "averaging h and dh/dx conserves the momentum"),
-            derived={"paper": f"dv_ij + dv_ji factor = {residual}", "consistent": f"dv_ij + dv_ji factor = {residual}"},
-            verdict="does-not-follow" if not antisym.equal else "follows",
-            verdicts={"paper": "does-not-follow" if not antisym.equal else "follows",
-                      "consistent": "does-not-follow" if not antisym.equal else "follows"},
+            derived={"paper": f"dv_ij + dv_ji factor = {residual}", "consistent": f"dv_ij + dv_ji factor = {exact_sum}"},
+            # Step: with Eq. 9's gradient as printed; exact: with the normalisation's derivative too.
+            step_ok=antisym.equal, exact_ok=exact_sum == 0,
             evidence=(f"{what}: x_ij/r is odd under i <-> j but r dh/dx^k is even, so the pair forces do not "
                       f"cancel unless dh/dx^k = 0 ({antisym.describe()}). The paper's 'dv_ij = dv_ji' is "
                       f"the wrong condition: conservation needs dv_ij = -dv_ji."),
@@ -75,7 +96,7 @@ def check_eq30():
 
 def check_eq31_35():
     out = [Check(id="eq31", equation="Eq. 31", paper="h = h_0 + dh/dx^l|_0 x^l", derived={"all": "definition"},
-                 verdict="not-checkable", verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
+                 step_ok=None, exact_ok=None,
                  evidence="The premise of Eq. 32; its readings are the Eq. 32 variants.")]
     from sphsym.model.profile import monaghan_lattanzio
 
@@ -88,8 +109,8 @@ def check_eq31_35():
         ok_num = abs(num - mpmath.mpf(-7) / (10 * mpmath.pi)) < 1e-25
     out.append(Check(
         id="eq32.radial", equation="Eq. 32, third line", paper="int_0^oo dr r^2 dw/d(r/h) = -7/(10 pi)",
-        derived={"all": str(radial)}, verdict="follows" if radial == EQ32_RADIAL else "does-not-follow",
-        verdicts={"paper": "follows" if radial == EQ32_RADIAL else "does-not-follow", "consistent": "follows"},
+        # A radial moment of the profile: no gradient reading enters, so the two verdicts agree.
+        derived={"all": str(radial)}, step_ok=radial == EQ32_RADIAL, exact_ok=radial == EQ32_RADIAL,
         evidence=f"kappa m'_2 = {radial} (SymPy); mpmath quadrature {mpmath.nstr(num, 20)}", crosscheck=bool(ok_num),
     ))
     coeffs = {v: coefficient(v) for v in VARIANTS}
@@ -101,31 +122,42 @@ def check_eq31_35():
             checks[v] = None
     cross = all(abs(checks[v] - float(coeffs[v].value)) < 1e-4 for v in VARIANTS if checks[v] is not None)
     paper_ok = coeffs["direction-ratio-paper-xhat"].value == EQ32_COEFFICIENT
+    exact_ok = coeffs["position-full"].value == EQ32_COEFFICIENT
+    others = ", ".join(f"{coeffs[v].value} ({v})" for v in VARIANTS if v != "direction-ratio-paper-xhat")
     rows = [f"{v}: {coeffs[v].value}" + (f" (Cartesian {checks[v]:.6f})" if checks[v] is not None else
                                          " (isotropic sphere moments; no Cartesian counterpart)") for v in VARIANTS]
     out.append(Check(
         id="eq32", equation="Eq. 32", paper=f"dv^k/dt = {EQ32_COEFFICIENT} (gamma-1) u (dh/dx_hat^k)/h_0^2",
         derived={"paper": f"{coeffs['direction-ratio-paper-xhat'].value}", "consistent": f"{coeffs['position-full'].value}",
                  **{v: str(coeffs[v].value) for v in VARIANTS}},
-        verdict="does-not-follow",
-        verdicts={"paper": "follows" if paper_ok else "does-not-follow", "consistent": "does-not-follow"},
-        evidence=("56/15 needs h varying with direction only, the r/h-only gradient and d x_hat^n/d x_hat^k = delta. "
-                  "With the true projection it is 14/5; with h varying in position 3; with the full gradient 0 "
-                  "(divergence theorem). " + "; ".join(rows)),
+        # Step: the paper's own steps (direction-only h, Eq. 9, d x_hat^n/d x_hat^k = delta);
+        # exact: Eq. 31's h = h_0 + g.x with the full gradient of Eq. 8's kernel.
+        step_ok=paper_ok, exact_ok=exact_ok,
+        evidence=(f"The paper's steps (h varying with direction only, the r/h-only gradient, d x_hat^n/d x_hat^k = "
+                  f"delta) give {coeffs['direction-ratio-paper-xhat'].value}; the other readings give {others}; "
+                  f"exact calculus (position-full, divergence theorem) gives {coeffs['position-full'].value}. "
+                  + "; ".join(rows)),
         crosscheck=bool(cross),
     ))
+    xs = sp.symbols("x y z", real=True)
+    Hs = sp.Function("h_i")(*xs) + sp.Function("h_j")(*xs)
+    rr = sp.sqrt(sum(v**2 for v in xs))
+    printed33 = xs[2] / (rr * Hs) - rr * sp.diff(Hs, xs[2]) / Hs**2
+    step33 = sp.simplify(sp.diff(rr / Hs, xs[2]) - printed33) == 0
+    eq9_exact, _ = _eq9_is_exact()
     out.append(Check(
         id="eq33", equation="Eq. 33", paper="[x/(r (h_i+h_j)) - r (dh_i+dh_j)/(h_i+h_j)^2] dw/d[r/(h_i+h_j)]",
         derived={"all": "the Eq. 9 gradient of r/H with H = h_i + h_j"},
-        verdict="follows", verdicts={"paper": "follows", "consistent": "does-not-follow"},
+        # Step: the printed bracket is d(r/H)/dx^k (SymPy); exact: Eq. 9's gradient is not the
+        # derivative of the kernel, here with H in place of h (as in eq30).
+        step_ok=step33, exact_ok=step33 and eq9_exact,
         evidence="d(r/H)/dx^k = x^k/(r H) - r dH/dx^k / H^2 with H = h_i + h_j, dH = dh_i + dh_j: as printed. "
                  "H is the sum, not the mean (h_i + h_j)/2, so the support is doubled unless f is rescaled; "
                  "under consistent the normalisation's derivative is missing as in Eq. 9.",
     ))
     for cid, eq, text in (("eq34", "Eq. 34", "S_ij^pq with h averaged (the subscripts i, j are lost in print)"),
                           ("eq35", "Eq. 35", "dv_i = m(gamma-1)u delta_kpqr/rho sum_j S_ij^pq dw/dx^r_j")):
-        out.append(Check(id=cid, equation=eq, paper=text, derived={"all": "-"}, verdict="not-checkable",
-                         verdicts={"paper": "not-checkable", "consistent": "not-checkable"},
+        out.append(Check(id=cid, equation=eq, paper=text, derived={"all": "-"}, step_ok=None, exact_ok=None,
                          evidence="The paper gives no result to check ('The expression is not analysed'); "
                                   "it is Eq. 22's scaling with h -> h_i + h_j."))
     out.append(Check(
@@ -133,7 +165,7 @@ def check_eq31_35():
         paper="with constant pressure the acceleration is not zero if h varies over the kernel",
         derived={"paper": f"{coeffs['direction-ratio-paper-xhat'].value} (gamma-1)u G/h0^2",
                  "consistent": "0 for every reading with the full gradient"},
-        verdict="does-not-follow", verdicts={"paper": "follows", "consistent": "does-not-follow"},
+        step_ok=coeffs["direction-ratio-paper-xhat"].value != 0, exact_ok=coeffs["position-full"].value != 0,
         evidence="Nonzero only for the r/h-only gradient (Eq. 9); the exact gradient integrates to 0. "
                  + "; ".join(rows),
         crosscheck=bool(cross),
@@ -165,9 +197,8 @@ def check_evenness_and_H():
         paper="for the SPH approximations to be valid w has to be an even function (h even)",
         derived={"paper": f"egg h = h0(1 + cos/4): int dw/dz = {mpmath.nstr(ratio[0], 8)}, int z dw/dz = {mpmath.nstr(ratio[1], 8)}",
                  "consistent": f"egg: int dw/dz = {mpmath.nstr(full[0], 3)}, int z dw/dz = {mpmath.nstr(full[1], 15)}"},
-        verdict="does-not-follow" if ok_full else "follows",
-        verdicts={"paper": "follows" if abs(ratio[0]) > 1e-6 else "does-not-follow",
-                  "consistent": "does-not-follow" if ok_full else "follows"},
+        # The claim holds where an odd shape breaks the approximation: under Eq. 9 (step), not exactly.
+        step_ok=abs(ratio[0]) > 1e-6, exact_ok=not ok_full,
         evidence=("With Eq. 9's gradient an odd shape leaves a constant term (int dw/dx^k != 0). With the exact "
                   "gradient int dw/dx^k = 0 and int x^l dw/dx^k = -delta_kl for any normalised kernel, even or "
                   f"not (divergence theorem); Cartesian quadrature for the egg: {cart:.10f}."),
@@ -182,8 +213,9 @@ def check_evenness_and_H():
         id="claim.H_diagonal", equation="Sect. 6", paper="the tensor H has to be diagonal",
         derived={"paper": "a rotated ellipsoid (H not diagonal in the lab frame) is even",
                  "consistent": f"rotated ellipsoid: A_xx = {vals[0]:.8f}, A_zz = {vals[1]:.8f}, A_xz = {off:.1e}"},
-        verdict="does-not-follow" if ok else "follows",
-        verdicts={"paper": "does-not-follow" if rot.is_even() else "follows", "consistent": "does-not-follow" if ok else "follows"},
+        # Step: the paper's argument needs only evenness, which a rotated ellipsoid has;
+        # exact: the rotated ellipsoid gives -delta_kl under the full gradient.
+        step_ok=not rot.is_even(), exact_ok=not ok,
         evidence="Any ellipsoid x^T H^-2 x = 1 with symmetric H is even, which is all the paper's argument uses; "
                  "H is diagonal only in its own frame. Cartesian-gradient quadrature (consistent) gives -delta_kl.",
         crosscheck=True,

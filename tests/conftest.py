@@ -1,5 +1,8 @@
 import os
+import shutil
+import tempfile
 
+import pytest
 from hypothesis import HealthCheck, settings
 
 settings.register_profile(
@@ -7,3 +10,31 @@ settings.register_profile(
 )
 settings.register_profile("dev", max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("ci" if os.environ.get("CI") else "dev")
+
+
+def pytest_configure(config):
+    """Every session derives from a cold cache of its own (shared by its tests and their
+    subprocesses), so no result stored by an earlier run or another checkout is trusted.
+    SPHSYM_TEST_CACHE_DIR names a folder to reuse instead (for quick local reruns)."""
+    reuse = os.environ.get("SPHSYM_TEST_CACHE_DIR")
+    os.environ["SPHSYM_CACHE_DIR"] = reuse or tempfile.mkdtemp(prefix="sphsym-test-cache-")
+    config.sphsym_private_cache = None if reuse else os.environ["SPHSYM_CACHE_DIR"]
+
+
+def pytest_unconfigure(config):
+    if getattr(config, "sphsym_private_cache", None):
+        shutil.rmtree(config.sphsym_private_cache, ignore_errors=True)
+
+
+@pytest.fixture(scope="session")
+def checks(pytestconfig):
+    """One run in the session's cache (conftest: a fresh folder unless SPHSYM_TEST_CACHE_DIR
+    is set), so every group is computed and stored, sharing derivations with the other tests."""
+    from sphsym.derivation.cache import cache_dir
+    from sphsym.ledger import run as ledger
+
+    folder = cache_dir()
+    assert folder is not None
+    fresh = not any(folder.glob("check-*"))
+    pytestconfig.sphsym_checks_computed = fresh  # read by the test that the stored groups agree
+    return ledger.run(progress=False, reuse=True)

@@ -1,47 +1,89 @@
-"""The record of one check: what the paper states, what was derived, and the verdicts.
+"""The record of one check: what the paper states, what was derived, and two verdicts.
 
 Defined below ``derivations/`` (which builds these records) and below the ledger
 (which runs them), so neither needs to import the other's caller.
+
+Every entry gets two verdicts by one rule, :func:`verdicts_from`, applied to the
+entry's own evidence:
+
+* ``step``: does the line follow from the paper's previous line (or the stated
+  premises) *as printed*?  An error is charged once, where it is made.
+* ``exact``: is the line true under exact calculus from the paper's premises?  An
+  inherited error makes every later line untrue, though each of its steps follows.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 VERDICTS = ("follows", "does-not-follow", "typo", "not-checkable")
+FOLLOWS, DOES_NOT_FOLLOW, TYPO, NOT_CHECKABLE = VERDICTS
+
+
+def verdicts_from(step_ok: bool | None, exact_ok: bool | None, *, resumes: bool = False) -> tuple[str, str]:
+    """(step, exact) from the two comparisons of a check: the one rule for every entry.
+
+    ``None`` means there is nothing to compare (a definition or a premise).  A line
+    that matches neither the printed reading nor exact calculus is a typo when the
+    chain resumes after it (``resumes``, set only for such a line): both verdicts say
+    so, since the line carries no derivation of its own.  Otherwise each comparison
+    gives follows or does-not-follow.
+    """
+    if step_ok is False and exact_ok is False and resumes:
+        return TYPO, TYPO
+
+    def one(ok: bool | None) -> str:
+        return NOT_CHECKABLE if ok is None else FOLLOWS if ok else DOES_NOT_FOLLOW
+
+    return one(step_ok), one(exact_ok)
+
+
+def _as_bool(x: object) -> bool | None:
+    """numpy and SymPy booleans become ``bool`` so a record pickles and compares plainly."""
+    return None if x is None else bool(x)
 
 
 @dataclass
 class Check:
     """One row of ``sphsym check``.
 
-    ``derived`` maps a convention name to the value or expression derived under it;
-    ``verdicts`` maps a convention to the verdict under it; ``verdict`` is the
-    verdict against exact calculus from the paper's premises (the ``consistent``
-    reading) unless the entry says otherwise in ``evidence``.
-    ``crosscheck`` is False when two independent methods disagreed.
+    ``derived`` maps a convention (or reading) to the value or expression derived
+    under it.  ``step_ok`` and ``exact_ok`` are the check's two comparisons (None: not
+    checkable); ``resumes``, for a line that matches no reading, says whether a later line
+    of the same chain matches again;
+    ``step`` and ``exact`` are computed from them by :func:`verdicts_from`, never given.
+    ``crosscheck`` is False when two independent methods disagreed; ``recorded`` is the
+    (step, exact) pair of ``derivations/ledger.toml``.
     """
 
     id: str
     equation: str
     paper: str
     derived: dict[str, str]
-    verdict: str
     evidence: str
-    verdicts: dict[str, str] = field(default_factory=dict)
+    step_ok: bool | None
+    exact_ok: bool | None
+    resumes: bool = False
     crosscheck: bool = True
-    recorded: str | None = None
+    recorded: dict[str, str] | None = None
+    step: str = field(init=False)
+    exact: str = field(init=False)
 
     def __post_init__(self) -> None:
-        for v in (self.verdict, *self.verdicts.values()):
-            if v not in VERDICTS:
-                raise ValueError(f"verdict {v!r} of {self.id} is not one of {', '.join(VERDICTS)}")
+        self.step_ok, self.exact_ok = _as_bool(self.step_ok), _as_bool(self.exact_ok)
+        self.resumes, self.crosscheck = bool(self.resumes), bool(self.crosscheck)
+        self.step, self.exact = verdicts_from(self.step_ok, self.exact_ok, resumes=self.resumes)
+
+    @property
+    def pair(self) -> dict[str, str]:
+        return {"step": self.step, "exact": self.exact}
 
     @property
     def matches_record(self) -> bool:
-        return self.recorded is None or self.recorded == self.verdict
+        return self.recorded is not None and self.recorded == self.pair
 
     def as_dict(self) -> dict:
-        d = asdict(self)
-        d["matches_record"] = self.matches_record
-        return d
+        """The JSON row: the record's text and both verdicts (the raw booleans stay internal)."""
+        return {"id": self.id, "equation": self.equation, "paper": self.paper, "derived": self.derived,
+                "step": self.step, "exact": self.exact, "evidence": self.evidence,
+                "crosscheck": self.crosscheck, "recorded": self.recorded, "matches_record": self.matches_record}

@@ -174,7 +174,7 @@ def _roots(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from sphsym.apps.report import text_table
+    from sphsym.apps.report import summary, text_table
     from sphsym.ledger import run as ledger
 
     for target in (args.json, args.markdown):
@@ -190,11 +190,7 @@ def _check(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(text_table(checks))
     problems = ledger.failures(checks)
-    counts: dict[str, int] = {}
-    for c in checks:
-        counts[c.verdict] = counts.get(c.verdict, 0) + 1
-    summary = ", ".join(f"{n} {v}" for v, n in sorted(counts.items()))
-    print(f"{len(checks)} checks: {summary}; {len(problems)} problems")
+    print(f"{summary(checks)}; {len(problems)} problems")
     for p in problems:
         print(f"PROBLEM {p}", file=sys.stderr)
     return 1 if problems else 0

@@ -12,9 +12,33 @@ def _short(text: str, width: int) -> str:
     return text if len(text) <= width else text[: width - 1] + "…"
 
 
+def _recorded_note(c: Check) -> str:
+    if c.recorded is None:
+        return " (unrecorded)"
+    if c.matches_record:
+        return ""
+    return f" (recorded: {c.recorded['step']}, {c.recorded['exact']})"
+
+
+def counts(checks: list[Check]) -> dict[str, dict[str, int]]:
+    """How many entries have each verdict, for ``step`` and for ``exact``."""
+    out: dict[str, dict[str, int]] = {"step": {}, "exact": {}}
+    for c in checks:
+        for which, v in c.pair.items():
+            out[which][v] = out[which].get(v, 0) + 1
+    return out
+
+
+def summary(checks: list[Check]) -> str:
+    """One line: the verdict counts of both kinds."""
+    parts = [f"{which} " + ", ".join(f"{n} {v}" for v, n in sorted(tally.items()))
+             for which, tally in counts(checks).items()]
+    return f"{len(checks)} checks: " + "; ".join(parts)
+
+
 def text_table(checks: list[Check], *, width: int = 30) -> str:
-    """id | paper states | derived under paper | derived under consistent | verdict."""
-    head = ("id", "paper states", "derived: paper", "derived: consistent", "verdict")
+    """id | paper states | derived under paper | derived under consistent | step | exact."""
+    head = ("id", "paper states", "derived: paper", "derived: consistent", "step", "exact")
     rows = []
     for c in checks:
         rows.append((
@@ -22,8 +46,8 @@ def text_table(checks: list[Check], *, width: int = 30) -> str:
             _short(c.paper, width),
             _short(c.derived.get("paper", c.derived.get("all", "-")), width),
             _short(c.derived.get("consistent", c.derived.get("all", "-")), width),
-            c.verdict + ("" if c.matches_record else f" (recorded: {c.recorded})")
-            + ("" if c.crosscheck else " CROSS-CHECK FAILED"),
+            c.step,
+            c.exact + _recorded_note(c) + ("" if c.crosscheck else " CROSS-CHECK FAILED"),
         ))
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
     line = "  ".join(f"{{:<{w}}}" for w in widths)
@@ -33,12 +57,12 @@ def text_table(checks: list[Check], *, width: int = 30) -> str:
 
 
 def markdown_table(checks: list[Check]) -> str:
-    out = ["| id | equation | verdict | under `paper` | under `consistent` | evidence |",
-           "|---|---|---|---|---|---|"]
+    """id | equation | step (as printed) | exact (exact calculus) | evidence."""
+    out = ["| id | equation | step | exact | evidence |",
+           "|---|---|---|---|---|"]
     for c in checks:
         ev = _short(c.evidence, 160).replace("|", "/")
-        out.append(f"| `{c.id}` | {c.equation} | {c.verdict} | {c.verdicts.get('paper', '-')} | "
-                   f"{c.verdicts.get('consistent', '-')} | {ev} |")
+        out.append(f"| `{c.id}` | {c.equation} | {c.step} | {c.exact}{_recorded_note(c)} | {ev} |")
     return "\n".join(out)
 
 

@@ -1,9 +1,9 @@
-"""The claims ledger: every checked equation and claim, its verdict and evidence.
+"""The claims ledger: every checked equation and claim, its two verdicts and evidence.
 
-The recorded verdicts live in ``derivations/ledger.toml``; the checks that produce
-the evidence live in ``derivations/section*.py``.  ``run`` executes the checks and
-compares each verdict with the recorded one, so a change in the engine that moves
-a verdict fails ``sphsym check``.
+The recorded (step, exact) pairs live in ``derivations/ledger.toml``; the checks that
+produce the evidence live in ``derivations/section*.py``.  ``run`` executes the checks
+and compares each computed pair with the recorded one, so a change in the engine that
+moves a verdict fails ``sphsym check``.
 """
 
 from __future__ import annotations
@@ -28,6 +28,13 @@ def ledger_path() -> Path:
 def recorded() -> dict[str, dict]:
     with open(ledger_path(), "rb") as fh:
         return tomllib.load(fh)
+
+
+def recorded_pair(entry: dict | None) -> dict[str, str] | None:
+    """The (step, exact) pair of one ledger entry; None unless both are recorded."""
+    if not entry or "step" not in entry or "exact" not in entry:
+        return None
+    return {"step": entry["step"], "exact": entry["exact"]}
 
 
 def _sections() -> list:
@@ -57,7 +64,7 @@ def _inputs_hash() -> str:
 
 
 def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
-    """Run every check; attach the recorded verdicts.
+    """Run every check; attach the recorded (step, exact) pairs.
 
     With ``reuse`` a group of checks whose inputs are unchanged (engine source,
     ``derivations/`` source, library versions: all in the cache key) is read from the
@@ -76,7 +83,7 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
             print(f"\r[{i}/{len(factories)}] {name:<40}", end="", file=sys.stderr, flush=True)
         group = cached("check", (name, inputs), lambda f=factory: list(f())) if reuse else list(factory())
         for c in group:
-            c.recorded = record.get(c.id, {}).get("verdict")
+            c.recorded = recorded_pair(record.get(c.id))
             checks.append(c)
     if show:
         print("\r" + " " * 60 + "\r", end="", file=sys.stderr, flush=True)
@@ -84,13 +91,14 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
 
 
 def failures(checks: list[Check]) -> list[str]:
-    """Reasons for a non-zero exit: failed cross-checks, moved or unrecorded verdicts."""
+    """Reasons for a non-zero exit: failed cross-checks, moved or unrecorded verdict pairs."""
     out = []
     for c in checks:
         if not c.crosscheck:
             out.append(f"{c.id}: independent methods disagree ({c.evidence})")
         if c.recorded is None:
-            out.append(f"{c.id}: no verdict recorded in {ledger_path().name}")
+            out.append(f"{c.id}: no step and exact verdicts recorded in {ledger_path().name}")
         elif not c.matches_record:
-            out.append(f"{c.id}: verdict {c.verdict} differs from the recorded {c.recorded}")
+            out.append(f"{c.id}: step {c.step}, exact {c.exact} differ from the recorded "
+                       f"step {c.recorded['step']}, exact {c.recorded['exact']}")
     return out
