@@ -30,3 +30,18 @@ def test_readme_module_map_names_existing_modules():
     for name in ("model", "derivation", "evaluation", "api", "ledger", "apps"):
         assert (ROOT / "sphsym" / name / "__init__.py").is_file()
         assert f"sphsym/{name}/" in README
+
+
+def test_readme_verdict_table_is_the_checked_in_report():
+    """The table is generated; reports/check.json is itself compared with a fresh run in test_ledger."""
+    import tomllib
+
+    from sphsym.apps.report import verdict_block
+
+    rows = json.loads((ROOT / "reports" / "check.json").read_text())
+    reasons = {k: v["reason"] for k, v in tomllib.loads((ROOT / "derivations" / "ledger.toml").read_text()).items()}
+    begin, end = "<!-- verdicts:begin -->\n", "\n<!-- verdicts:end -->"
+    assert begin in README and end in README
+    shown = README.split(begin, 1)[1].split(end, 1)[0]
+    assert shown == verdict_block(rows, reasons), (
+        "README verdict table is stale: replace the block with sphsym.apps.report.verdict_block(...)")

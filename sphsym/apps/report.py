@@ -68,3 +68,23 @@ def markdown_table(checks: list[Check]) -> str:
 
 def wrap(text: str, width: int = 100) -> str:
     return "\n".join(textwrap.wrap(text, width))
+
+
+def verdict_block(rows: list[dict], reasons: dict[str, str]) -> str:
+    """The README's "Verdicts at a glance": counts and every entry whose ``step`` or
+    ``exact`` is not "follows", from check rows (``as_dict`` or reports/check.json) and
+    the reasons of derivations/ledger.toml."""
+    tally: dict[str, dict[str, int]] = {"step": {}, "exact": {}}
+    for r in rows:
+        for which in tally:
+            tally[which][r[which]] = tally[which].get(r[which], 0) + 1
+
+    def said(which: str) -> str:
+        return ", ".join(f"{n} {v}" for v, n in sorted(tally[which].items(), key=lambda kv: -kv[1]))
+
+    out = [f"Of the {len(rows)} entries, `step` gives {said('step')}; `exact` gives {said('exact')}.",
+           "", "| entry | step | exact | why |", "|---|---|---|---|"]
+    for r in rows:
+        if r["step"] != "follows" or r["exact"] != "follows":
+            out.append(f"| `{r['id']}` | {r['step']} | {r['exact']} | {reasons.get(r['id'], '').replace('|', '/')} |")
+    return "\n".join(out)
