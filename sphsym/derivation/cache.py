@@ -1,10 +1,23 @@
-"""On-disk cache of symbolic derivations.
+"""On-disk cache of symbolic derivations and check results, trusted only as data.
 
-Keys hash the inputs (shape, convention, profile as their SymPy ``srepr``), the
-package version, the source of the engine itself, the Python version and the
-versions of sympy, mpmath, numpy, scipy, python-flint and gmpy2, so a change to any
-of them makes old entries unreachable.  Each entry stores a SHA-256 of its payload; an
-entry that fails to load or to match is deleted and rebuilt, never trusted.
+Trust model
+-----------
+* **Nothing read back can run code.** Entries are JSON decoded by
+  :mod:`sphsym.derivation.serial`, which builds only numbers, symbols, whitelisted
+  SymPy functions and the record types the *reader* names; no pickle.
+* **An entry answers only its own question.** Its payload holds its full key (a
+  SHA-256 of the namespace, the inputs, the package version, the package source, the
+  Python version and the versions of sympy, mpmath, numpy, scipy, python-flint and
+  gmpy2) and is authenticated by an HMAC-SHA256 under a random secret kept in the
+  folder (``.secret``, mode 0600).  A swapped, forged, truncated or foreign entry fails
+  the HMAC or the key comparison and is a miss.
+* **Only a private folder is used.** The folder is created with mode 0700 and used only
+  when it is a directory owned by the current user and not writable by group or
+  others (and its secret likewise); otherwise sphsym computes without a cache and says
+  so once on stderr.
+* Any failure (a directory where an entry should be, a read-only folder, a full disk,
+  an entry of the wrong type) is a miss: the value is computed and, where possible,
+  stored; it is never a traceback.
 
 Location: ``$SPHSYM_CACHE_DIR``, else ``$XDG_CACHE_HOME/sphsym``, else
 ``~/.cache/sphsym``.  ``SPHSYM_CACHE_DIR=off`` disables it; ``sphsym cache clear``
@@ -14,18 +27,30 @@ empties it.
 from __future__ import annotations
 
 import hashlib
+import hmac
+import json
 import os
-import pickle
+import secrets
+import stat
+import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, TypeVar
 
+from sphsym.derivation.serial import Undecodable, Unencodable, decode, encode
+
 T = TypeVar("T")
+FORMAT = b"sphsym-cache 2\n"
+SUFFIX = ".json"
+#: An entry larger than this is not read (a forged giant file costs nothing).
+MAX_ENTRY_BYTES = 64 * 2**20
+_warned: set[str] = set()
 
 
 def cache_dir() -> Path | None:
+    """The configured folder (trusted or not); None when the cache is off."""
     env = os.environ.get("SPHSYM_CACHE_DIR")
     if env == "off":
         return None
@@ -35,10 +60,68 @@ def cache_dir() -> Path | None:
     return Path(base) / "sphsym"
 
 
+def _private(st: os.stat_result) -> bool:
+    return st.st_uid == os.getuid() and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+
+
+def _warn(folder: Path, why: str) -> None:
+    if str(folder) not in _warned:
+        _warned.add(str(folder))
+        print(f"sphsym: cache folder {folder} {why}; computing without a cache "
+              "(set SPHSYM_CACHE_DIR to a private folder, or to 'off')", file=sys.stderr)
+
+
+def _trusted_folder() -> tuple[Path, bytes] | None:
+    """The cache folder and its secret, or None (off, or not private: warned once)."""
+    folder = cache_dir()
+    if folder is None:
+        return None
+    try:
+        if not folder.exists():
+            folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = os.lstat(folder)
+        if not stat.S_ISDIR(st.st_mode):
+            _warn(folder, "is not a directory")
+            return None
+        if not _private(st):
+            _warn(folder, "is not private (it must be owned by you and not writable by group or others)")
+            return None
+        return folder, _secret(folder)
+    except OSError as exc:
+        _warn(folder, f"cannot be used ({exc.strerror or exc})")
+        return None
+    except _Untrusted as exc:
+        _warn(folder, str(exc))
+        return None
+
+
+class _Untrusted(Exception):
+    pass
+
+
+def _secret(folder: Path) -> bytes:
+    path = folder / ".secret"
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o600)
+    except FileExistsError:
+        pass
+    else:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(secrets.token_bytes(32))
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+    with os.fdopen(fd, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        if not stat.S_ISREG(st.st_mode) or not _private(st) or st.st_mode & 0o077:
+            raise _Untrusted("has a secret that is not private")
+        data = fh.read(64)
+    if len(data) != 32:
+        raise _Untrusted("has a damaged secret (remove it with 'sphsym cache clear')")
+    return data
+
+
 @lru_cache(maxsize=1)
 def _source_hash() -> str:
     """The engine's source, the Python version and the versions of the libraries it derives with."""
-    import sys
     from importlib.metadata import PackageNotFoundError, version
 
     here = Path(__file__).parents[1]  # the whole package: any stage can change a derivation
@@ -55,7 +138,8 @@ def _source_hash() -> str:
     return h.hexdigest()
 
 
-def key(namespace: str, *parts: Any) -> str:
+def full_key(namespace: str, *parts: Any) -> str:
+    """SHA-256 over the namespace, the package version and source, and the inputs."""
     import sympy as sp
 
     from sphsym.version import __version__
@@ -64,43 +148,100 @@ def key(namespace: str, *parts: Any) -> str:
     for item in (namespace, __version__, _source_hash(), *parts):
         h.update((sp.srepr(item) if isinstance(item, sp.Basic) else repr(item)).encode())
         h.update(b"\0")
-    return f"{namespace}-{h.hexdigest()[:32]}"
+    return h.hexdigest()
 
 
-def cached(namespace: str, parts: tuple, build: Callable[[], T]) -> T:
-    """``build()``, or its stored result for the same inputs and engine source."""
-    folder = cache_dir()
-    if folder is None:
+def key(namespace: str, *parts: Any) -> str:
+    """The entry's file stem: the namespace and the first 32 hex digits of its full key."""
+    return f"{namespace}-{full_key(namespace, *parts)[:32]}"
+
+
+def _read(path: Path, secret: bytes, expected: str, types: Iterable[type]) -> Any:
+    """The value stored at ``path`` for ``expected``; raises LookupError on any miss."""
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+    except OSError:
+        raise LookupError from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_ENTRY_BYTES:
+            raise LookupError
+        with os.fdopen(fd, "rb") as fh:
+            fd = -1
+            blob = fh.read(MAX_ENTRY_BYTES + 1)
+    except OSError:
+        raise LookupError from None
+    finally:
+        if fd >= 0:
+            os.close(fd)
+    if not blob.startswith(FORMAT):
+        raise LookupError
+    mac, _, payload = blob[len(FORMAT):].partition(b"\n")
+    if not hmac.compare_digest(mac, hmac.new(secret, payload, hashlib.sha256).hexdigest().encode()):
+        raise LookupError
+    try:
+        record = json.loads(payload)
+        if not isinstance(record, dict) or record.get("key") != expected:
+            raise LookupError
+        return decode(record["value"], types=types)
+    except (ValueError, KeyError, Undecodable, RecursionError):
+        raise LookupError from None
+
+
+def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any) -> None:
+    from sphsym.version import __version__
+
+    payload = json.dumps({"key": full, "version": __version__, "value": encode(value)},
+                         separators=(",", ":"), sort_keys=True).encode()
+    mac = hmac.new(secret, payload, hashlib.sha256).hexdigest().encode()
+    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(FORMAT + mac + b"\n" + payload)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Iterable[type] = ()) -> T:
+    """``build()``, or its stored result for the same inputs and engine source.
+
+    ``types`` lists the record dataclasses and SymPy function classes the value may
+    contain besides plain data and SymPy's own numbers, symbols and functions; an
+    entry naming anything else is a miss.
+    """
+    where = _trusted_folder()
+    if where is None:
         return build()
-    path = folder / (key(namespace, *parts) + ".pickle")
-    if path.exists():
-        try:
-            blob = path.read_bytes()
-            digest, payload = blob[:64], blob[64:]
-            if hashlib.sha256(payload).hexdigest().encode() == digest:
-                return pickle.loads(payload)
-        except Exception:  # noqa: BLE001 - any failure means "rebuild"
-            pass
-        path.unlink(missing_ok=True)
+    folder, secret = where
+    full = full_key(namespace, *parts)
+    path = folder / f"{namespace}-{full[:32]}{SUFFIX}"
+    types = tuple(types)
+    try:
+        return _read(path, secret, full, types)
+    except LookupError:
+        pass
     value = build()
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        payload = pickle.dumps(value)
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(hashlib.sha256(payload).hexdigest().encode() + payload)
-        os.replace(tmp, path)
-    except (OSError, pickle.PicklingError, TypeError, AttributeError):
-        pass  # an unwritable or unpicklable cache only costs time
+        _write(folder, path, secret, full, value)
+    except (OSError, Unencodable, RecursionError):
+        pass  # an unwritable folder or a value with no plain encoding only costs time
     return value
 
 
 def clear() -> int:
+    """Remove every entry (and the secret); returns how many entries were removed.
+
+    Raises OSError (with the path) when the folder cannot be emptied.
+    """
     folder = cache_dir()
     if folder is None or not folder.is_dir():
         return 0
     n = 0
-    for path in folder.glob("*.pickle"):
-        path.unlink(missing_ok=True)
-        n += 1
+    for path in [*folder.glob("*" + SUFFIX), *folder.glob("*.pickle"), *folder.glob("*.tmp")]:
+        if path.is_file() or path.is_symlink():
+            path.unlink()
+            n += path.suffix != ".tmp"
+    (folder / ".secret").unlink(missing_ok=True)
     return n

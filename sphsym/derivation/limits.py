@@ -37,7 +37,8 @@ def limits_of(d: Derivation) -> tuple[Limit, Limit]:
             out.append(Limit("0" if where == 0 else "oo", value, leading))
         return tuple(out)
 
-    return cached("limits", (d.k, d.l, d.convention.code, d.closed_form.expr), build)  # type: ignore[return-value]
+    return cached("limits", (d.k, d.l, d.convention.code, d.closed_form.expr), build,  # type: ignore[return-value]
+                  types=(Limit,))
 
 
 def _near(d: Derivation, where: sp.Expr) -> sp.Expr:

@@ -32,7 +32,7 @@ class Noise:
 def derive(conv: Convention) -> Noise:
     from sphsym.derivation.cache import cached
 
-    return cached("noise", (conv.code,), lambda: _derive(conv))
+    return cached("noise", (conv.code,), lambda: _derive(conv), types=(Noise, Convention))
 
 
 def _derive(conv: Convention) -> Noise:

@@ -15,10 +15,14 @@ import sympy as sp
 
 from sphsym.derivation.cache import cached
 from sphsym.derivation.closedform import (
+    AsinhRatio,
+    AtanRatio,
     ClosedForm,
     ElementaryForm,
+    Moment,
     NoClosedForm,
     NoElementaryForm,
+    Term,
     elementary_form,
     reduce,
 )
@@ -64,7 +68,8 @@ def derive(k: int, l: int, conv: Convention, shape: Shape | None = None,
             ef = None
         return integrand, cf, ef
 
-    integrand, cf, ef = cached("derive", (k, l, conv.code, shape.h, profile.pieces), build)
+    integrand, cf, ef = cached("derive", (k, l, conv.code, shape.h, profile.pieces), build,
+                               types=(Term, ClosedForm, ElementaryForm, Moment, AtanRatio, AsinhRatio))
     return Derivation(k, l, conv, integrand, cf, ef)
 
 

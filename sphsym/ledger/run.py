@@ -81,7 +81,7 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     for i, (name, factory) in enumerate(factories, 1):
         if show:
             print(f"\r[{i}/{len(factories)}] {name:<40}", end="", file=sys.stderr, flush=True)
-        group = cached("check", (name, inputs), lambda f=factory: list(f())) if reuse else list(factory())
+        group = cached("check", (name, inputs), lambda f=factory: list(f()), types=(Check,)) if reuse else list(factory())
         for c in group:
             c.recorded = recorded_pair(record.get(c.id))
             checks.append(c)
