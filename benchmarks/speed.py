@@ -361,13 +361,15 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     max_ulp = max(a["max_ulp"] for a in acc.values())
     max_abs = max(a["max_abs_near_roots"] for a in acc.values())
     out.append(Target("double precision", ">= 1e7 values/s on one core, max 4 ulp against arb",
-                      f"{speed:.3g} values/s; {max_ulp:.0f} ulp where the condition is <= 1000, "
+                      f"{speed:.3g} values/s; {max_ulp:.2f} ulp where the condition is <= 1000, "
                       f"absolute {max_abs:.1e} closer to the roots", speed >= 1e7 and max_ulp <= 4,
                       "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 1000"
                                 for n, a in acc.items())
                       + "; speed on a 1e6 array mixing 1e-12..1e12, 1 +- tiny and the roots (slowest of dvx, dvz); "
                       f"{sweep:.3g} values/s on 0.5..2 (every entry refined in longdouble); "
-                      f"{plain:.3g} values/s with extended=False (error then grows with the condition)"))
+                      f"{plain:.3g} values/s with extended=False (error then grows with the condition); "
+                      "accuracy here from a random mixed sample, paper convention; the adversarial sample under "
+                      "all 8 conventions is python -m benchmarks.double_accuracy (reports/double-accuracy.md)"))
     # 4. Table.
     omegas = grid("0.5", "2", 1000)
     med, _, _ = _time(lambda: table(["dvx", "dvz"], omegas, digits=50, progress=False), 1 if quick else 3)
@@ -382,20 +384,23 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
         out.append(Target("check", "sphsym check under 60 s cold, under 5 s cached",
                           f"{cold:.1f} s cold, {warm:.1f} s cached" + ("" if ok else " (check FAILED)"),
                           ok and cold < 60 and warm < 5,
-                          "wall time of `sphsym check --quiet` in a fresh cache folder, then again"))
+                          "CPU time of `sphsym check --quiet` in a fresh cache folder, then again"))
     return out
 
 
 def check_times() -> tuple[float, float, bool]:
-    """Wall times of a cold and a cached ``sphsym check``, and whether both succeeded."""
+    """CPU times (user + system of the child) of a cold and a cached ``sphsym check``, and
+    whether both succeeded.  The child's CPU, not this process's and not wall time, so a
+    loaded machine does not inflate it."""
     times, ok = [], True
     with tempfile.TemporaryDirectory() as folder:
         env = {**os.environ, "SPHSYM_CACHE_DIR": folder}
         for _ in range(2):
-            t = time.process_time()
+            before = os.times()
             done = subprocess.run([sys.executable, "-m", "sphsym", "check", "--quiet"], env=env, check=False,
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            times.append(time.process_time() - t)
+            after = os.times()
+            times.append((after.children_user - before.children_user) + (after.children_system - before.children_system))
             ok = ok and done.returncode == 0
     return times[0], times[1], ok
 
