@@ -1,24 +1,25 @@
 """Command line: ``sphsym value``, ``roots``, ``check``, ``table``, ``bench``, ``cache``.
 
 Every error becomes one line on stderr: bad input or an option that does not apply
-exits 2, a value that could not be certified 3, an unwritable output 2, a bug 70;
-files are written to a temporary name and renamed.
+exits 2, a value that could not be certified 3, an unwritable output 2, a bug 70
+(with the traceback only under ``--debug``).  Output paths are checked before any
+work and written as :mod:`sphsym.apps.outputs` describes.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
-from pathlib import Path
+import traceback
 
 from sphsym.api.quantities import QUANTITIES
 from sphsym.api.result import JSON_KEYS
+from sphsym.apps.outputs import folder, output, outputs
 from sphsym.errors import SphsymError
 from sphsym.evaluation.methods import METHODS
 from sphsym.model import inputs
+from sphsym.version import __version__
 
 #: Exit status for an unexpected exception (a bug), after one line on stderr (sysexits' EX_SOFTWARE).
 INTERNAL_ERROR = 70
@@ -30,29 +31,15 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def atomic_write(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` via a temporary file in the same folder."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise inputs.InputError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="sphsym", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p = _Parser(prog="sphsym", description="Check, equation by equation, Selhammar's 'The Use of Non-Spherical "
+                "Kernels in SPH'; certified values of its quantities.",
+                epilog="Exit status: 0 ok, 1 a check failed, 2 bad input or unwritable output, 3 not certified "
+                       "within the precision cap, 70 an internal error (a bug: please report it).")
+    p.add_argument("--version", action="version", version=f"sphsym {__version__}")
+    p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND",
+                           title="commands")
 
     v = sub.add_parser("value", help="a certified value of a quantity")
     v.add_argument("quantity", help=", ".join(QUANTITIES))
@@ -64,47 +51,52 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("--json", action="store_true", help="print one JSON object")
 
     r = sub.add_parser("roots", help="certified sign changes of dvx and dvz in omega")
-    r.add_argument("--digits", default="30")
-    r.add_argument("--convention", default="paper")
-    r.add_argument("--json", action="store_true")
+    r.add_argument("--digits", default="30", help=f"digits of each root, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS} "
+                   "(default 30)")
+    r.add_argument("--convention", default="paper", help="paper (default), consistent or J-N-G (see README)")
+    r.add_argument("--json", action="store_true", help="print one JSON object")
 
     c = sub.add_parser("check", help="run every equation check of the ledger")
-    c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list")
-    c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table")
+    c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list (- for stdout)")
+    c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table (- for stdout)")
     c.add_argument("--quiet", action="store_true", help="print only the summary")
     c.add_argument("--recompute", action="store_true",
                    help="recompute every check instead of reusing stored results for unchanged inputs")
     t = sub.add_parser("table", help="a certified reference table as CSV")
     t.add_argument("--quantity", default="dvx,dvz", help="comma-separated quantities (default dvx,dvz)")
-    t.add_argument("--omega-min", default="0.5")
-    t.add_argument("--omega-max", default="2")
-    t.add_argument("--points", default="1000")
-    t.add_argument("--digits", default="50")
-    t.add_argument("--convention", default="paper")
-    t.add_argument("--gamma", default="5/3")
-    t.add_argument("--out", help="CSV file (default: standard output)")
+    t.add_argument("--omega-min", default="0.5", help="first omega (default 0.5)")
+    t.add_argument("--omega-max", default="2", help="last omega (default 2)")
+    t.add_argument("--points", default="1000", help="rows, 2..1000000, log-spaced (default 1000)")
+    t.add_argument("--digits", default="50", help=f"digits, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS} (default 50)")
+    t.add_argument("--convention", default="paper", help="paper (default), consistent or J-N-G")
+    t.add_argument("--gamma", default="5/3", help="adiabatic index for dvx and dvz (default 5/3)")
+    t.add_argument("--out", default="-", help="CSV file (default - : standard output)")
 
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
 
-    b = sub.add_parser("bench", help="time against correct digits for every method (writes reports/bench.*)")
+    b = sub.add_parser("bench", help="time against correct digits for every method (writes bench.md, bench.json, "
+                       "bench-pareto.png)")
     b.add_argument("--quick", action="store_true", help="8-50 digits, two omega, no check timing (about a minute)")
-    b.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
-    b.add_argument("--out", default="reports", help="folder for bench.md and bench-pareto.png (default reports)")
+    b.add_argument("--out", help="folder for bench.md, bench.json and bench-pareto.png (default: reports for the "
+                   "full run; --quick needs --out, so it never overwrites the committed full-run reports)")
+    b.add_argument("--json", metavar="FILE", help="write the rows as JSON here instead of OUT/bench.json")
     return p
 
 
 def _bench(args: argparse.Namespace) -> int:
     from sphsym.apps.bench import load
 
-    if not Path(args.out).is_dir():
-        raise inputs.InputError(f"cannot write to {args.out}: not a folder")
+    if args.quick and args.out is None:
+        raise inputs.InputError("bench --quick needs --out FOLDER (the full run alone writes reports/)")
+    out = folder(args.out or "reports")
+    md, js, _ = outputs((out / "bench.md", "bench.md"), (args.json or out / "bench.json", "--json"),
+                        (out / "bench-pareto.png", "plot"))
     bench = load()
     report = bench.run(quick=args.quick)
-    atomic_write(Path(args.out) / "bench.md", bench.markdown(report))
-    if args.json:
-        atomic_write(args.json, bench.to_json(report))
-    plotted = bench.pareto_plot(report, Path(args.out) / "bench-pareto.png")
+    md.write(bench.markdown(report))  # type: ignore[union-attr]
+    js.write(bench.to_json(report))  # type: ignore[union-attr]
+    plotted = bench.pareto_plot(report, out / "bench-pareto.png")
     print(bench.markdown(report))
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
@@ -118,15 +110,11 @@ def _table(args: argparse.Namespace) -> int:
         points = int(args.points)
     except ValueError:
         raise inputs.InputError(f"points = {args.points!r} is not an integer; give 2..1000000") from None
-    if args.out and not Path(args.out).parent.is_dir():
-        raise inputs.InputError(f"cannot write {args.out}: folder {Path(args.out).parent} does not exist")
+    target = output(args.out, "--out")
     omegas = grid(args.omega_min, args.omega_max, points)
     text = table(args.quantity.split(","), omegas, digits=inputs.digits_value(args.digits),
                  convention=args.convention, gamma=args.gamma)
-    if args.out:
-        atomic_write(args.out, text)
-    else:
-        sys.stdout.write(text)
+    target.write(text)
     return 0
 
 
@@ -135,8 +123,12 @@ def _cache(args: argparse.Namespace) -> int:
 
     if args.action == "path":
         print(cache.cache_dir() or "disabled (SPHSYM_CACHE_DIR=off)")
-    else:
-        print(f"removed {cache.clear()} cached derivations from {cache.cache_dir()}")
+        return 0
+    try:
+        n = cache.clear()
+    except OSError as exc:
+        raise inputs.InputError(f"cannot clear the cache: {exc.strerror or exc} ({exc.filename})") from None
+    print(f"removed {n} cached entries from {cache.cache_dir()}")
     return 0
 
 
@@ -174,19 +166,15 @@ def _roots(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from sphsym.apps.report import summary, text_table
+    from sphsym.apps.report import markdown_table, summary, text_table
     from sphsym.ledger import run as ledger
 
-    for target in (args.json, args.markdown):
-        if target and not Path(target).parent.is_dir():
-            raise inputs.InputError(f"cannot write {target}: folder {Path(target).parent} does not exist")
+    as_json, as_markdown = outputs((args.json, "--json"), (args.markdown, "--markdown"))
     checks = ledger.run(reuse=not args.recompute)
-    if args.json:
-        atomic_write(args.json, json.dumps([c.as_dict() for c in checks], indent=2) + "\n")
-    if args.markdown:
-        from sphsym.apps.report import markdown_table
-
-        atomic_write(args.markdown, "# sphsym check\n\n" + markdown_table(checks) + "\n")
+    if as_json:
+        as_json.write(json.dumps([c.as_dict() for c in checks], indent=2) + "\n")
+    if as_markdown:
+        as_markdown.write("# sphsym check\n\n" + markdown_table(checks) + "\n")
     if not args.quiet:
         print(text_table(checks))
     problems = ledger.failures(checks)
@@ -211,7 +199,10 @@ def main(argv: list[str] | None = None) -> int:
         print("sphsym: interrupted", file=sys.stderr)
         return 130
     except Exception as err:  # noqa: BLE001 - a bug: still one line, and a status that says so
-        print(f"sphsym: internal error ({type(err).__name__}: {err}); please report it", file=sys.stderr)
+        if args.debug:
+            traceback.print_exc()
+        print(f"sphsym: internal error ({type(err).__name__}: {str(err)[:200]}); this is a bug: please report it "
+              "with the command that caused it (rerun with --debug for the traceback)", file=sys.stderr)
         return INTERNAL_ERROR
 
 

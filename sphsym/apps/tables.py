@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
 
 import mpmath
 
 from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.values import value
 from sphsym.model import inputs
+from sphsym.progress import Progress
 
 
 def grid(omega_min: str, omega_max: str, points: int) -> list[str]:
@@ -41,18 +41,16 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
     for q in quantities:
         header += [q, f"{q}_error_bound"]
     writer.writerow(header + ["method"])
-    show = sys.stderr.isatty() if progress is None else progress
     method = ""
-    for i, w in enumerate(omegas):
-        row = [w]
-        for q in quantities:
-            r = value(q, w, digits=digits, convention=convention,
-                      gamma=gamma if QUANTITIES[q].uses_gamma else None)
-            row += [r.value, r.error_bound]
-            method = r.method
-        writer.writerow(row + [method])
-        if show and i % 25 == 0:
-            print(f"\r{i + 1}/{len(omegas)}", end="", file=sys.stderr, flush=True)
-    if show:
-        print("\r" + " " * 20 + "\r", end="", file=sys.stderr)
+    with Progress(len(omegas), "table rows", show=progress) as bar:
+        for i, w in enumerate(omegas):
+            row = [w]
+            for q in quantities:
+                r = value(q, w, digits=digits, convention=convention,
+                          gamma=gamma if QUANTITIES[q].uses_gamma else None)
+                row += [r.value, r.error_bound]
+                method = r.method
+            writer.writerow(row + [method])
+            if i % 25 == 0:
+                bar.step(i + 1)
     return out.getvalue()

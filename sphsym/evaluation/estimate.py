@@ -103,7 +103,9 @@ def exact(x: object) -> Fraction:
     if isinstance(x, int | float):
         return Fraction(x)
     if isinstance(x, mpmath.mpf):
-        return inputs.exact(x, "value")  # the one mpf -> Fraction conversion (binary mantissa and exponent)
+        if not mpmath.isfinite(x):
+            raise ArithmeticError(f"{x} is not a finite number")
+        return inputs.mpf_fraction(x)  # the one mpf -> Fraction conversion (binary mantissa and exponent)
     man_exp = getattr(x, "man_exp", None)  # flint arb (its midpoint) or arf-like
     if man_exp is not None:
         if not x.is_finite():

@@ -9,12 +9,12 @@ moves a verdict fails ``sphsym check``.
 from __future__ import annotations
 
 import importlib
-import sys
 import tomllib
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from sphsym.api.checks import Check
+from sphsym.progress import Progress
 
 SECTIONS = ("derivations.section2", "derivations.section3", "derivations.section4", "derivations.section5")
 
@@ -75,18 +75,16 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
 
     record = recorded()
     factories = check_factories()
-    show = sys.stderr.isatty() if progress is None else progress
     checks: list[Check] = []
     inputs = _inputs_hash() if reuse else ""
-    for i, (name, factory) in enumerate(factories, 1):
-        if show:
-            print(f"\r[{i}/{len(factories)}] {name:<40}", end="", file=sys.stderr, flush=True)
-        group = cached("check", (name, inputs), lambda f=factory: list(f()), types=(Check,)) if reuse else list(factory())
-        for c in group:
-            c.recorded = recorded_pair(record.get(c.id))
-            checks.append(c)
-    if show:
-        print("\r" + " " * 60 + "\r", end="", file=sys.stderr, flush=True)
+    with Progress(len(factories), "check", show=progress) as bar:
+        for i, (name, factory) in enumerate(factories, 1):
+            bar.step(i, name)
+            group = (cached("check", (name, inputs), lambda f=factory: list(f()), types=(Check,))
+                     if reuse else list(factory()))
+            for c in group:
+                c.recorded = recorded_pair(record.get(c.id))
+                checks.append(c)
     return checks
 
 

@@ -1,8 +1,14 @@
 """Exact parsing of user numbers: a string "0.7" means the decimal 0.7 exactly.
 
 Floats are read through their shortest repr (0.7 -> "0.7"), so ``omega=0.7`` and
-``omega="0.7"`` agree; ints, Fractions, Decimals and mpmath numbers are exact.
-User input is never handed to ``eval`` or ``sympify``.
+``omega="0.7"`` agree (numpy floats through their own shortest repr); ints, Fractions,
+Decimals and mpmath numbers are exact.  User input is never handed to ``eval`` or
+``sympify``.
+
+Accepted range (so that no input, however long, takes more than a moment to reject):
+at most :data:`MAX_CHARS` characters, ASCII only; a decimal exponent of magnitude at
+most :data:`MAX_EXPONENT`; at most :data:`MAX_NUMBER_DIGITS` digits in a numerator or
+denominator.
 """
 
 from __future__ import annotations
@@ -11,17 +17,42 @@ import math
 import re
 from decimal import Decimal, InvalidOperation, localcontext
 from fractions import Fraction
-from numbers import Rational
+from numbers import Rational, Real
 
 import mpmath
 
 from sphsym.errors import InputError
 
 MIN_DIGITS, MAX_DIGITS = 1, 5000
-_FRACTION = re.compile(r"^\s*([+-]?\d+)\s*/\s*(\d+)\s*$")
+MAX_CHARS = 10_000
+MAX_EXPONENT = 4000
+MAX_NUMBER_DIGITS = 4000
+_MAX_BITS = int(MAX_NUMBER_DIGITS * 3.3219280948873626) + 1  # 10**MAX_NUMBER_DIGITS in bits
+_FRACTION = re.compile(r"^\s*([+-]?[0-9]+)\s*/\s*([0-9]+)\s*$")
+_RANGE = (f"numbers of at most {MAX_NUMBER_DIGITS} digits with a decimal exponent within "
+          f"+-{MAX_EXPONENT}")
 
 
-__all__ = ["InputError", "digits_value", "exact", "gamma_value", "positive", "short", "text"]
+def _bounded(x: Fraction, value: object, what: str) -> Fraction:
+    """``x`` if its numerator and denominator are within the accepted size."""
+    if max(x.numerator.bit_length(), x.denominator.bit_length()) > _MAX_BITS:
+        raise InputError(f"{what} = {short_input(value)} is too large or too finely given; accepted: {_RANGE}")
+    return x
+
+
+def short_input(value: object, width: int = 24) -> str:
+    """A user's input, cut for a message (never converted: it may be huge)."""
+    if _huge(value):
+        return f"an int of about {int(value.bit_length() / 3.3219)} digits"  # type: ignore[union-attr]
+    text = value if isinstance(value, str) else repr(value)
+    return repr(text) if len(text) <= width else repr(text[:width - 1] + "…")
+
+
+def _huge(value: object) -> bool:
+    return isinstance(value, int) and value.bit_length() > _MAX_BITS
+
+
+__all__ = ["InputError", "digits_value", "exact", "gamma_value", "mpf_fraction", "positive", "short", "text"]
 
 
 def exact(value: object, what: str) -> Fraction:
@@ -29,13 +60,14 @@ def exact(value: object, what: str) -> Fraction:
     if isinstance(value, bool):
         raise InputError(f"{what} must be a number, not a bool")
     if isinstance(value, Fraction):
-        return value
-    if isinstance(value, Rational):
-        return Fraction(int(value.numerator), int(value.denominator))
-    if isinstance(value, float):
+        return _bounded(value, value, what)
+    if isinstance(value, Rational):  # int and numpy integers
+        return _bounded(Fraction(int(value.numerator), int(value.denominator)), value, what)
+    if isinstance(value, float) or (type(value).__module__ == "numpy" and isinstance(value, Real)):
         if not math.isfinite(value):
             raise InputError(f"{what} = {value!r} is not finite; give a positive finite number")
-        return Fraction(Decimal(repr(value)))
+        # str, not repr: numpy 2 spells repr(np.float64(0.5)) "np.float64(0.5)"; str is the shortest repr.
+        return Fraction(Decimal(str(value)))
     if isinstance(value, Decimal):
         if not value.is_finite():
             raise InputError(f"{what} = {value} is not finite; give a positive finite number")
@@ -43,12 +75,21 @@ def exact(value: object, what: str) -> Fraction:
     if isinstance(value, mpmath.mpf):
         if not mpmath.isfinite(value):
             raise InputError(f"{what} = {value} is not finite; give a positive finite number")
-        sign, man, exp, _ = value._mpf_  # man_exp drops the sign
-        return (-1) ** sign * Fraction(int(man)) * (Fraction(2) ** int(exp))
+        _, man, exp, _ = value._mpf_
+        if max(int(man).bit_length() + max(int(exp), 0), -int(exp)) > _MAX_BITS:
+            raise InputError(f"{what} = {mpmath.nstr(value, 8)} is out of range; accepted: {_RANGE}")
+        return mpf_fraction(value)
     if isinstance(value, str):
+        if len(value) > MAX_CHARS:
+            raise InputError(f"{what} is {len(value)} characters long; accepted: at most {MAX_CHARS}")
+        if not value.isascii():
+            raise InputError(f"{what} = {short_input(value)} has characters other than ASCII; "
+                             "give digits 0-9, a decimal point, e/E and a sign")
         text = value.strip()
         match = _FRACTION.match(text)
         if match:
+            if max(len(match.group(1).lstrip("+-")), len(match.group(2))) > MAX_NUMBER_DIGITS:
+                raise InputError(f"{what} = {short_input(value)} has too many digits; accepted: {_RANGE}")
             num, den = int(match.group(1)), int(match.group(2))
             if den == 0:
                 raise InputError(f"{what} = {value!r} divides by zero")
@@ -57,20 +98,31 @@ def exact(value: object, what: str) -> Fraction:
             dec = Decimal(text)
         except InvalidOperation:
             raise InputError(
-                f"{what} = {value!r} is not a number; give a decimal such as 0.7 or 1e-3, or p/q"
+                f"{what} = {short_input(value)} is not a number; give a decimal such as 0.7 or 1e-3, or p/q"
             ) from None
         if not dec.is_finite():
-            raise InputError(f"{what} = {value!r} is not finite; give a positive finite number")
+            raise InputError(f"{what} = {short_input(value)} is not finite; give a positive finite number")
+        digits = len(dec.as_tuple().digits)
+        # Checked before Fraction(dec), which would expand 1e99999999 into 10**99999999.
+        if digits > MAX_NUMBER_DIGITS or (dec and abs(dec.adjusted()) > MAX_EXPONENT):
+            raise InputError(f"{what} = {short_input(value)} is out of range; accepted: {_RANGE}")
         return Fraction(dec)
     raise InputError(
         f"{what} has type {type(value).__name__}; give a str, int, float, Fraction, Decimal or mpmath mpf"
     )
 
 
+def mpf_fraction(value: mpmath.mpf) -> Fraction:
+    """A finite mpf exactly, from its binary mantissa and exponent (no size limit: for
+    the package's own numbers; user input goes through :func:`exact`)."""
+    sign, man, exp, _ = value._mpf_  # man_exp drops the sign
+    return (-1) ** sign * Fraction(int(man)) * (Fraction(2) ** int(exp))
+
+
 def positive(value: object, what: str) -> Fraction:
     x = exact(value, what)
     if x <= 0:
-        raise InputError(f"{what} = {value} is not positive; give a number > 0")
+        raise InputError(f"{what} = {short(x)} is not positive; give a number > 0")
     return x
 
 
@@ -83,6 +135,8 @@ def gamma_value(value: object) -> Fraction:
 
 def digits_value(value: object) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, str) and len(value) > 12:
+            raise InputError(f"digits = {short_input(value)} is not an integer in {MIN_DIGITS}..{MAX_DIGITS}")
         try:
             value = int(str(value))
         except ValueError:
