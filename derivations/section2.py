@@ -317,7 +317,7 @@ def _check_iff() -> Check:
             dev = max(abs(v + (1 if k == l else 0)) for (k, l), v in m.items())
             if dev < 1e-10:
                 hits[conv.code].append(shape.name)
-            rows.append(f"{shape.name} {conv.code}: max|M + delta| = {dev:.1e}")
+            rows.append(f"{shape.name} {conv.code}: max|M + delta| " + ("< 1e-10" if dev < 1e-10 else f"= {dev:.1e}"))
             if conv.code == "chain-angular-ratio":  # independent: the ln h identity above
                 for (k, l), v in m.items():
                     delta = int(k == l)

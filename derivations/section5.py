@@ -196,7 +196,8 @@ def check_evenness_and_H():
         id="claim.even_kernel", equation="Sect. 2 end, Sect. 6",
         paper="for the SPH approximations to be valid w has to be an even function (h even)",
         derived={"paper": f"egg h = h0(1 + cos/4): int dw/dz = {mpmath.nstr(ratio[0], 8)}, int z dw/dz = {mpmath.nstr(ratio[1], 8)}",
-                 "consistent": f"egg: int dw/dz = {mpmath.nstr(full[0], 3)}, int z dw/dz = {mpmath.nstr(full[1], 15)}"},
+                 "consistent": "egg: |int dw/dz| " + ("< 1e-15" if abs(full[0]) < 1e-15 else f"= {mpmath.nstr(full[0], 3)}")
+                               + f", int z dw/dz = {mpmath.nstr(full[1], 15)}"},
         # The claim holds where an odd shape breaks the approximation: under Eq. 9 (step), not exactly.
         step_ok=abs(ratio[0]) > 1e-6, exact_ok=not ok_full,
         evidence=("With Eq. 9's gradient an odd shape leaves a constant term (int dw/dx^k != 0). With the exact "

@@ -29,12 +29,23 @@ def test_every_entry_matches_its_recorded_pair_and_cross_checks(checks):
 
 
 def test_checked_in_report_is_current(checks):
-    """reports/check.json (written by scripts/check.sh) carries the verdicts a fresh run computes."""
-    committed = json.loads((ROOT / "reports" / "check.json").read_text())
-    assert {r["id"]: (r["step"], r["exact"]) for r in committed} == {c.id: (c.step, c.exact) for c in checks}
-    for r in committed:
-        assert set(r) >= {"id", "equation", "paper", "derived", "step", "exact", "evidence", "crosscheck",
-                          "recorded", "matches_record"}
+    """reports/check.json and check.md (written by scripts/check.sh) are byte for byte what a
+    fresh run writes: evidence carries bounds, not rounding noise, so this holds on any machine
+    with the same library versions.  Regenerate with bash scripts/check.sh."""
+    from sphsym.apps.report import markdown_table
+
+    committed = (ROOT / "reports" / "check.json").read_text()
+    assert committed == json.dumps([c.as_dict() for c in checks], indent=2) + "\n", \
+        "reports/check.json is stale: run bash scripts/check.sh"
+    assert (ROOT / "reports" / "check.md").read_text() == "# sphsym check\n\n" + markdown_table(checks) + "\n"
+
+
+def test_checked_in_table_is_current():
+    """reports/table-paper-50digits.csv is what scripts/check.sh's table command writes now."""
+    from sphsym.apps.tables import grid, table
+
+    fresh = table(["dvx", "dvz"], grid("0.5", "2", 1000), digits=50, progress=False)
+    assert (ROOT / "reports" / "table-paper-50digits.csv").read_text() == fresh
 
 
 def test_stored_groups_give_the_same_report(checks, pytestconfig):

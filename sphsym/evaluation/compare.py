@@ -28,6 +28,7 @@ class Comparison:
     max_difference: float
     witness: dict[str, float] | None  # a point where they differ
     attempted: bool = True  # False: simplify was not asked (not wanted, or a numeric witness refuted)
+    rtol: float = 1e-20  # the relative difference allowed at each sample
 
     @property
     def equal(self) -> bool:
@@ -42,7 +43,11 @@ class Comparison:
         sym = {True: "simplifies to 0", None: "simplify inconclusive", False: "simplifies to nonzero"}
         head = sym[self.symbolic] if self.attempted else "simplify not asked"
         text = f"{head}; numerically {'equal' if self.numeric else 'different'} at "
-        text += f"{self.samples} random points (max |diff| {self.max_difference:.1e})"
+        # Below the tolerance the residue is rounding noise: printed as the bound it meets, so
+        # the evidence is the same on every machine.
+        residue = (f"relative |diff| <= {self.rtol:.0e} at each" if self.numeric
+                   else f"max relative |diff| {self.max_difference:.1e}")
+        text += f"{self.samples} random points ({residue})"
         if self.witness and not self.numeric:
             point = ", ".join(f"{k}={v:.3g}" for k, v in self.witness.items())
             text += f", e.g. at {point}"
@@ -88,7 +93,7 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
     # minute of a cold check) is asked only to confirm an equality the samples suggest.
     if symbolic and ok:
         sym = cached("simplify", (diff,), lambda: _simplifies_to_zero(diff))
-    return Comparison(sym, ok, samples, worst, witness if not ok else None, attempted=symbolic and ok)
+    return Comparison(sym, ok, samples, worst, witness if not ok else None, attempted=symbolic and ok, rtol=rtol)
 
 
 def _simplifies_to_zero(diff: sp.Expr) -> bool | None:
