@@ -1,0 +1,173 @@
+"""The paper's figures redrawn beside exact calculus, as PDF (for the report) and PNG.
+
+Every curve is computed by the package: dv/dt by :func:`sphsym.values` (double
+precision with error estimates far below the line width), E_z and E_z,corr and the
+marked points by :func:`sphsym.value` (certified), the sign changes by
+:func:`sphsym.roots` and the asymptotes from :func:`sphsym.limits`.  Each
+:class:`Figure` carries the caption that says so, with its numbers generated.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from sphsym.api.analysis import limits, roots
+from sphsym.api.values import value, values
+from sphsym.model.conventions import parse
+from sphsym.model.symbols import omega as omega_symbol
+
+#: The paper's Fig. 1 and 2 setting.
+GAMMA = sp.Rational(5, 3)
+READINGS = (("paper", "paper (as printed)", "-"), ("chain-angular-ratio", "chain rule, r/h-only gradient", "--"),
+            ("consistent", "exact calculus (consistent)", ":"))
+
+
+@dataclass(frozen=True)
+class Figure:
+    name: str  # file stem: NAME.pdf and NAME.png
+    caption: str  # LaTeX-safe plain text
+
+
+def _save(fig, folder: Path, name: str) -> None:
+    """PDF and PNG written to temporary names, then renamed (never half-written)."""
+    for ext, kw in (("pdf", {}), ("png", {"dpi": 150})):
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=f".{ext}")
+        os.close(fd)
+        try:
+            fig.savefig(tmp, format=ext, metadata={"CreationDate": None} if ext == "pdf" else {"Software": None}, **kw)
+            os.replace(tmp, folder / f"{name}.{ext}")
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "sphsym"})
+    return plt
+
+
+def _root_text(r) -> str:
+    return r.value[:10]
+
+
+def fig1(folder: Path) -> Figure:
+    """Fig. 1: dv_x/dt and dv_z/dt against log omega on [log 0.5, log 2]."""
+    plt = _pyplot()
+    lw = np.linspace(np.log10(0.5), np.log10(2.0), 401)
+    w = 10.0**lw
+    fig, axes = plt.subplots(1, 2, figsize=(7.2, 3.2), sharey=False)
+    marks = []
+    for ax, name, label in zip(axes, ("dvx", "dvz"), ("$dv_x/dt$", "$dv_z/dt$")):
+        for conv, legend, style in READINGS:
+            ax.plot(lw, values(name, w, gamma=GAMMA, convention=conv).value, style, color="k", lw=1.2, label=legend)
+        for r in roots(name, parse("paper"), 20):
+            x = float(np.log10(float(r.value)))
+            ax.axvline(x, color="0.5", lw=0.6)
+            ax.plot([x], [0], "o", color="C3", ms=4)
+            ax.annotate(f"$\\omega$ = {_root_text(r)}", (x, 0), textcoords="offset points", xytext=(4, 6), fontsize=8)
+            marks.append(f"{name} at omega = {r.value[:16]} (+/- {r.error_bound})")
+        ax.axhline(0, color="0.7", lw=0.6)
+        ax.set_xlabel(r"$\log_{10}\omega$")
+        ax.set_ylabel(label + r"  ($\gamma = 5/3$, $C = 1$)")
+    axes[0].legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    _save(fig, folder, "fig1")
+    plt.close(fig)
+    return Figure("fig1", "Fig. 1 redrawn: dv_x/dt (left) and dv_z/dt (right) against log omega, gamma = 5/3, C = 1. "
+                  "Solid: the printed Eqs. 20-21 (convention paper); dashed: the chain rule with the r/h-only gradient "
+                  "(chain-angular-ratio); dotted: exact calculus (consistent), -(gamma-1) = -2/3 for every omega. "
+                  "Curves by the double-precision closed form A + B L(s) (sphsym.values); the sign changes, marked, "
+                  "are arb-certified roots: " + "; ".join(marks) + ".")
+
+
+def fig2(folder: Path) -> list[Figure]:
+    """Fig. 2a and 2b: E_z,corr and E_z over the same range."""
+    plt = _pyplot()
+    lw = np.linspace(np.log10(0.5), np.log10(2.0), 241)
+    grid = [f"{10.0 ** x:.12g}" for x in lw]
+    root = roots("dvz", parse("paper"), 20)[0]
+    out = []
+    for name, quantity, ylabel in (("fig2a", "Ezcorr", r"$E_{z,\omega,\mathrm{corr}}$"), ("fig2b", "Ez", r"$E_{z,\omega}$")):
+        fig, ax = plt.subplots(figsize=(4.2, 3.2))
+        for conv, legend, style in READINGS[::2]:
+            ys = []
+            for w in grid:
+                try:
+                    ys.append(float(value(quantity, w, convention=conv, digits=8).value))
+                except Exception:  # noqa: BLE001 - the pole of E_z,corr: a gap in the curve
+                    ys.append(np.nan)
+            ax.plot(lw, ys, style, color="k", lw=1.2, label=legend)
+        if quantity == "Ezcorr":
+            x = float(np.log10(float(root.value)))
+            ax.axvline(x, color="C3", lw=0.8, ls="--")
+            ax.set_yscale("log")
+            ax.annotate(f"pole at $\\omega$ = {root.value[:10]}", (x, 1), textcoords="offset points",
+                        xytext=(-95, 40), fontsize=8, color="C3")
+        ax.set_xlabel(r"$\log_{10}\omega$")
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        _save(fig, folder, name)
+        plt.close(fig)
+        what = ("E_z,corr = |S_zz| E_z (Eq. 28), the noise of the scaled acceleration relative to a sphere"
+                if quantity == "Ezcorr" else "E_z (Eq. 29), the noise relative to a sphere")
+        extra = (f" Under paper it has a pole at the root of the printed dv_z/dt, omega = {root.value[:16]} "
+                 f"(+/- {root.error_bound}), marked; under consistent S_zz = 1 and E_z,corr = E_z."
+                 if quantity == "Ezcorr" else "")
+        out.append(Figure(name, f"Fig. {name[3:]} redrawn: {what}, against "
+                          "log omega; solid: paper, dotted: consistent. Each point certified by arb to 8 digits "
+                          f"(sphsym.value).{extra}"))
+    return out
+
+
+def wide(folder: Path) -> Figure:
+    """dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 with their leading asymptotes."""
+    plt = _pyplot()
+    lw = np.linspace(-6, 6, 601)
+    w = 10.0**lw
+    fig, axes = plt.subplots(1, 2, figsize=(7.2, 3.2))
+    rows = []
+    g1 = float(GAMMA - 1)
+    for ax, name, label in zip(axes, ("dvx", "dvz"), ("$dv_x/dt$", "$dv_z/dt$")):
+        for conv, legend, style in READINGS:
+            ax.plot(lw, values(name, w, gamma=GAMMA, convention=conv).value, style, color="k", lw=1.2, label=legend)
+        for lim in limits(name, parse("paper")):
+            if lim.leading is not None:
+                f = sp.lambdify(omega_symbol, lim.leading * (GAMMA - 1), "numpy")
+                side = lw < 0.5 if lim.where == "0" else lw > -0.5
+                ax.plot(lw[side], f(w[side]) * np.ones(side.sum()), color="C0", ls="--", lw=1.4,
+                        label="leading asymptote (paper)" if lim.where == "0" else None)
+                rows.append(f"{name}, omega -> {lim.where}: {sp.sstr(lim.leading * (GAMMA - 1))}")
+            else:
+                side = lw < 0.5 if lim.where == "0" else lw > -0.5
+                ax.plot(lw[side], np.full(side.sum(), float(lim.value) * g1), color="C0", ls="--", lw=1.4,
+                        label="leading asymptote (paper)" if lim.where == "0" else None)
+                rows.append(f"{name}, omega -> {lim.where}: {sp.sstr(lim.value * (GAMMA - 1))}")
+        ax.set_yscale("symlog", linthresh=1.0)
+        ax.set_xlabel(r"$\log_{10}\omega$")
+        ax.set_ylabel(label)
+    handles, labels = axes[1].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=4)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    _save(fig, folder, "fig-wide")
+    plt.close(fig)
+    return Figure("fig-wide", "dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
+                  "line styles as in Fig. 1. Dashed blue: the leading asymptotes of the printed equations, "
+                  "taken by SymPy from the elementary closed form: " + "; ".join(rows) + ".")
+
+
+def all_figures(folder: Path) -> list[Figure]:
+    return [fig1(folder), *fig2(folder), wide(folder)]
+
+
+__all__ = ["Figure", "all_figures", "fig1", "fig2", "wide"]
