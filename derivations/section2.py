@@ -40,6 +40,13 @@ EQ8_PIECES = (1 - sp.Rational(3, 2) * q**2 + sp.Rational(3, 4) * q**3, sp.Ration
 EQ11_RADIAL = -sp.Rational(3, 4) / sp.pi
 #: Eq. 5 / text after Eq. 11: for a spherical kernel dv^k/dt = -(gamma - 1) C^k.
 SPHERICAL_RESULT = -(gamma - 1)
+#: The printed equations by ledger id, for typesetting (the report and ``sphsym show``).
+PRINTED = {
+    "eq8": sp.Piecewise((EQ8_NORMALISATION * EQ8_PIECES[0], q < 1), (EQ8_NORMALISATION * EQ8_PIECES[1], q < 2),
+                        (0, True)),
+    "eq11.radial": EQ11_RADIAL,
+    "claim.spherical": SPHERICAL_RESULT,
+}
 
 
 def printed_eq9(h: sp.Expr, dh_dxhat: sp.Expr, k: int, dw_dq: sp.Expr) -> sp.Expr:

@@ -56,6 +56,29 @@ ROOT_Z = "1.36"
 LIMITS = {"dvx": {"0": "+oo", "oo": "-2.67"}, "dvz": {"0": "-2.67", "oo": "+oo"}}
 FIG1_GAMMA = sp.Rational(5, 3)
 
+#: The printed equations by ledger id, for typesetting (the report and ``sphsym show``).
+PRINTED = {
+    "eq13": sp.Eq(EQ13 + 1, 1), "eq14": sp.Eq(chi_x * chi_y * chi_z, 1),
+    "eq15": sp.Eq(sp.Symbol("chi"), EQ15_CHI), "eq16": sp.Eq(h0**2, EQ16),
+    "eq17": sp.Eq(sp.Symbol("h"), EQ17), "eq18": sp.Eq(sp.Symbol(r"\frac{dh}{d\theta}"), EQ18),
+    **{f"eq20.{line.label}": line.integrand for line in EQ20},
+    **{f"eq21.{line.label}": line.integrand for line in EQ21},
+    "eq20": EQ20[-1].integrand, "eq21": EQ21[-1].integrand,
+}
+
+
+def derived_forms() -> dict[str, dict[str, sp.Expr]]:
+    """What the engine derives for the printed lines of Eqs. 17-21, by reading."""
+    shape = paper_ellipsoid()
+    out: dict[str, dict[str, sp.Expr]] = {"eq17": {"all": shape.h}, "eq18": {"all": sp.diff(shape.h, theta)}}
+    for eq, lines, k in (("eq20", EQ20, 0), ("eq21", EQ21, 2)):
+        refs = _references(k)
+        for line in lines:
+            stage = 0 if line.stage == "theta-phi" else 1
+            out[f"{eq}.{line.label}"] = {n: sp.simplify(r[stage]) for n, r in refs.items() if n != "paper"}
+        out[eq] = {n: sp.simplify(r[1]) for n, r in refs.items() if n != "paper"}
+    return out
+
 
 # --- Checks ------------------------------------------------------------------------
 def check_shape():

@@ -51,6 +51,14 @@ EQ29 = [
             / (sp.Rational(9, 4) / sp.pi**2 * 3 * sp.pi / 8)),
     sp.sqrt(8 / (3 * sp.pi)) * sp.sqrt(_J),
 ]
+#: The printed equations by ledger id, for typesetting (the report and ``sphsym show``).
+PRINTED = {
+    **{f"eq25.line{i}": e for i, e in enumerate(EQ25, 1)},
+    **{f"eq26.line{i}": e for i, e in enumerate(EQ26, 1)},
+    **{f"eq28.line{i}": e for i, e in enumerate(EQ28, 2)},
+    **{f"eq29.line{i}": e for i, e in enumerate(EQ29, 2)},
+}
+
 EZCORR_INDEFINITE_AT = "1.36"
 
 

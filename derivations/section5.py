@@ -27,6 +27,12 @@ EQ32_RADIAL = -sp.Rational(7, 10) / sp.pi
 
 
 _F, _FP = sp.symbols("f f'")  # f(r/h) and f'(r/h): equal for (i, j) and (j, i) since r is
+#: The printed equations by ledger id, for typesetting (the report and ``sphsym show``).
+PRINTED = {
+    "eq30": EQ30_FACTOR[-1],
+    "eq32": EQ32_COEFFICIENT * (gamma - 1) * sp.Symbol("u") * sp.Symbol(r"\partial h/\partial \hat{x}^k") / h0**2,
+    "eq32.radial": EQ32_RADIAL,
+}
 
 
 def _pair_term(xi, xj, hi, hj, dhi, dhj, averaged: bool, full: bool = False):

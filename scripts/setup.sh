@@ -18,4 +18,17 @@ if ! .venv/bin/python -m pip install --disable-pip-version-check -e '.[test,benc
   tail -n 30 "$log" >&2
   exit 1
 fi
+# TeX for the report's PDF (Debian's packages): installed when running as root with apt,
+# otherwise one line says how; without it sphsym report still writes report.tex.
+if ! command -v pdflatex >/dev/null 2>&1 || ! command -v pdftotext >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+    echo "setup: installing TeX and poppler-utils from Debian's packages (log: $log)" >&2
+    if ! { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+           texlive-latex-recommended lmodern latexmk poppler-utils; } >>"$log" 2>&1; then
+      echo "setup: apt-get failed (see $log); the report will be written as .tex only" >&2
+    fi
+  else
+    echo "setup: no pdflatex; for the report's PDF run (as root) apt-get install texlive-latex-recommended latexmk poppler-utils" >&2
+  fi
+fi
 echo "setup: ready in $((SECONDS - start)) s" >&2

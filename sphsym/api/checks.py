@@ -68,6 +68,7 @@ class Check:
     recorded: dict[str, str] | None = None
     step: str = field(init=False)
     exact: str = field(init=False)
+    section: str = field(default="", init=False, compare=False)  # "section2".."section5", set by the ledger
 
     def __post_init__(self) -> None:
         self.step_ok, self.exact_ok = _as_bool(self.step_ok), _as_bool(self.exact_ok)

@@ -72,6 +72,16 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--gamma", default="5/3", help="adiabatic index for dvx and dvz (default 5/3)")
     t.add_argument("--out", default="-", help="CSV file (default - : standard output)")
 
+    rp = sub.add_parser("report", help="the derivation as LaTeX and PDF, with the paper's figures redrawn")
+    rp.add_argument("--out", default="reports", help="folder for report.tex, report.pdf and the figures "
+                    "(default reports)")
+    rp.add_argument("--recompute", action="store_true", help="recompute every check instead of reusing stored ones")
+    rp.add_argument("--no-pdf", action="store_true", help="write report.tex and the figures only")
+
+    sh = sub.add_parser("show", help="one ledger entry: printed and derived forms, conventions, verdicts")
+    sh.add_argument("id", help="a ledger id, e.g. eq20.line2 (see sphsym check)")
+    sh.add_argument("--latex", action="store_true", help="LaTeX ready to paste instead of plain text")
+
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
 
@@ -100,6 +110,54 @@ def _bench(args: argparse.Namespace) -> int:
     print(bench.markdown(report))
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from sphsym.apps import document
+    from sphsym.apps.figures import all_figures
+    from sphsym.ledger import run as ledger
+
+    out = folder(args.out, "--out")
+    (tex_out,) = outputs((out / "report.tex", "report.tex"))
+    checks = ledger.run(reuse=not args.recompute)
+    reasons = {k: v.get("reason", "") for k, v in ledger.recorded().items()}
+    print("sphsym: drawing the figures", file=sys.stderr)
+    figures = all_figures(out)
+    print("sphsym: writing report.tex", file=sys.stderr)
+    tex_out.write(document.build(checks, reasons, figures, out))  # type: ignore[union-attr]
+    if args.no_pdf:
+        print(f"wrote {out / 'report.tex'} and {len(figures)} figures")
+        return 0
+    done, message = document.compile_pdf(out / "report.tex")
+    print(f"sphsym: {message}", file=sys.stderr if not done else sys.stdout)
+    return 0 if done else 2
+
+
+def _show(args: argparse.Namespace) -> int:
+    from sphsym.apps import document
+    from sphsym.ledger import run as ledger
+
+    checks = {c.id: c for c in ledger.run(progress=False)}
+    if args.id not in checks:
+        close = [i for i in checks if i.startswith(args.id.split(".")[0])][:8]
+        raise inputs.InputError(f"unknown ledger id {args.id!r}; accepted: ids from sphsym check"
+                                + (f", e.g. {', '.join(close)}" if close else ""))
+    c = checks[args.id]
+    printed, derived = document.forms()
+    reason = ledger.recorded().get(c.id, {}).get("reason", "")
+    if args.latex:
+        print("\n".join(document.entry(c, reason, printed.get(c.id), derived.get(c.id, {}))))
+        return 0
+    print(f"{c.id}  ({c.equation})\nstep: {c.step}   exact: {c.exact}\npaper states: {c.paper}")
+    if c.id in printed:
+        print(f"as printed: {printed[c.id]}")
+    for reading, expr in derived.get(c.id, {}).items():
+        print(f"derived ({reading}): {expr}")
+    if c.id not in derived:
+        for reading, text in c.derived.items():
+            print(f"derived ({reading}): {text}")
+    print(f"why: {reason}\nevidence: {c.evidence}")
     return 0
 
 
@@ -188,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
-                "cache": _cache, "table": _table}[args.command](args)
+                "cache": _cache, "table": _table, "report": _report, "show": _show}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status

@@ -84,6 +84,7 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
                      if reuse else list(factory()))
             for c in group:
                 c.recorded = recorded_pair(record.get(c.id))
+                c.section = name.split(".")[0]
                 checks.append(c)
     return checks
 

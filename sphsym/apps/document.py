@@ -1,0 +1,276 @@
+"""``sphsym report``: the derivation regenerated as LaTeX (and PDF), section by section.
+
+Every number and equation in the document is generated here from the ledger run, the
+package's values and the printed equations transcribed in ``derivations/``; none is
+typed.  Long equations are set with ``breqn`` (``dmath*``), which breaks them over
+lines.  The text is deterministic: two runs on the same inputs give the same bytes.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import sympy as sp
+
+from sphsym.api.analysis import limits, roots
+from sphsym.api.checks import Check
+from sphsym.api.quantities import QUANTITIES
+from sphsym.api.values import value
+from sphsym.apps.figures import Figure
+from sphsym.derivation.twobody import coefficient
+from sphsym.evaluation.methods import METHODS
+from sphsym.model.conventions import ALL, parse
+from sphsym.version import __version__
+
+SECTION_TITLES = {
+    "section2": "Section 2: the SPH momentum equation for a kernel of arbitrary shape (Eqs. 1--12)",
+    "section3": "Section 3: the ellipsoidal kernel (Eqs. 13--21)",
+    "section4": "Section 4: scaling and noise (Eqs. 22--29)",
+    "section5": "Section 5: the two-body interaction (Eqs. 30--35) and the closing claims",
+}
+_TO = {"0": "0", "oo": r"\infty"}
+SUMMARY_OMEGAS = ("0.5", "0.86", "1", "1.36", "2")
+SUMMARY_READINGS = ("paper", "chain-angular-ratio", "consistent")
+_ESCAPES = {"\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": r"\&", "#": r"\#",
+            "^": r"\^{}", "_": r"\_", "%": r"\%", "~": r"\~{}", "<": r"$<$", ">": r"$>$", "|": r"$|$",
+            "…": r"\ldots{}", "−": "-", "±": r"$\pm$", "≤": r"$\le$", "≥": r"$\ge$"}
+
+
+def tex(text: object) -> str:
+    """Plain text made safe for LaTeX (no math, no commands from the input)."""
+    s = str(text).replace("+/-", "±").replace("<=", "≤").replace(">=", "≥")
+    return "".join(_ESCAPES.get(ch, ch) if ord(ch) < 128 or ch in _ESCAPES else "?" for ch in s)
+
+
+def math(expr: sp.Basic) -> str:
+    return sp.latex(expr)
+
+
+def forms() -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
+    """Printed equations and engine-derived forms by ledger id, from ``derivations/``."""
+    from sphsym.ledger.run import SECTIONS
+
+    printed: dict[str, sp.Basic] = {}
+    derived: dict[str, dict[str, sp.Basic]] = {}
+    for name in SECTIONS:
+        module = importlib.import_module(name)
+        printed.update(getattr(module, "PRINTED", {}))
+        if hasattr(module, "derived_forms"):
+            derived.update(module.derived_forms())
+    return printed, derived
+
+
+def _verdict(v: str) -> str:
+    return {"follows": r"\textbf{follows}", "does-not-follow": r"\textbf{does not follow}",
+            "typo": r"\textit{typo}", "not-checkable": r"\textit{not checkable}"}[v]
+
+
+def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp.Basic]) -> list[str]:
+    out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}}}",
+           rf"\noindent step: {_verdict(c.step)}; exact: {_verdict(c.exact)}.\par",
+           *([rf"\noindent\textit{{The paper states:}} {tex(c.paper)}\par"] if printed is None else [])]
+    if printed is not None:
+        out += [r"\noindent\textit{As printed:}", r"\begin{dmath*}", math(printed), r"\end{dmath*}"]
+    if derived:
+        for reading, expr in derived.items():
+            out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", r"\begin{dmath*}", math(expr), r"\end{dmath*}"]
+    else:
+        out.append(r"\noindent\textit{Derived:} " + "; ".join(
+            rf"\textsf{{{tex(k)}}}: {tex(v)}" for k, v in c.derived.items()) + r"\par")
+    out += [rf"\noindent\textit{{Why:}} {tex(reason)}\par",
+            rf"{{\small\noindent\textit{{Evidence:}} {tex(c.evidence)}\par}}", ""]
+    return out
+
+
+def _summary(checks: list[Check]) -> list[str]:
+    tally = {w: {} for w in ("step", "exact")}
+    for c in checks:
+        for w in tally:
+            v = getattr(c, w)
+            tally[w][v] = tally[w].get(v, 0) + 1
+    holds = [c.id for c in checks if c.exact == "follows"]
+    fails = [c.id for c in checks if c.exact in ("does-not-follow", "typo")]
+    out = [r"\section*{Summary}", r"\addcontentsline{toc}{section}{Summary}",
+           rf"The ledger has {len(checks)} entries, each with two verdicts computed by its check: "
+           r"\emph{step} (does the line follow from the paper's previous line, or stated premises, as printed?) "
+           r"and \emph{exact} (is it true under exact calculus from the paper's premises?).",
+           r"\begin{center}\begin{tabular}{lrrrr}\toprule verdict & follows & does not follow & typo & not checkable\\"
+           r"\midrule"]
+    for w in ("step", "exact"):
+        t = tally[w]
+        out.append(rf"{w} & {t.get('follows', 0)} & {t.get('does-not-follow', 0)} & {t.get('typo', 0)} & "
+                   rf"{t.get('not-checkable', 0)}\\")
+    out += [r"\bottomrule\end{tabular}\end{center}",
+            r"\noindent\textbf{What holds under exact calculus:} " + ", ".join(rf"\texttt{{{tex(i)}}}" for i in holds)
+            + r".\par\smallskip",
+            r"\noindent\textbf{What does not:} " + ", ".join(rf"\texttt{{{tex(i)}}}" for i in fails) + r".\par",
+            r"\medskip\noindent The three readings side by side ($\gamma = 5/3$, $C = 1$; 12 digits, each certified by "
+            r"arb): \emph{paper} is the printed Eqs.~20--21, \emph{chain-angular-ratio} the chain rule with Eq.~9's "
+            r"$r/h$-only gradient, \emph{consistent} exact calculus.",
+            r"\begin{center}\resizebox{\textwidth}{!}{\begin{tabular}{l" + "rr" * len(SUMMARY_READINGS) + r"}\toprule",
+            r"$\omega$ & " + " & ".join(rf"\multicolumn{{2}}{{c}}{{{tex(n)}}}" for n in SUMMARY_READINGS) + r"\\",
+            " & " + " & ".join(["$dv_x/dt$ & $dv_z/dt$"] * len(SUMMARY_READINGS)) + r"\\\midrule"]
+    for w in SUMMARY_OMEGAS:
+        cells = [value(q, w, convention=n, digits=12).value for n in SUMMARY_READINGS for q in ("dvx", "dvz")]
+        out.append(f"{w} & " + " & ".join(cells) + r"\\")
+    out += [r"\bottomrule\end{tabular}}\end{center}"]
+    paper_roots = {q: roots(q, parse("paper"), 30) for q in ("dvx", "dvz")}
+    none = [q for q in ("dvx", "dvz") if not roots(q, parse("consistent"), 10)]
+    out += [r"\noindent Under \emph{paper} the printed equations change sign at (arb-certified)",
+            r"\begin{itemize}"]
+    out += [rf"\item ${'dv_x' if q == 'dvx' else 'dv_z'}/dt$: $\omega = {r.value}$ ($\pm$ {r.error_bound})"
+            for q in ("dvx", "dvz") for r in paper_roots[q]]
+    out += [r"\end{itemize}",
+            rf"\noindent and under \emph{{consistent}} {'neither' if len(none) == 2 else 'only one'} changes sign "
+            r"on $10^{-6} \le \omega \le 10^{6}$."]
+    lims = {q: limits(q, parse("paper")) for q in ("dvx", "dvz")}
+    finite = [(q, lim) for q, ls in lims.items() for lim in ls if lim.leading is None]
+    out.append(r"The printed equations tend to " + "; ".join(
+        rf"${math(lim.value * sp.Rational(2, 3))}$ for {q} as $\omega \to {_TO[lim.where]}$"
+        for q, lim in finite) + r" ($\gamma = 5/3$).")
+    k_paper = coefficient("direction-ratio-paper-xhat").value
+    k_exact = coefficient("position-full").value
+    out.append(rf"The paper's two-body steps give the coefficient ${math(k_paper)}$ of Eq.~32; exact calculus gives "
+               rf"${math(k_exact)}$ (SymPy, exact; cross-checked by Cartesian quadrature in the ledger).")
+    return out
+
+
+def _figures(figures: list[Figure]) -> list[str]:
+    out = [r"\section{Figures}"]
+    for f in figures:
+        width = r"0.98\textwidth" if f.name in ("fig1", "fig-wide") else r"0.6\textwidth"
+        out += [r"\begin{figure}[htbp]\centering", rf"\includegraphics[width={width}]{{{f.name}.pdf}}",
+                rf"\caption{{{tex(f.caption)}}}\label{{{f.name}}}", r"\end{figure}"]
+    return out + [r"\clearpage"]
+
+
+def _ledger_table(checks: list[Check]) -> list[str]:
+    out = [r"\section{The claims ledger}", r"{\small\begin{longtable}{llll}\toprule id & equation & step & exact\\",
+           r"\midrule\endhead"]
+    for c in checks:
+        out.append(rf"\texttt{{{tex(c.id)}}} & {tex(c.equation)} & {tex(c.step)} & {tex(c.exact)}\\")
+    return out + [r"\bottomrule\end{longtable}}"]
+
+
+def _references() -> list[str]:
+    out = [r"\section{Reference values}",
+           r"Every value is certified by arb to 30 significant digits; the bound is beside it ($\gamma = 5/3$).",
+           r"{\footnotesize\begin{longtable}{lllp{0.42\textwidth}}\toprule quantity & convention & $\omega$ & "
+           r"value ($\pm$ bound)\\"
+           r"\midrule\endhead"]
+    for conv in ALL:
+        for q in ("dvx", "dvz"):
+            for r in roots(q, conv, 30):
+                out.append(rf"root of {q} & {tex(conv.code)} & -- & {r.value} ($\pm$ {r.error_bound})\\")
+    for q in ("dvx", "dvz"):
+        for lim in limits(q, parse("paper")):
+            shown = lim.value if lim.leading is None else lim.leading
+            out.append(rf"limit of {q}/($\gamma-1$) & paper & $\to {_TO[lim.where]}$ & ${math(shown)}$\\")
+    for q in ("dvx", "dvz", "Sxx", "Szz", "Ez", "Ezcorr"):
+        for conv in ("paper", "consistent"):
+            for w in ("0.5", "2"):
+                r = value(q, w, convention=conv, digits=30)
+                out.append(rf"{q} & {conv} & {w} & {r.value} ($\pm$ {r.error_bound})\\")
+    for name in QUANTITIES:
+        if name.startswith("eq32."):
+            r = value(name, digits=30)
+            out.append(rf"{tex(name)} & -- & -- & {r.value}\\")
+    return out + [r"\bottomrule\end{longtable}}"]
+
+
+def _speed(reports: Path) -> list[str]:
+    out = [r"\section{Speed against accuracy}"]
+    bench = reports / "bench.json"
+    if (reports / "bench-pareto.png").is_file():
+        out += [r"\begin{figure}[htbp]\centering\includegraphics[width=\textwidth]{bench-pareto.png}",
+                r"\caption{Time per value against correct significant digits, one curve per method, from the last "
+                r"full \texttt{sphsym bench} run on the machine that made this report (CPU time).}\end{figure}"]
+    if bench.is_file():
+        data = json.loads(bench.read_text())
+        out += [r"{\small\begin{longtable}{p{0.14\textwidth}p{0.42\textwidth}p{0.26\textwidth}l}\toprule target & goal & "
+                r"measured & met\\\midrule\endhead"]
+        for t in data.get("targets", []):
+            out.append(rf"{tex(t['name'])} & {tex(t['goal'])} & {tex(t['measured'])} & {tex(t['met'])}\\")
+        out += [r"\bottomrule\end{longtable}}"]
+    return out
+
+
+def _appendix() -> list[str]:
+    out = [r"\appendix", r"\section{How each number was obtained}",
+           r"\paragraph{Derivation.} SymPy derives, from a general $h(\theta,\phi)$ and the Monaghan--Lattanzio "
+           r"cubic spline, the $\theta$-integrand of $\int x^l\,\partial_k w\,d^3x$ under each convention "
+           r"(Jacobian, normalisation, gradient), reduces it to moments $\int_0^1 u^{2m}(1+tu^2)^{-n}du$, and these "
+           r"by exact recurrences to $A + B\,L(s)$ with one arctangent, logarithm or inverse hyperbolic sine.",
+           r"\paragraph{Methods.} The registry of numeric methods:", r"\begin{itemize}"]
+    for m in METHODS.values():
+        out.append(rf"\item \texttt{{{tex(m.name)}}} ({'rigorous enclosure' if m.rigorous else 'estimate'}): "
+                   rf"{tex(m.description)}.")
+    out += [r"\end{itemize}",
+            r"\paragraph{Precision.} A certified value is evaluated in arb at a working precision raised (doubled) "
+            r"until the ball's radius meets half a unit in the last requested digit (or an absolute $10^{-D}$ at a "
+            r"zero); every conversion to decimal widens the radius by its own rounding.",
+            r"\paragraph{Cross-checks.} Each closed form is checked against quadrature (mpmath tanh--sinh and arb's "
+            r"\texttt{acb.integral}) and against a quadrature of the gradient taken in Cartesian coordinates; "
+            r"symbolic equalities are checked at random points at 40 digits before SymPy's \texttt{simplify} is "
+            r"asked; roots are arb sign scans narrowed by arb bisection. The evidence line of each ledger entry "
+            r"names what was compared."]
+    return out
+
+
+def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], reports: Path) -> str:
+    """The whole LaTeX document."""
+    printed, derived = forms()
+    lines = [r"\documentclass[10pt,a4paper]{article}", r"\usepackage[margin=2cm]{geometry}",
+             r"\usepackage[T1]{fontenc}", r"\usepackage{lmodern}", r"\usepackage{amsmath,amssymb}", r"\usepackage{breqn}",
+             r"\usepackage{graphicx,booktabs,longtable}", r"\usepackage[hidelinks]{hyperref}",
+             r"\setlength{\parindent}{0pt}\setlength{\parskip}{3pt}\sloppy",
+             r"\title{The use of non-spherical kernels in SPH, checked equation by equation}",
+             rf"\author{{generated by sphsym {tex(__version__)} (\texttt{{sphsym report}})}}", r"\date{}",
+             r"\begin{document}", r"\maketitle",
+             r"\noindent This report regenerates the derivation of M.~Selhammar, \emph{The Use of Non-Spherical "
+             r"Kernels in Smooth Particle Hydrodynamics}, from its premises with SymPy, and sets each printed "
+             r"equation beside the one derived. Everything in it is generated by the package; nothing is typed.",
+             r"\tableofcontents", r"\clearpage", *_summary(checks), r"\clearpage"]
+    for section, title in SECTION_TITLES.items():
+        lines.append(rf"\section{{{title}}}")
+        for c in checks:
+            if c.section == section:
+                lines += entry(c, reasons.get(c.id, ""), printed.get(c.id), derived.get(c.id, {}))
+        lines.append(r"\clearpage")
+    lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_speed(reports), *_appendix(),
+              r"\end{document}", ""]
+    return "\n".join(lines)
+
+
+def compile_pdf(tex_path: Path) -> tuple[bool, str]:
+    """pdflatex (twice, for the contents and references) in a scratch folder; the PDF is moved
+    next to ``tex_path``.  Returns (done, message)."""
+    engine = shutil.which("pdflatex")
+    if engine is None:
+        return False, ("no pdflatex: report.tex is written; install TeX with "
+                       "'apt-get install texlive-latex-recommended latexmk' (as root) to get the PDF")
+    with tempfile.TemporaryDirectory() as work:
+        for item in tex_path.parent.iterdir():
+            if item.suffix in (".pdf", ".png") and item.name != "report.pdf":
+                shutil.copy(item, work)
+        shutil.copy(tex_path, Path(work) / "report.tex")
+        for _ in range(2):
+            done = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"], cwd=work,
+                                  capture_output=True, text=True, check=False)
+            if done.returncode:
+                tail = [ln for ln in done.stdout.splitlines() if ln.startswith("!")][:1]
+                return False, f"pdflatex failed: {tail[0] if tail else 'see report.log'}"
+        log = (Path(work) / "report.log").read_text(errors="replace")
+        overfull = log.count("Overfull \\hbox")
+        tmp = tex_path.with_name(".report.pdf.tmp")
+        shutil.copy(Path(work) / "report.pdf", tmp)
+        tmp.replace(tex_path.with_name("report.pdf"))
+    return True, f"report.pdf written ({overfull} overfull lines)"
+
+
+__all__ = ["build", "compile_pdf", "entry", "forms", "math", "tex"]
