@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import shutil
 import subprocess
 import tempfile
@@ -260,8 +261,10 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
                 shutil.copy(item, work)
         shutil.copy(tex_path, Path(work) / "report.tex")
         for _ in range(2):
+            # A fixed date makes the PDF (its dates and /ID) the same on every run.
+            env = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}
             done = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"], cwd=work,
-                                  capture_output=True, text=True, check=False)
+                                  capture_output=True, text=True, check=False, env=env)
             if done.returncode:
                 tail = [ln for ln in done.stdout.splitlines() if ln.startswith("!")][:1]
                 return False, f"pdflatex failed: {tail[0] if tail else 'see report.log'}"
