@@ -372,7 +372,7 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       "all 8 conventions is python -m benchmarks.double_accuracy (reports/double-accuracy.md)"))
     # 4. Table.
     omegas = grid("0.5", "2", 1000)
-    med, _, _ = _time(lambda: table(["dvx", "dvz"], omegas, digits=50, progress=False), 1 if quick else 3)
+    med, _, _ = _time(lambda: table(["dvx", "dvz"], omegas, digits=50, progress=False, workers=1), 1 if quick else 3)
     out.append(Target("table", "1000-point, 50-digit certified table of dvx and dvz in under 10 s",
                       f"{med:.2f} s", med < 10, "sphsym.tables.table, omega 0.5..2"))
     # 5. sphsym check, cold and cached.

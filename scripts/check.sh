@@ -6,4 +6,13 @@ cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 .venv/bin/sphsym check --recompute --json reports/check.json --markdown reports/check.md
 .venv/bin/sphsym table --points 1000 --digits 50 --out reports/table-paper-50digits.csv
+# The default reference tables (reports/tables/): the grid of Figs. 1-2, the extremes, roots and limits.
+mkdir -p reports/tables
+.venv/bin/sphsym table --quantity dvx,dvz --convention paper,consistent --omega-range 0.5 2 61 --digits 50 \
+  --out reports/tables/dv-0.5-2.csv
+.venv/bin/sphsym table --quantity Sxx,Szz,Ez,Ezcorr --convention paper,consistent --omega-range 0.5 2 61 --digits 50 \
+  --out reports/tables/S-E-0.5-2.csv
+.venv/bin/sphsym table --quantity dvx,dvz,Sxx,Szz,Ez,Ezcorr --convention paper,consistent --digits 50 \
+  --omega 1e-12,1e-9,1e-6,1e-3,1,1e3,1e6,1e9,1e12 --out reports/tables/extremes.csv
+.venv/bin/sphsym table --roots-and-limits --digits 100 --out reports/tables/roots-limits-100digits.json
 .venv/bin/sphsym report --out reports

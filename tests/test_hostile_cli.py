@@ -36,14 +36,14 @@ def test_symlink_is_written_through(tmp_path, capsys):
     real.write_text("old")
     link.symlink_to(real.name)
     assert main([*TABLE, "--out", str(link)]) == 0
-    assert link.is_symlink() and real.read_text().startswith("omega,dvx")
+    assert link.is_symlink() and real.read_text().startswith("# generator: sphsym")
 
 
 def test_dangling_symlink_creates_its_target(tmp_path):
     link = tmp_path / "link.csv"
     link.symlink_to("made.csv")
     assert main([*TABLE, "--out", str(link)]) == 0
-    assert link.is_symlink() and (tmp_path / "made.csv").read_text().startswith("omega")
+    assert link.is_symlink() and (tmp_path / "made.csv").read_text().startswith("# generator")
 
 
 def test_fifo_is_written_in_place(tmp_path):
@@ -56,7 +56,7 @@ def test_fifo_is_written_in_place(tmp_path):
     reader.start()
     assert main([*TABLE, "--out", str(fifo)]) == 0
     reader.join(10)
-    assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and received[0].startswith("omega")
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and received[0].startswith("# generator")
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="creating a device node needs root (CI runs as root)")

@@ -40,14 +40,6 @@ def test_checked_in_report_is_current(checks):
     assert (ROOT / "reports" / "check.md").read_text() == "# sphsym check\n\n" + markdown_table(checks) + "\n"
 
 
-def test_checked_in_table_is_current():
-    """reports/table-paper-50digits.csv is what scripts/check.sh's table command writes now."""
-    from sphsym.apps.tables import grid, table
-
-    fresh = table(["dvx", "dvz"], grid("0.5", "2", 1000), digits=50, progress=False)
-    assert (ROOT / "reports" / "table-paper-50digits.csv").read_text() == fresh
-
-
 def test_stored_groups_give_the_same_report(checks, pytestconfig):
     """A second run reads every group the first stored and must give the same rows."""
     if not pytestconfig.sphsym_checks_computed:

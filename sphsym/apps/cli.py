@@ -62,15 +62,23 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--quiet", action="store_true", help="print only the summary")
     c.add_argument("--recompute", action="store_true",
                    help="recompute every check instead of reusing stored results for unchanged inputs")
-    t = sub.add_parser("table", help="a certified reference table as CSV")
-    t.add_argument("--quantity", default="dvx,dvz", help="comma-separated quantities (default dvx,dvz)")
-    t.add_argument("--omega-min", default="0.5", help="first omega (default 0.5)")
-    t.add_argument("--omega-max", default="2", help="last omega (default 2)")
-    t.add_argument("--points", default="1000", help="rows, 2..1000000, log-spaced (default 1000)")
+    with_omega = ", ".join(n for n, e in QUANTITIES.items() if e.needs_omega)
+    t = sub.add_parser("table", help="a certified reference table (CSV or JSON, with metadata)")
+    t.add_argument("--quantity", default="dvx,dvz", help=f"comma-separated, from {with_omega} (default dvx,dvz)")
+    t.add_argument("--omega", action="append", metavar="W[,W...]",
+                   help="exact decimal omegas (repeatable); replaces the grid")
+    t.add_argument("--omega-range", nargs=3, metavar=("LO", "HI", "N"), help="N omegas from LO to HI (see --spacing)")
+    t.add_argument("--spacing", default="log", choices=["log", "linear"], help="of --omega-range (default log)")
+    t.add_argument("--omega-min", default="0.5", help="first omega of the default grid (default 0.5)")
+    t.add_argument("--omega-max", default="2", help="last omega of the default grid (default 2)")
+    t.add_argument("--points", default="1000", help="omegas of the default log grid, 2..1000000 (default 1000)")
     t.add_argument("--digits", default="50", help=f"digits, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS} (default 50)")
-    t.add_argument("--convention", default="paper", help="paper (default), consistent or J-N-G")
+    t.add_argument("--convention", default="paper", help="comma-separated: paper (default), consistent or J-N-G")
     t.add_argument("--gamma", default="5/3", help="adiabatic index for dvx and dvz (default 5/3)")
-    t.add_argument("--out", default="-", help="CSV file (default - : standard output)")
+    t.add_argument("--format", default="csv", choices=["csv", "json"], help="csv (default) or json")
+    t.add_argument("--roots-and-limits", action="store_true",
+                   help="instead: every convention's roots and limits of dvx and dvz as JSON (--digits applies)")
+    t.add_argument("--out", default="-", help="output file (default - : standard output)")
 
     rp = sub.add_parser("report", help="the derivation as LaTeX and PDF, with the paper's figures redrawn")
     rp.add_argument("--out", default="reports", help="folder for report.tex, report.pdf and the figures "
@@ -161,17 +169,45 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _without_out(argv: list[str]) -> list[str]:
+    """The command as recorded in a table: where it was written is not what it is."""
+    out, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a == "--out":
+            skip = True
+        elif not a.startswith("--out="):
+            out.append(a)
+    return out
+
+
 def _table(args: argparse.Namespace) -> int:
     from sphsym.apps.tables import grid, table
 
-    try:
-        points = int(args.points)
-    except ValueError:
-        raise inputs.InputError(f"points = {args.points!r} is not an integer; give 2..1000000") from None
+    def count(text: str, what: str) -> int:
+        if len(text) > 8 or not text.isdigit():
+            raise inputs.InputError(f"{what} = {inputs.short_input(text)} is not an integer; give 2..1000000")
+        return int(text)
+
     target = output(args.out, "--out")
-    omegas = grid(args.omega_min, args.omega_max, points)
-    text = table(args.quantity.split(","), omegas, digits=inputs.digits_value(args.digits),
-                 convention=args.convention, gamma=args.gamma)
+    if args.roots_and_limits:
+        from sphsym.apps.tables import roots_and_limits
+
+        target.write(roots_and_limits(inputs.digits_value(args.digits)))
+        return 0
+    if args.omega and args.omega_range:
+        raise inputs.InputError("give --omega or --omega-range, not both")
+    if args.omega:
+        omegas = [w.strip() for given in args.omega for w in given.split(",") if w.strip()]
+    elif args.omega_range:
+        lo, hi, n = args.omega_range
+        omegas = grid(lo, hi, count(n, "N of --omega-range"), spacing=args.spacing)
+    else:
+        omegas = grid(args.omega_min, args.omega_max, count(args.points, "points"))
+    text = table([q.strip() for q in args.quantity.split(",")], omegas, digits=inputs.digits_value(args.digits),
+                 convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma, fmt=args.format,
+                 command=" ".join(["sphsym", *_without_out(args.argv)]))
     target.write(text)
     return 0
 
@@ -244,6 +280,7 @@ def _check(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in a table's metadata
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show}[args.command](args)

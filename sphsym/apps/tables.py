@@ -1,56 +1,206 @@
-"""Certified reference tables: CSV that pandas reads as it is.
+"""Certified reference tables, as CSV (pandas: ``read_csv(path, comment="#", dtype=str)``)
+or JSON, with their metadata.
 
-Each row is an exact decimal omega (printed with 12 significant digits and used as
-that decimal), and for each quantity its certified value and error bound.
+One row per (omega, quantity, convention), tidy.  Each omega is an exact decimal (as
+given, or printed with 12 significant digits for a generated grid, and used as exactly
+that decimal).  Each value is **correctly rounded** to ``digits`` significant digits:
+the arb ball is narrowed until both of its ends round to the same decimal, so the
+printed value is within half a unit of its last digit of the true one
+(``rounding = "correct"``).  Where that cannot be done (the value is zero, exactly at
+a root, or a pole) the row says ``rounding = "bound"`` and ``error_bound`` holds an
+absolute bound instead.  Metadata (a ``#`` header in CSV, an object in JSON) gives the
+package version, conventions, gamma, C, the kernel profile, methods, digits, the
+command and the SHA-256 of the rows.  Two runs give the same bytes.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from decimal import Decimal
+from fractions import Fraction
 
 import mpmath
 
 from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.values import value
+from sphsym.errors import SphsymError
+from sphsym.evaluation.estimate import floor_log10, round_up
 from sphsym.model import inputs
+from sphsym.model.conventions import parse
 from sphsym.progress import Progress
+from sphsym.version import __version__
+
+COLUMNS = ("omega", "quantity", "convention", "value", "error_bound", "rounding", "method")
+#: Extra digits asked of arb, in turn, until the ball rounds one way (Ziv's strategy).
+GUARDS = (4, 12, 40)
+#: Rows computed in one process below this; above it every core is used.
+PARALLEL_FROM = 400
 
 
-def grid(omega_min: str, omega_max: str, points: int) -> list[str]:
-    """Log-spaced omegas as short exact decimals."""
+def grid(omega_min: str, omega_max: str, points: int, *, spacing: str = "log") -> list[str]:
+    """``points`` omegas from ``omega_min`` to ``omega_max``, log- or linearly spaced, as
+    12-digit exact decimals."""
     lo, hi = inputs.positive(omega_min, "omega-min"), inputs.positive(omega_max, "omega-max")
     if lo >= hi:
         raise inputs.InputError(f"omega-min = {omega_min} must be below omega-max = {omega_max}")
     if not 2 <= points <= 10**6:
         raise inputs.InputError(f"points = {points} is out of range; give 2..1000000")
+    if spacing not in ("log", "linear"):
+        raise inputs.InputError(f"spacing {spacing!r} is not one of log, linear")
     with mpmath.workdps(30):
-        a = mpmath.log10(mpmath.mpf(lo.numerator) / lo.denominator)
-        b = mpmath.log10(mpmath.mpf(hi.numerator) / hi.denominator)
-        return [mpmath.nstr(mpmath.power(10, a + (b - a) * i / (points - 1)), 12, strip_zeros=False)
-                for i in range(points)]
+        a, b = (mpmath.mpf(x.numerator) / x.denominator for x in (lo, hi))
+        if spacing == "log":
+            a, b = mpmath.log10(a), mpmath.log10(b)
+            pts = [mpmath.power(10, a + (b - a) * i / (points - 1)) for i in range(points)]
+        else:
+            pts = [a + (b - a) * i / (points - 1) for i in range(points)]
+        return [mpmath.nstr(p, 12, strip_zeros=False) for p in pts]
 
 
-def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convention: str = "paper",
-          gamma: str = "5/3", progress: bool | None = None) -> str:
+def _round_sig(x: Fraction, digits: int) -> Decimal:
+    """x rounded half-even to ``digits`` significant digits, exactly."""
+    e = floor_log10(abs(x))
+    scale = Fraction(10) ** (e - digits + 1)
+    n = round(x / scale)
+    if abs(n) >= 10**digits:
+        e += 1
+        n = round(x / Fraction(10) ** (e - digits + 1))
+    return Decimal(f"{n}E{e - digits + 1}")
+
+
+def _plain(d: Decimal, digits: int) -> str:
+    return format(d, "f") if -6 <= d.adjusted() < digits else format(d, "E")
+
+
+def certified_cell(name: str, omega: str, conv: str, gamma: str | None, digits: int) -> tuple[str, str, str, str]:
+    """(value, error_bound, rounding, method) of one cell."""
+    last = None
+    for guard in GUARDS:
+        r = value(name, omega, digits=digits + guard, convention=conv, gamma=gamma)
+        est = r.estimate
+        mid, rad = Fraction(est.mid), Fraction(est.radius)
+        last = r
+        if est.status == "exact":
+            return r.value, "0", "exact", r.method
+        lo, hi = mid - rad, mid + rad
+        if lo > 0 or hi < 0:
+            a, b = _round_sig(lo, digits), _round_sig(hi, digits)
+            if a == b:
+                half_ulp = Fraction(1, 2) * Fraction(10) ** (a.adjusted() - digits + 1)
+                return _plain(a, digits), round_up(half_ulp), "correct", r.method
+    # Zero in the ball, or a rounding boundary within it at every guard: print with a bound.
+    r = value(name, omega, digits=digits, convention=conv, gamma=gamma)
+    return r.value, r.error_bound, "bound", (last or r).method
+
+
+def _row(task: tuple) -> list[str]:
+    w, name, conv, gamma, digits = task
+    try:
+        v, bound, rounding, method = certified_cell(name, w, conv, gamma, digits)
+    except SphsymError as exc:  # a pole (S or E_z,corr at a root): no value, and why
+        v, bound, rounding, method = "", "", "none", str(exc).split(";")[0][:120]
+    return [w, name, conv, v, bound, rounding, method]
+
+
+def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convention: str | list[str] = "paper",
+          gamma: str = "5/3", progress: bool | None = None, fmt: str = "csv", command: str | None = None,
+          workers: int | None = None) -> str:
+    """The table as text (``fmt`` "csv" or "json"); see the module docstring."""
+    conventions = [convention] if isinstance(convention, str) else list(convention)
+    names = [parse(c).name for c in conventions]  # an unknown convention fails here
     for q in quantities:
-        quantity(q)  # an unknown name fails before any row is computed
+        if not quantity(q).needs_omega:
+            accepted = ", ".join(n for n, e in QUANTITIES.items() if e.needs_omega)
+            raise inputs.InputError(f"{q} takes no omega, so it has no table; accepted: {accepted}")
+    if fmt not in ("csv", "json"):
+        raise inputs.InputError(f"format {fmt!r} is not one of csv, json")
+    for w in omegas:
+        inputs.positive(w, "omega")
+    g = inputs.text(inputs.gamma_value(gamma))
+    tasks = [(w, q, c, g if QUANTITIES[q].uses_gamma else None, digits)
+             for w in omegas for q in quantities for c in names]
+    rows: list[list[str]] = []
+    # A live bar on a terminal only: a table's progress is not worth CI log lines.
+    with Progress(len(tasks), "table cells", show=sys.stderr.isatty() if progress is None else progress) as bar:
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        if n > 1 and len(tasks) >= PARALLEL_FROM:
+            with ProcessPoolExecutor(n) as pool:
+                for i, row in enumerate(pool.map(_row, tasks, chunksize=max(1, len(tasks) // (8 * n)))):
+                    rows.append(row)
+                    bar.step(i + 1)
+        else:
+            for i, task in enumerate(tasks):
+                rows.append(_row(task))
+                if i % 25 == 0:
+                    bar.step(i + 1)
+    return _render(rows, fmt, _metadata(rows, names, g, digits, command, quantities))
+
+
+def _metadata(rows: list[list[str]], conventions: list[str], gamma: str, digits: int, command: str | None,
+              quantities: list[str]) -> dict:
+    from sphsym.model.profile import monaghan_lattanzio
+
+    body = "\n".join(",".join(r) for r in rows).encode()
+    return {
+        "generator": f"sphsym {__version__}",
+        "command": command or "sphsym.apps.tables.table(...)",
+        "quantities": ", ".join(quantities),
+        "conventions": ", ".join(conventions),
+        "gamma": gamma,
+        "C": "1 (C^k = 1 along the quantity's axis)",
+        "profile": monaghan_lattanzio().name,
+        "methods": ", ".join(sorted({r[6] for r in rows if r[5] != "none"})),
+        "digits": str(digits),
+        "rounding": "correct: |value - true| <= half a unit in the last digit; bound: |value - true| <= error_bound; "
+                    "none: no finite value (a pole)",
+        "rows": str(len(rows)),
+        "rows_sha256": hashlib.sha256(body).hexdigest() + " (of the rows, cells joined by ',' and rows by newlines)",
+    }
+
+
+def _render(rows: list[list[str]], fmt: str, meta: dict) -> str:
+    if fmt == "json":  # one row per line: readable, and diffs stay small
+        head = json.dumps({"metadata": meta, "columns": list(COLUMNS)}, indent=1)[:-2]
+        return head + ',\n "rows": [\n' + ",\n".join("  " + json.dumps(r) for r in rows) + "\n ]\n}\n"
     out = io.StringIO()
+    for k, v in meta.items():
+        out.write(f"# {k}: {v}\n")
     writer = csv.writer(out, lineterminator="\n")
-    header = ["omega"]
-    for q in quantities:
-        header += [q, f"{q}_error_bound"]
-    writer.writerow(header + ["method"])
-    method = ""
-    with Progress(len(omegas), "table rows", show=progress) as bar:
-        for i, w in enumerate(omegas):
-            row = [w]
-            for q in quantities:
-                r = value(q, w, digits=digits, convention=convention,
-                          gamma=gamma if QUANTITIES[q].uses_gamma else None)
-                row += [r.value, r.error_bound]
-                method = r.method
-            writer.writerow(row + [method])
-            if i % 25 == 0:
-                bar.step(i + 1)
+    writer.writerow(COLUMNS)
+    writer.writerows(rows)
     return out.getvalue()
+
+
+def roots_and_limits(digits: int = 100) -> str:
+    """Every convention's roots of dvx and dvz (arb-certified) and their limits as omega -> 0
+    and oo (exact, from SymPy; finite ones also to ``digits`` digits), as JSON."""
+    import sympy as sp
+
+    from sphsym.api.analysis import limits, roots
+    from sphsym.model.conventions import ALL
+
+    out: dict = {"metadata": {"generator": f"sphsym {__version__}", "gamma": "5/3", "digits": str(digits),
+                              "roots": "arb sign scan on 1e-6..1e6, arb bisection; value +/- error_bound",
+                              "limits": "of the integral without (gamma - 1): exact (SymPy), leading term when "
+                                        "divergent"}, "conventions": {}}
+    for conv in ALL:
+        entry: dict = {"preset": conv.name, "roots": {}, "limits": {}}
+        for name in ("dvx", "dvz"):
+            entry["roots"][name] = [r.as_dict() for r in roots(name, conv, digits)]
+            lims = {}
+            for lim in limits(name, conv):
+                lims[lim.where] = {"value": sp.sstr(lim.value),
+                                   "leading": None if lim.leading is None else sp.sstr(lim.leading),
+                                   "decimal": None if lim.leading is not None else sp.N(lim.value, digits).__str__()}
+            entry["limits"][name] = lims
+        out["conventions"][conv.code] = entry
+    return json.dumps(out, indent=1) + "\n"
+
+
+__all__ = ["COLUMNS", "certified_cell", "grid", "roots_and_limits", "table"]
