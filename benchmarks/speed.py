@@ -385,7 +385,34 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                           f"{cold:.1f} s cold, {warm:.1f} s cached" + ("" if ok else " (check FAILED)"),
                           ok and cold < 60 and warm < 5,
                           "CPU time of `sphsym check --quiet` in a fresh cache folder, then again"))
+    # 6. Particle sums: kernel-gradient evaluations per CPU second, and the default particle scene.
+    from sphsym.apps.particles import throughput
+
+    _say(progress, "particle kernel gradients")
+    tp = throughput(n=200_000 if quick else 2_000_000)
+    detail = (f"ours {tp['ours_per_s']:.3g}/s against {tp['baseline_per_s']:.3g}/s for SymPy's whole Piecewise "
+              f"gradient lambdified to numpy (the obvious way), {tp['convention']}, omega = {tp['omega']}, max "
+              f"relative difference {tp['max_rel_diff']:.1e}")
+    if not quick:
+        _say(progress, "the default particle scene")
+        scene_cpu, ok = scene_time()
+        detail += f"; default particle scene (scenes/particles.toml): {scene_cpu:.0f} s CPU" + ("" if ok else " (FAILED)")
+    out.append(Target("particles", ">= 2e7 kernel-gradient evaluations per second on one core",
+                      f"{tp['ours_per_s']:.3g}/s ({tp['ours_per_s'] / tp['baseline_per_s']:.1f}x the baseline)",
+                      tp["ours_per_s"] >= 2e7, detail))
     return out
+
+
+def scene_time() -> tuple[float, bool]:
+    """CPU time (this process's children) of ``sphsym lattice --scene scenes/particles.toml``."""
+    scene = Path(__file__).resolve().parents[1] / "scenes" / "particles.toml"
+    with tempfile.TemporaryDirectory() as folder:
+        before = os.times()
+        done = subprocess.run([sys.executable, "-m", "sphsym", "lattice", "--scene", str(scene), "--out", folder],
+                              check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        after = os.times()
+    return (after.children_user - before.children_user) + (after.children_system - before.children_system), \
+        done.returncode == 0
 
 
 def check_times() -> tuple[float, float, bool]:

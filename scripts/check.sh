@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job: set up, then run every equation check (reports/check.{json,md}), write the
-# 50-digit reference table, and regenerate the report (reports/report.{tex,pdf}, figures).
+# 50-digit reference table and the default tables, run the particle scene, and regenerate the
+# report (reports/report.{tex,pdf}, figures).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -15,4 +16,6 @@ mkdir -p reports/tables
 .venv/bin/sphsym table --quantity dvx,dvz,Sxx,Szz,Ez,Ezcorr --convention paper,consistent --digits 50 \
   --omega 1e-12,1e-9,1e-6,1e-3,1,1e3,1e6,1e9,1e12 --out reports/tables/extremes.csv
 .venv/bin/sphsym table --roots-and-limits --digits 100 --out reports/tables/roots-limits-100digits.json
+# The particle-lattice study (its figures and summary go into the report).
+.venv/bin/sphsym lattice --scene scenes/particles.toml --out reports
 .venv/bin/sphsym report --out reports

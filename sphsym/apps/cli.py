@@ -90,6 +90,20 @@ def _parser() -> argparse.ArgumentParser:
     sh.add_argument("id", help="a ledger id, e.g. eq20.line2 (see sphsym check)")
     sh.add_argument("--latex", action="store_true", help="LaTeX ready to paste instead of plain text")
 
+    la = sub.add_parser("lattice", help="the continuum results tested by SPH sums over particle lattices")
+    la.add_argument("--scene", metavar="FILE.toml", help="read the options below from a particle scene (TOML)")
+    la.add_argument("--lattice", default="sc,bcc,fcc,glass", help="comma-separated: sc, bcc, fcc, glass")
+    la.add_argument("--convention", default="chain", help="comma-separated chain-rule conventions, or 'chain' for all "
+                    "four (the reciprocal ones are not vector fields)")
+    la.add_argument("--omega", default="2", help="axis ratio of the ellipsoid (default 2)")
+    la.add_argument("--h-ratios", default="1,1.5,2,3,4,6,8,11,16", help="h0/dx values of the convergence study")
+    la.add_argument("--offset", default="origin", choices=["origin", "random"], help="the particle's position")
+    la.add_argument("--sigma", default="0.02,0.05,0.1", help="displacements of the noise study, in dx")
+    la.add_argument("--realisations", default="32", help="perturbed lattices per sigma (default 32)")
+    la.add_argument("--noise-h", default="2", help="h0/dx of the noise study (default 2)")
+    la.add_argument("--noise-lattice", default="sc", help="lattice of the noise study (default sc)")
+    la.add_argument("--out", default="reports", help="folder for lattice-*.csv, lattice.json and the figures")
+
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
 
@@ -180,6 +194,91 @@ def _without_out(argv: list[str]) -> list[str]:
         elif not a.startswith("--out="):
             out.append(a)
     return out
+
+
+_SCENE_KEYS = {"lattice": "lattice", "conventions": "convention", "omega": "omega", "h_ratios": "h_ratios",
+               "offset": "offset", "sigmas": "sigma", "realisations": "realisations", "noise_h": "noise_h",
+               "noise_lattice": "noise_lattice"}
+
+
+def _scene(args: argparse.Namespace) -> None:
+    """Options from a particle scene: plain TOML values, checked like the command line's."""
+    import tomllib
+
+    try:
+        with open(args.scene, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise inputs.InputError(f"cannot read scene {args.scene}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise inputs.InputError(f"scene {args.scene} is not valid TOML: {exc}") from None
+    particles = data.get("particles", data)
+    unknown = set(particles) - set(_SCENE_KEYS) - {"name", "description"}
+    if unknown:
+        raise inputs.InputError(f"scene {args.scene}: unknown keys {', '.join(sorted(unknown))}; "
+                                f"accepted: {', '.join(_SCENE_KEYS)}")
+    for key, attr in _SCENE_KEYS.items():
+        if key in particles:
+            v = particles[key]
+            if isinstance(v, bool) or not isinstance(v, (str, int, float, list)):
+                raise inputs.InputError(f"scene {args.scene}: {key} must be a string, number or list")
+            setattr(args, attr.replace("-", "_"), ",".join(map(str, v)) if isinstance(v, list) else str(v))
+
+
+def _lattice(args: argparse.Namespace) -> int:
+    from sphsym.apps import particles
+    from sphsym.apps.figures import lattice_convergence, lattice_noise
+    from sphsym.apps.lattices import LATTICES
+
+    if args.scene:
+        _scene(args)
+    out = folder(args.out, "--out")
+    files = outputs(*((out / n, n) for n in ("lattice-convergence.csv", "lattice-noise.csv", "lattice.json")))
+
+    def numbers(text: str, what: str, *, positive: bool) -> list[float]:
+        vals = []
+        for part in text.split(","):
+            x = inputs.exact(part.strip(), what)
+            if (positive and x <= 0) or x < 0:
+                raise inputs.InputError(f"{what} = {part.strip()} must be {'> 0' if positive else '>= 0'}")
+            vals.append(float(x))
+        return vals
+
+    lats = [s.strip() for s in args.lattice.split(",")]
+    for lat in [*lats, args.noise_lattice]:
+        if lat not in LATTICES:
+            raise inputs.InputError(f"unknown lattice {lat!r}; accepted: {', '.join(LATTICES)}")
+    convs = (list(particles.APPLICABLE) if args.convention == "chain"
+             else [particles.kernel(args.omega, c.strip()).convention for c in args.convention.split(",")])
+    inputs.positive(args.omega, "omega")
+    ratios = numbers(args.h_ratios, "h0/dx", positive=True)
+    sigmas = numbers(args.sigma, "sigma", positive=False)
+    noise_h = numbers(args.noise_h, "noise h0/dx", positive=True)[0]
+    if not args.realisations.isdigit() or not 2 <= int(args.realisations) <= 10_000:
+        raise inputs.InputError(f"realisations = {inputs.short_input(args.realisations)}; give 2..10000")
+    from sphsym.apps.lattices import _check_memory
+
+    _check_memory(max(ratios) * particles.kernel(args.omega, convs[0]).reach + 1)
+    print("sphsym: lattice sums (convergence)", file=sys.stderr)
+    conv_rows = particles.convergence(lattices=lats, conventions=convs, omega=args.omega, ratios=ratios,
+                                      offset=args.offset)
+    print("sphsym: perturbed lattices (noise)", file=sys.stderr)
+    noise_rows = particles.noise(lattice=args.noise_lattice, sigmas=sigmas, h=noise_h,
+                                 realisations=int(args.realisations))
+    meta = {"generator": f"sphsym {__version__}", "command": " ".join(["sphsym", *_without_out(args.argv)]),
+            "setting": "unit number density, u_i = 0, C^k = 1, gamma = 5/3, Monaghan-Lattanzio spline, paper ellipsoid",
+            "not_applicable": ", ".join(c.code for c in particles.NOT_APPLICABLE) + " (reciprocal Jacobian: not a "
+                              "vector field)"}
+    files[0].write(particles.csv_text(conv_rows, meta))  # type: ignore[union-attr]
+    files[1].write(particles.csv_text(noise_rows, meta))  # type: ignore[union-attr]
+    summary = particles.summary(conv_rows, noise_rows)
+    files[2].write(json.dumps({"metadata": meta, **summary}, indent=1) + "\n")  # type: ignore[union-attr]
+    lattice_convergence(conv_rows, out)
+    lattice_noise(noise_rows, out)
+    for e in summary["convergence"]:
+        print(f"{e['lattice']:6} {e['convention']:20} " + "  ".join(
+            f"dv{a}: continuum {e[a]['continuum']:.6f} sum {e[a]['sum']:.6f} order {e[a]['order']:.2f}" for a in "xz"))
+    return 0
 
 
 def _table(args: argparse.Namespace) -> int:
@@ -283,7 +382,8 @@ def main(argv: list[str] | None = None) -> int:
     args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in a table's metadata
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
-                "cache": _cache, "table": _table, "report": _report, "show": _show}[args.command](args)
+                "cache": _cache, "table": _table, "report": _report, "show": _show,
+                "lattice": _lattice}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status

@@ -201,6 +201,33 @@ def _speed(reports: Path) -> list[str]:
     return out
 
 
+def _particles(reports: Path) -> list[str]:
+    """The particle-lattice section, from the committed lattice run (``sphsym lattice``)."""
+    path = reports / "lattice.json"
+    if not path.is_file():
+        return []
+    data = json.loads(path.read_text())
+    out = [r"\section{Particle sums}",
+           r"The continuum integrals above against actual SPH sums, $(\gamma-1)\sum_j d_j^k\,\partial_k W(d_j)$, "
+           r"over particle lattices at unit number density (\texttt{sphsym lattice}; " + tex(data["metadata"]["command"])
+           + r"). Not applicable: " + tex(", ".join(data["not_applicable"])) + r" (the reciprocal Jacobian is not a "
+           r"vector field).",
+           r"{\small\begin{longtable}{llrrrrrr}\toprule lattice & convention & $dv_x$ continuum & sum & order & "
+           r"$dv_z$ continuum & sum & order\\\midrule\endhead"]
+    for e in data["convergence"]:
+        cells = " & ".join(f"{e[a]['continuum']:.6f} & {e[a]['sum']:.6f} & {e[a]['order']:.2f}" for a in ("x", "z"))
+        out.append(rf"{tex(e['lattice'])} & {tex(e['convention'])} & {cells}\\")
+    out.append(r"\bottomrule\end{longtable}}")
+    for name, caption in (("lattice-convergence", "Convergence of the particle sums to the continuum values "
+                           "(chain-volume-ratio and chain-volume-full coincide: a constant normalisation has no "
+                           "derivative)."),
+                          ("lattice-noise", "Measured noise of perturbed lattices beside the Section 4 prediction.")):
+        if (reports / f"{name}.pdf").is_file():
+            out += [r"\begin{figure}[htbp]\centering", rf"\includegraphics[width=0.95\textwidth]{{{name}.pdf}}",
+                    rf"\caption{{{tex(caption)}}}\end{{figure}}"]
+    return out + [r"\clearpage"]
+
+
 def _appendix() -> list[str]:
     out = [r"\appendix", r"\section{How each number was obtained}",
            r"\paragraph{Derivation.} SymPy derives, from a general $h(\theta,\phi)$ and the Monaghan--Lattanzio "
@@ -243,7 +270,7 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
             if c.section == section:
                 lines += entry(c, reasons.get(c.id, ""), printed.get(c.id), derived.get(c.id, {}))
         lines.append(r"\clearpage")
-    lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_speed(reports), *_appendix(),
+    lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_particles(reports), *_speed(reports), *_appendix(),
               r"\end{document}", ""]
     return "\n".join(lines)
 

@@ -171,3 +171,57 @@ def all_figures(folder: Path) -> list[Figure]:
 
 
 __all__ = ["Figure", "all_figures", "fig1", "fig2", "wide"]
+
+
+def lattice_convergence(rows: list[dict], folder: Path) -> Figure:
+    """|sum - continuum| against h0/dx on log-log axes, one panel per lattice."""
+    plt = _pyplot()
+    lattices = list(dict.fromkeys(r["lattice"] for r in rows))
+    conventions = list(dict.fromkeys(r["convention"] for r in rows))
+    fig, axes = plt.subplots(1, len(lattices), figsize=(2.2 * len(lattices) + 1.2, 3.2), sharey=True, squeeze=False)
+    for ax, lat in zip(axes[0], lattices):
+        for i, conv in enumerate(conventions):
+            for axis, marker in (("x", "o"), ("z", "s")):
+                sel = [r for r in rows if r["lattice"] == lat and r["convention"] == conv and r["axis"] == axis]
+                ax.loglog([r["h0_dx"] for r in sel], [max(r["error"], 1e-17) for r in sel], marker=marker, ms=3,
+                          lw=1, color=f"C{i}", ls="-" if axis == "z" else ":",
+                          label=f"{conv}, dv_{axis}" if lat == lattices[0] else None)
+        ax.set_title(lat, fontsize=9)
+        ax.set_xlabel(r"$h_0/\Delta x$")
+    axes[0][0].set_ylabel(r"$|$sum $-$ continuum$|$")
+    fig.legend(fontsize=6, loc="lower center", ncol=4)
+    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    _save(fig, folder, "lattice-convergence")
+    plt.close(fig)
+    omega = rows[0]["omega"]
+    return Figure("lattice-convergence", f"Particle sums against the continuum: |(gamma-1) sum_j d^k dW/dx^k - (gamma-1) "
+                  f"int x^k dW/dx^k| against h0/dx for the paper's ellipsoid at omega = {omega}, per lattice (unit "
+                  "number density, particle at the origin), per gradient convention with the chain-rule Jacobian; solid "
+                  "dv_z, dotted dv_x. The continuum values are arb-certified (sphsym.value).")
+
+
+def lattice_noise(rows: list[dict], folder: Path) -> Figure:
+    """Measured spread ratio against omega, beside the Section 4 predictions."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(4.8, 3.4))
+    groups = list(dict.fromkeys((r["convention"], r["sigma"]) for r in rows))
+    for i, (conv, sigma) in enumerate(groups):
+        sel = sorted((r for r in rows if (r["convention"], r["sigma"]) == (conv, sigma)), key=lambda r: float(r["omega"]))
+        ax.plot([np.log10(float(r["omega"])) for r in sel], [r["ratio"] for r in sel], "o-", ms=3, lw=1,
+                color=f"C{i}", label=f"measured, {conv}, sigma = {sigma}")
+    ref = sorted({r["omega"]: r for r in rows}.values(), key=lambda r: float(r["omega"]))
+    lw = [np.log10(float(r["omega"])) for r in ref]
+    ax.plot(lw, [r["Ez_paper"] for r in ref], "k-", lw=1.4, label="E_z, paper (Eq. 29)")
+    ax.plot(lw, [r["Ez_consistent"] for r in ref], "k:", lw=1.4, label="E_z, consistent")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\log_{10}\omega$")
+    ax.set_ylabel(r"spread of $dv_z/dt$ relative to the sphere")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    _save(fig, folder, "lattice-noise")
+    plt.close(fig)
+    r0 = rows[0]
+    return Figure("lattice-noise", f"Noise: the standard deviation of dv_z/dt over {r0['realisations']} perturbed "
+                  f"{r0['lattice']} lattices (Gaussian displacements of sigma dx, fixed seeds, the same displacements "
+                  f"for every omega), h0/dx = {r0['h0_dx']}, relative to the sphere (omega = 1), beside the Section 4 "
+                  "prediction E_z(omega) under paper (Eq. 29) and under consistent.")

@@ -204,8 +204,11 @@ def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any) -> No
         raise
 
 
-def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Iterable[type] = ()) -> T:
+def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Iterable[type] = (),
+           refresh: bool = False) -> T:
     """``build()``, or its stored result for the same inputs and engine source.
+
+    ``refresh`` builds even when a result is stored, and stores the new one.
 
     ``types`` lists the record dataclasses and SymPy function classes the value may
     contain besides plain data and SymPy's own numbers, symbols and functions; an
@@ -218,10 +221,11 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
     full = full_key(namespace, *parts)
     path = folder / f"{namespace}-{full[:32]}{SUFFIX}"
     types = tuple(types)
-    try:
-        return _read(path, secret, full, types)
-    except LookupError:
-        pass
+    if not refresh:
+        try:
+            return _read(path, secret, full, types)
+        except LookupError:
+            pass
     value = build()
     try:
         _write(folder, path, secret, full, value)

@@ -69,19 +69,19 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     With ``reuse`` a group of checks whose inputs are unchanged (engine source,
     ``derivations/`` source, library versions: all in the cache key) is read from the
     on-disk cache instead of recomputed; its result is a deterministic function of
-    those inputs.  ``reuse=False`` recomputes every group.
+    those inputs.  ``reuse=False`` recomputes every group (and stores the new results,
+    so a report made next reads them).
     """
     from sphsym.derivation.cache import cached
 
     record = recorded()
     factories = check_factories()
     checks: list[Check] = []
-    inputs = _inputs_hash() if reuse else ""
+    inputs = _inputs_hash()
     with Progress(len(factories), "check", show=progress) as bar:
         for i, (name, factory) in enumerate(factories, 1):
             bar.step(i, name)
-            group = (cached("check", (name, inputs), lambda f=factory: list(f()), types=(Check,))
-                     if reuse else list(factory()))
+            group = cached("check", (name, inputs), lambda f=factory: list(f()), types=(Check,), refresh=not reuse)
             for c in group:
                 c.recorded = recorded_pair(record.get(c.id))
                 c.section = name.split(".")[0]
