@@ -27,7 +27,7 @@ def built(checks, tmp_path_factory):
     reasons = {k: v["reason"] for k, v in tomllib.loads((ROOT / "derivations" / "ledger.toml").read_text()).items()}
     text = document.build(checks, reasons, figures, REPORTS)
     (folder / "report.tex").write_text(text)
-    for name in ("bench-pareto.png",):
+    for name in ("bench-pareto.png", "lattice-convergence.pdf", "lattice-noise.pdf"):
         if (REPORTS / name).is_file():
             shutil.copy(REPORTS / name, folder)
     return folder, text, figures
