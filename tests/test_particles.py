@@ -107,3 +107,10 @@ def test_readme_states_the_committed_particle_results():
     begin, end = "<!-- lattice:begin -->\n", "\n<!-- lattice:end -->"
     assert readme.split(begin, 1)[1].split(end, 1)[0] == readme_block(summary), \
         "README particle table is stale: replace it with sphsym.apps.particles.readme_block(reports/lattice.json)"
+
+
+def test_random_offset_also_converges():
+    """The particle off the lattice sites (a seeded random offset): the sum still reaches the continuum."""
+    conv = particles.kernel("2", "chain-volume-ratio").convention
+    rows = particles.convergence(lattices=("fcc",), conventions=(conv,), ratios=(8.0,), offset="random")
+    assert all(r["error"] < 1e-3 for r in rows), rows
