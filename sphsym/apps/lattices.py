@@ -41,7 +41,7 @@ def estimate_bytes(reach: float) -> int:
 def _check_memory(reach: float) -> None:
     need = estimate_bytes(reach)
     if need > MAX_BYTES:
-        raise InputError(f"a support radius of {reach:.3g} spacings needs about {need / 2**30:.1f} GiB "
+        raise InputError(f"a support radius of {reach:.3g} spacings needs about {need / 2**30:.3g} GiB "
                          f"(limit {MAX_BYTES / 2**30:.0f} GiB); give a smaller h0/dx or an omega nearer 1")
 
 
