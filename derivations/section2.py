@@ -175,6 +175,30 @@ def check_eq10():
     )]
 
 
+def _profile_independence() -> tuple[str, bool]:
+    """kappa m'_3 for every profile of the registry (SymPy), each against mpmath quadrature of
+    kappa int q^3 f'(q) dq: integration by parts makes it -3/(4 pi) for any normalised profile
+    that vanishes at its edge, so Eq. 11 and everything built on it do not depend on the profile."""
+    from sphsym.model.profile import PROFILES
+
+    rows, all_agree = [], True
+    for name, make in PROFILES.items():
+        prof = make()
+        value_ = sp.simplify(prof.normalisation * prof.derivative_moment(3))
+        with mpmath.workdps(30):
+            total, lower = mpmath.mpf(0), 0
+            for piece, upper in prof.pieces:
+                g = sp.lambdify(q, q**3 * sp.diff(piece, q), "mpmath")
+                total += mpmath.quad(g, [lower, int(upper)])
+                lower = int(upper)
+            numeric = total * mpmath.mpf(sp.N(prof.normalisation, 40))
+            agree = abs(numeric - mpmath.mpf(sp.N(value_, 40))) < mpmath.mpf(10) ** -25
+        rows.append(f"{name}: {value_}")
+        all_agree = all_agree and agree
+    return ("kappa m'_3 = " + "; ".join(rows) + f" (mpmath quadrature of each: {'agrees' if all_agree else 'DIFFERS'} "
+            "to 1e-25)"), all_agree
+
+
 def check_eq11():
     profile = monaghan_lattanzio()
     radial = sp.simplify(profile.normalisation * profile.derivative_moment(3))
@@ -185,13 +209,15 @@ def check_eq11():
         printed_num = sp.lambdify((), EQ11_RADIAL, "mpmath")()
         rad_num = abs(num - printed_num) < mpmath.mpf(10) ** -25
     rad_ok = sp.simplify(radial - EQ11_RADIAL) == 0
+    independence, independent_numerically = _profile_independence()
     checks = [Check(
         id="eq11.radial", equation="Eq. 11, radial integral",
         paper="int_0^oo dr r^3 dw/d(r/h) = -3h/(4 pi)",
         derived={"all": f"kappa m'_3 h = {radial} h"},
         step_ok=rad_ok, exact_ok=rad_ok,
-        evidence=f"SymPy moment {radial}; mpmath quadrature {mpmath.nstr(num, 20)}",
-        crosscheck=rad_ok == rad_num,
+        evidence=f"SymPy moment {radial}; mpmath quadrature {mpmath.nstr(num, 20)}. Not specific to the spline: "
+                 + independence,
+        crosscheck=rad_ok == rad_num and independent_numerically,
     )]
     rows, ratio_ok, consistent_differs = [], True, True
     for shape in _test_shapes():

@@ -12,6 +12,7 @@ from sphsym.derivation.integrand import Integrand
 from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
 from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import parse
+from sphsym.model.profile import PROFILES
 from sphsym.model.shape import custom, h0, phi, pythagorean_rotation, rotated, theta
 
 from ._helpers import gamma
@@ -117,7 +118,11 @@ def check_eq31_35():
         id="eq32.radial", equation="Eq. 32, third line", paper="int_0^oo dr r^2 dw/d(r/h) = -7/(10 pi)",
         # A radial moment of the profile: no gradient reading enters, so the two verdicts agree.
         derived={"all": str(radial)}, step_ok=radial == EQ32_RADIAL, exact_ok=radial == EQ32_RADIAL,
-        evidence=f"kappa m'_2 = {radial} (SymPy); mpmath quadrature {mpmath.nstr(num, 20)}", crosscheck=bool(ok_num),
+        evidence=(f"kappa m'_2 = {radial} (SymPy); mpmath quadrature {mpmath.nstr(num, 20)}. Specific to the spline: "
+                  + "; ".join(f"{n}: {sp.N(f().normalisation * f().derivative_moment(2), 12)}"
+                              if f().pieces[0][0].has(sp.exp) else f"{n}: {f().normalisation * f().derivative_moment(2)}"
+                              for n, f in PROFILES.items())),
+        crosscheck=bool(ok_num),
     ))
     coeffs = {v: coefficient(v) for v in VARIANTS}
     checks = {}
@@ -142,6 +147,11 @@ def check_eq31_35():
         evidence=(f"The paper's steps (h varying with direction only, the r/h-only gradient, d x_hat^n/d x_hat^k = "
                   f"delta) give {coeffs['direction-ratio-paper-xhat'].value}; the other readings give {others}; "
                   f"exact calculus (position-full, divergence theorem) gives {coeffs['position-full'].value}. "
+                  "The paper's coefficient depends on the profile (through kappa m'_2): "
+                  + "; ".join(f"{n} {sp.nsimplify(coefficient('direction-ratio-paper-xhat', f()).value)}"
+                              if not f().pieces[0][0].has(sp.exp) else
+                              f"{n} {sp.N(coefficient('direction-ratio-paper-xhat', f()).value, 8)}"
+                              for n, f in PROFILES.items()) + ". "
                   + "; ".join(rows)),
         crosscheck=bool(cross),
     ))

@@ -40,3 +40,32 @@ def test_radial_constants_of_eqs_11_and_32():
 
 def test_continuity():
     assert monaghan_lattanzio().is_continuous()
+
+
+@pytest.mark.parametrize("name", ["quintic-spline", "wendland-c2", "wendland-c4", "wendland-c6", "gaussian-truncated"])
+def test_every_registered_profile_is_normalised_continuous_and_gives_eq11(name):
+    """Each profile of the registry: kappa f integrates to one over space (mpmath quadrature,
+    independent of SymPy's moments), f is continuous and vanishes at its edge, and kappa m'_3 =
+    -3/(4 pi), the Eq. 11 radial factor, for every one of them."""
+    from sphsym.model.profile import PROFILES
+
+    prof = PROFILES[name]()
+    assert prof.is_continuous()
+    with mpmath.workdps(30):
+        kappa = mpmath.mpf(sp.N(prof.normalisation, 40))
+        total, lower = mpmath.mpf(0), 0
+        for piece, upper in prof.pieces:
+            f = sp.lambdify(q, piece, "mpmath")
+            total += mpmath.quad(lambda x: 4 * mpmath.pi * x**2 * f(x), [lower, int(upper)])
+            lower = int(upper)
+        assert abs(kappa * total - 1) < mpmath.mpf(10) ** -25
+    assert sp.simplify(prof.normalisation * prof.derivative_moment(3) + sp.Rational(3, 4) / sp.pi) == 0
+
+
+def test_the_eq32_coefficient_depends_on_the_profile():
+    from sphsym.derivation.twobody import coefficient
+    from sphsym.model.profile import wendland_c2
+
+    assert coefficient("direction-ratio-paper-xhat").value == sp.Rational(56, 15)
+    assert coefficient("direction-ratio-paper-xhat", wendland_c2()).value == 4
+    assert coefficient("position-full", wendland_c2()).value == 0  # exact calculus: zero for every profile

@@ -19,8 +19,9 @@ from sphsym.model.symbols import q
 class KernelProfile:
     """A compactly supported radial profile f(q) on 0 <= q <= ``support``.
 
-    ``pieces`` are (polynomial in ``q``, upper end of its interval), in order; the
-    profile is zero beyond the last end.  Polynomials keep every moment exact.
+    ``pieces`` are (expression in ``q``, upper end of its interval), in order; the
+    profile is zero beyond the last end.  Polynomials keep every moment rational; other
+    elementary pieces (the truncated Gaussian) give moments in closed form by SymPy.
     """
 
     name: str
@@ -80,4 +81,41 @@ def monaghan_lattanzio() -> KernelProfile:
     )
 
 
-PROFILES = {"monaghan-lattanzio": monaghan_lattanzio}
+def _profile(name: str, *pieces: tuple[sp.Expr, int]) -> KernelProfile:
+    return KernelProfile(name, tuple((sp.expand(p) if p.is_polynomial(q) else p, sp.Integer(end)) for p, end in pieces))
+
+
+@lru_cache(maxsize=1)
+def quintic_spline() -> KernelProfile:
+    """The quintic B-spline (Morris 1996), support q <= 3."""
+    return _profile("quintic-spline", ((3 - q) ** 5 - 6 * (2 - q) ** 5 + 15 * (1 - q) ** 5, 1),
+                    ((3 - q) ** 5 - 6 * (2 - q) ** 5, 2), ((3 - q) ** 5, 3))
+
+
+@lru_cache(maxsize=1)
+def wendland_c2() -> KernelProfile:
+    """Wendland's C2 function in 3D, (1 - q/2)^4 (1 + 2q), support q <= 2."""
+    return _profile("wendland-c2", ((1 - q / 2) ** 4 * (1 + 2 * q), 2))
+
+
+@lru_cache(maxsize=1)
+def wendland_c4() -> KernelProfile:
+    """Wendland's C4 function in 3D, (1 - q/2)^6 (1 + 3q + 35 q^2/12), support q <= 2."""
+    return _profile("wendland-c4", ((1 - q / 2) ** 6 * (1 + 3 * q + sp.Rational(35, 12) * q**2), 2))
+
+
+@lru_cache(maxsize=1)
+def wendland_c6() -> KernelProfile:
+    """Wendland's C6 function in 3D, (1 - q/2)^8 (1 + 4q + 25 q^2/4 + 4 q^3), support q <= 2."""
+    return _profile("wendland-c6", ((1 - q / 2) ** 8 * (1 + 4 * q + sp.Rational(25, 4) * q**2 + 4 * q**3), 2))
+
+
+@lru_cache(maxsize=1)
+def gaussian_truncated() -> KernelProfile:
+    """exp(-q^2) - exp(-9), cut at q = 3 (shifted so that it is continuous there)."""
+    return _profile("gaussian-truncated", (sp.exp(-q**2) - sp.exp(-9), 3))
+
+
+#: Every profile by name; adding one is one entry.
+PROFILES = {f().name: f for f in (monaghan_lattanzio, quintic_spline, wendland_c2, wendland_c4, wendland_c6,
+                                   gaussian_truncated)}
