@@ -90,6 +90,11 @@ def _parser() -> argparse.ArgumentParser:
     sh.add_argument("id", help="a ledger id, e.g. eq20.line2 (see sphsym check)")
     sh.add_argument("--latex", action="store_true", help="LaTeX ready to paste instead of plain text")
 
+    rn = sub.add_parser("run", help="compute exactly what a scene file (TOML) asks for")
+    rn.add_argument("scene", help="the scene file (see README: Scenes)")
+    rn.add_argument("--explain", action="store_true", help="print the plan without computing")
+    rn.add_argument("--out", default="-", help="CSV file for the results (default - : standard output)")
+
     la = sub.add_parser("lattice", help="the continuum results tested by SPH sums over particle lattices")
     la.add_argument("--scene", metavar="FILE.toml", help="read the options below from a particle scene (TOML)")
     la.add_argument("--lattice", default="sc,bcc,fcc,glass", help="comma-separated: sc, bcc, fcc, glass")
@@ -194,6 +199,19 @@ def _without_out(argv: list[str]) -> list[str]:
         elif not a.startswith("--out="):
             out.append(a)
     return out
+
+
+def _run(args: argparse.Namespace) -> int:
+    from sphsym.apps import scenes
+
+    scene = scenes.load(args.scene)
+    if args.explain:
+        print("\n".join(scenes.plan(scene)))
+        return 0
+    target = output(args.out, "--out")
+    rows = scenes.compute(scene)
+    target.write(scenes.csv_text(scene, rows, " ".join(["sphsym", *_without_out(args.argv)])))
+    return 0
 
 
 _SCENE_KEYS = {"lattice": "lattice", "conventions": "convention", "omega": "omega", "h_ratios": "h_ratios",
@@ -383,7 +401,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
-                "lattice": _lattice}[args.command](args)
+                "lattice": _lattice, "run": _run}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status

@@ -118,6 +118,8 @@ def reduce(integrand: sp.Expr, param: sp.Symbol) -> ClosedForm:
         if u not in factor.free_symbols:
             constant *= factor
             continue
+        if u in power.free_symbols or u not in base.free_symbols:  # exp(P(u)) is (E, P(u)): no closed form here
+            raise NoClosedForm(f"factor {factor} is not a power of a polynomial in u")
         if base.is_polynomial(u) and power.is_Integer and power > 0:
             canon = _canonical_quadratic(base) if sp.Poly(base, u).degree() == 2 else None
             if canon is None or quadratic is None or sp.simplify(canon[0] * quadratic[1] - canon[1] * quadratic[0]) != 0:

@@ -103,6 +103,9 @@ class Integrand:
         # r = q h, dr = h dq; f and f' at q become the placeholders F0, F1.
         radial = (radial.subs(r, _q * h) * h).doit()
         radial = radial.subs(sp.Derivative(_f(_q), _q), _F1).subs(_f(_q), _F0)
+        if radial.has(_f):  # r/h did not reduce to q: a silent 0 would follow
+            raise Unsupported(f"the radial integral of shape {self.shape.name!r} could not be separated "
+                              "(r/h does not cancel symbolically); keep its parameters symbolic")
         total = sp.Integer(0)
         # The integrand is linear in f and f'; each coefficient is a sum of q**n times angles.
         for placeholder, moment in ((_F1, self.profile.derivative_moment), (_F0, self.profile.moment)):

@@ -1,0 +1,145 @@
+"""Scenes and the untrusted expressions in them: the parser builds only what it knows, a
+scene computes only what it asks for, and its results agree with independent methods."""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from pathlib import Path
+
+import pytest
+import sympy as sp
+from hypothesis import given
+from hypothesis import strategies as st
+
+from sphsym.apps import scenes
+from sphsym.apps.cli import main
+from sphsym.errors import InputError
+from sphsym.model.expressions import parse
+from sphsym.model.symbols import h0, phi, theta
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_parser_builds_what_sympy_would_from_the_same_parts():
+    eps = sp.Symbol("eps", real=True)
+    got = parse("h0*exp(eps*P4(cos(theta)))", parameters={"eps": eps})
+    assert got == h0 * sp.exp(eps * sp.legendre(4, sp.cos(theta)))
+    assert parse("-2^-1 + 0.1*pi") == sp.Rational(-1, 2) + sp.pi / 10  # decimals exact, ^ binds tighter than -
+    assert parse("2**3**2") == 2**9  # right-associative, as in Python
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ('__import__("os").system("true")', "unexpected"),
+    ("h0*x", "unknown name 'x'"),
+    ("eval(1)", "unknown function 'eval'"),
+    ("theta**1000", "exponent beyond"),
+    ("1e999999999999", "exponent beyond"),
+    ("(" * 80 + "1" + ")" * 80, "nested deeper"),
+    ("h0;1", "unexpected ';'"),
+    ("cos(", "unexpected end"),
+    ("", "empty"),
+    ("θ", "ASCII"),
+    ("1" * 3000, "at most 2000"),
+    ("P9(theta)", "unknown function"),
+])
+def test_hostile_expressions_are_refused_at_once(text, fragment):
+    start = time.process_time()
+    with pytest.raises(InputError, match=fragment):
+        parse(text)
+    assert time.process_time() - start < 0.5
+
+
+@given(st.text(alphabet="h0thetaphicosinexp+-*/^()., 123456789eE_P", max_size=60))
+def test_any_text_parses_or_is_refused_cleanly(text):
+    try:
+        expr = parse(text)
+    except InputError:
+        return
+    assert isinstance(expr, sp.Basic)
+    assert expr.free_symbols <= {h0, theta, phi}  # only the names it knows: nothing else was reachable
+
+
+def _run(tmp_path, text: str) -> list[dict]:
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    out = tmp_path / "out.csv"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    return list(csv.DictReader(io.StringIO("".join(ln for ln in out.read_text().splitlines(True)
+                                                   if not ln.startswith("#")))))
+
+
+def test_the_p4_shape_refutes_only_if_for_any_profile(tmp_path):
+    """Certified by acb.integral: h0 exp(0.2 P4) gives -(gamma-1) under Eq. 11 as printed
+    (chain-angular-ratio) with a Wendland C2 profile too, as the ledger's claim.iff found by
+    SymPy for the spline; the sphere (eps = 0) agrees with the closed form under every reading."""
+    rows = _run(tmp_path, (ROOT / "scenes" / "legendre-p4.toml").read_text())
+    by = {(r["eps"], r["convention"], r["component"]): r for r in rows}
+    for comp in "xz":
+        assert by[("0.2", "chain-angular-ratio", comp)]["momentum"] == "satisfied"
+        assert by[("0.2", "consistent", comp)]["momentum"] == "satisfied"
+        assert by[("0.2", "paper", comp)]["momentum"] == "violated"
+        for conv in ("paper", "chain-angular-ratio", "consistent"):
+            assert by[("0", conv, comp)]["dv"] == "-0.66666666666666666667"
+
+
+def test_a_triaxial_scene_agrees_with_the_cartesian_route(tmp_path):
+    """The 2-D product rule of a scene against the engine's Cartesian-gradient quadrature
+    (no spherical Jacobian at all), for a shape that depends on phi."""
+    from sphsym.derivation.cartesian import moment
+    from sphsym.model.conventions import parse as convention
+    from sphsym.model.profile import wendland_c2
+    from sphsym.model.shape import triaxial
+
+    rows = _run(tmp_path, (ROOT / "scenes" / "wendland-triaxial.toml").read_text())
+    shape = triaxial(sp.Rational(1, 2), sp.Integer(1), sp.Integer(2))
+    for r in rows:
+        if r["convention"] == "consistent":
+            k = "xyz".index(r["component"])
+            cart = moment(shape, convention("consistent"), k, k, profile=wendland_c2(), n_u=300, n_phi=128)
+            assert abs(float(r["dv"]) - 2 / 3 * cart) < 1e-6, r
+
+
+def test_only_the_requested_components_are_computed(tmp_path, monkeypatch):
+    calls = []
+    from sphsym.derivation import store
+
+    real = store.derive
+
+    def spy(k, l, *args, **kw):
+        calls.append((k, l))
+        return real(k, l, *args, **kw)
+
+    monkeypatch.setattr(store, "derive", spy)
+    rows = _run(tmp_path, 'conventions = ["consistent"]\ncomponents = ["z"]\ndigits = 8\n'
+                          '[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "2" }\n')
+    assert [r["component"] for r in rows] == ["z"] and set(calls) == {(2, 2)}
+
+
+def test_explain_plans_without_computing(capsys, monkeypatch):
+    monkeypatch.setattr(scenes, "compute", lambda scene: pytest.fail("--explain computed"))
+    assert main(["run", str(ROOT / "scenes" / "legendre-p4.toml"), "--explain"]) == 0
+    out = capsys.readouterr().out
+    assert "phi integral: done symbolically" in out and "2 parameter point(s)" in out
+    assert main(["run", str(ROOT / "scenes" / "wendland-triaxial.toml"), "--explain"]) == 0
+    assert "kept: a 2-D product rule" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ('profile = "nope"', "unknown profile"),
+    ('bogus = 1', "unknown keys"),
+    ('[shape]\nh = "h0*os.system(1)"', "unexpected"),
+    ('[shape]\npreset = "cube"', "unknown shape preset"),
+    ('[shape]\npreset = "sphere"\nh = "h0"', "exactly one"),
+    ('digits = 1000', "digits"),
+    ('components = ["w"]', "components"),
+    ('[shape]\nh = "h0*(1+a)"\nparameters = { a = "1e99999999" }', "out of range"),
+    ("not toml = = =", "not valid TOML"),
+])
+def test_bad_scenes_are_one_line(text, fragment, tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err, err
