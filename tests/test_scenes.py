@@ -143,3 +143,31 @@ def test_bad_scenes_are_one_line(text, fragment, tmp_path, capsys):
     assert main(["run", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and fragment in err, err
+
+
+def test_a_user_profile_equal_to_eq8_reproduces_the_engine(tmp_path):
+    """The M&L spline typed as a user's pieces gives, through a scene, what sphsym.value gives
+    for the built-in profile (two paths: scene derivation with a user profile, and value())."""
+    from sphsym import value
+
+    rows = _run(tmp_path, 'conventions = ["chain-angular-ratio"]\ncomponents = ["z"]\ndigits = 15\n'
+                          '[profile]\nname = "my-cubic"\npieces = [["1 - 1.5*q^2 + 0.75*q^3", "1"], ["0.25*(2 - q)^3", "2"]]\n'
+                          '[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = ["0.5", "2"] }\n')
+    for r in rows:
+        assert r["dv"] == value("dvz", r["omega"], convention="chain-angular-ratio", digits=15).value
+
+
+@pytest.mark.parametrize("pieces, fragment", [
+    ('[["1 - q", "1"], ["0.5*(2 - q)", "2"]]', "not continuous at q = 1"),
+    ('[["1 - q/4", "2"]]', "does not vanish at the edge"),
+    ('[["q - 2", "2"]]', "not normalisable"),
+    ('[["1 - q", "1"], ["0", "0.5"]]', "must be a number above"),
+    ('[["1 - x", "1"]]', "unknown name 'x'"),
+    ('[]', "1..16 pieces"),
+])
+def test_bad_user_profiles_say_what_fails(pieces, fragment, tmp_path, capsys):
+    path = tmp_path / "p.toml"
+    path.write_text(f'[profile]\nname = "bad"\npieces = {pieces}\n')
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err, err

@@ -42,7 +42,7 @@ from sphsym.errors import InputError, SphsymError
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
-from sphsym.model.profile import PROFILES, KernelProfile
+from sphsym.model.profile import PROFILES, KernelProfile, from_pieces
 from sphsym.model.shape import Shape, custom, paper_ellipsoid, phi, sphere, theta, triaxial
 from sphsym.version import __version__
 
@@ -99,9 +99,16 @@ def load(path: str) -> Scene:
             raise InputError(f"scene {path}: {key} must be a string")
         return v
 
-    profile_name = text("profile", "monaghan-lattanzio")
-    if profile_name not in PROFILES:
-        raise InputError(f"scene {path}: unknown profile {profile_name!r}; accepted: {', '.join(PROFILES)}")
+    given = data.get("profile", "monaghan-lattanzio")
+    if isinstance(given, dict):  # a user's piecewise profile: [profile] name = ..., pieces = [[f, end], ...]
+        if set(given) - {"name", "pieces"}:
+            raise InputError(f"scene {path}: [profile] takes name and pieces")
+        profile = from_pieces(str(given.get("name", "user-profile")), given.get("pieces", []))
+    elif isinstance(given, str) and given in PROFILES:
+        profile = PROFILES[given]()
+    else:
+        raise InputError(f"scene {path}: unknown profile {given!r}; accepted: {', '.join(PROFILES)}, or a "
+                         "[profile] table with pieces")
     convs = data.get("conventions", ["paper", "consistent"])
     if not isinstance(convs, list) or not all(isinstance(c, str) for c in convs) or not convs:
         raise InputError(f"scene {path}: conventions must be a list of names")
@@ -134,7 +141,7 @@ def load(path: str) -> Scene:
     if len(grid) > 10_000:
         raise InputError(f"scene {path}: the parameter grid has {len(grid)} points; accepted: at most 10000")
     symbols = {n: sp.Symbol(n, real=True) for n in params} if expression is not None else {}
-    scene = Scene(text("name", "scene"), PROFILES[profile_name](), tuple(parse(c) for c in convs),
+    scene = Scene(text("name", "scene"), profile, tuple(parse(c) for c in convs),
                   inputs.gamma_value(data.get("gamma", "5/3") if isinstance(data.get("gamma", "5/3"), str)
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols)

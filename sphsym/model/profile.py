@@ -116,6 +116,46 @@ def gaussian_truncated() -> KernelProfile:
     return _profile("gaussian-truncated", (sp.exp(-q**2) - sp.exp(-9), 3))
 
 
+def from_pieces(name: str, pieces: list[tuple[str, str]]) -> KernelProfile:
+    """A user's piecewise profile: (expression in q, upper end) pairs, ends increasing.
+
+    The expressions come from scene files and are parsed by
+    :func:`sphsym.model.expressions.parse` (never evaluated).  The profile is refused,
+    with the reason, unless it is continuous, vanishes at the edge of its support
+    (compact support) and has a positive normalisation integral.
+    """
+    from sphsym.errors import InputError
+    from sphsym.model.expressions import parse
+
+    if not pieces or len(pieces) > 16:
+        raise InputError(f"profile {name}: give 1..16 pieces as [expression in q, upper end]")
+    out, last = [], sp.Integer(0)
+    for i, piece in enumerate(pieces, 1):
+        if not (isinstance(piece, (list, tuple)) and len(piece) == 2 and all(isinstance(x, str) for x in piece)):
+            raise InputError(f"profile {name}: piece {i} must be [\"expression in q\", \"upper end\"]")
+        expr = parse(piece[0], parameters={"q": q}, what=f"profile {name} piece {i}")
+        if expr.free_symbols - {q}:
+            raise InputError(f"profile {name} piece {i}: only q may appear (found "
+                             f"{', '.join(sorted(map(str, expr.free_symbols - {q})))})")
+        end = parse(piece[1], what=f"profile {name} end {i}")
+        if not (end.is_Rational and end > last):
+            raise InputError(f"profile {name}: end {i} = {piece[1]} must be a number above {last}")
+        out.append((expr, end))
+        last = end
+    prof = KernelProfile(name, tuple(out))
+    for (left, e), (right, _) in zip(out, out[1:]):
+        if sp.simplify(left.subs(q, e) - right.subs(q, e)) != 0:
+            raise InputError(f"profile {name} is not continuous at q = {e}: {left.subs(q, e)} against "
+                             f"{right.subs(q, e)}")
+    if sp.simplify(out[-1][0].subs(q, last)) != 0:
+        raise InputError(f"profile {name} does not vanish at the edge of its support q = {last} "
+                         f"(f = {out[-1][0].subs(q, last)}); compact support needs f = 0 there")
+    m2 = prof.moment(2)
+    if not (m2.is_real and m2 > 0):
+        raise InputError(f"profile {name} is not normalisable: int q^2 f dq = {m2} must be > 0")
+    return prof
+
+
 #: Every profile by name; adding one is one entry.
 PROFILES = {f().name: f for f in (monaghan_lattanzio, quintic_spline, wendland_c2, wendland_c4, wendland_c6,
                                    gaussian_truncated)}
