@@ -397,9 +397,51 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
         _say(progress, "the default particle scene")
         scene_cpu, ok = scene_time()
         detail += f"; default particle scene (scenes/particles.toml): {scene_cpu:.0f} s CPU" + ("" if ok else " (FAILED)")
+    if not quick:
+        _say(progress, "scenes against computing everything")
+        ratios = scene_ratios()
+        worst = min(everything / mine for _, mine, everything in ratios)
+        out.append(Target("scenes", "a scene computes only what it asks for (time against everything at 30 digits)",
+                          f"{worst:.1f}x less work (least saving over the shipped scenes)", worst > 1,
+                          "; ".join(f"{n}: {m:.1f} s against {e:.1f} s CPU" for n, m, e in ratios)))
     out.append(Target("particles", ">= 2e7 kernel-gradient evaluations per second on one core",
                       f"{tp['ours_per_s']:.3g}/s ({tp['ours_per_s'] / tp['baseline_per_s']:.1f}x the baseline)",
                       tp["ours_per_s"] >= 2e7, detail))
+    return out
+
+
+def scene_ratios() -> list[tuple[str, float, float]]:
+    """(scene, CPU seconds of sphsym run's computation, of "everything at the default digits":
+    all 8 conventions, all three components, 30 digits) for every shipped scene, both cold
+    (disk cache off, in-memory derivations cleared), one core."""
+    from dataclasses import replace
+
+    from sphsym.apps import scenes
+    from sphsym.derivation.store import derive
+    from sphsym.model.conventions import ALL
+
+    out = []
+    folder = Path(__file__).resolve().parents[1] / "scenes"
+    saved = os.environ.get("SPHSYM_CACHE_DIR")
+    os.environ["SPHSYM_CACHE_DIR"] = "off"
+    try:
+        for path in sorted(folder.glob("*.toml")):
+            if path.name == "particles.toml":
+                continue
+            scene = scenes.load(str(path))
+            everything = replace(scene, conventions=tuple(ALL), components=("x", "y", "z"), digits=30)
+            times = []
+            for s in (scene, everything):
+                derive.cache_clear()
+                t = time.process_time()
+                scenes.compute(s, workers=1)
+                times.append(time.process_time() - t)
+            out.append((path.name, times[0], times[1]))
+    finally:
+        if saved is None:
+            os.environ.pop("SPHSYM_CACHE_DIR", None)
+        else:
+            os.environ["SPHSYM_CACHE_DIR"] = saved
     return out
 
 

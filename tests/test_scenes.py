@@ -171,3 +171,15 @@ def test_bad_user_profiles_say_what_fails(pieces, fragment, tmp_path, capsys):
     assert main(["run", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and fragment in err, err
+
+
+def test_a_sweep_over_every_core_gives_the_serial_rows():
+    scene_text = ('conventions = ["consistent"]\ncomponents = ["z"]\ndigits = 10\n[shape]\npreset = "paper-ellipsoid"\n'
+                  'parameters = { omega = ["0.5", "0.6", "0.7", "0.8", "0.9", "1.1", "1.5", "2"] }\n')
+    import tempfile
+
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
+        fh.write(scene_text)
+    scene = scenes.load(fh.name)
+    assert len(scene.grid) >= scenes.PARALLEL_FROM
+    assert scenes.compute(scene, workers=2) == scenes.compute(scene, workers=1)

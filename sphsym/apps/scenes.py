@@ -195,8 +195,29 @@ def _two_d(shape: Shape, conv: Convention, profile: KernelProfile, k: int,
     return values[1], abs(values[1] - values[0]) + 1e-15 * abs(values[1])
 
 
-def compute(scene: Scene) -> list[dict]:
-    """Every (point, convention, component) of the scene: dv^k/dt and whether it is -(gamma - 1)."""
+#: Grids of at least this many points are spread over every core.
+PARALLEL_FROM = 8
+
+
+def compute(scene: Scene, *, workers: int | None = None) -> list[dict]:
+    """Every (point, convention, component) of the scene: dv^k/dt and whether it is -(gamma - 1).
+
+    A grid of PARALLEL_FROM points or more is spread over ``workers`` processes (default:
+    every core); the rows come back in the grid's order.
+    """
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    if n > 1 and len(scene.grid) >= PARALLEL_FROM:
+        with ProcessPoolExecutor(n) as pool:
+            parts = pool.map(_point_rows, [(scene, i) for i in range(len(scene.grid))])
+            return [row for part in parts for row in part]
+    return [row for i in range(len(scene.grid)) for row in _point_rows((scene, i))]
+
+
+def _point_rows(task: tuple[Scene, int]) -> list[dict]:
+    scene, index = task
     from sphsym.derivation.store import derive
     from sphsym.evaluation.estimate import render
     from sphsym.evaluation.methods import METHODS
@@ -205,7 +226,7 @@ def compute(scene: Scene) -> list[dict]:
 
     g1 = scene.gamma - 1
     rows = []
-    for point in scene.grid:
+    for point in scene.grid[index:index + 1]:
         shape = scene.shape_at(point)
         axisym = shape.is_axisymmetric
         for conv in scene.conventions:
