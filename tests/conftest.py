@@ -38,3 +38,13 @@ def checks(pytestconfig):
     fresh = not any(folder.glob("check-*"))
     pytestconfig.sphsym_checks_computed = fresh  # read by the test that the stored groups agree
     return ledger.run(progress=False, reuse=True)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The count of hostile expressions hypothesis generated this run (issue 12 asks for it)."""
+    import sys
+
+    module = sys.modules.get("test_scenes") or sys.modules.get("tests.test_scenes")
+    if module is not None and getattr(module, "HOSTILE_TRIED", None):
+        terminalreporter.write_line(f"sphsym: {len(module.HOSTILE_TRIED)} hostile expressions tried by hypothesis "
+                                    f"(plus {len(module._FRAGMENTS)} fixed fragments)")

@@ -6,11 +6,12 @@ from __future__ import annotations
 import csv
 import io
 import time
+from fractions import Fraction
 from pathlib import Path
 
 import pytest
 import sympy as sp
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sphsym.apps import scenes
@@ -183,3 +184,40 @@ def test_a_sweep_over_every_core_gives_the_serial_rows():
     scene = scenes.load(fh.name)
     assert len(scene.grid) >= scenes.PARALLEL_FROM
     assert scenes.compute(scene, workers=2) == scenes.compute(scene, workers=1)
+
+
+@pytest.mark.parametrize("name", ["fig1", "gamma-7-5", "asph-volume"])
+def test_shipped_ellipsoid_scenes_match_the_python_api(name, tmp_path):
+    """Each shipped scene on the paper's ellipsoid, against sphsym.value for the same point
+    (for the M&L profile; every profile gives the same dv, as eq11.radial shows)."""
+    from sphsym import value
+
+    text = (ROOT / "scenes" / f"{name}.toml").read_text()
+    scene = scenes.load(str(ROOT / "scenes" / f"{name}.toml"))
+    for r in _run(tmp_path, text):
+        expected = value("dv" + r["component"], r["omega"], convention=r["convention"], digits=scene.digits,
+                         gamma=scene.gamma)
+        assert abs(Fraction(r["dv"]) - Fraction(expected.value)) <= Fraction(r["error_bound"]) + Fraction(
+            expected.error_bound), (r, expected)
+
+
+#: Hostile inputs tried in this session (printed in the terminal summary by conftest.py).
+HOSTILE_TRIED: list[str] = []
+_FRAGMENTS = ["().__class__", "__import__('os')", "__builtins__", "lambda x: x", "import os", "exec('1')",
+              "eval('1')", "f'{1}'", "'%s' % 1", "9**9**9", "2^2^2^2^2^2", "(" * 70, "cos(" * 70, "\u0441os(theta)",
+              "h0\u00b7theta", "open('/etc/passwd')", "globals()", "theta.__dict__", "[1]", "{1: 2}", "a if b else c",
+              "1e400", "0x10", "1_000", "h0*theta", "sin(phi)", "P4(cos(theta))", "+", "*", ","]
+
+
+@settings(max_examples=300)  # each is parsed in well under a millisecond
+@given(st.lists(st.sampled_from(_FRAGMENTS), min_size=1, max_size=6).map(" ".join))
+def test_hostile_expressions_never_run_code_and_end_quickly(text):
+    HOSTILE_TRIED.append(text)
+    start = time.process_time()
+    try:
+        expr = parse(text)
+    except InputError as exc:
+        assert str(exc).startswith(("expression", "expression:")) and exc.__traceback__ is not None
+    else:
+        assert expr.free_symbols <= {h0, theta, phi}
+    assert time.process_time() - start < 0.5, text
