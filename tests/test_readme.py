@@ -45,3 +45,19 @@ def test_readme_verdict_table_is_the_checked_in_report():
     shown = README.split(begin, 1)[1].split(end, 1)[0]
     assert shown == verdict_block(rows, reasons), (
         "README verdict table is stale: replace the block with sphsym.apps.report.verdict_block(...)")
+
+
+def test_readme_scene_example_is_what_the_commands_print(capsys):
+    """The scene file, its --explain plan and its output, as shown in the README."""
+    from sphsym.apps.cli import main
+
+    shown = README.split("<!-- scene:begin -->\n", 1)[1].split("\n<!-- scene:end -->", 1)[0]
+    scene = (ROOT / "scenes" / "wendland-triaxial.toml").read_text()
+    assert shown.startswith("```toml\n" + scene + "```")
+    path = str(ROOT / "scenes" / "wendland-triaxial.toml")
+    assert main(["run", path, "--explain"]) == 0
+    explain = capsys.readouterr().out
+    assert main(["run", path]) == 0
+    output = capsys.readouterr().out.replace(path, "scenes/wendland-triaxial.toml")
+    assert ("$ sphsym run scenes/wendland-triaxial.toml --explain\n" + explain) in shown
+    assert ("$ sphsym run scenes/wendland-triaxial.toml\n" + output) in shown
