@@ -29,6 +29,7 @@ import scipy.integrate
 import sympy as sp
 from flint import arb, ctx
 
+from sphsym.api.analysis import roots
 from sphsym.api.quantities import integral
 from sphsym.api.values import value, values
 from sphsym.apps.tables import grid, table
@@ -275,9 +276,10 @@ def _say(progress: bool, text: str | None) -> None:
 def _any_omega(n: int, seed: int = 3) -> np.ndarray:
     """A mixed array: log-uniform over 1e-12..1e12, 1 +- tiny, and the two roots' neighbourhoods."""
     rng = np.random.default_rng(seed)
+    found = [float(r.value) for name in ("dvx", "dvz") for r in roots(name, parse("paper"), 17)]  # certified roots
     parts = [10 ** rng.uniform(-12, 12, n - n // 5),
              1 + rng.uniform(-1, 1, n // 10) * 10.0 ** rng.integers(-16, -1, n // 10),
-             rng.choice([0.8641983782503758, 1.358824960636194], n // 10) * (1 + rng.normal(0, 1e-6, n // 10))]
+             rng.choice(found, n // 10) * (1 + rng.normal(0, 1e-6, n // 10))]
     return np.concatenate(parts)
 
 

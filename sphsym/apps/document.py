@@ -18,6 +18,8 @@ from pathlib import Path
 
 import sympy as sp
 
+from derivations.section3 import ROOT_X as PRINTED_ROOT_X
+from derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
 from sphsym.api.analysis import limits, roots
 from sphsym.api.checks import Check
 from sphsym.api.quantities import QUANTITIES
@@ -35,7 +37,9 @@ SECTION_TITLES = {
     "section5": "Section 5: the two-body interaction (Eqs. 30--35) and the closing claims",
 }
 _TO = {"0": "0", "oo": r"\infty"}
-SUMMARY_OMEGAS = ("0.5", "0.86", "1", "1.36", "2")
+#: The ends and centre of Fig. 1's range, and the sign changes as the paper prints them
+#: (transcribed once, in derivations/section3.py).
+SUMMARY_OMEGAS = ("0.5", PRINTED_ROOT_X, "1", PRINTED_ROOT_Z, "2")
 SUMMARY_READINGS = ("paper", "chain-angular-ratio", "consistent")
 _ESCAPES = {"\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": r"\&", "#": r"\#",
             "^": r"\^{}", "_": r"\_", "%": r"\%", "~": r"\~{}", "<": r"$<$", ">": r"$>$", "|": r"$|$",

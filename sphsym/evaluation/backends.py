@@ -329,7 +329,8 @@ def compile_expr(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], backend: str) ->
     """f(*values, analytic=False) evaluating ``expr`` with ``backend``'s table."""
     if backend not in TABLES:
         raise InputError(f"unknown backend {backend!r}; accepted: {', '.join(TABLES)}")
-    node = _build(sp.sympify(expr), TABLES[backend], backend)
+    # strict: numbers become SymPy numbers, but a string is refused, never parsed as code.
+    node = _build(sp.sympify(expr, strict=True), TABLES[backend], backend)
     names = [s.name for s in symbols]
 
     def evaluate(*values: Any, analytic: bool = False) -> Any:
