@@ -139,6 +139,11 @@ def test_explain_plans_without_computing(capsys, monkeypatch):
     ("not toml = = =", "not valid TOML"),
 ])
 def test_bad_scenes_are_one_line(text, fragment, tmp_path, capsys):
+    _refused(text, fragment, tmp_path, capsys)
+
+
+def _refused(text: str, fragment: str, tmp_path, capsys) -> None:
+    """``sphsym run`` on a scene with ``text`` exits 2 with one line containing ``fragment``."""
     path = tmp_path / "bad.toml"
     path.write_text(text)
     assert main(["run", str(path)]) == 2
@@ -167,11 +172,7 @@ def test_a_user_profile_equal_to_eq8_reproduces_the_engine(tmp_path):
     ('[]', "1..16 pieces"),
 ])
 def test_bad_user_profiles_say_what_fails(pieces, fragment, tmp_path, capsys):
-    path = tmp_path / "p.toml"
-    path.write_text(f'[profile]\nname = "bad"\npieces = {pieces}\n')
-    assert main(["run", str(path)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and fragment in err, err
+    _refused(f'[profile]\nname = "bad"\npieces = {pieces}\n', fragment, tmp_path, capsys)
 
 
 def test_a_sweep_over_every_core_gives_the_serial_rows():
