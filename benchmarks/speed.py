@@ -451,10 +451,16 @@ def scene_time() -> tuple[float, bool]:
     """CPU time (this process's children) of ``sphsym lattice --scene scenes/particles.toml``."""
     scene = Path(__file__).resolve().parents[1] / "scenes" / "particles.toml"
     with tempfile.TemporaryDirectory() as folder:
-        before = os.times()
-        done = subprocess.run([sys.executable, "-m", "sphsym", "lattice", "--scene", str(scene), "--out", folder],
-                              check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        after = os.times()
+        return _child_cpu(["lattice", "--scene", str(scene), "--out", folder], dict(os.environ))
+
+
+def _child_cpu(args: list[str], env: dict[str, str]) -> tuple[float, bool]:
+    """CPU seconds (user + system) of ``python -m sphsym ARGS`` and its own children, and whether it succeeded.
+    The child's CPU, not this process's and not wall time, so a loaded machine does not inflate it."""
+    before = os.times()
+    done = subprocess.run([sys.executable, "-m", "sphsym", *args], env=env, check=False,
+                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    after = os.times()
     return (after.children_user - before.children_user) + (after.children_system - before.children_system), \
         done.returncode == 0
 
@@ -467,12 +473,9 @@ def check_times() -> tuple[float, float, bool]:
     with tempfile.TemporaryDirectory() as folder:
         env = {**os.environ, "SPHSYM_CACHE_DIR": folder}
         for _ in range(2):
-            before = os.times()
-            done = subprocess.run([sys.executable, "-m", "sphsym", "check", "--quiet"], env=env, check=False,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            after = os.times()
-            times.append((after.children_user - before.children_user) + (after.children_system - before.children_system))
-            ok = ok and done.returncode == 0
+            cpu, done = _child_cpu(["check", "--quiet"], env)
+            times.append(cpu)
+            ok = ok and done
     return times[0], times[1], ok
 
 

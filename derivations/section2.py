@@ -14,6 +14,7 @@ from sphsym.api.values import value
 from sphsym.derivation import cartesian
 from sphsym.derivation.integrand import Integrand, r
 from sphsym.evaluation.compare import equal
+from sphsym.evaluation.quadrature import sphere_product_rule
 from sphsym.model.conventions import ALL, PRESETS, ConventionError, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.shape import (
@@ -292,16 +293,6 @@ def _iff_shapes():
     ]
 
 
-def _grid(n_u: int = 96, n_phi: int = 64):
-    """Gauss-Legendre in u = cos(theta) times midpoints in phi: spectral for smooth h."""
-    import numpy as np
-
-    gu, wu = np.polynomial.legendre.leggauss(n_u)
-    ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
-    T, P = np.meshgrid(np.arccos(gu), ph, indexing="ij")
-    return T, P, np.outer(wu, np.full(n_phi, 2 * np.pi / n_phi))
-
-
 def _sphere_integral(expr: sp.Expr, grid) -> float:
     """int over the unit sphere of expr(theta, phi) (h_0 = 1, eps = IFF_EPS)."""
     import numpy as np
@@ -336,7 +327,7 @@ def _check_iff() -> Check:
     = int ln(h) (3 x_hat^k x_hat^l - delta_kl) dOmega, so dv^k/dt = -(gamma-1)C^k exactly
     when ln h has no l = 2 spherical harmonic; h0 exp(eps P4) is such a shape.
     """
-    grid = _grid()
+    grid = sphere_product_rule()
     shapes = _iff_shapes()
     hits: dict[str, list[str]] = {}
     rows, identity_ok = [], True

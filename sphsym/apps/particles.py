@@ -318,18 +318,9 @@ def readme_block(summary: dict) -> str:
 
 
 def csv_text(rows: list[dict], meta: dict) -> str:
-    import csv
-    import io
+    from sphsym.apps.tables import commented_csv
 
-    buf = io.StringIO()
-    for k, v in meta.items():
-        buf.write(f"# {k}: {v}\n")
-    if rows:
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
-    return buf.getvalue()
+    return commented_csv(meta, list(rows[0]) if rows else [], [list(r.values()) for r in rows])
 
 
 __all__ = ["APPLICABLE", "H_RATIOS", "NOT_APPLICABLE", "Kernel", "brute_force_sum", "continuum", "convergence",

@@ -39,6 +39,7 @@ import numpy as np
 import sympy as sp
 
 from sphsym.errors import InputError, SphsymError
+from sphsym.evaluation.quadrature import sphere_product_rule
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
@@ -173,13 +174,6 @@ def plan(scene: Scene) -> list[str]:
     return lines
 
 
-def _grid(n_u: int, n_phi: int):
-    gu, wu = np.polynomial.legendre.leggauss(n_u)
-    ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
-    T, P = np.meshgrid(np.arccos(gu), ph, indexing="ij")
-    return T, P, np.outer(wu, np.full(n_phi, 2 * np.pi / n_phi))
-
-
 def _two_d(shape: Shape, conv: Convention, profile: KernelProfile, k: int,
            values: dict | None = None) -> tuple[float, float]:
     from sphsym.derivation.integrand import Integrand
@@ -189,7 +183,7 @@ def _two_d(shape: Shape, conv: Convention, profile: KernelProfile, k: int,
     f = sp.lambdify((theta, phi), angular, "numpy")
     values = []
     for n_u, n_phi in ((48, 32), (96, 64)):
-        T, P, W = _grid(n_u, n_phi)
+        T, P, W = sphere_product_rule(n_u, n_phi)
         with np.errstate(all="ignore"):
             values.append(float(np.sum(W * f(T, P) * np.ones_like(T))))
     return values[1], abs(values[1] - values[0]) + 1e-15 * abs(values[1])
@@ -267,21 +261,14 @@ def _point_rows(task: tuple[Scene, int]) -> list[dict]:
 
 
 def csv_text(scene: Scene, rows: list[dict], command: str) -> str:
-    import csv
-    import io
+    from sphsym.apps.tables import commented_csv
 
-    out = io.StringIO()
     meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
             "profile": scene.profile.name, "shape": scene.preset or f"h = {scene.expression}",
             "gamma": inputs.text(scene.gamma), "digits": str(scene.digits),
             "quantity": "dv^k/dt = (gamma-1) C^k int x^k dW/dx^k d^3x with C^k = 1; -(gamma-1) when the momentum "
                         "equation holds"}
-    for k, v in meta.items():
-        out.write(f"# {k}: {v}\n")
-    w = csv.DictWriter(out, fieldnames=list(rows[0]), lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    return out.getvalue()
+    return commented_csv(meta, list(rows[0]), [list(r.values()) for r in rows])
 
 
 __all__ = ["Scene", "compute", "csv_text", "load", "plan"]

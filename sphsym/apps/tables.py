@@ -21,6 +21,7 @@ import io
 import json
 import os
 import sys
+from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from decimal import Decimal
 from fractions import Fraction
@@ -168,11 +169,16 @@ def _render(rows: list[list[str]], fmt: str, meta: dict) -> str:
     if fmt == "json":  # one row per line: readable, and diffs stay small
         head = json.dumps({"metadata": meta, "columns": list(COLUMNS)}, indent=1)[:-2]
         return head + ',\n "rows": [\n' + ",\n".join("  " + json.dumps(r) for r in rows) + "\n ]\n}\n"
+    return commented_csv(meta, COLUMNS, rows)
+
+
+def commented_csv(meta: dict, header: Sequence[str], rows: Iterable[Sequence]) -> str:
+    """CSV with its metadata as ``# key: value`` lines first (pandas: ``comment="#"``)."""
     out = io.StringIO()
     for k, v in meta.items():
         out.write(f"# {k}: {v}\n")
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(COLUMNS)
+    writer.writerow(header)
     writer.writerows(rows)
     return out.getvalue()
 
@@ -203,4 +209,4 @@ def roots_and_limits(digits: int = 100) -> str:
     return json.dumps(out, indent=1) + "\n"
 
 
-__all__ = ["COLUMNS", "certified_cell", "grid", "roots_and_limits", "table"]
+__all__ = ["COLUMNS", "certified_cell", "commented_csv", "grid", "roots_and_limits", "table"]

@@ -103,3 +103,15 @@ def _arb_of_const(x: sp.Expr) -> acb:
 
 
 __all__ = ["panels", "quad_arb", "quad_mpmath"]
+
+
+def sphere_product_rule(n_u: int = 96, n_phi: int = 64):
+    """(theta, phi, weights) grids for int over the unit sphere of f(theta, phi) dOmega:
+    Gauss-Legendre in u = cos(theta) times midpoints in phi (spectral for smooth periodic f).
+    Double precision; its error is estimated by the caller (halving the grid)."""
+    import numpy as np
+
+    gu, wu = np.polynomial.legendre.leggauss(n_u)
+    ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
+    T, P = np.meshgrid(np.arccos(gu), ph, indexing="ij")
+    return T, P, np.outer(wu, np.full(n_phi, 2 * np.pi / n_phi))
