@@ -221,15 +221,9 @@ _SCENE_KEYS = {"lattice": "lattice", "conventions": "convention", "omega": "omeg
 
 def _scene(args: argparse.Namespace) -> None:
     """Options from a particle scene: plain TOML values, checked like the command line's."""
-    import tomllib
+    from sphsym.apps.scenes import read_toml
 
-    try:
-        with open(args.scene, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise inputs.InputError(f"cannot read scene {args.scene}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise inputs.InputError(f"scene {args.scene} is not valid TOML: {exc}") from None
+    data = read_toml(args.scene)
     particles = data.get("particles", data)
     unknown = set(particles) - set(_SCENE_KEYS) - {"name", "description"}
     if unknown:
@@ -274,9 +268,9 @@ def _lattice(args: argparse.Namespace) -> int:
     noise_h = numbers(args.noise_h, "noise h0/dx", positive=True)[0]
     if not args.realisations.isdigit() or not 2 <= int(args.realisations) <= 10_000:
         raise inputs.InputError(f"realisations = {inputs.short_input(args.realisations)}; give 2..10000")
-    from sphsym.apps.lattices import _check_memory
+    from sphsym.apps.lattices import check_memory
 
-    _check_memory(max(ratios) * particles.kernel(args.omega, convs[0]).reach + 1)
+    check_memory(max(ratios) * particles.kernel(args.omega, convs[0]).reach + 1)
     print("sphsym: lattice sums (convergence)", file=sys.stderr)
     conv_rows = particles.convergence(lattices=lats, conventions=convs, omega=args.omega, ratios=ratios,
                                       offset=args.offset)

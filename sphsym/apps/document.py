@@ -14,6 +14,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+from functools import lru_cache
 from pathlib import Path
 
 import sympy as sp
@@ -56,6 +57,7 @@ def math(expr: sp.Basic) -> str:
     return sp.latex(expr)
 
 
+@lru_cache(maxsize=1)  # derived_forms simplifies: once per process for the report and show
 def forms() -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
     """Printed equations and engine-derived forms by ledger id, from ``derivations/``."""
     from sphsym.ledger.run import SECTIONS

@@ -38,7 +38,7 @@ def estimate_bytes(reach: float) -> int:
     return int(side**3 * 8 * 3 + (4 / 3) * np.pi * reach**3 * 8 * 20)
 
 
-def _check_memory(reach: float) -> None:
+def check_memory(reach: float) -> None:
     need = estimate_bytes(reach)
     if need > MAX_BYTES:
         raise InputError(f"a support radius of {reach:.3g} spacings needs about {need / 2**30:.3g} GiB "
@@ -52,7 +52,7 @@ def points(lattice: str, reach: float, *, seed: int = 0) -> np.ndarray:
         raise InputError(f"unknown lattice {lattice!r}; accepted: {', '.join(LATTICES)}")
     if not reach > 0:
         raise InputError(f"reach = {reach} must be > 0")
-    _check_memory(reach)
+    check_memory(reach)
     if lattice == "glass":
         return _tiled(glass(seed), reach)
     basis = BASES[lattice]
@@ -93,4 +93,4 @@ def _tiled(cell: np.ndarray, reach: float) -> np.ndarray:
     return pts[np.max(np.abs(pts), axis=1) <= reach + 1]
 
 
-__all__ = ["LATTICES", "MAX_BYTES", "estimate_bytes", "glass", "points"]
+__all__ = ["LATTICES", "MAX_BYTES", "check_memory", "estimate_bytes", "glass", "points"]

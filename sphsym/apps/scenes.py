@@ -34,6 +34,7 @@ import itertools
 import tomllib
 from dataclasses import dataclass, field
 from fractions import Fraction
+from functools import cached_property
 
 import numpy as np
 import sympy as sp
@@ -73,23 +74,30 @@ class Scene:
             return paper_ellipsoid(values["omega"])
         if self.preset == "triaxial":
             return triaxial(values["chi_x"], values["chi_y"], values["chi_z"])
-        return self.symbolic_shape().substitute({self.symbols[k]: v for k, v in values.items()})
+        return self.symbolic_shape.substitute({self.symbols[k]: v for k, v in values.items()})
 
+    @cached_property
     def symbolic_shape(self) -> Shape:
-        """An expression shape with its parameters kept as symbols (SymPy cancels r/h only then)."""
+        """An expression shape with its parameters kept as symbols (SymPy cancels r/h only then);
+        parsed once per scene."""
         h = parse_expression(self.expression, parameters=self.symbols, what="shape.h")  # type: ignore[arg-type]
         return custom(self.name, h, {s: "scene parameter" for s in self.symbols.values()})
 
 
-def load(path: str) -> Scene:
-    """Read and check a scene file; every problem is one InputError naming the key."""
+def read_toml(path: str) -> dict:
+    """A scene file's TOML as plain data; an unreadable or malformed file is one InputError."""
     try:
         with open(path, "rb") as fh:
-            data = tomllib.load(fh)
+            return tomllib.load(fh)
     except OSError as exc:
         raise InputError(f"cannot read scene {path}: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"scene {path} is not valid TOML: {exc}") from None
+
+
+def load(path: str) -> Scene:
+    """Read and check a scene file; every problem is one InputError naming the key."""
+    data = read_toml(path)
     unknown = set(data) - KEYS
     if unknown:
         raise InputError(f"scene {path}: unknown keys {', '.join(sorted(unknown))}; accepted: {', '.join(sorted(KEYS))}")
@@ -231,7 +239,7 @@ def _point_rows(task: tuple[Scene, int]) -> list[dict]:
                         raise InputError("not applicable: the reciprocal Jacobian needs an axisymmetric shape")
                     if axisym and scene.expression is not None:
                         # Derived once with the parameters symbolic, then evaluated at this point.
-                        d = derive(AXES[comp], AXES[comp], conv, scene.symbolic_shape(), scene.profile)
+                        d = derive(AXES[comp], AXES[comp], conv, scene.symbolic_shape, scene.profile)
                         values = {scene.symbols[k]: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
                         est = quad_arb(d.integrand.subs(values), omega, Fraction(1), scene.digits).scaled(g1)
                     elif axisym:
@@ -246,7 +254,7 @@ def _point_rows(task: tuple[Scene, int]) -> list[dict]:
                         if scene.expression is not None:
                             values = {scene.symbols[k]: sp.Rational(v.numerator, v.denominator)
                                       for k, v in point.items()}
-                            m, err = _two_d(scene.symbolic_shape(), conv, scene.profile, AXES[comp], values)
+                            m, err = _two_d(scene.symbolic_shape, conv, scene.profile, AXES[comp], values)
                         else:
                             m, err = _two_d(shape, conv, scene.profile, AXES[comp])
                         dv, err = float(g1) * m, float(g1) * err
