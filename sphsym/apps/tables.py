@@ -31,7 +31,7 @@ import mpmath
 from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.values import value
 from sphsym.errors import SphsymError
-from sphsym.evaluation.estimate import floor_log10, round_up
+from sphsym.evaluation.estimate import round_significant, round_up
 from sphsym.model import inputs
 from sphsym.model.conventions import parse
 from sphsym.progress import Progress
@@ -64,17 +64,6 @@ def grid(omega_min: str, omega_max: str, points: int, *, spacing: str = "log") -
         return [mpmath.nstr(p, 12, strip_zeros=False) for p in pts]
 
 
-def _round_sig(x: Fraction, digits: int) -> Decimal:
-    """x rounded half-even to ``digits`` significant digits, exactly."""
-    e = floor_log10(abs(x))
-    scale = Fraction(10) ** (e - digits + 1)
-    n = round(x / scale)
-    if abs(n) >= 10**digits:
-        e += 1
-        n = round(x / Fraction(10) ** (e - digits + 1))
-    return Decimal(f"{n}E{e - digits + 1}")
-
-
 def _plain(d: Decimal, digits: int) -> str:
     return format(d, "f") if -6 <= d.adjusted() < digits else format(d, "E")
 
@@ -91,7 +80,7 @@ def certified_cell(name: str, omega: str, conv: str, gamma: str | None, digits: 
             return r.value, "0", "exact", r.method
         lo, hi = mid - rad, mid + rad
         if lo > 0 or hi < 0:
-            a, b = _round_sig(lo, digits), _round_sig(hi, digits)
+            a, b = round_significant(lo, digits), round_significant(hi, digits)
             if a == b:
                 half_ulp = Fraction(1, 2) * Fraction(10) ** (a.adjusted() - digits + 1)
                 return _plain(a, digits), round_up(half_ulp), "correct", r.method

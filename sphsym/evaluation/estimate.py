@@ -171,6 +171,16 @@ def _round_half_even(x: Fraction) -> int:
     return n
 
 
+def round_significant(x: Fraction, digits: int) -> Decimal:
+    """x != 0 rounded half-even to ``digits`` significant digits, as an exact Decimal."""
+    e = floor_log10(abs(x))
+    n = _round_half_even(x / Fraction(10) ** (e - digits + 1))
+    if abs(n) >= 10**digits:  # rounding carried into a new leading digit
+        e += 1
+        n = _round_half_even(x / Fraction(10) ** (e - digits + 1))
+    return Decimal(f"{n}E{e - digits + 1}")  # exact: the context's 28 digits do not apply
+
+
 def round_up(x: Fraction, digits: int = 2) -> str:
     """x rounded up to ``digits`` significant digits, in E notation ("0" for zero)."""
     if x == 0:
@@ -202,12 +212,7 @@ def render(est: Estimate, digits: int) -> tuple[str, str, str]:
         if rad > 0:
             allowed = floor_log10(abs(mid) / (2 * rad)) + 1
             digits = max(1, min(digits, allowed))
-        e = floor_log10(abs(mid))
-        n = _round_half_even(mid / Fraction(10) ** (e - digits + 1))
-        if abs(n) >= 10**digits:  # rounding carried into a new leading digit
-            e += 1
-            n = _round_half_even(mid / Fraction(10) ** (e - digits + 1))
-        printed = Decimal(f"{n}E{e - digits + 1}")  # exact: the context's 28 digits do not apply
+        printed = round_significant(mid, digits)
         text = _plain(printed, digits)
     else:
         n = _round_half_even(mid * 10**digits)
@@ -226,5 +231,5 @@ def _plain(d: Decimal, digits: int) -> str:
     return format(d, "E")
 
 
-__all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render",
+__all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render", "round_significant",
            "round_up"]
