@@ -19,6 +19,7 @@ import sympy as sp
 
 from sphsym.api.analysis import limits, roots
 from sphsym.api.values import value, values
+from sphsym.errors import SphsymError
 from sphsym.model.conventions import parse
 from sphsym.model.symbols import omega as omega_symbol
 
@@ -104,7 +105,7 @@ def fig2(folder: Path) -> list[Figure]:
             for w in grid:
                 try:
                     ys.append(float(value(quantity, w, convention=conv, digits=8).value))
-                except Exception:  # noqa: BLE001 - the pole of E_z,corr: a gap in the curve
+                except SphsymError:  # the pole of E_z,corr (Unsupported or NotCertified): a gap in the curve
                     ys.append(np.nan)
             ax.plot(lw, ys, style, color="k", lw=1.2, label=legend)
         if quantity == "Ezcorr":

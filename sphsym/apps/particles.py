@@ -34,7 +34,7 @@ from scipy.spatial import cKDTree
 from sphsym.api.values import value
 from sphsym.apps.lattices import LATTICES, points
 from sphsym.derivation.cartesian import gradient, h_cartesian
-from sphsym.errors import InputError
+from sphsym.errors import InputError, SphsymError
 from sphsym.model.conventions import ALL, Convention, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.shape import h0, paper_ellipsoid
@@ -235,7 +235,7 @@ def noise(*, lattice: str = "sc", conventions=("consistent", "chain-angular-rati
 def _ezcorr(w: str) -> float:
     try:
         return float(value("Ezcorr", w, convention="paper", digits=10).value)
-    except Exception:  # noqa: BLE001 - the pole at the root of the printed dv_z
+    except SphsymError:  # the pole at the root of the printed dv_z
         return float("nan")
 
 
