@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 
@@ -93,7 +94,8 @@ def _parser() -> argparse.ArgumentParser:
     rn = sub.add_parser("run", help="compute exactly what a scene file (TOML) asks for")
     rn.add_argument("scene", help="the scene file (see README: Scenes)")
     rn.add_argument("--explain", action="store_true", help="print the plan without computing")
-    rn.add_argument("--out", default="-", help="CSV file for the results (default - : standard output)")
+    rn.add_argument("--out", default="-", help="a folder: the scene's table, figure and report section are written "
+                    "there; or a CSV file, or - for standard output (default)")
 
     la = sub.add_parser("lattice", help="the continuum results tested by SPH sums over particle lattices")
     la.add_argument("--scene", metavar="FILE.toml", help="read the options below from a particle scene (TOML)")
@@ -208,9 +210,19 @@ def _run(args: argparse.Namespace) -> int:
     if args.explain:
         print("\n".join(scenes.plan(scene)))
         return 0
+    command = " ".join(["sphsym", *_without_out(args.argv)])
+    if args.out != "-" and os.path.isdir(args.out):
+        where = folder(args.out, "--out")
+        rows = scenes.compute(scene)
+        for path in scenes.write_outputs(scene, rows, where, command):
+            print(f"wrote {path}", file=sys.stderr)
+        return 0
+    extra = sorted(set(scene.outputs) - {"table"})
+    if extra:
+        raise inputs.InputError(f"scene {args.scene} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
     target = output(args.out, "--out")
     rows = scenes.compute(scene)
-    target.write(scenes.csv_text(scene, rows, " ".join(["sphsym", *_without_out(args.argv)])))
+    target.write(scenes.csv_text(scene, rows, command))
     return 0
 
 

@@ -171,7 +171,7 @@ def all_figures(folder: Path) -> list[Figure]:
     return [fig1(folder), *fig2(folder), wide(folder)]
 
 
-__all__ = ["Figure", "all_figures", "fig1", "fig2", "wide"]
+__all__ = ["Figure", "all_figures", "fig1", "fig2", "scene_figure", "wide"]
 
 
 def lattice_convergence(rows: list[dict], folder: Path) -> Figure:
@@ -226,3 +226,45 @@ def lattice_noise(rows: list[dict], folder: Path) -> Figure:
                   f"{r0['lattice']} lattices (Gaussian displacements of sigma dx, fixed seeds, the same displacements "
                   f"for every omega), h0/dx = {r0['h0_dx']}, relative to the sphere (omega = 1), beside the Section 4 "
                   "prediction E_z(omega) under paper (Eq. 29) and under consistent.")
+
+
+def scene_figure(rows: list[dict], axis: str, title: str, path: Path) -> None:
+    """One panel per (quantity, component) of a scene against its parameter ``axis``, one line per
+    convention (and per value of the other parameters); written to ``path`` (.png or .pdf) atomically."""
+    plt = _pyplot()
+    rows = [r for r in rows if r["value"] != "" and r[axis] != ""]
+    panels = list(dict.fromkeys((r["quantity"], r["component"]) for r in rows))
+    others = [k for k in rows[0] if k not in (axis, "convention", "component", "quantity", "value", "error_bound",
+                                                 "method", "rigorous", "momentum")] if rows else []
+    ncols = min(3, max(1, len(panels)))
+    nrows = max(1, -(-len(panels) // ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols, 2.9 * nrows), squeeze=False)
+    xs_all = [float(r[axis]) for r in rows]
+    log_x = bool(xs_all) and min(xs_all) > 0 and max(xs_all) / min(xs_all) >= 10
+    for ax, (quantity, comp) in zip(axes.flat, panels):
+        sel = [r for r in rows if (r["quantity"], r["component"]) == (quantity, comp)]
+        lines = list(dict.fromkeys((r["convention"], *(r[k] for k in others)) for r in sel))
+        for i, key in enumerate(lines):
+            pts = sorted((float(r[axis]), float(r["value"])) for r in sel
+                         if (r["convention"], *(r[k] for k in others)) == key)
+            label = key[0] + "".join(f", {k} = {v}" for k, v in zip(others, key[1:]))
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=1, color=f"C{i % 10}", label=label)
+        if log_x:
+            ax.set_xscale("log")
+        ax.set_xlabel(axis)
+        ax.set_title(f"{quantity}" + (f" ({comp})" if quantity in ("dv", "S") else ""), fontsize=9)
+        ax.legend(fontsize=5)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    ext = path.suffix.lstrip(".")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format=ext, metadata={"CreationDate": None} if ext == "pdf" else {"Software": None},
+                    **({"dpi": 150} if ext == "png" else {}))
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+        plt.close(fig)

@@ -18,7 +18,8 @@ import sympy as sp
 from sphsym.derivation.integrand import Integrand
 from sphsym.errors import Unsupported
 from sphsym.model.conventions import Convention
-from sphsym.model.shape import h0, omega, paper_ellipsoid, theta
+from sphsym.model.profile import KernelProfile, monaghan_lattanzio
+from sphsym.model.shape import Shape, h0, omega, paper_ellipsoid, theta
 
 
 @dataclass(frozen=True)
@@ -35,16 +36,30 @@ def derive(conv: Convention) -> Noise:
     return cached("noise", (conv.code,), lambda: _derive(conv), types=(Noise, Convention))
 
 
-def _derive(conv: Convention) -> Noise:
-    shape = paper_ellipsoid()
-    reduced = Integrand(shape, conv).reduced(2, 2)  # theta-integrand of dv_z/dt / (gamma-1)
+@lru_cache(maxsize=32)
+def contribution(shape: Shape, conv: Convention, profile: KernelProfile | None = None) -> sp.Expr:
+    """I_z(theta) of Eq. 25 for an axisymmetric ``shape`` (C_z = 1, gamma - 1 cancelled):
+    the theta-integrand of dv_z/dt over the kernel volume in that direction (memory, disk, SymPy)."""
+    from sphsym.derivation.cache import cached
+
+    profile = profile or monaghan_lattanzio()
+    return cached("noise-contribution", (conv.code, shape.h, profile.pieces),
+                  lambda: _contribution(shape, conv, profile))
+
+
+def _contribution(shape: Shape, conv: Convention, profile: KernelProfile) -> sp.Expr:
+    reduced = Integrand(shape, conv, profile).reduced(2, 2)
     volume = -sp.pi * shape.h**3 * sp.sin(theta) / h0**3
-    contribution = sp.simplify(reduced / volume)
-    square = sp.expand(sp.cancel(sp.expand_trig(contribution**2)))
+    return sp.simplify(reduced / volume)
+
+
+def _derive(conv: Convention) -> Noise:
+    contribution_ = _contribution(paper_ellipsoid(), conv, monaghan_lattanzio())
+    square = sp.expand(sp.cancel(sp.expand_trig(contribution_**2)))
     second = sp.simplify(sp.integrate(square, (theta, 0, sp.pi)))
     if second.has(sp.Integral):
         raise Unsupported(f"no closed form for int I_z^2 under {conv.code}")
-    return Noise(conv, contribution, second)
+    return Noise(conv, contribution_, second)
 
 
 def noise_expression(conv: Convention) -> sp.Expr:
