@@ -16,6 +16,12 @@ mkdir -p reports/tables
 .venv/bin/sphsym table --quantity dvx,dvz,Sxx,Szz,Ez,Ezcorr --convention paper,consistent --digits 50 \
   --omega 1e-12,1e-9,1e-6,1e-3,1,1e3,1e6,1e9,1e12 --out reports/tables/extremes.csv
 .venv/bin/sphsym table --roots-and-limits --digits 100 --out reports/tables/roots-limits-100digits.json
+# Which results depend on the kernel profile, and the shipped scenes that write report sections.
+.venv/bin/sphsym profiles --out reports/profile-dependence.csv
+mkdir -p reports/scenes
+for scene in fig2 triaxial-sweep wendland-c2-analysis; do
+  .venv/bin/sphsym run "scenes/$scene.toml" --out reports/scenes
+done
 # The particle-lattice study (its figures and summary go into the report).
 .venv/bin/sphsym lattice --scene scenes/particles.toml --out reports
 .venv/bin/sphsym report --out reports

@@ -97,6 +97,9 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("--out", default="-", help="a folder: the scene's table, figure and report section are written "
                     "there; or a CSV file, or - for standard output (default)")
 
+    pf = sub.add_parser("profiles", help="which results depend on the kernel profile, computed for every profile")
+    pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
+
     la = sub.add_parser("lattice", help="the continuum results tested by SPH sums over particle lattices")
     la.add_argument("--scene", metavar="FILE.toml", help="read the options below from a particle scene (TOML)")
     la.add_argument("--lattice", default="sc,bcc,fcc,glass", help="comma-separated: sc, bcc, fcc, glass")
@@ -161,6 +164,15 @@ def _report(args: argparse.Namespace) -> int:
     done, message = document.compile_pdf(out / "report.tex")
     print(f"sphsym: {message}", file=sys.stderr if not done else sys.stdout)
     return 0 if done else 2
+
+
+def _profiles(args: argparse.Namespace) -> int:
+    from sphsym.apps import profile_dependence
+
+    target = output(args.out, "--out")
+    rows = profile_dependence.table()
+    target.write(profile_dependence.csv_text(rows, " ".join(["sphsym", *_without_out(args.argv)])))
+    return 0
 
 
 def _show(args: argparse.Namespace) -> int:
@@ -407,7 +419,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
-                "lattice": _lattice, "run": _run}[args.command](args)
+                "lattice": _lattice, "run": _run, "profiles": _profiles}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status

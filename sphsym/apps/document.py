@@ -234,6 +234,34 @@ def _particles(reports: Path) -> list[str]:
     return out + [r"\clearpage"]
 
 
+def _scenes(reports: Path) -> list[str]:
+    """Profile dependence (``sphsym profiles``) and the shipped scenes' sections (``sphsym run``)."""
+    import csv
+
+    out = []
+    path = reports / "profile-dependence.csv"
+    if path.is_file():
+        rows = list(csv.DictReader(ln for ln in path.read_text().splitlines() if not ln.startswith("#")))
+        out += [r"\section{Which results depend on the kernel profile}",
+                r"Every quantity of the analysis evaluated for every profile of the registry (\texttt{sphsym "
+                r"profiles}), each with its own normalisation and moments derived by SymPy, on the paper's ellipsoid "
+                r"at $\omega = 1/2$ and $2$; \emph{independent} means the certified intervals of all profiles share a "
+                r"point at every point and convention. Eq.~11's radial moment (Section 2) is why.",
+                r"{\small\begin{longtable}{lllllrr}\toprule quantity & component & convention & $\omega$ & verdict & "
+                r"lowest & highest\\\midrule\endhead"]
+        for r in rows:
+            out.append(" & ".join(tex(r[c]) for c in ("quantity", "component", "convention", "omega", "verdict",
+                                                       "lowest", "highest")) + r"\\")
+        out.append(r"\bottomrule\end{longtable}}")
+    fragments = sorted((reports / "scenes").glob("*.tex")) if (reports / "scenes").is_dir() else []
+    if fragments:
+        out += [r"\section{Scenes}", r"The shipped scenes (\texttt{scenes/}) as \texttt{sphsym run SCENE --out "
+                r"reports/scenes} writes them; each section is the scene's own LaTeX output.",
+                r"\graphicspath{{scenes/}}"]
+        out += [rf"\input{{scenes/{f.name}}}" for f in fragments]
+    return [*out, r"\clearpage"] if out else []
+
+
 def _appendix() -> list[str]:
     out = [r"\appendix", r"\section{How each number was obtained}",
            r"\paragraph{Derivation.} SymPy derives, from a general $h(\theta,\phi)$ and the Monaghan--Lattanzio "
@@ -276,7 +304,8 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
             if c.section == section:
                 lines += entry(c, reasons.get(c.id, ""), printed.get(c.id), derived.get(c.id, {}))
         lines.append(r"\clearpage")
-    lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_particles(reports), *_speed(reports), *_appendix(),
+    lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_particles(reports), *_scenes(reports),
+              *_speed(reports), *_appendix(),
               r"\end{document}", ""]
     return "\n".join(lines)
 
@@ -293,6 +322,12 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
             if item.suffix in (".pdf", ".png") and item.name != "report.pdf":
                 shutil.copy(item, work)
         shutil.copy(tex_path, Path(work) / "report.tex")
+        scenes = tex_path.parent / "scenes"
+        if scenes.is_dir():  # the scenes' sections and figures (sphsym run --out reports/scenes)
+            (Path(work) / "scenes").mkdir()
+            for item in scenes.iterdir():
+                if item.suffix in (".tex", ".png", ".pdf"):
+                    shutil.copy(item, Path(work) / "scenes")
         for _ in range(2):
             # A fixed date makes the PDF (its dates and /ID) the same on every run.
             env = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}

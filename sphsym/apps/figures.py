@@ -244,11 +244,15 @@ def scene_figure(rows: list[dict], axis: str, title: str, path: Path) -> None:
     for ax, (quantity, comp) in zip(axes.flat, panels):
         sel = [r for r in rows if (r["quantity"], r["component"]) == (quantity, comp)]
         lines = list(dict.fromkeys((r["convention"], *(r[k] for k in others)) for r in sel))
-        for i, key in enumerate(lines):
+        conventions = list(dict.fromkeys(key[0] for key in lines))
+        variants = list(dict.fromkeys(key[1:] for key in lines))
+        for key in lines:  # colour: the other parameters; line style: the convention (equal curves stay visible)
+            i = variants.index(key[1:])
             pts = sorted((float(r[axis]), float(r["value"])) for r in sel
                          if (r["convention"], *(r[k] for k in others)) == key)
             label = key[0] + "".join(f", {k} = {v}" for k, v in zip(others, key[1:]))
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=1, color=f"C{i % 10}", label=label)
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="os^v"[conventions.index(key[0]) % 4], ms=3, lw=1,
+                    ls=("-", "--", ":", "-.")[conventions.index(key[0]) % 4], color=f"C{i % 10}", label=label)
         if log_x:
             ax.set_xscale("log")
         ax.set_xlabel(axis)

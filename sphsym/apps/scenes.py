@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import itertools
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from functools import cached_property, lru_cache
@@ -51,7 +52,32 @@ from sphsym.model.profile import PROFILES, KernelProfile, from_pieces
 from sphsym.model.shape import Shape, custom, paper_ellipsoid, phi, sphere, theta, triaxial
 from sphsym.version import __version__
 
-PRESETS = {"sphere": (), "paper-ellipsoid": ("omega",), "triaxial": ("chi_x", "chi_y", "chi_z")}
+
+def _triaxial_ratios(v: dict[str, sp.Expr]) -> Shape:
+    """Axis ratios chi_y/chi_x and chi_z/chi_x at the sphere's volume (chi_x chi_y chi_z = 1)."""
+    chi_x = (v["ratio_y"] * v["ratio_z"]) ** sp.Rational(-1, 3)
+    return triaxial(chi_x, chi_x * v["ratio_y"], chi_x * v["ratio_z"])
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named shape family: its parameters and how to build the shape at one point."""
+
+    parameters: tuple[str, ...]
+    build: Callable[[dict[str, sp.Expr]], Shape]
+    description: str
+
+
+#: Shape presets a scene may name; adding one is one entry.
+PRESETS: dict[str, Preset] = {
+    "sphere": Preset((), lambda v: sphere(), "the sphere h = h0"),
+    "paper-ellipsoid": Preset(("omega",), lambda v: paper_ellipsoid(v["omega"]),
+                              "the paper's ellipsoid (Eqs. 13-15): chi_x = chi_y = omega^(-1/2), chi_z = omega"),
+    "triaxial": Preset(("chi_x", "chi_y", "chi_z"), lambda v: triaxial(v["chi_x"], v["chi_y"], v["chi_z"]),
+                       "semi-axes h0 chi_i"),
+    "triaxial-ratios": Preset(("ratio_y", "ratio_z"), _triaxial_ratios,
+                              "semi-axes in the ratios 1 : ratio_y : ratio_z at the sphere's volume"),
+}
 KEYS = {"name", "description", "profile", "conventions", "gamma", "components", "quantities", "digits", "shape",
         "outputs"}
 OUTPUT_KEYS = {"table", "figure", "report"}
@@ -76,12 +102,8 @@ class Scene:
 
     def shape_at(self, point: dict[str, Fraction]) -> Shape:
         values = {k: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
-        if self.preset == "sphere":
-            return sphere()
-        if self.preset == "paper-ellipsoid":
-            return paper_ellipsoid(values["omega"])
-        if self.preset == "triaxial":
-            return triaxial(values["chi_x"], values["chi_y"], values["chi_z"])
+        if self.preset is not None:
+            return PRESETS[self.preset].build(values)
         return self.symbolic_shape.substitute({self.symbols[k]: v for k, v in values.items()})
 
     @cached_property
@@ -151,8 +173,9 @@ def load(path: str) -> Scene:
     params = shape.get("parameters", {})
     if not isinstance(params, dict):
         raise InputError(f"scene {path}: shape.parameters must be a table")
-    if preset is not None and set(params) != set(PRESETS[preset]):
-        raise InputError(f"scene {path}: preset {preset} takes parameters {', '.join(PRESETS[preset]) or 'none'}")
+    if preset is not None and set(params) != set(PRESETS[preset].parameters):
+        raise InputError(f"scene {path}: preset {preset} takes parameters "
+                         f"{', '.join(PRESETS[preset].parameters) or 'none'}")
     axes = {}
     for name, given in params.items():
         values = given if isinstance(given, list) else [given]
@@ -316,7 +339,7 @@ SCENE_QUANTITIES: dict[str, SceneQuantity] = {q.name: q for q in (
 )}
 
 
-class _Point:
+class Point:
     """The integrals one parameter point needs, each computed once and shared by the quantities."""
 
     def __init__(self, scene: Scene, point: dict[str, Fraction]) -> None:
@@ -443,9 +466,19 @@ def _pair_rows(scene: Scene) -> list[dict]:
     rows = []
     for variant in VARIANTS:
         c = coefficient(variant, scene.profile)
-        est = Estimate(Fraction(int(c.value.p), int(c.value.q)), Fraction(0), "exact rational (SymPy)", True, "exact")
+        if c.value.is_Rational:
+            est = Estimate(Fraction(int(c.value.p), int(c.value.q)), Fraction(0), "exact rational (SymPy)", True,
+                           "exact")
+        else:  # a profile with transcendental moments (the truncated Gaussian): its closed form in arb
+            from flint import ctx
+
+            from sphsym.evaluation.backends import compile_expr
+            from sphsym.evaluation.estimate import from_arb
+
+            with ctx.workdps(scene.digits + 20):
+                est = from_arb(compile_expr(c.value, (), "arb")(), "closed form (SymPy), arb")
         text, bound, _ = render(est, scene.digits)
-        method = "exact rational (SymPy)"
+        method = est.method
         if not variant.endswith("paper-xhat"):
             cart = cartesian_check(variant, profile=scene.profile)
             method += f"; Cartesian quadrature {cart:.6f}"
@@ -460,7 +493,7 @@ def _point_rows(task: tuple[Scene, int]) -> list[dict]:
 
     scene, index = task
     point = scene.grid[index]
-    at = _Point(scene, point)
+    at = Point(scene, point)
     g1 = scene.gamma - 1
     rows = []
     for name in scene.quantities:

@@ -162,7 +162,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "pi": math.pi,
         "sin": np.sin, "cos": np.cos, "tan": np.tan, "sqrt": np.sqrt, "log": np.log,
         "atan": np.arctan, "atanh": np.arctanh, "asin": np.arcsin, "asinh": np.arcsinh,
-        "exp": np.exp, "pow": np.power, "acos": np.arccos, "atan2": np.arctan2,
+        "exp": np.exp, "pow": np.power, "acos": np.arccos, "atan2": np.arctan2, "erf": scipy.special.erf,
         "hyper": lambda a, b, z: scipy.special.hyp2f1(a[0], a[1], b[0], z),
         "atan_ratio": _np_atan_ratio,
         "asinh_ratio": _np_asinh_ratio,
@@ -174,7 +174,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "sin": mpmath.sin, "cos": mpmath.cos, "tan": mpmath.tan, "sqrt": mpmath.sqrt,
         "log": mpmath.log, "atan": mpmath.atan, "atanh": mpmath.atanh, "asin": mpmath.asin,
         "asinh": mpmath.asinh, "exp": mpmath.exp, "pow": mpmath.power, "acos": mpmath.acos,
-        "atan2": mpmath.atan2,
+        "atan2": mpmath.atan2, "erf": mpmath.erf,
         "hyper": lambda a, b, z: mpmath.hyp2f1(a[0], a[1], b[0], z),
         "atan_ratio": _mp_atan_ratio,
         "asinh_ratio": _mp_asinh_ratio,
@@ -184,7 +184,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "pi": arb.pi,
         "sin": arb.sin, "cos": arb.cos, "tan": arb.tan, "sqrt": arb.sqrt, "log": arb.log,
         "atan": arb.atan, "atanh": arb.atanh, "asin": arb.asin, "asinh": arb.asinh,
-        "exp": arb.exp, "pow": lambda x, e: x**e, "acos": arb.acos, "atan2": arb.atan2,
+        "exp": arb.exp, "pow": lambda x, e: x**e, "acos": arb.acos, "atan2": arb.atan2, "erf": arb.erf,
         "hyper": _arb_hyp2f1,
         "atan_ratio": _arb_atan_ratio,
         "asinh_ratio": _arb_asinh_ratio,
@@ -194,7 +194,7 @@ TABLES: dict[str, dict[str, Any]] = {
         "pi": acb.pi,
         "sin": acb.sin, "cos": acb.cos, "tan": acb.tan, "exp": acb.exp,
         "sqrt": "analytic", "log": "analytic", "pow": "analytic",
-        "atan": acb.atan, "atanh": acb.atanh, "asin": acb.asin, "asinh": acb.asinh,
+        "atan": acb.atan, "atanh": acb.atanh, "asin": acb.asin, "asinh": acb.asinh, "erf": acb.erf,
         "hyper": _acb_hyp2f1,
         "atan_ratio": _acb_atan_ratio,
         "asinh_ratio": _acb_asinh_ratio,
@@ -210,7 +210,7 @@ TABLES["longdouble"] = {
 _FUNCTIONS = {
     sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.log: "log", sp.exp: "exp",
     sp.atan: "atan", sp.atanh: "atanh", sp.asin: "asin", sp.asinh: "asinh", sp.acos: "acos",
-    AtanRatio: "atan_ratio", AsinhRatio: "asinh_ratio",
+    AtanRatio: "atan_ratio", AsinhRatio: "asinh_ratio", sp.erf: "erf",
 }
 
 
