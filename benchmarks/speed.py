@@ -414,11 +414,12 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
 
 def scene_ratios() -> list[tuple[str, float, float]]:
     """(scene, CPU seconds of sphsym run's computation, of "everything at the default digits":
-    all 8 conventions, all three components, 30 digits) for every shipped scene, both cold
-    (disk cache off, in-memory derivations cleared), one core."""
+    all 8 conventions, all three components, every quantity, 30 digits) for every shipped
+    scene, both cold (disk cache off, in-memory derivations cleared), one core."""
     from dataclasses import replace
 
     from sphsym.apps import scenes
+    from sphsym.derivation import noise
     from sphsym.derivation.store import derive
     from sphsym.model.conventions import ALL
 
@@ -431,10 +432,12 @@ def scene_ratios() -> list[tuple[str, float, float]]:
             if path.name == "particles.toml":
                 continue
             scene = scenes.load(str(path))
-            everything = replace(scene, conventions=tuple(ALL), components=("x", "y", "z"), digits=30)
+            everything = replace(scene, conventions=tuple(ALL), components=("x", "y", "z"), digits=30,
+                                 quantities=tuple(scenes.SCENE_QUANTITIES))
             times = []
             for s in (scene, everything):
-                derive.cache_clear()
+                for cache in (derive, noise.contribution, scenes._sphere_integral, scenes._sphere_noise_moment):
+                    cache.cache_clear()
                 t = time.process_time()
                 scenes.compute(s, workers=1)
                 times.append(time.process_time() - t)

@@ -82,7 +82,7 @@ def test_the_p4_shape_refutes_only_if_for_any_profile(tmp_path):
         assert by[("0.2", "consistent", comp)]["momentum"] == "satisfied"
         assert by[("0.2", "paper", comp)]["momentum"] == "violated"
         for conv in ("paper", "chain-angular-ratio", "consistent"):
-            assert by[("0", conv, comp)]["dv"] == "-0.66666666666666666667"
+            assert by[("0", conv, comp)]["value"] == "-0.66666666666666666667"
 
 
 def test_a_triaxial_scene_agrees_with_the_cartesian_route(tmp_path):
@@ -99,7 +99,7 @@ def test_a_triaxial_scene_agrees_with_the_cartesian_route(tmp_path):
         if r["convention"] == "consistent":
             k = "xyz".index(r["component"])
             cart = moment(shape, convention("consistent"), k, k, profile=wendland_c2(), n_u=300, n_phi=128)
-            assert abs(float(r["dv"]) - 2 / 3 * cart) < 1e-6, r
+            assert abs(float(r["value"]) - 2 / 3 * cart) < 1e-6, r
 
 
 def test_only_the_requested_components_are_computed(tmp_path, monkeypatch):
@@ -160,7 +160,7 @@ def test_a_user_profile_equal_to_eq8_reproduces_the_engine(tmp_path):
                           '[profile]\nname = "my-cubic"\npieces = [["1 - 1.5*q^2 + 0.75*q^3", "1"], ["0.25*(2 - q)^3", "2"]]\n'
                           '[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = ["0.5", "2"] }\n')
     for r in rows:
-        assert r["dv"] == value("dvz", r["omega"], convention="chain-angular-ratio", digits=15).value
+        assert r["value"] == value("dvz", r["omega"], convention="chain-angular-ratio", digits=15).value
 
 
 @pytest.mark.parametrize("pieces, fragment", [
@@ -198,7 +198,7 @@ def test_shipped_ellipsoid_scenes_match_the_python_api(name, tmp_path):
     for r in _run(tmp_path, text):
         expected = value("dv" + r["component"], r["omega"], convention=r["convention"], digits=scene.digits,
                          gamma=scene.gamma)
-        assert abs(Fraction(r["dv"]) - Fraction(expected.value)) <= Fraction(r["error_bound"]) + Fraction(
+        assert abs(Fraction(r["value"]) - Fraction(expected.value)) <= Fraction(r["error_bound"]) + Fraction(
             expected.error_bound), (r, expected)
 
 
@@ -222,3 +222,145 @@ def test_hostile_expressions_never_run_code_and_end_quickly(text):
     else:
         assert expr.free_symbols <= {h0, theta, phi}
     assert time.process_time() - start < 0.5, text
+
+
+def _rows_of(path: Path) -> list[dict]:
+    return list(csv.DictReader(ln for ln in path.read_text().splitlines() if not ln.startswith("#")))
+
+
+@pytest.fixture(scope="module")
+def shipped(tmp_path_factory):
+    """The three report scenes run once into a fresh folder, as scripts/check.sh runs them."""
+    out = tmp_path_factory.mktemp("scenes")
+    for name in ("fig2", "triaxial-sweep", "wendland-c2-analysis"):
+        assert main(["run", str(ROOT / "scenes" / f"{name}.toml"), "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize("name", ["fig2", "triaxial-sweep", "wendland-c2-analysis"])
+def test_committed_scene_outputs_are_current(shipped, name):
+    for suffix in (".csv", ".tex"):
+        fresh = (shipped / f"scene-{name}{suffix}").read_text()
+        committed = (ROOT / "reports" / "scenes" / f"scene-{name}{suffix}").read_text()
+        assert fresh.replace(str(ROOT / "scenes"), "scenes") == committed, f"reports/scenes/scene-{name}{suffix} is stale"
+    assert (shipped / f"scene-{name}.png").stat().st_size > 10_000
+
+
+def test_fig2_scene_quadrature_agrees_with_the_closed_form(shipped):
+    """The scene's E_z and E_z,corr (acb.integral of I_z^2 at each omega) against sphsym.value
+    (SymPy's closed form of the same integral, evaluated in arb): two independent routes."""
+    from sphsym import value
+
+    rows = _rows_of(shipped / "scene-fig2.csv")
+    assert {r["quantity"] for r in rows} == {"Ez", "Ezcorr"} and len(rows) == 12 * 2 * 2
+    for r in rows:
+        expected = value(r["quantity"], r["omega"], convention=r["convention"], digits=12)
+        assert abs(Fraction(r["value"]) - Fraction(expected.value)) <= Fraction(r["error_bound"]) + Fraction(
+            expected.error_bound), (r, expected)
+
+
+def test_wendland_scene_agrees_with_the_spline_api_and_the_cartesian_route(shipped):
+    """Wendland C2 through the whole analysis: dv, S, E_z, E_z,corr equal the M&L values of
+    sphsym.value within both bounds (profile independence, measured); each Eq. 32 reading
+    that is calculus agrees with its Cartesian quadrature (no spherical algebra)."""
+    from sphsym import value
+
+    rows = _rows_of(shipped / "scene-wendland-c2-analysis.csv")
+    api = {"S": "S{c}{c}", "dv": "dv{c}", "Ez": "Ez", "Ezcorr": "Ezcorr"}
+    checked = 0
+    for r in rows:
+        if r["quantity"] == "eq32":
+            if "Cartesian quadrature" in r["method"]:
+                cart = float(r["method"].rsplit(" ", 1)[1])
+                assert abs(cart - float(r["value"])) < 1e-3, r
+                checked += 1
+            continue
+        if r["value"] == "":
+            continue
+        name = api[r["quantity"]].format(c=r["component"])
+        expected = value(name, r["omega"], convention=r["convention"], digits=15)
+        assert abs(Fraction(r["value"]) - Fraction(expected.value)) <= Fraction(r["error_bound"]) + Fraction(
+            expected.error_bound), (r, expected)
+    assert checked == 4
+
+
+def test_triaxial_sweep_is_two_dimensional_where_h_depends_on_phi(shipped):
+    """Off the axisymmetric line (ratio_y != 1) every value comes from the 2-D rule and is
+    labelled an estimate; consistent gives -(gamma-1) within its estimate in every direction;
+    the point (ratio_y, ratio_z) = (2, 1) agrees with the Cartesian-gradient quadrature."""
+    from sphsym.derivation.cartesian import moment
+    from sphsym.model.conventions import parse as convention
+    from sphsym.model.shape import triaxial
+
+    rows = _rows_of(shipped / "scene-triaxial-sweep.csv")
+    assert len(rows) == 9 * 2 * 3 * 2
+    for r in rows:
+        two_d = r["ratio_y"] != "1"
+        assert (r["rigorous"] == "False") == two_d and ("product rule" in r["method"]) == two_d, r
+        if r["quantity"] == "dv" and r["convention"] == "consistent":
+            assert r["momentum"] == "satisfied", r
+    chi = sp.Rational(1, 2) ** sp.Rational(1, 3)  # ratio_y = 2, ratio_z = 1 at unit volume
+    shape = triaxial(chi, 2 * chi, chi)
+    for r in rows:
+        if (r["ratio_y"], r["ratio_z"], r["quantity"], r["convention"]) == ("2", "1", "dv", "chain-angular-ratio"):
+            k = "xyz".index(r["component"])
+            cart = moment(shape, convention("chain-angular-ratio"), k, k, n_u=300, n_phi=128)
+            assert abs(float(r["value"]) - 2 / 3 * cart) < 1e-6 + float(r["error_bound"]), (r, cart)
+
+
+@pytest.mark.parametrize("outputs, fragment", [
+    ('table = "../x.csv"', "not a plain file name"),
+    ('table = "/tmp/x.csv"', "not a plain file name"),
+    ('figure = "sub/x.png"', "not a plain file name"),
+    ('report = ".hidden.tex"', "not a plain file name"),
+    ('figure = "x.svg"', "must end in .png or .pdf"),
+    ('table = "a.csv"\nreport = "a.csv"', "must end in .tex"),
+    ('plot = "x.png"', "[outputs] takes"),
+    ('figure = "x.png"', "needs a parameter given as a list"),
+])
+def test_scene_outputs_never_leave_the_folder(outputs, fragment, tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "2" }\n[outputs]\n' + outputs + "\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    assert main(["run", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err, err
+    assert list(out.iterdir()) == [] and not (tmp_path / "x.csv").exists()
+
+
+def test_a_figure_scene_needs_a_folder(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text('[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = ["1", "2"] }\n'
+                    '[outputs]\nfigure = "f.png"\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "t.csv")]) == 2
+    assert "give --out FOLDER" in capsys.readouterr().err and not (tmp_path / "t.csv").exists()
+
+
+def test_unknown_quantities_are_named(tmp_path, capsys):
+    _refused('quantities = ["dv", "noise"]', "quantities must be a list from dv, S, Ez, Ezcorr, eq32", tmp_path,
+             capsys)
+
+
+def test_profile_dependence_is_measured_and_current(tmp_path):
+    """sphsym profiles: every profile of the registry gives the same dv, S, E_z and E_z,corr,
+    and the Eq. 32 coefficient of the paper's reading moves with the profile; the committed
+    table is what a fresh run writes."""
+    from sphsym.apps import profile_dependence
+
+    out = tmp_path / "p.csv"
+    assert main(["profiles", "--out", str(out)]) == 0
+    assert out.read_text() == (ROOT / "reports" / "profile-dependence.csv").read_text(), \
+        "reports/profile-dependence.csv is stale: run bash scripts/check.sh"
+    verdict = profile_dependence.summary(_rows_of(out))
+    assert {k: verdict[k] for k in ("dv", "S", "Ez", "Ezcorr")} == dict.fromkeys(("dv", "S", "Ez", "Ezcorr"),
+                                                                                  "independent")
+    assert verdict["eq32.direction-ratio-paper-xhat"] == "depends"
+    assert verdict["eq32.position-ratio"] == "independent"
+
+
+def test_readme_states_the_measured_spread_of_eq32():
+    rows = _rows_of(ROOT / "reports" / "profile-dependence.csv")
+    paper = next(r for r in rows if r["convention"] == "direction-ratio-paper-xhat")
+    text = (ROOT / "README.md").read_text()
+    assert f"({float(paper['lowest']):.2f} to {float(paper['highest']):.2f} over the six)" in text
