@@ -48,6 +48,7 @@ QUICK_DIGITS = (8, 15, 30, 50)
 FULL_DIGITS = (8, 15, 30, 50, 100, 300, 1000)
 #: Above these digits a method takes seconds to minutes per value and is not run.
 MAX_DIGITS = {"mpmath tanh-sinh": 100, "mpmath Gauss-Legendre": 100, "plain mpmath.quad (printed integrand)": 100,
+             "plain mpmath.quad split at pi/2 (printed integrand)": 100, "plain acb.integral (printed integrand)": 300,
               "arb acb.integral": 300, "closed form (2F1), mpmath": 300}
 
 
@@ -133,6 +134,34 @@ def _plain_quad(integrand: sp.Expr, var: sp.Symbol, interval: tuple, w: Fraction
     return go
 
 
+def _split_quad(integrand: sp.Expr, var: sp.Symbol, w: Fraction, digits: int) -> Callable[[], object]:
+    """mpmath.quad of the printed theta-integrand split at theta = pi/2 (where the flattened
+    kernel's integrand peaks): the first thing a user adds when the plain call is slow."""
+    f = sp.lambdify((var, omega_symbol), integrand, "mpmath")
+
+    def go():
+        with mpmath.workdps(digits):
+            x = mpmath.mpf(w.numerator) / w.denominator
+            return mpmath.quad(lambda t: f(t, x), [0, mpmath.pi / 2, mpmath.pi])
+    return go
+
+
+def _plain_acb(integrand: sp.Expr, var: sp.Symbol, w: Fraction, digits: int) -> Callable[[], object]:
+    """python-flint's acb.integral of the printed theta-integrand on [0, pi], at the precision
+    of the digits asked, no panels, no precision loop: what a flint user writes."""
+    from flint import acb
+
+    from sphsym.evaluation.precision import bits
+
+    f = compile_expr(integrand, (var, omega_symbol), "acb")
+
+    def go():
+        with ctx.workprec(bits(digits) + 20):
+            x = acb(to_arb(w))
+            return acb.integral(lambda t, analytic: f(t, x, analytic=analytic), 0, acb.pi()).real.mid()
+    return go
+
+
 def velocity_case(name: str) -> Case:
     conv = parse("paper")
     d = integral(name, conv)
@@ -152,6 +181,8 @@ def velocity_case(name: str) -> Case:
             "mpmath Gauss-Legendre": lambda: quad_mpmath(d.integrand, omega_symbol, w, digits,
                                                          method="gauss-legendre").mid,
             "plain mpmath.quad (printed integrand)": _plain_quad(printed, theta, (0, sp.pi), w, digits),
+            "plain mpmath.quad split at pi/2 (printed integrand)": _split_quad(printed, theta, w, digits),
+            "plain acb.integral (printed integrand)": _plain_acb(printed, theta, w, digits),
         }
 
     def double(x: float):
@@ -330,19 +361,51 @@ def double_accuracy(name: str, n: int) -> dict[str, float]:
 
 def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     out = []
-    # 1. 50 digits: sphsym.value end to end against plain mpmath.quad of the printed integrand.
+    # 1. 50 digits: sphsym.value end to end against each baseline a user would write (the fastest
+    #    of them at each point is the one the ratio is taken against).
     ratios = []
     for name in ("dvx", "dvz"):
         for w in ("1/2", "2"):
-            plain = [r.seconds for r in rows if r.quantity == name and r.omega == w and r.digits == 50
-                     and r.method.startswith("plain")]
+            fair = [(r.seconds, r.method) for r in rows if r.quantity == name and r.omega == w and r.digits == 50
+                    and r.method.startswith("plain") and r.correct_digits >= 45]
             med, _, _ = _time(lambda: value(name, Fraction(w), digits=50), 50)
-            if plain:
-                ratios.append((plain[0] / med, name, w, med, plain[0]))
+            if fair:
+                best = min(fair)
+                ratios.append((best[0] / med, name, w, med, best[0], best[1]))
     worst = min(ratios)
-    out.append(Target("50 digits", "sphsym.value >= 100x faster than plain mpmath.quad of the printed integrand",
-                      f"{worst[0]:.0f}x (worst of dvx, dvz at omega = 1/2, 2)", worst[0] >= 100,
-                      "; ".join(f"{n} at {w}: {m * 1e3:.3f} ms vs {p * 1e3:.1f} ms" for _, n, w, m, p in ratios)))
+    out.append(Target("50 digits", "sphsym.value >= 100x faster than the fastest hand-written baseline "
+                      "(mpmath.quad on [0, pi], split at pi/2, or acb.integral)",
+                      f"{worst[0]:.0f}x (worst of dvx, dvz at omega = 1/2, 2; against {worst[5]})", worst[0] >= 100,
+                      "; ".join(f"{n} at {w}: {m * 1e3:.3f} ms vs {p * 1e3:.2f} ms ({b})"
+                                for _, n, w, m, p, b in ratios)))
+    # 1b. sphsym.value against the bare arb evaluation of the same A + B L(s) form at the final precision.
+    overhead = []
+    from sphsym.evaluation.closed import ball_at
+    from sphsym.evaluation.precision import bits
+
+    for digits in (15, 50, 1000, 5000):
+        per = []
+        for w in (Fraction(1, 10**12), Fraction(1, 2), Fraction(2), Fraction(10**12)):
+            d = integral("dvz", parse("paper"))
+            at, _ = ball_at(d.closed_form, d.elementary, w)
+            prec = bits(digits + 2) + 30
+            bare, _, _ = _time(lambda: at(prec), 21)
+            ours, _, _ = _time(lambda: value("dvz", w, digits=digits), 21)
+            per.append(ours / bare)
+        overhead.append((digits, statistics.median(per)))
+    worst_overhead = max(o for _, o in overhead)
+    out.append(Target("value overhead", "sphsym.value within 3x of the bare arb evaluation of the same form",
+                      f"{worst_overhead:.1f}x (worst median over omega = 1e-12, 1/2, 2, 1e12)", worst_overhead <= 3,
+                      "; ".join(f"{d} digits: {o:.1f}x" for d, o in overhead)
+                      + "; bare: the compiled A + B L(s) ball at the precision value's loop ends at, dvz, paper"))
+    # 1c. Startup: a whole process.
+    env = dict(os.environ)
+    _child_cpu(["value", "dvz", "--omega", "2"], env)  # the derivation into the cache first
+    starts = [_child_cpu(["value", "dvz", "--omega", "2"], env)[0] for _ in range(5)]
+    start = statistics.median(starts)
+    out.append(Target("startup", "`sphsym value dvz --omega 2` as a whole process under 0.5 s",
+                      f"{start:.2f} s CPU (median of 5, cached derivation)", start < 0.5,
+                      "imports sympy (0.25-0.45 s here): the cached derivation is a SymPy expression"))
     # 2. 1000 digits.
     slow = []
     for name in ("dvx", "dvz"):

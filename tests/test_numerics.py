@@ -68,3 +68,14 @@ def test_no_cancellation_near_omega_one(w, convention):
         quad = quad_arb(d.integrand, omega, x, 40)
         assert abs(closed.mid - quad.mid) <= closed.radius + quad.radius
         assert closed.radius < Fraction(1, 10**40)
+
+
+def test_the_largest_digit_count_accepted_renders():
+    """5000 digits (the documented maximum) is beyond Python's 4300-digit int-to-str limit
+    (it used to raise ValueError); the value is rendered in full, and its leading digits
+    are those of the 50-digit value."""
+    from sphsym import value
+
+    big = value("dvz", "2", digits=5000)
+    assert len(big.value.replace("-", "").replace(".", "").lstrip("0")) == 5000
+    assert big.value.startswith(value("dvz", "2", digits=50).value[:50])

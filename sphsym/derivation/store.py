@@ -53,11 +53,13 @@ class Derivation:
 def derive(k: int, l: int, conv: Convention, shape: Shape | None = None,
            profile: KernelProfile | None = None) -> Derivation:
     """The derivation of int x^l dw/dx^k d^3x under ``conv`` (memory, then disk cache, then SymPy)."""
-    shape = shape or paper_ellipsoid()
     profile = profile or monaghan_lattanzio()
+    # The paper's ellipsoid is keyed by name: building it (a trigsimp, 0.27 s) only on a miss.
+    # The cache key includes the engine's source, so a change to the ellipsoid is a miss too.
+    key_shape = "paper-ellipsoid" if shape is None else shape.h
 
     def build() -> tuple:
-        integrand = Integrand(shape, conv, profile).in_u(k, l)
+        integrand = Integrand(shape or paper_ellipsoid(), conv, profile).in_u(k, l)
         try:
             cf = reduce(integrand, omega)
         except NoClosedForm:
@@ -68,7 +70,7 @@ def derive(k: int, l: int, conv: Convention, shape: Shape | None = None,
             ef = None
         return integrand, cf, ef
 
-    integrand, cf, ef = cached("derive", (k, l, conv.code, shape.h, profile.pieces), build,
+    integrand, cf, ef = cached("derive", (k, l, conv.code, key_shape, profile.pieces), build,
                                types=(Term, ClosedForm, ElementaryForm, Moment, AtanRatio, AsinhRatio))
     return Derivation(k, l, conv, integrand, cf, ef)
 

@@ -21,7 +21,6 @@ from typing import Any
 
 import mpmath
 import numpy as np
-import scipy.special
 import sympy as sp
 from flint import acb, arb, fmpq
 
@@ -30,6 +29,13 @@ from sphsym.errors import InputError, Unsupported
 
 Env = dict[str, Any]
 Node = Callable[[Env], Any]
+
+
+def _scipy_special():
+    """scipy.special, imported when a double-precision 2F1 or erf is first evaluated (0.14 s of import)."""
+    import scipy.special
+
+    return scipy.special
 
 
 def _arb_hyp2f1(a: list, b: list, z: arb) -> arb:
@@ -162,8 +168,8 @@ TABLES: dict[str, dict[str, Any]] = {
         "pi": math.pi,
         "sin": np.sin, "cos": np.cos, "tan": np.tan, "sqrt": np.sqrt, "log": np.log,
         "atan": np.arctan, "atanh": np.arctanh, "asin": np.arcsin, "asinh": np.arcsinh,
-        "exp": np.exp, "pow": np.power, "acos": np.arccos, "atan2": np.arctan2, "erf": scipy.special.erf,
-        "hyper": lambda a, b, z: scipy.special.hyp2f1(a[0], a[1], b[0], z),
+        "exp": np.exp, "pow": np.power, "acos": np.arccos, "atan2": np.arctan2, "erf": lambda x: _scipy_special().erf(x),
+        "hyper": lambda a, b, z: _scipy_special().hyp2f1(a[0], a[1], b[0], z),
         "atan_ratio": _np_atan_ratio,
         "asinh_ratio": _np_asinh_ratio,
     },

@@ -178,7 +178,16 @@ def round_significant(x: Fraction, digits: int) -> Decimal:
     if abs(n) >= 10**digits:  # rounding carried into a new leading digit
         e += 1
         n = _round_half_even(x / Fraction(10) ** (e - digits + 1))
-    return Decimal(f"{n}E{e - digits + 1}")  # exact: the context's 28 digits do not apply
+    return _decimal(n, e - digits + 1)
+
+
+def _decimal(n: int, exponent: int) -> Decimal:
+    """n * 10**exponent as an exact Decimal.  Decimal(int) reads the integer's digits directly
+    (no str(), so Python's 4300-digit limit on int-to-str does not apply), and scaleb is exact
+    in a context as wide as n."""
+    from decimal import Context
+
+    return Decimal(n).scaleb(exponent, context=Context(prec=max(28, n.bit_length() // 3 + 10)))
 
 
 def round_up(x: Fraction, digits: int = 2) -> str:
@@ -216,7 +225,7 @@ def render(est: Estimate, digits: int) -> tuple[str, str, str]:
         text = _plain(printed, digits)
     else:
         n = _round_half_even(mid * 10**digits)
-        printed = Decimal(f"{n}E{-digits}")
+        printed = _decimal(n, -digits)
         text = format(printed, "f")
         status = "absolute" if status != "exact" or mid != 0 else status
     error = rad + abs(Fraction(printed) - mid)
