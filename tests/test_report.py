@@ -30,6 +30,7 @@ def built(checks, tmp_path_factory):
     for name in ("bench-pareto.png", "lattice-convergence.pdf", "lattice-noise.pdf"):
         if (REPORTS / name).is_file():
             shutil.copy(REPORTS / name, folder)
+    shutil.copytree(REPORTS / "scenes", folder / "scenes")  # the shipped scenes' sections and figures
     return folder, text, figures
 
 
@@ -65,14 +66,18 @@ def test_pdf_compiles_and_reads_back(built, checks):
     text = subprocess.run(["pdftotext", "-layout", str(folder / "report.pdf"), "-"], capture_output=True, text=True,
                           check=True).stdout
     flat = " ".join(text.split())
-    for title in ("Summary", "Figures", "The claims ledger", "Reference values", "How each number was obtained"):
+    for title in ("Summary", "Figures", "The claims ledger", "Reference values", "How each number was obtained",
+                  "Which results depend on the kernel profile", "Scene fig2", "Scene triaxial-sweep",
+                  "Scene wendland-c2-analysis"):
         assert title in flat, title
     for section in document.SECTION_TITLES.values():
         assert section.split(":")[0] in flat
     for f in figures:
         shown = f.caption.replace("<=", "≤").replace(">=", "≥").replace("+/-", "±")  # as typeset
         assert " ".join(shown.split()[:8]) in flat, f.name
-    rows = {line.split()[0]: line.split() for line in text.splitlines() if line.strip()}
+    start = text.rfind("The claims ledger")  # the section itself, not its line in the contents
+    ledger = text[start:text.find("Reference values", start)]  # later tables reuse ids such as eq32
+    rows = {line.split()[0]: line.split() for line in ledger.splitlines() if line.strip()}
     for c in checks:  # the ledger table: the id, then its equation, step and exact
         assert c.id in rows, c.id
         assert c.step in rows[c.id] and c.exact in rows[c.id][-1:], (c.id, rows[c.id])
