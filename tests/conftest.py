@@ -48,3 +48,5 @@ def pytest_terminal_summary(terminalreporter):
     if module is not None and getattr(module, "HOSTILE_TRIED", None):
         terminalreporter.write_line(f"sphsym: {len(module.HOSTILE_TRIED)} hostile expressions tried by hypothesis "
                                     f"(plus {len(module._FRAGMENTS)} fixed fragments)")
+    if module is not None and getattr(module, "SCENES_TRIED", None):
+        terminalreporter.write_line(f"sphsym: {len(module.SCENES_TRIED)} malformed scene files tried by hypothesis")

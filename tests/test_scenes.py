@@ -137,6 +137,10 @@ def test_explain_plans_without_computing(capsys, monkeypatch):
     ('components = ["w"]', "components"),
     ('[shape]\nh = "h0*(1+a)"\nparameters = { a = "1e99999999" }', "out of range"),
     ("not toml = = =", "not valid TOML"),
+    ('[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "-2" }', "accepted: numbers > 0"),
+    ('[shape]\npreset = "triaxial-ratios"\nparameters = { ratio_y = ["1", "0"], ratio_z = "1" }', "numbers > 0"),
+    ('[shape]\nh = "h0*(1 + a*cos(theta))"\nparameters = { a = ["0.5", "2"] }', "h is not positive"),
+    ('[profile]\npieces = 3', "1..16 pieces"),
 ])
 def test_bad_scenes_are_one_line(text, fragment, tmp_path, capsys):
     _refused(text, fragment, tmp_path, capsys)
@@ -364,3 +368,45 @@ def test_readme_states_the_measured_spread_of_eq32():
     paper = next(r for r in rows if r["convention"] == "direction-ratio-paper-xhat")
     text = (ROOT / "README.md").read_text()
     assert f"({float(paper['lowest']):.2f} to {float(paper['highest']):.2f} over the six)" in text
+
+
+#: Malformed scene files tried in this session (printed in the terminal summary by conftest.py).
+SCENES_TRIED: list[str] = []
+_KEYS = ["name", "pieces", "profile", "conventions", "components", "quantities", "digits", "gamma", "description", "shape",
+         "outputs", "bogus", "__class__", "h", "preset", "parameters", "table", "figure", "report"]
+_VALUES = st.one_of(
+    st.sampled_from(['"paper"', '"wendland-c2"', '"../../etc/passwd"', '"/tmp/x.csv"', '"x.png"', '"h0*theta"',
+                     '"__import__(\'os\')"', '"9**9**9"', '"1e99999"', '"0.5"', '["0.5", "2"]', '["x", "q"]',
+                     '["Ez", "nope"]', "[]", "{}", "true", "-1", "0", "101", "1e400", "nan", "inf", '"\\u0441os"',
+                     '{ omega = "2" }', '{ omega = ["1", "2"] }', '{ preset = "sphere" }', '{ h = "h0" }',
+                     '{ table = "a.csv" }', '{ figure = "../a.png" }', '[[1, 2]]', '"' + "(" * 80 + '"',
+                     '{ omega = "-2" }', '{ omega = "0" }', '[["1 - q", "1"]]', '[["q", "x"]]', "3"]),
+    st.integers(-10**6, 10**6).map(str),
+    st.text(alphabet="abc\"'[]{}=,.#\\ \n", max_size=12),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(_KEYS), _VALUES), max_size=6),
+       st.sampled_from(["", "[shape]\n", "[outputs]\n", "[profile]\n", "[shape]\npreset = \"paper-ellipsoid\"\n"]))
+def test_malformed_scene_files_are_refused_in_one_line_or_loaded(pairs, table):
+    """Random scene files (valid or broken TOML, wrong keys, types and ranges): ``load`` either
+    returns a Scene or raises InputError, never anything else, and quickly; nothing is computed."""
+    import tempfile
+
+    text = table + "".join(f"{k} = {v}\n" for k, v in pairs)
+    SCENES_TRIED.append(text)
+    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
+        fh.write(text)
+    start = time.process_time()
+    try:
+        scene = scenes.load(fh.name)
+    except InputError as exc:
+        assert "\n" not in str(exc) and str(exc), text
+    else:
+        assert isinstance(scene, scenes.Scene)
+        for name in scene.outputs.values():  # whatever loaded names only plain files in the output folder
+            assert "/" not in name and not name.startswith(".")
+    finally:
+        Path(fh.name).unlink()
+    assert time.process_time() - start < 2.0, text

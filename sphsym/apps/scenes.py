@@ -191,11 +191,36 @@ def load(path: str) -> Scene:
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols,
                   tuple(dict.fromkeys(quantities)), outputs, text("description", ""))
+    if preset is not None:
+        for name, values in axes.items():
+            bad = [v for v in values if v <= 0]
+            if bad:
+                raise InputError(f"scene {path}: parameter {name} = {inputs.text(bad[0])} of preset {preset}; "
+                                 "accepted: numbers > 0 (axis ratios)")
     if "figure" in outputs and figure_axis(scene) is None:
         raise InputError(f"scene {path}: outputs.figure needs a parameter given as a list (the figure's x axis)")
     if expression is not None:
         scene.shape_at(grid[0])  # parse now: a bad expression fails before any work
+        _check_positive(path, scene)
     return scene
+
+
+def _check_positive(path: str, scene: Scene) -> None:
+    """h(theta, phi) > 0 and finite at 24 x 12 directions of every grid point (h0 = 1), in double:
+    a kernel with h <= 0 somewhere is no kernel; refused before any derivation."""
+    from sphsym.model.shape import h0
+
+    syms = list(scene.symbols.values())
+    f = sp.lambdify((theta, phi, *syms), scene.symbolic_shape.h.subs(h0, 1), "numpy")
+    T, P = np.meshgrid(np.linspace(0.01, np.pi - 0.01, 24), np.linspace(0, 2 * np.pi, 12, endpoint=False))
+    for point in scene.grid:
+        with np.errstate(all="ignore"):
+            h = np.asarray(f(T, P, *(float(point[k]) for k in scene.symbols)), dtype=complex) * np.ones_like(T)
+        if not (np.all(np.isfinite(h)) and np.all(np.abs(h.imag) <= 1e-12 * np.abs(h.real))
+                and np.all(h.real > 0)):
+            where = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items()) or "the only point"
+            raise InputError(f"scene {path}: h is not positive and finite in every direction at {where}; "
+                             "accepted: a shape with h > 0 everywhere")
 
 
 _SUFFIXES = {"table": (".csv",), "figure": (".png", ".pdf"), "report": (".tex",)}

@@ -127,7 +127,7 @@ def from_pieces(name: str, pieces: list[tuple[str, str]]) -> KernelProfile:
     from sphsym.errors import InputError
     from sphsym.model.expressions import parse
 
-    if not pieces or len(pieces) > 16:
+    if not isinstance(pieces, (list, tuple)) or not pieces or len(pieces) > 16:
         raise InputError(f"profile {name}: give 1..16 pieces as [expression in q, upper end]")
     out, last = [], sp.Integer(0)
     for i, piece in enumerate(pieces, 1):
