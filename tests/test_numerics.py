@@ -79,3 +79,71 @@ def test_the_largest_digit_count_accepted_renders():
     big = value("dvz", "2", digits=5000)
     assert len(big.value.replace("-", "").replace(".", "").lstrip("0")) == 5000
     assert big.value.startswith(value("dvz", "2", digits=50).value[:50])
+
+
+def _reference_render(mid: Fraction, rad: Fraction, status: str, digits: int) -> tuple[str, str, str]:
+    """The rendering rule written the slow, obvious way (Fraction arithmetic, floats only for a
+    first guess of log10, Decimal strings): an independent reference for estimate.render."""
+    import math
+    from decimal import Decimal
+
+    def flog10(x: Fraction) -> int:
+        k = math.floor(math.log10(x.numerator) - math.log10(x.denominator))
+        while Fraction(10) ** (k + 1) <= x:
+            k += 1
+        while Fraction(10) ** k > x:
+            k -= 1
+        return k
+
+    def half_even(x: Fraction) -> int:
+        n = math.floor(x)
+        r = x - n
+        return n + 1 if r > Fraction(1, 2) or (r == Fraction(1, 2) and n % 2) else n
+
+    def up2(x: Fraction) -> str:
+        if x == 0:
+            return "0"
+        e = flog10(x)
+        n = math.ceil(x / Fraction(10) ** (e - 1))
+        if n >= 100:
+            e += 1
+            n = math.ceil(x / Fraction(10) ** (e - 1))
+        t = str(n)
+        return f"{t[0]}.{t[1:]}E{'+' if e >= 0 else '-'}{abs(e):02d}"
+
+    if status == "exact" and mid == 0:
+        return "0", "0", "exact"
+    if status != "absolute" and mid != 0:
+        if rad > 0:
+            digits = max(1, min(digits, flog10(abs(mid) / (2 * rad)) + 1))
+        e = flog10(abs(mid))
+        n = half_even(mid / Fraction(10) ** (e - digits + 1))
+        if abs(n) >= 10**digits:
+            e += 1
+            n = half_even(mid / Fraction(10) ** (e - digits + 1))
+        printed = Decimal(f"{n}E{e - digits + 1}")
+        text = format(printed, "f") if -6 <= printed.adjusted() < digits else format(printed, "E")
+    else:
+        n = half_even(mid * 10**digits)
+        printed = Decimal(f"{n}E{-digits}")
+        text = format(printed, "f")
+        status = "absolute" if status != "exact" or mid != 0 else status
+    return text, up2(rad + abs(Fraction(printed) - mid)), status
+
+
+_dyadic = st.builds(lambda m, e: Fraction(m) * Fraction(2) ** e, st.integers(-(2**200), 2**200),
+                    st.integers(-900, 300))
+_decimalish = st.builds(lambda m, e: Fraction(m) * Fraction(10) ** e, st.integers(-(10**30), 10**30),
+                        st.integers(-40, 40))  # ties and carries: 9.995, 0.5 ulp exactly, ...
+
+
+@settings(max_examples=400, deadline=None)
+@given(mid=st.one_of(_dyadic, _decimalish, st.fractions()), rad=st.one_of(st.just(Fraction(0)), _dyadic.map(abs),
+       _decimalish.map(abs)), status=st.sampled_from(["relative", "absolute", "exact"]),
+       digits=st.integers(1, 60))
+def test_render_matches_the_obvious_fraction_arithmetic(mid, rad, status, digits):
+    from sphsym.evaluation.estimate import Estimate, render
+
+    if status == "exact":
+        rad = Fraction(0)
+    assert render(Estimate(mid, rad, "m", True, status), digits) == _reference_render(mid, rad, status, digits)

@@ -14,10 +14,12 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from decimal import Decimal
 from fractions import Fraction
+from functools import lru_cache
 from typing import Any
 
 import mpmath
 import numpy as np
+from flint import fmpz
 
 from sphsym.model import inputs
 
@@ -116,7 +118,27 @@ def exact(x: object) -> Fraction:
 
 
 def _binary(man: int, exp: int) -> Fraction:
-    return Fraction(man << exp) if exp >= 0 else Fraction(man, 1 << -exp)
+    """man * 2**exp as a Fraction.  The common power of two is removed by a bit count, so the
+    Fraction is built from coprime parts without a gcd (at 1000 digits math.gcd of the
+    mantissa and the power of two costs ~30 us, several times the arb evaluation)."""
+    if exp >= 0:
+        return Fraction(man << exp)
+    if man == 0:
+        return Fraction(0)
+    shift = min((man & -man).bit_length() - 1, -exp)
+    return _coprime(man >> shift, 1 << (-exp - shift))
+
+
+def _coprime(numerator: int, denominator: int) -> Fraction:
+    """A Fraction from parts known to be coprime (denominator > 0), skipping the gcd where the
+    running Python lets us (3.12+: _from_coprime_ints; 3.11: _normalize=False)."""
+    build = getattr(Fraction, "_from_coprime_ints", None)
+    if build is not None:
+        return build(numerator, denominator)
+    try:
+        return Fraction(numerator, denominator, _normalize=False)  # type: ignore[call-arg]
+    except TypeError:
+        return Fraction(numerator, denominator)
 
 
 def radius_of(ball: Any) -> Fraction:
@@ -136,49 +158,73 @@ def from_mpmath(value: mpmath.mpf, error: mpmath.mpf, method: str) -> Estimate:
 
 
 def floor_log10(x: Fraction) -> int:
-    """floor(log10(x)) for x > 0, exactly, without a logarithm at the precision of x.
+    """floor(log10(x)) for x > 0, exactly, without a logarithm at the precision of x."""
+    if x <= 0:
+        raise ValueError("floor_log10 needs x > 0")
+    return _floor_log10(x.numerator, x.denominator)
+
+
+def _floor_log10(num: int, den: int) -> int:
+    """floor(log10(num/den)) for num, den > 0.
 
     The bit lengths give the answer to within one; two exact comparisons settle it.
     Costs two big-integer powers of ten, not a multiprecision log10.
     """
-    if x <= 0:
-        raise ValueError("floor_log10 needs x > 0")
-    guess = int((x.numerator.bit_length() - x.denominator.bit_length()) * 0.30102999566398120)
+    guess = int((num.bit_length() - den.bit_length()) * 0.30102999566398120)
     for k in (guess - 1, guess, guess + 1):
-        if _ge_power10(x, k) and not _ge_power10(x, k + 1):
+        if _ge_power10(num, den, k) and not _ge_power10(num, den, k + 1):
             return k
     # The guess is off by more than one only in pathological bit patterns: walk.
     k = guess
-    while _ge_power10(x, k + 1):
+    while _ge_power10(num, den, k + 1):
         k += 1
-    while not _ge_power10(x, k):
+    while not _ge_power10(num, den, k):
         k -= 1
     return k
 
 
-def _ge_power10(x: Fraction, k: int) -> bool:
-    """x >= 10**k, exactly."""
+def _ge_power10(num: int, den: int, k: int) -> bool:
+    """num/den >= 10**k, exactly."""
     if k >= 0:
-        return x.numerator >= 10**k * x.denominator
-    return x.numerator * 10**-k >= x.denominator
+        return num >= _pow10(k) * den
+    return num * _pow10(-k) >= den
 
 
-def _round_half_even(x: Fraction) -> int:
-    n, rem = divmod(x.numerator, x.denominator)
+@lru_cache(maxsize=512)
+def _pow10(k: int) -> Any:
+    """10**k as an fmpz (it mixes with Python ints exactly), kept: rendering D digits needs the
+    same few powers again and again."""
+    return fmpz(10) ** k
+
+
+def _round_half_even(num: int, den: int) -> int:
+    """num/den (den > 0) rounded to the nearest integer, ties to even."""
+    n, rem = divmod(num, den)
     twice = 2 * rem
-    if twice > x.denominator or (twice == x.denominator and n % 2):
+    if twice > den or (twice == den and n % 2):
         n += 1
     return n
 
 
+def _scaled_round(num: int, den: int, k: int) -> int:
+    """num/den / 10**k rounded half-even."""
+    return _round_half_even(num, den * _pow10(k)) if k >= 0 else _round_half_even(num * _pow10(-k), den)
+
+
+def _significant(num: int, den: int, digits: int) -> tuple[int, int]:
+    """(n, k) with n 10**k = num/den != 0 rounded half-even to ``digits`` significant digits."""
+    k = _floor_log10(abs(num), den) - digits + 1
+    n = _scaled_round(num, den, k)
+    if abs(n) >= _pow10(digits):  # rounding carried into a new leading digit
+        k += 1
+        n = _scaled_round(num, den, k)
+    return n, k
+
+
 def round_significant(x: Fraction, digits: int) -> Decimal:
     """x != 0 rounded half-even to ``digits`` significant digits, as an exact Decimal."""
-    e = floor_log10(abs(x))
-    n = _round_half_even(x / Fraction(10) ** (e - digits + 1))
-    if abs(n) >= 10**digits:  # rounding carried into a new leading digit
-        e += 1
-        n = _round_half_even(x / Fraction(10) ** (e - digits + 1))
-    return _decimal(n, e - digits + 1)
+    n, k = _significant(x.numerator, x.denominator, digits)
+    return _decimal(int(n), k)
 
 
 def _decimal(n: int, exponent: int) -> Decimal:
@@ -191,16 +237,20 @@ def _decimal(n: int, exponent: int) -> Decimal:
 
 
 def round_up(x: Fraction, digits: int = 2) -> str:
-    """x rounded up to ``digits`` significant digits, in E notation ("0" for zero)."""
-    if x == 0:
+    """x >= 0 rounded up to ``digits`` significant digits, in E notation ("0" for zero)."""
+    return _round_up(x.numerator, x.denominator, digits)
+
+
+def _round_up(num: int, den: int, digits: int = 2) -> str:
+    if num == 0:
         return "0"
-    e = floor_log10(x)
-    unit = Fraction(10) ** (e - digits + 1)
-    n = -((-x) // unit)  # ceiling
-    if n >= 10**digits:  # 9.99 -> 10.0: one more digit before the point
+    e = _floor_log10(num, den)
+    k = e - digits + 1
+    n = -((-num) // (den * _pow10(k))) if k >= 0 else -((-num * _pow10(-k)) // den)  # ceiling
+    if n >= _pow10(digits):  # 9.99 -> 10.0: one more digit before the point
         e += 1
-        unit *= 10
-        n = -((-x) // unit)
+        k += 1
+        n = -((-num) // (den * _pow10(k))) if k >= 0 else -((-num * _pow10(-k)) // den)
     text = str(n)
     return f"{text[0]}.{text[1:]}E{'+' if e >= 0 else '-'}{abs(e):02d}"
 
@@ -212,32 +262,59 @@ def render(est: Estimate, digits: int) -> tuple[str, str, str]:
     the radius does not certify them (the radius stays below half a unit in the last
     printed place); with ``absolute`` it gets ``digits`` decimal places.  The bound is
     the radius plus the rounding to the printed decimal, rounded up to two digits.
+
+    All of it is exact integer arithmetic on the numerators and denominators, done in
+    FLINT's fmpz: at 1000 digits and beyond Python's own big integers (their division
+    and decimal conversion are quadratic) cost ten times the arb evaluation.
     """
     mid, rad = Fraction(est.mid), Fraction(est.radius)
+    mn, md, rn, rd = fmpz(mid.numerator), fmpz(mid.denominator), fmpz(rad.numerator), fmpz(rad.denominator)
     status = est.status
-    if status == "exact" and mid == 0:
+    if status == "exact" and mn == 0:
         return "0", "0", "exact"
-    if status != "absolute" and mid != 0:
-        if rad > 0:
-            allowed = floor_log10(abs(mid) / (2 * rad)) + 1
+    if status != "absolute" and mn != 0:
+        if rn > 0:
+            allowed = _floor_log10(abs(mn) * rd, 2 * rn * md) + 1  # floor(log10(|mid| / (2 rad))) + 1
             digits = max(1, min(digits, allowed))
-        printed = round_significant(mid, digits)
-        text = _plain(printed, digits)
+        n, k = _significant(mn, md, digits)
+        text = _fixed(n, k) if -6 <= k + len(str(abs(n))) - 1 < digits else _scientific(n, k)
     else:
-        n = _round_half_even(mid * 10**digits)
-        printed = _decimal(n, -digits)
-        text = format(printed, "f")
-        status = "absolute" if status != "exact" or mid != 0 else status
-    error = rad + abs(Fraction(printed) - mid)
-    return text, round_up(error), status
+        k = -digits
+        n = _scaled_round(mn, md, k)
+        text = _fixed(n, k)
+        status = "absolute" if status != "exact" or mn != 0 else status
+    # |printed - mid| = |n 10**k - mn/md|, over the common denominator; then + rad.
+    if k >= 0:
+        diff, dd = abs(n * _pow10(k) * md - mn), md
+    else:
+        diff, dd = abs(n * md - mn * _pow10(-k)), md * _pow10(-k)
+    return text, _round_up(diff * rd + rn * dd, dd * rd), status
 
 
 def _plain(d: Decimal, digits: int) -> str:
-    """Fixed notation when it is short, scientific otherwise; keeps trailing zeros."""
+    """A Decimal in fixed notation when it is short, scientific otherwise; keeps trailing zeros."""
     exponent = d.adjusted()
     if -6 <= exponent < digits:
         return format(d, "f")
     return format(d, "E")
+
+
+def _fixed(n: Any, k: int) -> str:
+    """n 10**k in fixed notation, as Python's Decimal formats it with "f" (trailing zeros kept)."""
+    sign, body = ("-" if n < 0 else ""), str(abs(n))
+    if k >= 0:
+        return sign + (body + "0" * k if body != "0" else "0")
+    if len(body) <= -k:
+        body = "0" * (-k - len(body) + 1) + body
+    return f"{sign}{body[:k]}.{body[k:]}"
+
+
+def _scientific(n: Any, k: int) -> str:
+    """n 10**k in E notation, as Python's Decimal formats it with "E"."""
+    sign, body = ("-" if n < 0 else ""), str(abs(n))
+    e = k + len(body) - 1
+    mantissa = body[0] + ("." + body[1:] if len(body) > 1 else "")
+    return f"{sign}{mantissa}E{'+' if e >= 0 else '-'}{abs(e)}"
 
 
 __all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render", "round_significant",
