@@ -171,6 +171,10 @@ def velocity_case(name: str) -> Case:
     f_2f1_np = compile_expr(cf.expr, (omega_symbol,), "numpy")
 
     def methods(w: Fraction, digits: int) -> dict[str, Callable[[], object]]:
+        from sphsym.evaluation.closed import ball_at
+        from sphsym.evaluation.precision import bits
+
+        bare, _ = ball_at(cf, ef, w)
         return {
             "closed form (atan), arb": lambda: closed_form_arb(cf, w, digits, elementary=ef).mid,
             "closed form (2F1), arb": lambda: closed_form_arb(cf, w, digits, max_bits=200_000).mid,
@@ -183,6 +187,9 @@ def velocity_case(name: str) -> Case:
             "plain mpmath.quad (printed integrand)": _plain_quad(printed, theta, (0, sp.pi), w, digits),
             "plain mpmath.quad split at pi/2 (printed integrand)": _split_quad(printed, theta, w, digits),
             "plain acb.integral (printed integrand)": _plain_acb(printed, theta, w, digits),
+            # gamma = 2 makes the (gamma - 1) prefactor 1, so the value is the integral itself.
+            "sphsym.value (end to end)": lambda: value(name, w, gamma=2, digits=digits).estimate.mid,
+            "bare arb A + B L(s) at the final precision": lambda: bare(bits(digits + 2) + 30).mid(),
         }
 
     def double(x: float):
@@ -318,13 +325,15 @@ def _vectorised_rows(quick: bool) -> list[Row]:
     rows = []
     mixed = _any_omega(10**6)
     sweep = np.linspace(0.5, 2, 10**6)  # where the paper's dv_z cancels everywhere: all entries refined
+    rng = np.random.default_rng(11)
+    tiny = 1.0 + rng.integers(-10**6, 10**6, 10**6) * 2.0**-52  # 1 +- a few million ulp
     for name in ("dvx", "dvz"):
         values(name, mixed[:1000])  # derive and compile outside the timing
         acc = double_accuracy(name, 2000 if quick else 20000)
         # Digits from the worst relative error up to condition 1000 (1 ulp <= 2^-52 relative).
         good = float(-np.log10(max(acc["max_ulp"], 1.0) * 2.0**-52))
         for label, w, extended in (("mixed 1e-12..1e12", mixed, True), ("0.5..2", sweep, True),
-                                   ("mixed 1e-12..1e12", mixed, False)):
+                                   ("1 +- tiny", tiny, True), ("mixed 1e-12..1e12", mixed, False)):
             med, spread, _ = _time(lambda: values(name, w, extended=extended), 3 if quick else 7)
             method = "sphsym.values (numpy, vectorised)" + ("" if extended else ", extended=False")
             rows.append(Row(name, method, 16, label, med / w.size, spread / w.size,
@@ -416,24 +425,25 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     out.append(Target("1000 digits", "a certified 1000-digit dvx or dvz in under 10 ms",
                       f"{t[0] * 1e3:.2f} ms (slowest: {t[1]} at omega = {t[2]})", t[0] < 0.010,
                       "sphsym.value(..., digits=1000), median of 9, omega in 1/2, 2, 1e6"))
-    # 3. Double precision.
-    speed = min(r.values_per_second for r in rows
-                if r.method == "sphsym.values (numpy, vectorised)" and r.omega.startswith("mixed"))
-    sweep = min(r.values_per_second for r in rows if r.method == "sphsym.values (numpy, vectorised)"
-                and r.omega == "0.5..2")
+    # 3. Double precision, per array kind.
+    kinds = {}
+    for r in rows:
+        if r.method == "sphsym.values (numpy, vectorised)":
+            kinds[r.omega] = min(kinds.get(r.omega, float("inf")), r.values_per_second)
     plain = min(r.values_per_second for r in rows if r.method.endswith("extended=False"))
     acc = {name: double_accuracy(name, 2000 if quick else 20000) for name in ("dvx", "dvz")}
     max_ulp = max(a["max_ulp"] for a in acc.values())
     max_abs = max(a["max_abs_near_roots"] for a in acc.values())
-    out.append(Target("double precision", ">= 1e7 values/s on one core, max 4 ulp against arb",
-                      f"{speed:.3g} values/s; {max_ulp:.2f} ulp where the condition is <= 1000, "
-                      f"absolute {max_abs:.1e} closer to the roots", speed >= 1e7 and max_ulp <= 4,
-                      "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 1000"
-                                for n, a in acc.items())
-                      + "; speed on a 1e6 array mixing 1e-12..1e12, 1 +- tiny and the roots (slowest of dvx, dvz); "
-                      f"{sweep:.3g} values/s on 0.5..2 (every entry refined in longdouble); "
-                      f"{plain:.3g} values/s with extended=False (error then grows with the condition); "
-                      "accuracy here from a random mixed sample, paper convention; the adversarial sample under "
+    slowest = min(kinds.values())
+    out.append(Target("double precision", ">= 1e7 values/s on one core on every array kind, at most 1 ulp",
+                      f"{slowest:.3g} values/s (slowest kind); {max_ulp:.2f} ulp where the condition is <= 1000, "
+                      f"absolute {max_abs:.1e} closer to the roots", slowest >= 1e7 and max_ulp <= 1,
+                      "values/s (slowest of dvx, dvz, 1e6 arrays): "
+                      + ", ".join(f"{k}: {v:.3g}" for k, v in kinds.items())
+                      + f"; {plain:.3g} values/s mixed with extended=False (error then grows with the condition); "
+                      + "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 1000"
+                                  for n, a in acc.items())
+                      + "; accuracy from a random mixed sample, paper convention; the adversarial sample under "
                       "all 8 conventions is python -m benchmarks.double_accuracy (reports/double-accuracy.md)"))
     # 4. Table.
     omegas = grid("0.5", "2", 1000)

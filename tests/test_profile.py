@@ -69,3 +69,9 @@ def test_the_eq32_coefficient_depends_on_the_profile():
     assert coefficient("direction-ratio-paper-xhat").value == sp.Rational(56, 15)
     assert coefficient("direction-ratio-paper-xhat", wendland_c2()).value == 4
     assert coefficient("position-full", wendland_c2()).value == 0  # exact calculus: zero for every profile
+
+
+def test_registry_names_are_the_profiles_own_names():
+    from sphsym.model.profile import PROFILES
+
+    assert all(make().name == name for name, make in PROFILES.items())

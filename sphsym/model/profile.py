@@ -156,6 +156,7 @@ def from_pieces(name: str, pieces: list[tuple[str, str]]) -> KernelProfile:
     return prof
 
 
-#: Every profile by name; adding one is one entry.
-PROFILES = {f().name: f for f in (monaghan_lattanzio, quintic_spline, wendland_c2, wendland_c4, wendland_c6,
-                                   gaussian_truncated)}
+#: Every profile by name (the factory's name with - for _; tested equal to the profile's own
+#: name); adding one is one entry.  Built lazily: constructing all six costs 0.1 s of import.
+PROFILES = {f.__name__.replace("_", "-"): f for f in (monaghan_lattanzio, quintic_spline, wendland_c2, wendland_c4,
+                                                       wendland_c6, gaussian_truncated)}
