@@ -53,7 +53,8 @@ from flint import arb, ctx
 from sphsym.api.analysis import roots
 from sphsym.api.quantities import integral
 from sphsym.api.values import values
-from sphsym.evaluation.backends import compile_expr, to_arb
+from sphsym.evaluation.backends import compile_expr
+from sphsym.evaluation.estimate import to_arb
 from sphsym.model.conventions import ALL, Convention
 from sphsym.model.symbols import omega as omega_symbol
 

@@ -36,8 +36,9 @@ from sphsym.apps.tables import grid, table
 from sphsym.derivation.integrand import Integrand, u
 from sphsym.derivation.noise import derive as derive_noise
 from sphsym.derivation.noise import noise_expression
-from sphsym.evaluation.backends import compile_expr, to_arb
+from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
+from sphsym.evaluation.estimate import to_arb
 from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
 from sphsym.model.conventions import parse
 from sphsym.model.shape import omega as omega_symbol

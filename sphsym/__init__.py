@@ -9,15 +9,31 @@ convention, dv/dt = -(gamma - 1) C = -2/3 for gamma = 5/3 (Eq. 5):
 ('-0.666666666666667', True)
 """
 
-from sphsym.api.analysis import limits, roots
-from sphsym.api.quantities import QUANTITIES
-from sphsym.api.result import Result
-from sphsym.api.values import value, values
-from sphsym.errors import InputError, NotCertified, SphsymError, Unsupported
-from sphsym.evaluation.estimate import Estimate
-from sphsym.evaluation.methods import METHODS
-from sphsym.model.conventions import PRESETS, Convention
+from importlib import import_module
+from typing import Any
+
 from sphsym.version import __version__
+
+#: The package face, imported on first use (PEP 562): ``import sphsym`` alone costs no SymPy,
+#: so the command line starts fast; ``sphsym.value`` etc. import what they need.
+_FACE = {
+    "limits": "sphsym.api.analysis", "roots": "sphsym.api.analysis", "QUANTITIES": "sphsym.api.quantities",
+    "Result": "sphsym.api.result", "value": "sphsym.api.values", "values": "sphsym.api.values",
+    "InputError": "sphsym.errors", "NotCertified": "sphsym.errors", "SphsymError": "sphsym.errors",
+    "Unsupported": "sphsym.errors", "Estimate": "sphsym.evaluation.estimate", "METHODS": "sphsym.evaluation.methods",
+    "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _FACE:
+        return getattr(import_module(_FACE[name]), name)
+    raise AttributeError(f"module 'sphsym' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_FACE])
+
 
 __all__ = ["METHODS", "PRESETS", "QUANTITIES", "Convention", "Estimate", "InputError", "NotCertified", "Result",
            "SphsymError", "Unsupported", "__version__", "limits", "roots", "value", "values"]

@@ -20,9 +20,9 @@ from flint import ctx
 from sphsym.api.quantities import integral, integral_names
 from sphsym.derivation.limits import Limit, limits_of
 from sphsym.errors import NotCertified, Unsupported
-from sphsym.evaluation.backends import compile_expr, to_arb
+from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import ball_at
-from sphsym.evaluation.estimate import Estimate, render
+from sphsym.evaluation.estimate import Estimate, render, to_arb
 from sphsym.evaluation.precision import certify
 from sphsym.model.conventions import Convention
 from sphsym.model.symbols import omega

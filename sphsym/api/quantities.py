@@ -22,9 +22,8 @@ from sphsym.derivation.noise import noise_expression
 from sphsym.derivation.store import Derivation, derive
 from sphsym.derivation.twobody import VARIANTS, coefficient
 from sphsym.errors import InputError, Unsupported
-from sphsym.evaluation.backends import to_arb
 from sphsym.evaluation.closed import compiled
-from sphsym.evaluation.estimate import Estimate, from_arb
+from sphsym.evaluation.estimate import Estimate, from_arb, to_arb
 from sphsym.evaluation.methods import METHODS, method
 from sphsym.evaluation.precision import certify
 from sphsym.model import inputs

@@ -7,10 +7,10 @@ evaluator as a :class:`~sphsym.api.quantities.Request`.
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 import numpy as np
 
+from sphsym.api import fast
+from sphsym.api.fast import DEFAULT_CONVENTION, DEFAULT_GAMMA
 from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quantity
 from sphsym.api.result import Result
 from sphsym.errors import InputError, Unsupported
@@ -19,9 +19,6 @@ from sphsym.evaluation.estimate import Estimate, render
 from sphsym.evaluation.methods import method as lookup_method
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
-
-DEFAULT_GAMMA = Fraction(5, 3)
-DEFAULT_CONVENTION = "paper"
 
 
 def _convention(q: Quantity, convention: str | Convention | None) -> Convention | None:
@@ -96,6 +93,8 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     """
     q, req = request(quantity_name, omega, gamma=gamma, digits=digits, convention=convention, method=method)
     est = q.evaluate(req)
+    if q.axis is not None and req.method == "auto" and q.uses_gamma:  # for the command line's next start
+        fast.remember(q.name, req.convention, integral(q.name, req.convention))  # type: ignore[arg-type]
     text, bound, status = render(est, req.digits)
     return Result(
         quantity=q.name, omega="-" if req.omega is None else inputs.text(req.omega),

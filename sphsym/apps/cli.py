@@ -14,11 +14,9 @@ import os
 import sys
 import traceback
 
-from sphsym.api.quantities import QUANTITIES
 from sphsym.api.result import JSON_KEYS
 from sphsym.apps.outputs import folder, output, outputs
 from sphsym.errors import SphsymError
-from sphsym.evaluation.methods import METHODS
 from sphsym.model import inputs
 from sphsym.version import __version__
 
@@ -32,7 +30,19 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _parser() -> argparse.ArgumentParser:
+def _names(full: bool) -> tuple[dict, dict]:
+    """The quantity and method registries for the help texts, or stand-ins: importing them costs
+    SymPy's import (0.3 s), which only --help needs (commands check their names themselves)."""
+    if not full:
+        return {"QUANTITY": None}, {"METHOD": None}
+    from sphsym.api.quantities import QUANTITIES
+    from sphsym.evaluation.methods import METHODS
+
+    return QUANTITIES, METHODS
+
+
+def _parser(full_help: bool = True) -> argparse.ArgumentParser:
+    QUANTITIES, METHODS = _names(full_help)  # noqa: N806 - the registries, under their own names
     p = _Parser(prog="sphsym", description="Check, equation by equation, Selhammar's 'The Use of Non-Spherical "
                 "Kernels in SPH'; certified values of its quantities.",
                 epilog="Exit status: 0 ok, 1 a check failed, 2 bad input or unwritable output, 3 not certified "
@@ -63,7 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--quiet", action="store_true", help="print only the summary")
     c.add_argument("--recompute", action="store_true",
                    help="recompute every check instead of reusing stored results for unchanged inputs")
-    with_omega = ", ".join(n for n, e in QUANTITIES.items() if e.needs_omega)
+    with_omega = ", ".join(n for n, e in QUANTITIES.items() if e is None or e.needs_omega)
     t = sub.add_parser("table", help="a certified reference table (CSV or JSON, with metadata)")
     t.add_argument("--quantity", default="dvx,dvz", help=f"comma-separated, from {with_omega} (default dvx,dvz)")
     t.add_argument("--omega", action="append", metavar="W[,W...]",
@@ -362,10 +372,14 @@ def _cache(args: argparse.Namespace) -> int:
 
 
 def _value(args: argparse.Namespace) -> int:
-    from sphsym.api.values import value
+    from sphsym.api import fast
 
-    result = value(args.quantity, args.omega, gamma=args.gamma, digits=args.digits,
-                   convention=args.convention, method=args.method)
+    options = {"gamma": args.gamma, "digits": args.digits, "convention": args.convention, "method": args.method}
+    result = fast.value(args.quantity, args.omega, **options)  # None: no stored program, take SymPy's path
+    if result is None:
+        from sphsym.api.values import value
+
+        result = value(args.quantity, args.omega, **options)
     if args.json:
         d = result.as_dict()
         print(json.dumps({k: d[k] for k in JSON_KEYS}))
@@ -414,7 +428,8 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    given = list(sys.argv[1:] if argv is None else argv)
+    args = _parser(full_help=any(a in ("-h", "--help") for a in given)).parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in a table's metadata
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,

@@ -471,8 +471,7 @@ def _sqrt_ratio(a: Estimate, b: Estimate) -> Estimate:
     """sqrt(a/b) as an arb ball from the two balls (rigorous when both are)."""
     from flint import arb, ctx
 
-    from sphsym.evaluation.backends import to_arb
-    from sphsym.evaluation.estimate import from_arb
+    from sphsym.evaluation.estimate import from_arb, to_arb
 
     def ball(e: Estimate) -> arb:
         return to_arb(Fraction(e.mid)) + arb(0, to_arb(Fraction(e.radius)))

@@ -39,7 +39,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, TypeVar
 
-from sphsym.derivation.serial import Undecodable, Unencodable, decode, encode
+# serial (SymPy) is imported where entries are encoded or decoded: the plain-data entries
+# below are read by the fast command-line path without SymPy.
 
 T = TypeVar("T")
 FORMAT = b"sphsym-cache 2\n"
@@ -140,15 +141,23 @@ def _source_hash() -> str:
 
 def full_key(namespace: str, *parts: Any) -> str:
     """SHA-256 over the namespace, the package version and source, and the inputs."""
-    import sympy as sp
-
     from sphsym.version import __version__
 
     h = hashlib.sha256()
     for item in (namespace, __version__, _source_hash(), *parts):
-        h.update((sp.srepr(item) if isinstance(item, sp.Basic) else repr(item)).encode())
+        h.update(_text(item).encode())
         h.update(b"\0")
     return h.hexdigest()
+
+
+def _text(item: Any) -> str:
+    """srepr for a SymPy object (SymPy imported only then), repr for anything else."""
+    if type(item).__module__.split(".")[0] == "sympy":
+        import sympy as sp
+
+        if isinstance(item, sp.Basic):
+            return sp.srepr(item)
+    return repr(item)
 
 
 def key(namespace: str, *parts: Any) -> str:
@@ -156,8 +165,9 @@ def key(namespace: str, *parts: Any) -> str:
     return f"{namespace}-{full_key(namespace, *parts)[:32]}"
 
 
-def _read(path: Path, secret: bytes, expected: str, types: Iterable[type]) -> Any:
-    """The value stored at ``path`` for ``expected``; raises LookupError on any miss."""
+def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None) -> Any:
+    """The value stored at ``path`` for ``expected``; raises LookupError on any miss.
+    ``types`` None: the entry is plain JSON data, returned as it is (no SymPy)."""
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
     except OSError:
@@ -183,15 +193,20 @@ def _read(path: Path, secret: bytes, expected: str, types: Iterable[type]) -> An
         record = json.loads(payload)
         if not isinstance(record, dict) or record.get("key") != expected:
             raise LookupError
+        if types is None:
+            return record["value"]
+        from sphsym.derivation.serial import decode
+
         return decode(record["value"], types=types)
-    except (ValueError, KeyError, Undecodable, RecursionError):
+    except (ValueError, KeyError, RecursionError):  # serial.Undecodable is a ValueError
         raise LookupError from None
 
 
-def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any) -> None:
+def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any, *, plain: bool = False) -> None:
+    from sphsym.derivation.serial import encode
     from sphsym.version import __version__
 
-    payload = json.dumps({"key": full, "version": __version__, "value": encode(value)},
+    payload = json.dumps({"key": full, "version": __version__, "value": value if plain else encode(value)},
                          separators=(",", ":"), sort_keys=True).encode()
     mac = hmac.new(secret, payload, hashlib.sha256).hexdigest().encode()
     fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
@@ -227,11 +242,39 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
         except LookupError:
             pass
     value = build()
+    from sphsym.derivation.serial import Unencodable
+
     try:
         _write(folder, path, secret, full, value)
     except (OSError, Unencodable, RecursionError):
         pass  # an unwritable folder or a value with no plain encoding only costs time
     return value
+
+
+def stored(namespace: str, parts: tuple) -> Any:
+    """A plain-data entry (JSON lists, dicts, strings, numbers) or None; never imports SymPy."""
+    where = _trusted_folder()
+    if where is None:
+        return None
+    folder, secret = where
+    full = full_key(namespace, *parts)
+    try:
+        return _read(folder / f"{namespace}-{full[:32]}{SUFFIX}", secret, full, None)
+    except LookupError:
+        return None
+
+
+def store(namespace: str, parts: tuple, data: Any) -> None:
+    """Keep ``data`` (plain JSON data) for :func:`stored`; an unwritable folder only costs time."""
+    where = _trusted_folder()
+    if where is None:
+        return
+    folder, secret = where
+    full = full_key(namespace, *parts)
+    try:
+        _write(folder, folder / f"{namespace}-{full[:32]}{SUFFIX}", secret, full, data, plain=True)
+    except (OSError, TypeError, ValueError):
+        pass
 
 
 def clear() -> int:

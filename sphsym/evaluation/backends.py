@@ -26,6 +26,8 @@ from flint import acb, arb, fmpq
 
 from sphsym.derivation.closedform import AsinhRatio, AtanRatio, Moment
 from sphsym.errors import InputError, Unsupported
+from sphsym.evaluation.basis import arb_asinh_ratio as _arb_asinh_ratio
+from sphsym.evaluation.basis import arb_atan_ratio as _arb_atan_ratio
 
 Env = dict[str, Any]
 Node = Callable[[Env], Any]
@@ -101,27 +103,6 @@ def _mp_atan_ratio(s: Any) -> Any:
     return _mp_branches(s, lambda x, s: mpmath.atan(x), lambda x, s: mpmath.log1p(x) - mpmath.log(s) / 2)
 
 
-def _arb_branches(s: arb, coefficient: Callable[[int], fmpq], above: Callable, below: Callable) -> arb:
-    """The arb counterpart of :func:`_branches`; near s = 1 the series with its tail as a ball,
-    so that t = 0 (and balls straddling 0) need no division by x."""
-    t = s - 1
-    size = t.abs_upper()
-    if size < arb(2) ** -8:
-        return _arb_series(t, size, coefficient)
-    if t > 0:
-        x = t.sqrt()
-        return above(x, s) / x
-    if t < 0:
-        x = (-t).sqrt()
-        return below(x, s) / x
-    return arb.nan()
-
-
-def _arb_atan_ratio(s: arb) -> arb:
-    # series: sum (-t)^k/(2k+1)
-    return _arb_branches(s, lambda k: fmpq(1, 2 * k + 1), lambda x, s: x.atan(), lambda x, s: x.log1p() - s.log() / 2)
-
-
 # K(s) = int_0^1 du / sqrt(1 + (s - 1) u^2): asinh(x)/x for t > 0; for t < 0, asin(x)/x
 # written as atan2(x, sqrt(s))/x, which needs no 1 - x as s -> 0.
 
@@ -132,26 +113,6 @@ def _np_asinh_ratio(s: Any) -> Any:
 
 def _mp_asinh_ratio(s: Any) -> Any:
     return _mp_branches(s, lambda x, s: mpmath.asinh(x), lambda x, s: mpmath.atan2(x, mpmath.sqrt(s)))
-
-
-def _arb_series(t: arb, size: arb, coefficient: Callable[[int], fmpq]) -> arb:
-    """sum_k c_k (-t)^k with |c_k| <= 1/(2k+1), and its tail as a ball (|t| < 2^-8)."""
-    from flint import ctx
-
-    if size == 0:
-        return arb(1)
-    n = int(ctx.prec / max(1.0, -float(size.log().mid()) / math.log(2))) + 2
-    total = arb(0)
-    for k in range(n - 1, -1, -1):
-        total = total * (-t) + arb(coefficient(k))
-    tail = size**n / ((2 * n + 1) * (1 - size))
-    return total + arb(0, tail.mid() + tail.rad())
-
-
-def _arb_asinh_ratio(s: arb) -> arb:
-    # series: sum binomial(2k, k)/4^k (-t)^k/(2k+1); binomial(2k, k)/4^k <= 1
-    return _arb_branches(s, lambda k: fmpq(math.comb(2 * k, k), 4**k * (2 * k + 1)),
-                         lambda x, s: x.asinh(), lambda x, s: arb.atan2(x, s.sqrt()))
 
 
 def _acb_asinh_ratio(s: acb) -> acb:
@@ -351,5 +312,3 @@ def to_mpf(x: Fraction) -> mpmath.mpf:
     return mpmath.mpf(x.numerator) / x.denominator
 
 
-def to_arb(x: Fraction) -> arb:
-    return arb(fmpq(x.numerator, x.denominator))

@@ -16,8 +16,8 @@ import sympy as sp
 from flint import ctx
 
 from sphsym.derivation.closedform import ClosedForm, ElementaryForm
-from sphsym.evaluation.backends import compile_expr, to_arb, to_mpf
-from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath
+from sphsym.evaluation.backends import compile_expr, to_mpf
+from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath, to_arb
 from sphsym.evaluation.precision import certify
 from sphsym.model import inputs
 

@@ -17,9 +17,9 @@ from flint import arb, ctx
 
 from sphsym.derivation.closedform import ElementaryForm
 from sphsym.errors import NotCertified
-from sphsym.evaluation.backends import compile_expr, to_arb
+from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import compiled
-from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.estimate import Estimate, to_arb
 from sphsym.evaluation.precision import certify
 from sphsym.model.symbols import sigma as _sigma
 

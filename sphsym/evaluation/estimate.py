@@ -19,7 +19,7 @@ from typing import Any
 
 import mpmath
 import numpy as np
-from flint import fmpz
+from flint import arb, fmpq, fmpz
 
 from sphsym.model import inputs
 
@@ -139,6 +139,11 @@ def _coprime(numerator: int, denominator: int) -> Fraction:
         return Fraction(numerator, denominator, _normalize=False)  # type: ignore[call-arg]
     except TypeError:
         return Fraction(numerator, denominator)
+
+
+def to_arb(x: Fraction) -> Any:
+    """An exact rational as an arb ball (exact where the precision holds it, else rounded outward)."""
+    return arb(fmpq(x.numerator, x.denominator))
 
 
 def radius_of(ball: Any) -> Fraction:
@@ -317,5 +322,5 @@ def _scientific(n: Any, k: int) -> str:
     return f"{sign}{mantissa}E{'+' if e >= 0 else '-'}{abs(e)}"
 
 
-__all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render", "round_significant",
+__all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render", "round_significant", "to_arb",
            "round_up"]

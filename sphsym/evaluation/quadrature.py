@@ -13,9 +13,9 @@ import mpmath
 import sympy as sp
 from flint import acb, arb, ctx
 
-from sphsym.evaluation.backends import compile_expr, to_arb, to_mpf
+from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.closed import compiled
-from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath
+from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath, to_arb
 from sphsym.evaluation.precision import bits, certify
 from sphsym.model import inputs
 from sphsym.model.symbols import u

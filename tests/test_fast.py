@@ -1,0 +1,70 @@
+"""The command line's SymPy-free path for dvx and dvz gives exactly what the SymPy path gives,
+refuses what it does not know, and starts without importing SymPy."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from sphsym.api import fast
+from sphsym.api.values import value
+from sphsym.derivation.cache import store
+from sphsym.errors import InputError
+
+POINTS = ["1", "2", "0.5", "1e-300", "1e300", "0.86", "1.36", "0.8601", "1.0000000000000002", "0.9999999999999999",
+          "3/7", "1e-12"]
+
+
+@pytest.mark.parametrize("name", ["dvx", "dvz"])
+@pytest.mark.parametrize("convention", ["paper", "consistent", "chain-volume-full", "reciprocal-angular-full"])
+def test_the_fast_path_is_the_sympy_path(name, convention):
+    value(name, "2", convention=convention)  # the SymPy path stores the program
+    for omega in POINTS:
+        for digits, gamma in ((1, None), (15, "7/5"), (30, None), (200, "1.4"), (5000, None)):
+            slow = value(name, omega, digits=digits, gamma=gamma, convention=convention)
+            quick = fast.value(name, omega, digits=digits, gamma=gamma, convention=convention)
+            assert quick is not None
+            assert quick.as_dict() == slow.as_dict(), (name, omega, digits, convention)
+            assert quick.estimate == slow.estimate
+
+
+def test_forms_with_a_pole_and_other_quantities_take_the_sympy_path():
+    value("dvz", "2", convention="chain-angular-ratio")
+    assert fast.value("dvz", "2", convention="chain-angular-ratio") is None  # A and B cancel at omega = 1
+    assert fast.value("Ez", "2") is None and fast.value("dvz", "2", method="quad-arb") is None
+
+
+def test_bad_options_are_the_same_errors():
+    value("dvz", "2")
+    for kwargs in ({"digits": "0"}, {"gamma": "1"}, {"digits": "x"}):
+        with pytest.raises(InputError) as a:
+            fast.value("dvz", "2", **kwargs)
+        with pytest.raises(InputError) as b:
+            value("dvz", "2", **kwargs)
+        assert str(a.value) == str(b.value)
+    with pytest.raises(InputError):
+        fast.value("dvz", "-1")
+
+
+def test_a_forged_program_is_refused():
+    """A program naming anything outside the tiny language is a miss, not a call."""
+    from sphsym.model.conventions import parse
+
+    conv = parse("chain-volume-ratio")
+    store("program", ("dvx", conv.code), {"tree": ["Function", "eval", [["Symbol", "omega", {}]]],
+                                          "parameter": "omega", "kind": "atan"})
+    assert fast.value("dvx", "2", convention="chain-volume-ratio") is None
+    store("program", ("dvx", conv.code), {"tree": ["Symbol", "__import__", {}], "parameter": "omega", "kind": "x"})
+    assert fast.value("dvx", "2", convention="chain-volume-ratio") is None
+
+
+def test_the_command_line_value_imports_no_sympy():
+    value("dvz", "2")
+    code = ("import sys\nfrom sphsym.apps.cli import main\nassert main(['value', 'dvz', '--omega', '2']) == 0\n"
+            "assert 'sympy' not in sys.modules, 'sympy was imported'\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("dvz(omega=2, gamma=5/3, paper) = 0.96817646582536916947")
