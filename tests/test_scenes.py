@@ -410,3 +410,21 @@ def test_malformed_scene_files_are_refused_in_one_line_or_loaded(pairs, table):
     finally:
         Path(fh.name).unlink()
     assert time.process_time() - start < 2.0, text
+
+
+def test_only_the_requested_quantities_are_computed(tmp_path, monkeypatch):
+    """A scene asking for E_z alone derives no dv integral; one asking for dv alone derives no I_z."""
+    from sphsym.derivation import noise, store
+
+    derived, noise_calls = [], []
+    real_derive, real_contribution = store.derive, noise.contribution
+    monkeypatch.setattr(store, "derive", lambda *a, **k: derived.append(a[:2]) or real_derive(*a, **k))
+    monkeypatch.setattr(noise, "contribution", lambda *a, **k: noise_calls.append(1) or real_contribution(*a, **k))
+    rows = _run(tmp_path, 'conventions = ["consistent"]\ncomponents = ["x", "z"]\nquantities = ["Ez"]\ndigits = 8\n'
+                          '[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "2" }\n')
+    assert [(r["quantity"], r["component"]) for r in rows] == [("Ez", "z")] and derived == [] and noise_calls
+    derived.clear()
+    noise_calls.clear()
+    rows = _run(tmp_path, 'conventions = ["consistent"]\ncomponents = ["x"]\nquantities = ["dv"]\ndigits = 8\n'
+                          '[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "3" }\n')
+    assert {r["quantity"] for r in rows} == {"dv"} and set(derived) == {(0, 0)} and not noise_calls
