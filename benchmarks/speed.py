@@ -415,7 +415,8 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     start = statistics.median(starts)
     out.append(Target("startup", "`sphsym value dvz --omega 2` as a whole process under 0.5 s",
                       f"{start:.2f} s CPU (median of 5, cached derivation)", start < 0.5,
-                      "imports sympy (0.25-0.45 s here): the cached derivation is a SymPy expression"))
+                      "the SymPy-free path (sphsym.api.fast): the A + B L(s) form kept as a plain-data program "
+                      "and built over arb; importing SymPy alone would take 0.25-0.45 s"))
     # 2. 1000 digits.
     slow = []
     for name in ("dvx", "dvz"):
