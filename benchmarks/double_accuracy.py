@@ -17,6 +17,9 @@ Against what: every entry is compared with the same elementary form evaluated in
 package's own double or longdouble path.  The ulp of a reference r is
 ``np.spacing(abs(float(r)))``.
 
+The default path (``path="pieces"``, piecewise fits) is scored the same way, in ulp at every
+entry (its zeros are factored out, so relative error keeps its meaning next to a root).
+
 Reported per (convention, quantity): the largest error in ulp among entries whose
 reported condition (|A| + |B L|) / |A + B L| is at most 1000, where it occurs and its
 condition; the largest absolute error among entries with condition above 1000 (near a
@@ -157,9 +160,12 @@ def measure_one(name: str, conv: Convention, rng: np.random.Generator, points: i
     start = time.process_time()
     root_values = _roots(roots(name, conv, ROOT_DIGITS))
     w, source = sample(rng, points, root_values)
-    got = values(name, w, convention=conv, extended=True)  # one vectorised call
+    got = values(name, w, convention=conv, path="direct", extended=True)  # one vectorised call
     value, estimate, cond = (np.asarray(a, dtype=float) for a in (got.value, got.error, got.condition))
     ref, err, fallback = reference_errors(d, w, value)
+    fitted = np.asarray(values(name, w, convention=conv).value, dtype=float)  # the default path: pieces
+    _, fitted_err, _ = reference_errors(d, w, fitted)
+    pieces_ulp = fitted_err / np.spacing(np.abs(ref))
     ulp = err / np.spacing(np.abs(ref))
     good = cond <= CONDITIONED  # nan condition counts as ill-conditioned
     ill = ~good
@@ -188,6 +194,9 @@ def measure_one(name: str, conv: Convention, rng: np.random.Generator, points: i
                           "error": _number(float(err[i])), "estimate": float(estimate[i])}
     out["exceedances"] = [{"omega": repr(float(w[j])), "ratio": _number(float(ratio[j])), "condition": _number(float(cond[j]))}
                           for j in np.flatnonzero(exceed)[np.argsort(-ratio[exceed])][:20]]
+    k = int(np.argmax(pieces_ulp))
+    out["pieces_max_ulp"] = {"ulp": float(pieces_ulp[k]), "omega": repr(float(w[k])), "source": SOURCES[int(source[k])]}
+    out["pieces_over_1_ulp"] = int((pieces_ulp > 1).sum())
     out["cpu_seconds"] = time.process_time() - start
     return out
 
@@ -217,6 +226,8 @@ def measure(points: int = DEFAULT_POINTS, seed: int = 0) -> dict:
         "max_abs_ill_conditioned": _worst(rows, "max_abs_ill_conditioned", "abs_error"),
         "estimate_exceeded": sum(r["estimate_exceeded"] for r in rows),
         "worst_ratio": _worst(rows, "worst_ratio", "ratio"),
+        "pieces_max_ulp": _worst(rows, "pieces_max_ulp", "ulp"),
+        "pieces_over_1_ulp": sum(r["pieces_over_1_ulp"] for r in rows),
     }
     return {
         "what": "sphsym.values (double, extended=True) against the elementary form A + B L in arb at 256 bits, times 2/3",
@@ -267,7 +278,16 @@ def markdown(result: dict) -> str:
     q = o["worst_ratio"]
     parts.append(f"{o['estimate_exceeded']} entries with error above their estimate; worst error/estimate "
                  f"{_fmt(q and q['ratio'], '.3f')} for {q['convention']} {q['quantity']} at omega = {q['omega']}")
-    lines += ["", "Overall worst cases: " + "; ".join(parts) + "."]
+    lines += ["", "Overall worst cases of the direct path (`path=\"direct\"`): " + "; ".join(parts) + "."]
+    p = o["pieces_max_ulp"]
+    lines += ["", "## The default path (`path=\"pieces\"`)", "",
+              f"Worst error over every entry of every row: {p['ulp']:.3f} ulp for {p['convention']} {p['quantity']} at "
+              f"omega = {p['omega']} ({p['source']}); {o['pieces_over_1_ulp']} entries above 1 ulp.", "",
+              "| convention | quantity | max ulp | at omega | kind of point | entries > 1 ulp |", "|---|---|---:|---|---|---:|"]
+    for r in result["rows"]:
+        q = r["pieces_max_ulp"]
+        lines.append(f"| {r['convention']} | {r['quantity']} | {q['ulp']:.3f} | {q['omega']} | {q['source']} | "
+                     f"{r['pieces_over_1_ulp']} |")
     if result["skipped"]:
         lines += ["", "No elementary form (not measured): " + ", ".join(result["skipped"]) + "."]
     return "\n".join(lines) + "\n"

@@ -325,21 +325,39 @@ def _any_omega(n: int, seed: int = 3) -> np.ndarray:
 def _vectorised_rows(quick: bool) -> list[Row]:
     rows = []
     mixed = _any_omega(10**6)
-    sweep = np.linspace(0.5, 2, 10**6)  # where the paper's dv_z cancels everywhere: all entries refined
+    sweep = np.linspace(0.5, 2, 10**6)  # where the paper's dv_z cancels everywhere
     rng = np.random.default_rng(11)
     tiny = 1.0 + rng.integers(-10**6, 10**6, 10**6) * 2.0**-52  # 1 +- a few million ulp
     for name in ("dvx", "dvz"):
-        values(name, mixed[:1000])  # derive and compile outside the timing
         acc = double_accuracy(name, 2000 if quick else 20000)
         # Digits from the worst relative error up to condition 1000 (1 ulp <= 2^-52 relative).
         good = float(-np.log10(max(acc["max_ulp"], 1.0) * 2.0**-52))
-        for label, w, extended in (("mixed 1e-12..1e12", mixed, True), ("0.5..2", sweep, True),
-                                   ("1 +- tiny", tiny, True), ("mixed 1e-12..1e12", mixed, False)):
-            med, spread, _ = _time(lambda: values(name, w, extended=extended), 3 if quick else 7)
-            method = "sphsym.values (numpy, vectorised)" + ("" if extended else ", extended=False")
-            rows.append(Row(name, method, 16, label, med / w.size, spread / w.size,
-                            good if extended else float("nan"), values_per_second=w.size / med))
+        fitted_good = float(-np.log10(max(acc["pieces_max_ulp"], 0.5) * 2.0**-52))
+        for label, w in (("mixed 1e-12..1e12", mixed), ("0.5..2", sweep), ("1 +- tiny", tiny)):
+            values(name, w)  # fit the binades this array needs (and compile the loop) outside the timing
+            med, spread, _ = _time(lambda: values(name, w), 3 if quick else 7)
+            rows.append(Row(name, "sphsym.values (pieces, the default)", 16, label, med / w.size, spread / w.size,
+                            fitted_good, values_per_second=w.size / med))
+            med, spread, _ = _time(lambda: values(name, w, path="direct"), 3 if quick else 7)
+            rows.append(Row(name, "sphsym.values (direct, longdouble refinement)", 16, label, med / w.size,
+                            spread / w.size, good, values_per_second=w.size / med))
+        med, spread, _ = _time(lambda: values(name, mixed, path="direct", extended=False), 3 if quick else 7)
+        rows.append(Row(name, "sphsym.values (direct), extended=False", 16, "mixed 1e-12..1e12", med / mixed.size,
+                        spread / mixed.size, float("nan"), values_per_second=mixed.size / med))
     return rows
+
+
+def first_call_seconds() -> tuple[float, float]:
+    """CPU seconds of the first ``values("dvz", ...)`` in a fresh process: on 0.5..2 (two binades
+    fitted, the loop compiled or loaded from numba's cache) and on the mixed array (48 binades)."""
+    code = ("import time, numpy as np\nfrom sphsym.api.values import values\nfrom sphsym.api.quantities import integral\n"
+            "from sphsym.model.conventions import parse\nintegral('dvz', parse('paper'))\n"
+            "t = time.process_time(); values('dvz', np.linspace(0.5, 2, 1000)); a = time.process_time() - t\n"
+            "t = time.process_time(); values('dvz', 10 ** np.linspace(-12, 12, 1000)); b = time.process_time() - t\n"
+            "print(a, b)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    a, b = done.stdout.split()
+    return float(a), float(b)
 
 
 @lru_cache(maxsize=8)
@@ -352,21 +370,24 @@ def double_accuracy(name: str, n: int) -> dict[str, float]:
     form itself is tested against arb's 2F1 and acb.integral in tests/).
     """
     w = _any_omega(n, seed=5)
-    r = values(name, w)
+    r = values(name, w, path="direct")
+    fitted = values(name, w).value
     d = integral(name, parse("paper"))
     f = compile_expr(d.elementary.expr, (omega_symbol,), "arb")
-    worst_ulp, worst_abs, conditioned = 0.0, 0.0, 0
+    worst_ulp, worst_abs, conditioned, worst_fitted = 0.0, 0.0, 0, 0.0
     with ctx.workprec(256):
-        for x, v, c in zip(w, r.value, r.condition):
+        for x, v, c, vf in zip(w, r.value, r.condition, fitted):
             exact = f(to_arb(Fraction(float(x)))) * arb(2) / 3  # gamma - 1 = 2/3
             ref = float(exact.mid())
             err = abs(float((arb(float(v)) - exact).mid()))
+            worst_fitted = max(worst_fitted, abs(float((arb(float(vf)) - exact).mid())) / float(np.spacing(abs(ref))))
             if c <= 1000:
                 conditioned += 1
                 worst_ulp = max(worst_ulp, err / float(np.spacing(abs(ref))))
             else:
                 worst_abs = max(worst_abs, err)
-    return {"points": n, "well_conditioned": conditioned, "max_ulp": worst_ulp, "max_abs_near_roots": worst_abs}
+    return {"points": n, "well_conditioned": conditioned, "max_ulp": worst_ulp, "max_abs_near_roots": worst_abs,
+            "pieces_max_ulp": worst_fitted}
 
 
 def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
@@ -427,26 +448,30 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     out.append(Target("1000 digits", "a certified 1000-digit dvx or dvz in under 10 ms",
                       f"{t[0] * 1e3:.2f} ms (slowest: {t[1]} at omega = {t[2]})", t[0] < 0.010,
                       "sphsym.value(..., digits=1000), median of 9, omega in 1/2, 2, 1e6"))
-    # 3. Double precision, per array kind.
-    kinds = {}
-    for r in rows:
-        if r.method == "sphsym.values (numpy, vectorised)":
-            kinds[r.omega] = min(kinds.get(r.omega, float("inf")), r.values_per_second)
-    plain = min(r.values_per_second for r in rows if r.method.endswith("extended=False"))
+    # 3. Double precision, per array kind: the default path (pieces), with the direct path beside it.
+    def per_kind(method: str) -> dict[str, float]:
+        kinds: dict[str, float] = {}
+        for r in rows:
+            if r.method == method:
+                kinds[r.omega] = min(kinds.get(r.omega, float("inf")), r.values_per_second)
+        return kinds
+
+    fitted, direct = per_kind("sphsym.values (pieces, the default)"), per_kind("sphsym.values (direct, longdouble refinement)")
     acc = {name: double_accuracy(name, 2000 if quick else 20000) for name in ("dvx", "dvz")}
+    fitted_ulp = max(a["pieces_max_ulp"] for a in acc.values())
     max_ulp = max(a["max_ulp"] for a in acc.values())
-    max_abs = max(a["max_abs_near_roots"] for a in acc.values())
-    slowest = min(kinds.values())
+    slowest = min(fitted.values())
+    first_sweep, first_mixed = first_call_seconds()
     out.append(Target("double precision", ">= 1e7 values/s on one core on every array kind, at most 1 ulp",
-                      f"{slowest:.3g} values/s (slowest kind); {max_ulp:.2f} ulp where the condition is <= 1000, "
-                      f"absolute {max_abs:.1e} closer to the roots", slowest >= 1e7 and max_ulp <= 1,
-                      "values/s (slowest of dvx, dvz, 1e6 arrays): "
-                      + ", ".join(f"{k}: {v:.3g}" for k, v in kinds.items())
-                      + f"; {plain:.3g} values/s mixed with extended=False (error then grows with the condition); "
-                      + "; ".join(f"{n}: {a['well_conditioned']} of {a['points']} mixed points have condition <= 1000"
-                                  for n, a in acc.items())
-                      + "; accuracy from a random mixed sample, paper convention; the adversarial sample under "
-                      "all 8 conventions is python -m benchmarks.double_accuracy (reports/double-accuracy.md)"))
+                      f"{slowest:.3g} values/s (slowest kind); {fitted_ulp:.2f} ulp worst on a random mixed sample",
+                      slowest >= 1e7 and fitted_ulp <= 1,
+                      "sphsym.values (path=pieces, the default), values/s (slowest of dvx, dvz, 1e6 arrays): "
+                      + ", ".join(f"{k}: {v:.3g}" for k, v in fitted.items())
+                      + f"; first call in a fresh process {first_sweep:.2f} s CPU on 0.5..2, {first_mixed:.2f} s on "
+                      "1e-12..1e12 (binades fitted on first use); the exhaustive measurement is tests/test_pieces.py "
+                      "and python -m benchmarks.double_accuracy (reports/double-accuracy.md). The direct path "
+                      "(A + B L in numpy, longdouble refinement): " + ", ".join(f"{k}: {v:.3g}" for k, v in direct.items())
+                      + f" values/s, {max_ulp:.2f} ulp where its condition is <= 1000"))
     # 4. Table.
     omegas = grid("0.5", "2", 1000)
     med, _, _ = _time(lambda: table(["dvx", "dvz"], omegas, digits=50, progress=False, workers=1), 1 if quick else 3)
@@ -601,8 +626,7 @@ def pareto_plot(report: Report, path: Path) -> bool:
             if pts:
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=colours[m], label=m)
         for r in report.rows:  # the vectorised path: time per value within a 1e6 array
-            if r.quantity == name and r.values_per_second and r.correct_digits == r.correct_digits \
-                    and r.omega.startswith("mixed"):
+            if r.quantity == name and r.method == "sphsym.values (pieces, the default)" and r.omega.startswith("mixed"):
                 ax.plot([r.correct_digits], [r.seconds], marker="*", markersize=14, color="black", linestyle="")
         ax.set_yscale("log")
         ax.set_xlabel(f"correct significant digits ({name}, omega = 2)")
@@ -610,7 +634,7 @@ def pareto_plot(report: Report, path: Path) -> bool:
     axes[0].set_ylabel("seconds per value (median)")
     handles = [plt.Line2D([], [], color=colours[m], marker="o", label=m) for m in methods]
     handles.append(plt.Line2D([], [], color="black", marker="*", markersize=12, linestyle="",
-                              label="sphsym.values: per value in a 1e6 array (mixed omega)"))
+                              label="sphsym.values (default path): per value in a 1e6 array (mixed omega)"))
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("sphsym bench: time against accuracy (lower right is better)")
     fig.tight_layout(rect=(0, 0.13, 1, 1))

@@ -60,7 +60,7 @@ def test_four_ulp_up_to_condition_1000(quantity):
     rng = np.random.default_rng(11)
     w = np.concatenate([10 ** rng.uniform(-6, 6, 100), rng.uniform(0.5, 2, 100),
                         1 + rng.uniform(-1, 1, 50) * 10.0 ** rng.integers(-15, -1, 50)])
-    r = values(quantity, w)
+    r = values(quantity, w, path="direct")
     assert np.sum(r.condition <= 1000) > 200
     worst = 0.0
     for x, v, c in zip(w, r.value, r.condition):
@@ -74,13 +74,13 @@ def test_four_ulp_up_to_condition_1000(quantity):
 @given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]))
 def test_double_without_extended_within_its_estimate(w, quantity):
     x = float(w)
-    r = values(quantity, np.array([x]), extended=False)
+    r = values(quantity, np.array([x]), path="direct", extended=False)
     assert abs(Fraction(float(r.value[0])) - _reference(quantity, "paper", x)) <= r.error[0]
 
 
 def test_overflowing_terms_fall_back_to_arb():
     # A has omega^6 under reciprocal-volume-ratio: beyond 1e51 it overflows in double.
-    r = values("dvx", [1e60, 1e100], convention="reciprocal-volume-ratio")
+    r = values("dvx", [1e60, 1e100], convention="reciprocal-volume-ratio", path="direct")
     assert np.all(np.isfinite(r.value)) and np.all(np.isfinite(r.error))
     assert r.value[1] == pytest.approx(-4 / 3, rel=1e-15)
 
@@ -89,6 +89,8 @@ def test_rejects_bad_arrays():
     for bad in ([0.5, -1.0], [np.nan], [1e-200], "abc"):
         with pytest.raises(InputError):
             values("dvx", bad)
+    with pytest.raises(InputError, match="accepted: pieces, direct"):
+        values("dvx", [1.0], path="fast")
 
 
 def test_docstring_examples():
@@ -117,6 +119,8 @@ def test_mpmath_paths_within_their_estimates(w, quantity, method):
 @pytest.mark.parametrize("convention", ["paper", "chain-angular-ratio", "reciprocal-volume-ratio"])
 def test_shapes_are_kept(convention):
     for inp in (1.0, [1.0, 2.0], np.array([[0.5, 1.0], [2.0, 1e12]]), []):
-        r = values("dvz", inp, convention=convention)
+        r = values("dvz", inp, convention=convention, path="direct")
         assert r.value.shape == r.error.shape == r.condition.shape == np.shape(inp)
+        r = values("dvz", inp, convention=convention)
+        assert r.value.shape == r.error.shape == np.shape(inp) and r.condition is None
     assert float(values("dvz", 1.0, convention=convention).value) == pytest.approx(-2 / 3, rel=1e-15)

@@ -1,0 +1,90 @@
+"""The default double path (piecewise fits, sphsym.evaluation.pieces) within 1 ulp of arb.
+
+The claim in the README -- at most 1 ulp at every double 1e-100 <= omega <= 1e100 -- is
+measured here, not proved: every binade (its two ends and a random point), a stride
+through the window where the final sum cancels, the roots and 1 +- k ulp, and hypothesis
+points under every convention with an A + B L form.  The reference is the same closed
+form evaluated by arb at 300 bits at the double itself, with no fit and no rounding.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from flint import arb, ctx
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import omegas
+
+from sphsym.api.analysis import roots
+from sphsym.api.quantities import integral
+from sphsym.api.values import values
+from sphsym.evaluation.backends import compile_expr
+from sphsym.evaluation.estimate import exact, to_arb
+from sphsym.evaluation.pieces import E_MAX, E_MIN, ulp_error
+from sphsym.model.conventions import ALL, parse
+
+GAMMA_1 = Fraction(2, 3)
+
+
+def _reference(name: str, convention: str):
+    d = integral(name, parse(convention))
+    fe = compile_expr(d.elementary.expr, (d.elementary.param,), "arb")
+    f2 = compile_expr(d.closed_form.expr, (d.closed_form.param,), "arb")
+
+    def ref(x: float) -> Fraction:
+        with ctx.workprec(300):
+            f = f2 if d.elementary.pole and abs(x - 1) < 0.2 else fe  # A + B L cancels at the pole: 2F1 there
+            return exact(f(to_arb(Fraction(x))) * arb(2) / 3)
+    return ref
+
+
+def _worst(name: str, convention: str, w: np.ndarray) -> tuple[float, float]:
+    got = values(name, w, convention=convention)
+    ref = _reference(name, convention)
+    errors = [ulp_error(float(v), ref(float(x))) for x, v in zip(w, got.value)]
+    i = int(np.argmax(errors))
+    return errors[i], float(w[i])
+
+
+@pytest.mark.parametrize("name", ["dvx", "dvz"])
+def test_every_binade_within_one_ulp(name):
+    rng = np.random.default_rng(7)
+    e = np.arange(E_MIN, E_MAX + 1)
+    w = np.concatenate([np.ldexp(1.0, e), np.nextafter(np.ldexp(1.0, e + 1), 0), np.ldexp(rng.uniform(1, 2, e.size), e)])
+    w = w[(w >= 1e-100) & (w <= 1e100)]
+    worst, where = _worst(name, "paper", w)
+    assert worst <= 1.0, (worst, where)
+
+
+@pytest.mark.parametrize("name, low, high", [("dvz", 0.489, 9.05), ("dvx", 0.475, 1.477)])
+def test_the_cancelling_window_at_a_stride(name, low, high):
+    """Where -4 + 3L (dvz) or -4 + 3 s L (dvx) cancels: 3000 evenly spaced doubles."""
+    worst, where = _worst(name, "paper", np.linspace(low, high, 3000))
+    assert worst <= 1.0, (worst, where)
+
+
+@pytest.mark.parametrize("name", ["dvx", "dvz"])
+def test_next_to_the_roots_and_one(name):
+    """k ulp either side of the certified root and of omega = 1, k up to 300: relative error
+    stays meaningful because the zero is factored out."""
+    root = float(exact(roots(name, parse("paper"), digits=20)[0].estimate.mid))
+    k = np.arange(-300, 301)
+    w = np.concatenate([root + k * np.spacing(root), 1.0 + k * np.spacing(1.0) / 2])
+    worst, where = _worst(name, "paper", w)
+    assert worst <= 1.0, (worst, where)
+
+
+_FORMS = [c.name for c in ALL if integral("dvx", c).elementary is not None]
+
+
+@settings(max_examples=80, deadline=None)
+@given(w=st.one_of(omegas(low=-99, high=99), omegas(low=-6, high=6)), name=st.sampled_from(["dvx", "dvz"]),
+       convention=st.sampled_from(_FORMS))
+def test_any_convention_within_one_ulp(w, name, convention):
+    x = float(w)
+    got = values(name, np.array([x]), convention=convention)
+    assert ulp_error(float(got.value[0]), _reference(name, convention)(x)) <= 1.0
+    assert got.error[0] == np.spacing(abs(got.value[0]))
