@@ -20,6 +20,9 @@ def test_double_path_worst_case_is_the_measured_one():
     for row in report["rows"]:  # every convention's worst case is in the README's table
         if row["max_ulp"]["ulp"] > 1:
             assert f"{row['max_ulp']['ulp']:.2f}" in README and row["max_ulp"]["omega"] in README, row["convention"]
+    fitted = report["overall"]["pieces_max_ulp"]  # the default path: the README's 1-ulp claim and its worst case
+    assert report["overall"]["pieces_over_1_ulp"] == 0 and fitted["ulp"] <= 1
+    assert f"{fitted['ulp']:.2f} ulp ({fitted['convention']} {fitted['quantity']} at ω = {fitted['omega']})" in README
 
 
 def test_readme_module_map_names_existing_modules():
