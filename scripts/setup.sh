@@ -31,4 +31,7 @@ if ! command -v pdflatex >/dev/null 2>&1 || ! command -v pdftotext >/dev/null 2>
     echo "setup: no pdflatex; for the report's PDF run (as root) apt-get install texlive-latex-recommended latexmk poppler-utils" >&2
   fi
 fi
+# Byte-compile the package as a regular (non-editable) install would: the editable install
+# does not, and with PYTHONDONTWRITEBYTECODE set every process would compile it again.
+.venv/bin/python -m compileall -q sphsym derivations benchmarks >/dev/null
 echo "setup: ready in $((SECONDS - start)) s" >&2

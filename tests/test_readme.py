@@ -64,3 +64,13 @@ def test_readme_scene_example_is_what_the_commands_print(capsys):
     output = capsys.readouterr().out.replace(path, "scenes/wendland-triaxial.toml")
     assert ("$ sphsym run scenes/wendland-triaxial.toml --explain\n" + explain) in shown
     assert ("$ sphsym run scenes/wendland-triaxial.toml\n" + output) in shown
+
+
+def test_readme_speed_tables_are_the_committed_bench_run():
+    """The README's speed figures are reports/bench.json as sphsym.apps.bench.readme_block formats it."""
+    from sphsym.apps.bench import readme_block
+
+    data = json.loads((ROOT / "reports" / "bench.json").read_text())
+    begin, end = "<!-- bench:begin -->\n", "\n<!-- bench:end -->"
+    shown = README.split(begin, 1)[1].split(end, 1)[0]
+    assert shown == readme_block(data), "README speed tables are stale: paste readme_block(reports/bench.json)"

@@ -17,8 +17,6 @@ from fractions import Fraction
 from functools import lru_cache
 from typing import Any
 
-import mpmath
-import numpy as np
 from flint import arb, fmpq, fmpz
 
 from sphsym.model import inputs
@@ -46,8 +44,8 @@ class Estimate:
     method: str
     rigorous: bool
     status: str = "relative"
-    omega: np.ndarray | None = None
-    condition: np.ndarray | None = None
+    omega: Any = None  # numpy arrays on the vectorised path
+    condition: Any = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -104,7 +102,9 @@ def exact(x: object) -> Fraction:
         return x
     if isinstance(x, int | float):
         return Fraction(x)
-    if isinstance(x, mpmath.mpf):
+    if type(x).__module__.startswith("mpmath"):  # mpmath is imported only by those who made one
+        import mpmath
+
         if not mpmath.isfinite(x):
             raise ArithmeticError(f"{x} is not a finite number")
         return inputs.mpf_fraction(x)  # the one mpf -> Fraction conversion (binary mantissa and exponent)
@@ -157,7 +157,7 @@ def from_arb(ball: Any, method: str, *, status: str = "relative") -> Estimate:
     return Estimate(exact(ball), radius_of(ball), method, True, status)
 
 
-def from_mpmath(value: mpmath.mpf, error: mpmath.mpf, method: str) -> Estimate:
+def from_mpmath(value: Any, error: Any, method: str) -> Estimate:
     """An mpmath value and mpmath's own error estimate (not a bound)."""
     return Estimate(exact(value), exact(abs(error)), method, False)
 

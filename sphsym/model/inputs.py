@@ -18,8 +18,7 @@ import re
 from decimal import Decimal, InvalidOperation, localcontext
 from fractions import Fraction
 from numbers import Rational, Real
-
-import mpmath
+from typing import Any
 
 from sphsym.errors import InputError
 
@@ -72,7 +71,12 @@ def exact(value: object, what: str) -> Fraction:
         if not value.is_finite():
             raise InputError(f"{what} = {value} is not finite; give a positive finite number")
         return Fraction(value)
-    if isinstance(value, mpmath.mpf):
+    if type(value).__module__.startswith("mpmath"):  # imported only by those who made an mpf
+        import mpmath
+
+        if not isinstance(value, mpmath.mpf):
+            raise InputError(f"{what} has type {type(value).__name__}; give a str, int, float, Fraction, Decimal or "
+                             "mpmath mpf")
         if not mpmath.isfinite(value):
             raise InputError(f"{what} = {value} is not finite; give a positive finite number")
         _, man, exp, _ = value._mpf_
@@ -112,7 +116,7 @@ def exact(value: object, what: str) -> Fraction:
     )
 
 
-def mpf_fraction(value: mpmath.mpf) -> Fraction:
+def mpf_fraction(value: Any) -> Fraction:
     """A finite mpf exactly, from its binary mantissa and exponent (no size limit: for
     the package's own numbers; user input goes through :func:`exact`)."""
     sign, man, exp, _ = value._mpf_  # man_exp drops the sign
