@@ -88,3 +88,19 @@ def test_any_convention_within_one_ulp(w, name, convention):
     got = values(name, np.array([x]), convention=convention)
     assert ulp_error(float(got.value[0]), _reference(name, convention)(x)) <= 1.0
     assert got.error[0] == np.spacing(abs(got.value[0]))
+
+
+def test_the_numpy_fallback_gives_the_compiled_loop_values(monkeypatch):
+    """Without numba the same arithmetic runs in numpy: within 1 ulp of the compiled loop's values
+    (an FMA contraction may differ), on the mixed range, the cancelling window and the roots."""
+    from sphsym.evaluation import pieces
+
+    d = integral("dvz", parse("paper"))
+    fit = pieces.for_form(d.closed_form, d.elementary)
+    root = float(exact(roots("dvz", parse("paper"), digits=20)[0].estimate.mid))
+    w = np.concatenate([10 ** np.linspace(-12, 12, 500), np.linspace(0.5, 2, 500),
+                        root + np.arange(-50, 51) * np.spacing(root)])
+    compiled = fit(w, GAMMA_1)
+    monkeypatch.setattr(pieces, "_kernels", lambda: None)
+    fallback = fit(w, GAMMA_1)
+    assert np.all(np.abs(compiled - fallback) <= np.spacing(np.abs(compiled)))
