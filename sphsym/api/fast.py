@@ -18,10 +18,10 @@ from typing import Any
 
 from flint import ctx
 
-from sphsym.api.result import Result
+from sphsym.api.result import Result, result_of
 from sphsym.derivation.cache import store, stored
-from sphsym.evaluation.estimate import from_arb, render, to_arb
-from sphsym.evaluation.precision import certify
+from sphsym.evaluation.estimate import to_arb
+from sphsym.evaluation.precision import certified_form
 from sphsym.evaluation.program import ProgramError, build
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
@@ -34,6 +34,11 @@ GUARD_DIGITS = 2
 
 
 _REMEMBERED: set[tuple[str, str]] = set()
+
+
+def remembered(name: str, conv: Convention) -> bool:
+    """Whether :func:`remember` has looked at this quantity in this process."""
+    return (name, conv.code) in _REMEMBERED
 
 
 def remember(name: str, conv: Convention, derivation: Any) -> None:
@@ -77,12 +82,8 @@ def value(name: str, omega: object, *, gamma: object = None, digits: object = 30
         with ctx.workprec(prec):
             return f(to_arb(x))
 
-    ball, status = certify(at, digits=d + GUARD_DIGITS, absolute=True, what=f"closed form at omega = {inputs.short(w)}")
-    suffix = " (absolute bound)" if status == "absolute" else ""
-    est = from_arb(ball, f"closed form ({kind}), arb{suffix}", status=status).scaled(g - 1)
-    text, bound, shown = render(est, d)
-    return Result(quantity=name, omega=inputs.text(w), gamma=inputs.text(g), convention=conv.name, digits=d,
-                  value=text, error_bound=bound, method=est.method, bound=shown, rigorous=True, estimate=est)
+    est = certified_form(at, kind, w, d + GUARD_DIGITS).scaled(g - 1)
+    return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est)
 
 
-__all__ = ["DEFAULT_CONVENTION", "DEFAULT_GAMMA", "remember", "value"]
+__all__ = ["DEFAULT_CONVENTION", "DEFAULT_GAMMA", "GUARD_DIGITS", "remember", "remembered", "value"]

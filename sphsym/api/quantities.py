@@ -18,6 +18,7 @@ from functools import lru_cache
 
 from flint import ctx
 
+from sphsym.api.fast import GUARD_DIGITS
 from sphsym.derivation.noise import noise_expression
 from sphsym.derivation.store import Derivation, derive
 from sphsym.derivation.twobody import VARIANTS, coefficient
@@ -72,7 +73,7 @@ def integral(name: str, conv: Convention) -> Derivation:
 def _integral(k: int, l: int) -> Callable[[Request], Estimate]:
     def evaluate(req: Request) -> Estimate:
         d = derive(k, l, req.convention)
-        return method(req.method)(d, req.omega, req.digits + 2).scaled(req.gamma - 1)
+        return method(req.method)(d, req.omega, req.digits + GUARD_DIGITS).scaled(req.gamma - 1)
 
     return evaluate
 

@@ -55,4 +55,13 @@ class Result:
         return float(self.value)
 
 
-__all__ = ["JSON_KEYS", "Result"]
+def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: int, est: Estimate) -> Result:
+    """``est`` rendered to ``digits`` digits as the Result a user gets (the one place a Result is made)."""
+    from sphsym.evaluation.estimate import render
+
+    text, bound, status = render(est, digits)
+    return Result(quantity=quantity, omega=omega, gamma=gamma, convention=convention, digits=digits, value=text,
+                  error_bound=bound, method=est.method, bound=status, rigorous=est.rigorous, estimate=est)
+
+
+__all__ = ["JSON_KEYS", "Result", "result_of"]

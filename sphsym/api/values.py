@@ -12,10 +12,10 @@ import numpy as np
 from sphsym.api import fast
 from sphsym.api.fast import DEFAULT_CONVENTION, DEFAULT_GAMMA
 from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quantity
-from sphsym.api.result import Result
+from sphsym.api.result import Result, result_of
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.double import closed_form_double
-from sphsym.evaluation.estimate import Estimate, render
+from sphsym.evaluation.estimate import Estimate
 from sphsym.evaluation.methods import method as lookup_method
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
@@ -93,16 +93,11 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     """
     q, req = request(quantity_name, omega, gamma=gamma, digits=digits, convention=convention, method=method)
     est = q.evaluate(req)
-    if q.axis is not None and req.method == "auto" and q.uses_gamma:  # for the command line's next start
-        fast.remember(q.name, req.convention, integral(q.name, req.convention))  # type: ignore[arg-type]
-    text, bound, status = render(est, req.digits)
-    return Result(
-        quantity=q.name, omega="-" if req.omega is None else inputs.text(req.omega),
-        gamma="-" if req.gamma is None else inputs.text(req.gamma),
-        convention=q.name[5:] if req.convention is None else req.convention.name,
-        digits=req.digits, value=text, error_bound=bound, method=est.method, bound=status,
-        rigorous=est.rigorous, estimate=est,
-    )
+    if q.axis is not None and req.method == "auto" and not fast.remembered(q.name, req.convention):
+        fast.remember(q.name, req.convention, integral(q.name, req.convention))  # for the command line's next start
+    return result_of(q.name, "-" if req.omega is None else inputs.text(req.omega),
+                     "-" if req.gamma is None else inputs.text(req.gamma),
+                     q.name[5:] if req.convention is None else req.convention.name, req.digits, est)
 
 
 #: The double paths of :func:`values`.

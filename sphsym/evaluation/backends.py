@@ -28,6 +28,7 @@ from sphsym.derivation.closedform import AsinhRatio, AtanRatio, Moment
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.basis import arb_asinh_ratio as _arb_asinh_ratio
 from sphsym.evaluation.basis import arb_atan_ratio as _arb_atan_ratio
+from sphsym.evaluation.program import fold
 
 Env = dict[str, Any]
 Node = Callable[[Env], Any]
@@ -204,21 +205,7 @@ def _build(expr: sp.Expr, table: dict[str, Any], name: str) -> Node:
         pi = table["pi"]
         return (lambda env: pi) if not callable(pi) else (lambda env: pi())
     if expr.is_Add or expr.is_Mul:
-        parts = [_build(a, table, name) for a in expr.args]
-        if expr.is_Add:
-            def add(env: Env) -> Any:
-                total = parts[0](env)
-                for p in parts[1:]:
-                    total = total + p(env)
-                return total
-            return add
-
-        def mul(env: Env) -> Any:
-            total = parts[0](env)
-            for p in parts[1:]:
-                total = total * p(env)
-            return total
-        return mul
+        return fold([_build(a, table, name) for a in expr.args], product=bool(expr.is_Mul))
     if expr.is_Pow:
         base, exp = expr.args
         b = _build(base, table, name)

@@ -17,9 +17,8 @@ from flint import ctx
 
 from sphsym.derivation.closedform import ClosedForm, ElementaryForm
 from sphsym.evaluation.backends import compile_expr, to_mpf
-from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath, to_arb
-from sphsym.evaluation.precision import certify
-from sphsym.model import inputs
+from sphsym.evaluation.estimate import Estimate, from_mpmath, to_arb
+from sphsym.evaluation.precision import certified_form
 
 
 @lru_cache(maxsize=256)
@@ -61,10 +60,7 @@ def closed_form_arb(cf: ClosedForm, omega: Fraction, digits: int, *,
     ``absolute`` is False, in which case :class:`~sphsym.errors.NotCertified` is raised.
     """
     at, kind = ball_at(cf, elementary, omega)
-    ball, status = certify(at, digits=digits, absolute=absolute, cap_bits=max_bits,
-                           what=f"closed form at omega = {inputs.short(omega)}")
-    suffix = " (absolute bound)" if status == "absolute" else ""
-    return from_arb(ball, f"closed form ({kind}), arb{suffix}", status=status)
+    return certified_form(at, kind, omega, digits, absolute=absolute, max_bits=max_bits)
 
 
 def closed_form_mpmath(cf: ClosedForm, omega: Fraction, digits: int, *,

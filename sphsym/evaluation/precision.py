@@ -14,7 +14,7 @@ from fractions import Fraction
 from typing import Any
 
 from sphsym.errors import NotCertified
-from sphsym.evaluation.estimate import radius_of
+from sphsym.evaluation.estimate import Estimate, from_arb, radius_of
 
 
 def bits(digits: int) -> int:
@@ -22,7 +22,19 @@ def bits(digits: int) -> int:
     return int(math.ceil(digits * math.log2(10))) + 10
 
 
-def certify(at: Callable[[int], Any], *, digits: int, what: str, absolute: bool = True,
+def certified_form(at: Callable[[int], Any], kind: str, omega: Fraction, digits: int, *, absolute: bool = True,
+                   max_bits: int | None = None) -> Estimate:
+    """A closed form's ball ``at(prec)`` certified to ``digits`` digits, as an Estimate: the one
+    path from a compiled closed form (SymPy's or a stored program) to a certified value."""
+    from sphsym.model import inputs
+
+    ball, status = certify(at, digits=digits, absolute=absolute, cap_bits=max_bits,
+                           what=lambda: f"closed form at omega = {inputs.short(omega)}")
+    suffix = " (absolute bound)" if status == "absolute" else ""
+    return from_arb(ball, f"closed form ({kind}), arb{suffix}", status=status)
+
+
+def certify(at: Callable[[int], Any], *, digits: int, what: str | Callable[[], str], absolute: bool = True,
             start_bits: int | None = None, cap_bits: int | None = None) -> tuple[Any, str]:
     """(ball, status): ``at`` at rising precision until its relative radius is below 10**-digits.
 
@@ -53,10 +65,11 @@ def certify(at: Callable[[int], Any], *, digits: int, what: str, absolute: bool 
             prec += min(prec, max(32, goal - accuracy + 32))
         else:
             prec *= 2
+    what = what() if callable(what) else what  # a callable: the message is built only on failure
     if last is None:
         raise NotCertified(f"{what}: arb gave no finite enclosure up to {absolute_cap} bits")
     raise NotCertified(f"{what}: only certified to +/- {float(radius_of(last)):.3g} at {absolute_cap} bits; "
                        "ask for fewer digits or use an estimate method (closed-mpmath)")
 
 
-__all__ = ["bits", "certify"]
+__all__ = ["bits", "certified_form", "certify"]

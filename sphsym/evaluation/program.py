@@ -24,6 +24,27 @@ FUNCTIONS: dict[str, Callable[[arb], arb]] = {"AtanRatio": arb_atan_ratio, "Asin
 MAX_NODES = 10_000
 
 
+def fold(parts: list[Callable[[Any], Any]], *, product: bool) -> Callable[[Any], Any]:
+    """The node summing (or multiplying) its parts' values left to right, in the parts' order:
+    shared with the backends' SymPy compiler, so a program and a compiled expression do the
+    same operations in the same order (and give the same ball)."""
+    first, rest = parts[0], parts[1:]
+    if product:
+        def mul(env: Any) -> Any:
+            total = first(env)
+            for p in rest:
+                total = total * p(env)
+            return total
+        return mul
+
+    def add(env: Any) -> Any:
+        total = first(env)
+        for p in rest:
+            total = total + p(env)
+        return total
+    return add
+
+
 class ProgramError(ValueError):
     """A tree this module does not evaluate (use the SymPy path)."""
 
@@ -52,21 +73,7 @@ def _node(t: Any, name: str, count: list[int]) -> Node:
     if head == "Constant" and t[1] == "pi":
         return lambda x: arb.pi()
     if head in ("Add", "Mul"):
-        parts = [_node(a, name, count) for a in t[1]]
-        if head == "Add":
-            def add(x: arb) -> arb:
-                total = parts[0](x)
-                for p in parts[1:]:
-                    total = total + p(x)
-                return total
-            return add
-
-        def mul(x: arb) -> arb:
-            total = parts[0](x)
-            for p in parts[1:]:
-                total = total * p(x)
-            return total
-        return mul
+        return fold([_node(a, name, count) for a in t[1]], product=head == "Mul")
     if head == "Pow":
         base, exp = t[1]
         b = _node(base, name, count)
@@ -83,4 +90,4 @@ def _node(t: Any, name: str, count: list[int]) -> Node:
     raise ProgramError(f"no program for {head}")
 
 
-__all__ = ["FUNCTIONS", "ProgramError", "build"]
+__all__ = ["FUNCTIONS", "ProgramError", "build", "fold"]
