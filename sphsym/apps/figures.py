@@ -36,15 +36,22 @@ class Figure:
 
 
 def _save(fig, folder: Path, name: str) -> None:
-    """PDF and PNG written to temporary names, then renamed (never half-written)."""
-    for ext, kw in (("pdf", {}), ("png", {"dpi": 150})):
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=f".{ext}")
-        os.close(fd)
-        try:
-            fig.savefig(tmp, format=ext, metadata={"CreationDate": None} if ext == "pdf" else {"Software": None}, **kw)
-            os.replace(tmp, folder / f"{name}.{ext}")
-        finally:
-            Path(tmp).unlink(missing_ok=True)
+    """PDF and PNG, each written to a temporary name, then renamed (never half-written)."""
+    for ext in ("pdf", "png"):
+        _save_one(fig, folder / f"{name}.{ext}")
+
+
+def _save_one(fig, path: Path) -> None:
+    """One file, format from its suffix, without dates or software names (byte-identical reruns)."""
+    ext = path.suffix.lstrip(".")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format=ext, metadata={"CreationDate": None} if ext == "pdf" else {"Software": None},
+                    **({"dpi": 150} if ext == "png" else {}))
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
 
 
 def _pyplot():
@@ -262,13 +269,7 @@ def scene_figure(rows: list[dict], axis: str, title: str, path: Path) -> None:
         ax.set_visible(False)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    ext = path.suffix.lstrip(".")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
     try:
-        fig.savefig(tmp, format=ext, metadata={"CreationDate": None} if ext == "pdf" else {"Software": None},
-                    **({"dpi": 150} if ext == "png" else {}))
-        os.replace(tmp, path)
+        _save_one(fig, path)
     finally:
-        Path(tmp).unlink(missing_ok=True)
         plt.close(fig)
