@@ -298,6 +298,8 @@ def test_triaxial_sweep_is_two_dimensional_where_h_depends_on_phi(shipped):
 
     rows = _rows_of(shipped / "scene-triaxial-sweep.csv")
     assert len(rows) == 9 * 2 * 3 * 2
+    marked = (shipped / "scene-triaxial-sweep.tex").read_text().count(r"$\sim$")
+    assert marked == sum(r["rigorous"] == "False" for r in rows) > 0  # estimates are marked in the report section
     for r in rows:
         two_d = r["ratio_y"] != "1"
         assert (r["rigorous"] == "False") == two_d and ("product rule" in r["method"]) == two_d, r

@@ -587,10 +587,13 @@ def report_section(scene: Scene, rows: list[dict], figure: str | None) -> str:
         cells = [tex(r[c]) if r[c] != "" else "--" for c in cols]
         if r["value"] == "":
             cells[-2] = tex(r["method"])[:60]
+        elif not r["rigorous"]:
+            cells[-1] = r"$\sim$" + cells[-1]  # an estimated error (the 2-D rule), not a bound
         lines.append(" & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{longtable}",
-              tex("Values are rounded to the digits their bound certifies; error_bound bounds |printed - true| "
-                  "(an estimate, not a bound, where the method says so)."), ""]
+              tex("Values are rounded to the digits their bound certifies; error_bound bounds |printed - true|, "
+                  "except where it is marked ~: there it is the 2-D product rule's estimate from halving the grid, "
+                  "not a bound."), ""]
     return "\n".join(lines)
 
 
