@@ -138,6 +138,13 @@ class Integrand:
 
     def in_u(self, k: int | str, l: int | str) -> sp.Expr:
         """g(theta)/sin(theta) in u = cos(theta): result = int_{-1}^{1} (this) du."""
-        g = sp.expand(sp.cancel(self.reduced(k, l) / sp.sin(theta)))
+        # expand_trig first: cos(2 theta) and the like are not matched by the substitution below,
+        # and a theta left behind would reach the quadrature as an unbound variable.
+        g = sp.expand(sp.cancel(sp.expand_trig(self.reduced(k, l)) / sp.sin(theta)))
         g = g.subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)
+        if g.has(theta):
+            g = sp.expand_trig(g.subs(theta, sp.acos(u)))
+        if g.has(theta):
+            raise Unsupported(f"the theta-integrand of shape {self.shape.name!r} could not be written in "
+                              "u = cos(theta); give h as an expression in cos(theta) and sin(theta)")
         return sp.factor(sp.cancel(sp.radsimp(g)))
