@@ -9,6 +9,17 @@ cancelling pole), it also keeps that form as a plain-data program in the cache
 rendering as the SymPy path: the same operations in the same order, so the same ball
 and the same digits (tested against the SymPy path).  Anything else -- another
 quantity or method, no stored program -- returns None and the caller takes the SymPy path.
+
+The stored program is a hint, not an authority (:mod:`sphsym.derivation.cache`): the
+entry also holds the u-integrand the form was reduced from, as a second plain-data
+program, and before the form gives its first value in a process it must agree with a
+certified ``acb.integral`` of that integrand at omega = 1 (where both must be exactly -1:
+the sphere, every convention) and at two omega drawn at random in this process
+(:func:`sphsym.evaluation.program.disagreement`, about 10 ms).  The integration is
+independent of the hypergeometric reduction that gave the form; the integrand is not
+independent of the entry (there is no SymPy here to derive it), which is the residual
+trust the cache module states.  A malformed program is a miss; one that disagrees is
+discarded with one warning, and the SymPy path recomputes (and stores) it.
 """
 
 from __future__ import annotations
@@ -22,7 +33,7 @@ from sphsym.api.result import Result, result_of
 from sphsym.derivation.cache import store, stored
 from sphsym.evaluation.estimate import to_arb
 from sphsym.evaluation.precision import certified_form
-from sphsym.evaluation.program import ProgramError, build
+from sphsym.evaluation.program import Node, ProgramError, build, build_integrand, disagreement
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 
@@ -33,7 +44,20 @@ DEFAULT_CONVENTION = "paper"
 GUARD_DIGITS = 2
 
 
+#: The cache namespace of programs and the layout of an entry (part of its key, so an entry
+#: written in another layout is a miss, never misread).
+PROGRAM = "program"
+LAYOUT = 2
+#: The u-integrand's integral at omega = 1 (the sphere) under every convention, without gamma - 1.
+AT_ONE = Fraction(-1)
+
 _REMEMBERED: set[tuple[str, str]] = set()
+#: Programs checked in this process: (form, kind) by (quantity, convention code).
+_PROGRAMS: dict[tuple[str, str], tuple[Node, str]] = {}
+
+
+def _parts(name: str, conv: Convention) -> tuple:
+    return (LAYOUT, name, conv.code)
 
 
 def remembered(name: str, conv: Convention) -> bool:
@@ -42,21 +66,58 @@ def remembered(name: str, conv: Convention) -> bool:
 
 
 def remember(name: str, conv: Convention, derivation: Any) -> None:
-    """Keep the derivation's A + B L(s) as a program for :func:`value`, if it has one without a pole
-    (looked at once per process and quantity)."""
+    """Keep the derivation's A + B L(s), and the u-integrand it came from, as programs for
+    :func:`value`, if it has one without a pole (looked at once per process and quantity).
+    A stored entry that is not exactly this one (stale, forged) is replaced."""
     if (name, conv.code) in _REMEMBERED:
         return
     _REMEMBERED.add((name, conv.code))
     ef = derivation.elementary
-    if ef is None or ef.pole or stored("program", (name, conv.code)) is not None:
+    if ef is None or ef.pole:
         return
     from sphsym.derivation.serial import Unencodable, encode
+    from sphsym.model.symbols import u
 
     try:
-        tree = encode(ef.expr)["sympy"]
+        data = {"tree": encode(ef.expr)["sympy"], "parameter": ef.param.name, "kind": ef.basis.kind,
+                "integrand": encode(derivation.integrand)["sympy"], "variable": u.name}
     except Unencodable:
         return
-    store("program", (name, conv.code), {"tree": tree, "parameter": ef.param.name, "kind": ef.basis.kind})
+    if stored(PROGRAM, _parts(name, conv)) != data:
+        store(PROGRAM, _parts(name, conv), data)
+
+
+def _decoded(entry: Any) -> tuple[Node, str, Any]:
+    """(form, kind, integrand) of a stored entry; LookupError when it is malformed (a miss)."""
+    try:
+        if not isinstance(entry, dict):
+            raise ProgramError("not a program entry")
+        return (build(entry["tree"], entry["parameter"]), str(entry["kind"]),
+                build_integrand(entry["integrand"], entry["variable"], entry["parameter"]))
+    except (ProgramError, KeyError, TypeError, ValueError, IndexError, RecursionError):
+        raise LookupError from None
+
+
+def _program(name: str, conv: Convention) -> tuple[Node, str] | None:
+    """The stored program of this quantity, checked once per process; None when there is
+    none or it failed its check (discarded and warned about by the cache)."""
+    known = _PROGRAMS.get((name, conv.code))
+    if known is not None:
+        return known
+
+    def verify(entry: Any) -> str | None:
+        f, _, integrand = _decoded(entry)
+        return disagreement([(f, True)], integrand, exact_at_one=AT_ONE, even=True)  # the paper's ellipsoid
+
+    entry = stored(PROGRAM, _parts(name, conv), verify=verify)
+    if entry is None:
+        return None
+    try:
+        f, kind, _ = _decoded(entry)
+    except LookupError:
+        return None
+    _PROGRAMS[(name, conv.code)] = (f, kind)
+    return f, kind
 
 
 def value(name: str, omega: object, *, gamma: object = None, digits: object = 30,
@@ -65,14 +126,10 @@ def value(name: str, omega: object, *, gamma: object = None, digits: object = 30
     if method not in (None, "auto") or not isinstance(name, str) or omega is None:
         return None
     conv = parse(DEFAULT_CONVENTION if convention is None else convention)
-    entry = stored("program", (name, conv.code))
-    if not isinstance(entry, dict):
+    program = _program(name, conv)
+    if program is None:
         return None
-    try:
-        f = build(entry["tree"], entry["parameter"])
-        kind = str(entry["kind"])
-    except (ProgramError, KeyError, TypeError, ValueError):
-        return None
+    f, kind = program
     w = inputs.positive(omega, "omega")
     g = inputs.gamma_value(DEFAULT_GAMMA if gamma is None else gamma)
     d = inputs.digits_value(digits)
@@ -86,4 +143,5 @@ def value(name: str, omega: object, *, gamma: object = None, digits: object = 30
     return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est)
 
 
-__all__ = ["DEFAULT_CONVENTION", "DEFAULT_GAMMA", "GUARD_DIGITS", "remember", "remembered", "value"]
+__all__ = ["AT_ONE", "DEFAULT_CONVENTION", "DEFAULT_GAMMA", "GUARD_DIGITS", "LAYOUT", "PROGRAM", "remember",
+           "remembered", "value"]

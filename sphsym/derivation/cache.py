@@ -1,35 +1,67 @@
-"""On-disk cache of symbolic derivations and check results, trusted only as data.
+"""On-disk cache of symbolic derivations and check results: a hint, never an authority.
 
 Trust model
 -----------
 * **Nothing read back can run code.** Entries are JSON decoded by
   :mod:`sphsym.derivation.serial`, which builds only numbers, symbols, whitelisted
-  SymPy functions and the record types the *reader* names; no pickle.
+  SymPy functions and the record types the *reader* names; no pickle.  A malformed or
+  oversized tree (a node without its arguments, an exponent of 10^4000) is a miss.
 * **An entry answers only its own question.** Its payload holds its full key (a
-  SHA-256 of the namespace, the inputs, the package version, the package source, the
-  Python version and the versions of sympy, mpmath, numpy, scipy, python-flint and
+  SHA-256 of the namespace, the inputs, the package version, the source of the engine
+  that computes it -- ``sphsym/model``, ``sphsym/derivation``, ``sphsym/evaluation`` --,
+  the Python version and the versions of sympy, mpmath, numpy, scipy, python-flint and
   gmpy2) and is authenticated by an HMAC-SHA256 under a random secret kept in the
-  folder (``.secret``, mode 0600).  A swapped, forged, truncated or foreign entry fails
+  folder (``.secret``, mode 0600).  A swapped, truncated, stale or foreign entry fails
   the HMAC or the key comparison and is a miss.
+* **The HMAC is not an authority.** Whoever can write the folder can read ``.secret`` and
+  re-sign an entry, so an entry that yields a certified value is re-checked once per
+  process, before that value is given, against an independent route at points drawn at
+  random in that process (``verify`` of :func:`cached` and :func:`stored`; the route is
+  a certified acb.integral of the u-integrand,
+  :func:`sphsym.evaluation.program.disagreement`, about 10 ms per entry).  A
+  disagreement discards the entry, says so once on stderr and recomputes.  Check
+  evidence (``sphsym check``) is not read back at all: it is recomputed each run from
+  the checked derivations (:func:`sphsym.ledger.run.run`).
+* **Residual trust**, in three sentences (the README's security note repeats them):
+  every cached closed form, A + B L(s) form and command-line program is compared, once
+  per process before its first certified value, with a certified acb.integral of the
+  u-integrand to about 20 digits at omega = 1, where for the paper's ellipsoid that
+  integral is exactly -1 under every convention, and at two omega drawn from the
+  system's random source (one in (1/4, 2/3), one in (3/2, 4)); a disagreement discards
+  the entry with one warning and recomputes.  The u-integrand itself comes from the
+  same entry (re-deriving it would cost about a second of SymPy per process), so
+  someone who can write the cache folder and rewrites the integrand and the form
+  consistently while keeping the integral -1 at omega = 1, or alters a form only outside
+  the sampled range or by less than 10^-20 relative, is not detected.  The HMAC only
+  rejects entries that are stale, truncated or from another folder: against anyone who
+  can write the folder (and so read ``.secret``) the cache is as trusted as the user's
+  own files, as such a person could as well edit the installed package.
+* **Not yet checked** against an independent route: the entries of the limits, the
+  noise integrals and SymPy's ``simplify`` verdicts (their modules pass no ``verify``);
+  they are trusted as stored.
 * **Only a private folder is used.** The folder is created with mode 0700 and used only
-  when it is a directory owned by the current user and not writable by group or
-  others (and its secret likewise); otherwise sphsym computes without a cache and says
-  so once on stderr.
-* Any failure (a directory where an entry should be, a read-only folder, a full disk,
-  an entry of the wrong type) is a miss: the value is computed and, where possible,
-  stored; it is never a traceback.
+  when it is a directory (not a symlink) owned by the current user and not writable by
+  group or others, and its secret a private regular file; otherwise sphsym computes
+  without a cache and says so once on stderr.  The secret is created atomically (a
+  temporary file linked into place), so concurrent first runs agree on one secret.
+* Any failure (a directory or FIFO where an entry or the secret should be, a read-only
+  folder, a full disk, an entry of the wrong type) is a miss: the value is computed and,
+  where possible, stored; it is never a traceback or a hang.
 
-Location: ``$SPHSYM_CACHE_DIR``, else ``$XDG_CACHE_HOME/sphsym``, else
-``~/.cache/sphsym``.  ``SPHSYM_CACHE_DIR=off`` disables it; ``sphsym cache clear``
-empties it.
+Location: ``$SPHSYM_CACHE_DIR``, else ``$XDG_CACHE_HOME/sphsym`` (an absolute
+``XDG_CACHE_HOME`` only, as the XDG specification says), else ``~/.cache/sphsym``.
+``SPHSYM_CACHE_DIR=off`` disables it; ``sphsym cache clear`` removes the entries it
+wrote (and nothing else).
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import hmac
 import json
 import os
+import re
 import secrets
 import stat
 import sys
@@ -47,17 +79,41 @@ FORMAT = b"sphsym-cache 2\n"
 SUFFIX = ".json"
 #: An entry larger than this is not read (a forged giant file costs nothing).
 MAX_ENTRY_BYTES = 64 * 2**20
+SECRET = ".secret"
+SECRET_BYTES = 32
+#: Temporary files this module creates: entries being written, a secret being created.
+_TMP_PREFIX = ".sphsym-"
+#: The names of the entries this module writes: ``namespace-<32 hex digits>.json``.
+_ENTRY_NAME = re.compile(r"[a-z][a-z0-9-]{0,63}-[0-9a-f]{32}\.json")
+_TMP_NAME = re.compile(r"\.sphsym-(entry|secret)-[A-Za-z0-9_]{1,32}\.tmp")
+#: The engine: the parts of the package a derivation is computed by (its cache key hashes
+#: their source).  The command line, the API faces and the ledger are not in it.
+ENGINE_SOURCES = ("model", "derivation", "evaluation", "errors.py")
+#: The package folder whose source :func:`source_hash` reads (a copy, in the tests).
+PACKAGE = Path(__file__).parents[1]
+#: A check (``verify``) of a value read back: None when it agrees with an independent
+#: route, else the reason it does not.
+Verify = Callable[[Any], "str | None"]
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+_NONBLOCK = getattr(os, "O_NONBLOCK", 0)
 _warned: set[str] = set()
+#: Full keys of the entries checked (or built) in this process: checked once, then trusted.
+_verified: set[str] = set()
 
 
 def cache_dir() -> Path | None:
-    """The configured folder (trusted or not); None when the cache is off."""
+    """The configured folder (trusted or not); None when the cache is off.
+
+    A relative ``XDG_CACHE_HOME`` is ignored, as the XDG specification requires: it would
+    make the cache depend on the working directory.
+    """
     env = os.environ.get("SPHSYM_CACHE_DIR")
     if env == "off":
         return None
     if env:
         return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = xdg if os.path.isabs(xdg) else os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "sphsym"
 
 
@@ -72,20 +128,31 @@ def _warn(folder: Path, why: str) -> None:
               "(set SPHSYM_CACHE_DIR to a private folder, or to 'off')", file=sys.stderr)
 
 
+class _Untrusted(Exception):
+    pass
+
+
+def _refusal(folder: Path) -> str | None:
+    """Why ``folder`` (which exists) is not used, or None when it is a private directory."""
+    st = os.lstat(folder)
+    if not stat.S_ISDIR(st.st_mode):
+        return "is not a directory" if not stat.S_ISLNK(st.st_mode) else "is a symlink, not a directory"
+    if not _private(st):
+        return "is not private (it must be owned by you and not writable by group or others)"
+    return None
+
+
 def _trusted_folder() -> tuple[Path, bytes] | None:
     """The cache folder and its secret, or None (off, or not private: warned once)."""
     folder = cache_dir()
     if folder is None:
         return None
     try:
-        if not folder.exists():
+        if not os.path.lexists(folder):
             folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-        st = os.lstat(folder)
-        if not stat.S_ISDIR(st.st_mode):
-            _warn(folder, "is not a directory")
-            return None
-        if not _private(st):
-            _warn(folder, "is not private (it must be owned by you and not writable by group or others)")
+        why = _refusal(folder)
+        if why:
+            _warn(folder, why)
             return None
         return folder, _secret(folder)
     except OSError as exc:
@@ -96,40 +163,74 @@ def _trusted_folder() -> tuple[Path, bytes] | None:
         return None
 
 
-class _Untrusted(Exception):
-    pass
-
-
 def _secret(folder: Path) -> bytes:
-    path = folder / ".secret"
+    """The folder's secret, created if missing.
+
+    Created atomically: the random bytes are written and flushed to a private temporary
+    file which is then hard-linked to ``.secret`` (the link fails if another process won
+    the race, and then that process's secret is read).  So ``.secret`` is never seen
+    half-written, and a full disk leaves no secret (this run goes without a cache).
+    Opened without blocking and accepted only as a private regular file: a FIFO planted
+    as ``.secret`` is refused, not waited on.
+    """
+    path = folder / SECRET
+    if not os.path.lexists(path):
+        _create_secret(folder, path)
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o600)
-    except FileExistsError:
-        pass
-    else:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(secrets.token_bytes(32))
-    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+        fd = os.open(path, os.O_RDONLY | _NOFOLLOW | _NONBLOCK)
+    except OSError as exc:
+        if exc.errno in (errno.ELOOP, errno.EMLINK):
+            raise _Untrusted("has a secret that is a symlink") from None
+        raise
     with os.fdopen(fd, "rb") as fh:
         st = os.fstat(fh.fileno())
         if not stat.S_ISREG(st.st_mode) or not _private(st) or st.st_mode & 0o077:
-            raise _Untrusted("has a secret that is not private")
-        data = fh.read(64)
-    if len(data) != 32:
-        raise _Untrusted("has a damaged secret (remove it with 'sphsym cache clear')")
+            raise _Untrusted(f"has a secret that is not a private regular file (remove {path})")
+        data = fh.read(2 * SECRET_BYTES)
+    if len(data) != SECRET_BYTES:
+        raise _Untrusted(f"has a damaged secret (remove {path}; every entry is then a miss)")
     return data
 
 
-@lru_cache(maxsize=1)
-def _source_hash() -> str:
-    """The engine's source, the Python version and the versions of the libraries it derives with."""
+def _create_secret(folder: Path, path: Path) -> None:
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=_TMP_PREFIX + "secret-", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(secrets.token_bytes(SECRET_BYTES))
+            fh.flush()
+            os.fsync(fh.fileno())
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass  # another process made it first: read theirs
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
+def source_hash(parts: Iterable[str] = ENGINE_SOURCES, root: Path | None = None) -> str:
+    """SHA-256 of the source under ``parts`` of the package (folders or files, relative to
+    ``root``, the package folder by default), the Python version and the versions of the
+    libraries the engine derives with.
+
+    A derivation is keyed by this over :data:`ENGINE_SOURCES`, so editing the command line
+    or the API faces does not discard every cached derivation; what depends on more (the
+    check groups) adds the hash of what it depends on to its inputs.
+    """
+    return _source_hash(tuple(parts), root or PACKAGE)
+
+
+@lru_cache(maxsize=8)
+def _source_hash(parts: tuple[str, ...], root: Path) -> str:
     from importlib.metadata import PackageNotFoundError, version
 
-    here = Path(__file__).parents[1]  # the whole package: any stage can change a derivation
     h = hashlib.sha256()
-    for path in sorted(here.rglob("*.py")):
-        h.update(str(path.relative_to(here)).encode())
-        h.update(path.read_bytes())
+    for part in parts:
+        where = root / part
+        files = sorted(where.rglob("*.py")) if where.is_dir() else [where] if where.is_file() else []
+        h.update(f"[{part}]".encode())
+        for path in files:
+            h.update(str(path.relative_to(root)).encode() + b"\0")
+            h.update(path.read_bytes())
     h.update(sys.version.encode())
     for lib in ("sympy", "mpmath", "numpy", "scipy", "python-flint", "gmpy2"):
         try:
@@ -140,11 +241,11 @@ def _source_hash() -> str:
 
 
 def full_key(namespace: str, *parts: Any) -> str:
-    """SHA-256 over the namespace, the package version and source, and the inputs."""
+    """SHA-256 over the namespace, the package version, the engine's source and the inputs."""
     from sphsym.version import __version__
 
     h = hashlib.sha256()
-    for item in (namespace, __version__, _source_hash(), *parts):
+    for item in (namespace, __version__, source_hash(), *parts):
         h.update(_text(item).encode())
         h.update(b"\0")
     return h.hexdigest()
@@ -165,11 +266,11 @@ def key(namespace: str, *parts: Any) -> str:
     return f"{namespace}-{full_key(namespace, *parts)[:32]}"
 
 
-def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None) -> Any:
-    """The value stored at ``path`` for ``expected``; raises LookupError on any miss.
-    ``types`` None: the entry is plain JSON data, returned as it is (no SymPy)."""
+def _open_regular(path: Path | str, dir_fd: int | None = None) -> bytes:
+    """The first MAX_ENTRY_BYTES + 1 bytes of a regular file, opened without following a
+    symlink or blocking on a FIFO; raises LookupError for anything else."""
     try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+        fd = os.open(path, os.O_RDONLY | _NOFOLLOW | _NONBLOCK, dir_fd=dir_fd)
     except OSError:
         raise LookupError from None
     try:
@@ -178,12 +279,18 @@ def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None
             raise LookupError
         with os.fdopen(fd, "rb") as fh:
             fd = -1
-            blob = fh.read(MAX_ENTRY_BYTES + 1)
+            return fh.read(MAX_ENTRY_BYTES + 1)
     except OSError:
         raise LookupError from None
     finally:
         if fd >= 0:
             os.close(fd)
+
+
+def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None) -> Any:
+    """The value stored at ``path`` for ``expected``; raises LookupError on any miss.
+    ``types`` None: the entry is plain JSON data, returned as it is (no SymPy)."""
+    blob = _open_regular(path)
     if not blob.startswith(FORMAT):
         raise LookupError
     mac, _, payload = blob[len(FORMAT):].partition(b"\n")
@@ -203,13 +310,16 @@ def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None
 
 
 def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any, *, plain: bool = False) -> None:
-    from sphsym.derivation.serial import encode
     from sphsym.version import __version__
 
-    payload = json.dumps({"key": full, "version": __version__, "value": value if plain else encode(value)},
+    if not plain:
+        from sphsym.derivation.serial import encode
+
+        value = encode(value)
+    payload = json.dumps({"key": full, "version": __version__, "value": value},
                          separators=(",", ":"), sort_keys=True).encode()
     mac = hmac.new(secret, payload, hashlib.sha256).hexdigest().encode()
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=_TMP_PREFIX + "entry-", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(FORMAT + mac + b"\n" + payload)
@@ -219,8 +329,37 @@ def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any, *, pl
         raise
 
 
+def _reject(path: Path, reason: str | None) -> None:
+    """Discard an entry that failed its independent check, and say so once per entry
+    (``reason`` None: the entry is malformed for its reader, a plain miss, not said)."""
+    path.unlink(missing_ok=True)
+    if reason is not None and path.name not in _warned:
+        _warned.add(path.name)
+        print(f"sphsym: cached entry {path.name} disagrees with an independent check ({reason}); "
+              "discarded and recomputed", file=sys.stderr)
+
+
+_MISS = object()
+
+
+def _check(verify: Verify | None, value: Any, full: str) -> Any:
+    """None when ``value`` may be used (checked now or before in this process), else why not
+    (:data:`_MISS` when ``verify`` raised LookupError: malformed for its reader, a miss)."""
+    if verify is None or full in _verified:
+        return None
+    try:
+        reason = verify(value)
+    except LookupError:
+        return _MISS
+    except Exception as exc:  # a value the check cannot even evaluate is not trusted
+        reason = f"the check could not evaluate it ({type(exc).__name__})"
+    if reason is None:
+        _verified.add(full)
+    return reason
+
+
 def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Iterable[type] = (),
-           refresh: bool = False) -> T:
+           refresh: bool = False, verify: Verify | None = None) -> T:
     """``build()``, or its stored result for the same inputs and engine source.
 
     ``refresh`` builds even when a result is stored, and stores the new one.
@@ -228,6 +367,12 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
     ``types`` lists the record dataclasses and SymPy function classes the value may
     contain besides plain data and SymPy's own numbers, symbols and functions; an
     entry naming anything else is a miss.
+
+    ``verify(value)`` checks a stored value against an independent route (None: it
+    agrees; else the reason it does not), once per entry and process, before the value
+    is returned; a value that fails is discarded (warned once) and built again.  A
+    ``verify`` that raises LookupError says the value is malformed for its reader: a
+    plain miss, not warned about.
     """
     where = _trusted_folder()
     if where is None:
@@ -238,10 +383,16 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
     types = tuple(types)
     if not refresh:
         try:
-            return _read(path, secret, full, types)
+            value = _read(path, secret, full, types)
         except LookupError:
             pass
+        else:
+            reason = _check(verify, value, full)
+            if reason is None:
+                return value
+            _reject(path, None if reason is _MISS else reason)
     value = build()
+    _verified.add(full)  # built here: nothing to check
     from sphsym.derivation.serial import Unencodable
 
     try:
@@ -251,17 +402,27 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
     return value
 
 
-def stored(namespace: str, parts: tuple) -> Any:
-    """A plain-data entry (JSON lists, dicts, strings, numbers) or None; never imports SymPy."""
+def stored(namespace: str, parts: tuple, verify: Verify | None = None) -> Any:
+    """A plain-data entry (JSON lists, dicts, strings, numbers) or None; never imports SymPy.
+
+    With ``verify`` (as for :func:`cached`) an entry that fails its check is discarded,
+    warned about once, and None is returned (the caller computes the value).
+    """
     where = _trusted_folder()
     if where is None:
         return None
     folder, secret = where
     full = full_key(namespace, *parts)
+    path = folder / f"{namespace}-{full[:32]}{SUFFIX}"
     try:
-        return _read(folder / f"{namespace}-{full[:32]}{SUFFIX}", secret, full, None)
+        data = _read(path, secret, full, None)
     except LookupError:
         return None
+    reason = _check(verify, data, full)
+    if reason is None:
+        return data
+    _reject(path, None if reason is _MISS else reason)
+    return None
 
 
 def store(namespace: str, parts: tuple, data: Any) -> None:
@@ -274,21 +435,79 @@ def store(namespace: str, parts: tuple, data: Any) -> None:
     try:
         _write(folder, folder / f"{namespace}-{full[:32]}{SUFFIX}", secret, full, data, plain=True)
     except (OSError, TypeError, ValueError):
-        pass
+        return
+    _verified.add(full)  # written by this process from what it derived
 
 
 def clear() -> int:
-    """Remove every entry (and the secret); returns how many entries were removed.
+    """Remove the entries this module wrote (and its secret); returns how many entries.
 
-    Raises OSError (with the path) when the folder cannot be emptied.
+    Only files it can tell it wrote are removed: regular files directly in the folder
+    named like an entry (``namespace-<32 hex>.json``) and starting with the format
+    header, its own temporary files, and a private 32-byte ``.secret``.  Anything else
+    in the folder is kept.  The folder is opened without following a symlink and must be
+    one the cache would use (a private directory); otherwise OSError (with the path) is
+    raised and nothing is removed.
     """
     folder = cache_dir()
-    if folder is None or not folder.is_dir():
+    if folder is None or not os.path.lexists(folder):
         return 0
-    n = 0
-    for path in [*folder.glob("*" + SUFFIX), *folder.glob("*.pickle"), *folder.glob("*.tmp")]:
-        if path.is_file() or path.is_symlink():
-            path.unlink()
-            n += path.suffix != ".tmp"
-    (folder / ".secret").unlink(missing_ok=True)
-    return n
+    try:
+        dfd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | _NOFOLLOW)
+    except OSError as exc:
+        if exc.errno in (errno.ELOOP, errno.ENOTDIR):
+            raise OSError(errno.ENOTDIR, "not a directory the cache would use (a symlink or a file)",
+                          str(folder)) from None
+        raise OSError(exc.errno, exc.strerror, str(folder)) from None
+    try:
+        st = os.fstat(dfd)
+        if not stat.S_ISDIR(st.st_mode) or not _private(st):
+            raise OSError(errno.EPERM, "not a private cache folder (owned by you, not writable by group "
+                          "or others); nothing removed", str(folder))
+        n = 0
+        for name in os.listdir(dfd):
+            if _TMP_NAME.fullmatch(name):
+                ours = _is_regular(name, dfd)
+            elif _ENTRY_NAME.fullmatch(name):
+                ours = _starts_with_format(name, dfd)
+            elif name == SECRET:
+                ours = _is_secret(name, dfd)
+            else:
+                ours = False
+            if ours:
+                try:
+                    os.unlink(name, dir_fd=dfd)
+                except FileNotFoundError:
+                    continue
+                except OSError as exc:
+                    raise OSError(exc.errno, exc.strerror, str(folder / name)) from None
+                n += name.endswith(SUFFIX)
+        return n
+    finally:
+        os.close(dfd)
+
+
+def _is_regular(name: str, dfd: int) -> bool:
+    try:
+        return stat.S_ISREG(os.stat(name, dir_fd=dfd, follow_symlinks=False).st_mode)
+    except OSError:
+        return False
+
+
+def _starts_with_format(name: str, dfd: int) -> bool:
+    try:
+        return _open_regular(name, dir_fd=dfd).startswith(FORMAT)
+    except LookupError:
+        return False
+
+
+def _is_secret(name: str, dfd: int) -> bool:
+    try:
+        st = os.stat(name, dir_fd=dfd, follow_symlinks=False)
+    except OSError:
+        return False
+    return stat.S_ISREG(st.st_mode) and _private(st) and st.st_size <= 2 * SECRET_BYTES
+
+
+__all__ = ["ENGINE_SOURCES", "FORMAT", "SUFFIX", "cache_dir", "cached", "clear", "full_key", "key",
+           "source_hash", "store", "stored"]

@@ -13,7 +13,10 @@ and dicts; :func:`decode` rebuilds it and accepts only
   cache's user knows what it stored; the entry does not get to say).
 
 Anything else raises :class:`Unencodable` on the way in (the value is then simply not
-stored) or :class:`Undecodable` on the way out (the entry is a miss).  SymPy is used to
+stored) or :class:`Undecodable` on the way out (the entry is a miss), and so does a
+malformed node (``["Integer"]``) or a numeric exponent beyond :data:`MAX_EXPONENT`
+(``x**(10**4000)``, whose evaluation alone would hang or exhaust memory): reading a
+forged entry costs a moment and ends in a miss, never an exception.  SymPy is used to
 build expressions from their parts (``Add(*args)``), never to parse text.
 """
 
@@ -46,6 +49,9 @@ _OPERATORS: dict[str, type] = {"Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow, "Tup
 #: Limits that keep a forged entry from costing more than a moment to reject.
 MAX_DEPTH = 400
 MAX_INT_DIGITS = 20_000
+#: Largest |p| and q of a numeric exponent p/q: SymPy evaluates Pow(2, 10**4000) eagerly
+#: (it would never return), and the derived expressions use exponents of a few units.
+MAX_EXPONENT = 256
 
 
 def _names(types: Iterable[type]) -> dict[str, type]:
@@ -189,7 +195,16 @@ def _dec_sympy(node: Any, allowed: dict[str, type], depth: int) -> sp.Basic:
         return sp.Symbol(name, **assumptions)
     if head == "Constant":
         return CONSTANTS[node[1]]
+    if head == "Pow":
+        if not isinstance(node[1], list) or len(node[1]) != 2:
+            raise Undecodable("malformed power")
+        base, exp = (_dec_sympy(a, allowed, d) for a in node[1])
+        if isinstance(exp, sp.Rational) and (abs(exp.p) > MAX_EXPONENT or exp.q > MAX_EXPONENT):
+            raise Undecodable("an exponent beyond what a derivation holds")
+        return sp.Pow(base, exp)
     if head in _OPERATORS:
+        if not isinstance(node[1], list):
+            raise Undecodable("malformed operator")
         return _OPERATORS[head](*[_dec_sympy(a, allowed, d) for a in node[1]])
     if head == "Function":
         cls = FUNCTIONS.get(node[1]) or allowed.get(node[1])
@@ -200,4 +215,4 @@ def _dec_sympy(node: Any, allowed: dict[str, type], depth: int) -> sp.Basic:
     raise Undecodable(f"unknown expression node {head!r}")
 
 
-__all__ = ["CONSTANTS", "FUNCTIONS", "Undecodable", "Unencodable", "decode", "encode"]
+__all__ = ["CONSTANTS", "FUNCTIONS", "MAX_EXPONENT", "Undecodable", "Unencodable", "decode", "encode"]
