@@ -518,6 +518,7 @@ def scene_ratios() -> list[tuple[str, float, float]]:
     scene, both cold (disk cache off, in-memory derivations cleared), one core."""
     from dataclasses import replace
 
+    from sphsym.api import engine
     from sphsym.apps import scenes
     from sphsym.derivation import noise
     from sphsym.derivation.store import derive
@@ -536,7 +537,7 @@ def scene_ratios() -> list[tuple[str, float, float]]:
                                  quantities=tuple(scenes.SCENE_QUANTITIES))
             times = []
             for s in (scene, everything):
-                for cache in (derive, noise.contribution, scenes._sphere_integral, scenes._sphere_noise_moment):
+                for cache in (derive, noise.contribution, engine._sphere_integral, engine._sphere_noise_moment):
                     cache.cache_clear()
                 t = time.process_time()
                 scenes.compute(s, workers=1)

@@ -14,126 +14,131 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
-from functools import lru_cache
 
 from flint import ctx
 
-from sphsym.api.fast import GUARD_DIGITS
-from sphsym.derivation.noise import noise_expression
+from sphsym.api.engine import Point
 from sphsym.derivation.store import Derivation, derive
 from sphsym.derivation.twobody import VARIANTS, coefficient
 from sphsym.errors import InputError, Unsupported
-from sphsym.evaluation.closed import compiled
-from sphsym.evaluation.estimate import Estimate, from_arb, to_arb
-from sphsym.evaluation.methods import METHODS, method
-from sphsym.evaluation.precision import certify
-from sphsym.model import inputs
+from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.methods import METHODS
 from sphsym.model.conventions import Convention
-from sphsym.model.symbols import omega as _omega
+from sphsym.model.setting import Setting
 
 
 @dataclass(frozen=True)
 class Request:
-    """One evaluation, with every option already parsed and checked against the quantity."""
+    """One evaluation, with every option already parsed and checked against the quantity.
 
-    omega: Fraction | None
-    gamma: Fraction | None
+    ``setting`` is the kernel (profile, shape, convention, gamma); ``point`` the values
+    of its shape's parameters (``{"omega": w}`` for the paper's family, empty for a fixed
+    shape and for Eq. 32, which depends on the profile only).
+    """
+
+    setting: Setting
+    point: tuple[tuple[str, Fraction], ...]
     digits: int
-    convention: Convention | None
     method: str
+
+    @property
+    def convention(self) -> Convention:
+        return self.setting.convention
+
+    @property
+    def gamma(self) -> Fraction:
+        return self.setting.gamma
+
+    @property
+    def omega(self) -> Fraction | None:
+        return dict(self.point).get("omega")
+
+    def at(self) -> Point:
+        return Point(self.setting, dict(self.point), self.digits, method=self.method)
 
 
 @dataclass(frozen=True)
 class Quantity:
     """A quantity the paper's analysis defines.
 
-    ``axis`` is (k, l) of int x^l dw/dx^k for the integral quantities, else None.
-    ``vectorised`` quantities have a double-precision array path (``values``).
+    ``family`` and ``component`` are how a scene names it (``dv`` with component ``x``
+    is ``dvx``); ``axis`` is (k, l) of int x^l dw/dx^k for the integral quantities, else
+    None.  ``vectorised`` quantities have a double-precision array path (``values``).
     """
 
     name: str
     description: str
-    evaluate: Callable[[Request], Estimate]
+    compute: Callable[[Point], Estimate]
+    family: str
+    component: str | None = None
     needs_omega: bool = True
     uses_gamma: bool = False
     uses_convention: bool = True
     methods: tuple[str, ...] = ("auto",)
     axis: tuple[int, int] | None = None
     vectorised: bool = False
+    per_point: bool = True
+    axisymmetric_only: bool = False
+
+    def evaluate(self, req: Request) -> Estimate:
+        """The quantity for one request (a Point of its own: nothing shared with other requests)."""
+        return self.compute(req.at())
 
 
-def integral(name: str, conv: Convention) -> Derivation:
-    """The derivation behind an integral quantity (dvx, dvz) under ``conv``."""
+def integral(name: str, conv: Convention, setting: Setting | None = None) -> Derivation:
+    """The derivation behind an integral quantity (dvx, dvz) under ``conv`` for the paper's family
+    in omega (of ``setting``'s profile, default the Monaghan & Lattanzio spline)."""
     q = quantity(name)
     if q.axis is None:
         raise Unsupported(f"{name} is not an integral quantity; these are: {', '.join(integral_names())}")
-    return derive(*q.axis, conv)
+    if setting is not None and not isinstance(setting.shape, str):
+        raise Unsupported(f"{name}: closed forms in omega are derived for a family in omega; "
+                          f"{setting.shape_name} is a fixed shape")
+    return derive(*q.axis, conv, None, None if setting is None else setting.profile)
 
 
-def _integral(k: int, l: int) -> Callable[[Request], Estimate]:
-    def evaluate(req: Request) -> Estimate:
-        d = derive(k, l, req.convention)
-        return method(req.method)(d, req.omega, req.digits + GUARD_DIGITS).scaled(req.gamma - 1)
-
-    return evaluate
+def _dv(k: int) -> Callable[[Point], Estimate]:
+    return lambda at: at.dv(k)
 
 
-def _reciprocal_integral(k: int, l: int, label: str) -> Callable[[Request], Estimate]:
-    """S = dv|_1 / dv|_omega = -1 / F(omega), F the integral without gamma - 1 (F(1) = -1)."""
-
-    def evaluate(req: Request) -> Estimate:
-        base = METHODS["auto"](derive(k, l, req.convention), req.omega, req.digits + 4)
-        if abs(base.mid) <= base.radius:
-            raise Unsupported(f"{label} is singular at omega = {inputs.short(req.omega)} (dv = 0 there); give another omega")
-        return base.reciprocal("closed form, arb; reciprocal").scaled(Fraction(-1))
-
-    return evaluate
+def _scaling(k: int) -> Callable[[Point], Estimate]:
+    return lambda at: at.S(k)
 
 
-@lru_cache(maxsize=16)
-def _noise_function(conv: Convention) -> Callable:
-    return compiled(noise_expression(conv), (_omega,), "arb")
+def _pair_term(variant: str) -> Callable[[Point], Estimate]:
+    def evaluate(at: Point) -> Estimate:
+        c = coefficient(variant, at.setting.profile).value
+        if c.is_Rational:
+            return Estimate(Fraction(int(c.p), int(c.q)), Fraction(0), "exact rational (SymPy)", True, "exact")
+        # A profile with transcendental moments (the truncated Gaussian): the closed form in arb.
+        from sphsym.evaluation.backends import compile_expr
+        from sphsym.evaluation.estimate import from_arb
 
-
-def _noise(req: Request) -> Estimate:
-    f = _noise_function(req.convention)
-    w = req.omega
-
-    def at(prec: int):
-        with ctx.workprec(prec):
-            return f(to_arb(w))
-
-    ball, status = certify(at, digits=req.digits + 2, what=f"E_z at omega = {inputs.short(w)}")
-    return from_arb(ball, "closed form (SymPy integral of I_z^2), arb", status=status)
-
-
-def _noise_corrected(req: Request) -> Estimate:
-    s = _reciprocal_integral(2, 2, "Ezcorr")(Request(req.omega, None, req.digits + 2, req.convention, "auto"))
-    return s.absolute().times(_noise(req), "closed forms, arb: |S_zz| E_z")
-
-
-def _pair_term(variant: str) -> Callable[[Request], Estimate]:
-    def evaluate(req: Request) -> Estimate:
-        c = coefficient(variant).value
-        return Estimate(Fraction(int(c.p), int(c.q)), Fraction(0), "exact rational (SymPy)", True, "exact")
+        with ctx.workdps(at.digits + 20):
+            return from_arb(compile_expr(c, (), "arb")(), "closed form (SymPy), arb")
 
     return evaluate
 
 
 _INTEGRAL_METHODS = tuple(METHODS)
+_AXES = "xyz"
 _ENTRIES = (
-    Quantity("dvx", "dv_x/dt with C_x = 1 (Eq. 20)", _integral(0, 0), uses_gamma=True,
-             methods=_INTEGRAL_METHODS, axis=(0, 0), vectorised=True),
-    Quantity("dvz", "dv_z/dt with C_z = 1 (Eq. 21)", _integral(2, 2), uses_gamma=True,
-             methods=_INTEGRAL_METHODS, axis=(2, 2), vectorised=True),
-    Quantity("Sxx", "naive scaling S^xx = dv_x|_1 / dv_x|_omega (Eq. 22)", _reciprocal_integral(0, 0, "Sxx")),
-    Quantity("Szz", "naive scaling S^zz = dv_z|_1 / dv_z|_omega (Eq. 22)", _reciprocal_integral(2, 2, "Szz")),
-    Quantity("Ez", "noise E_z,omega relative to a sphere (Eq. 29)", _noise),
-    Quantity("Ezcorr", "corrected noise |S_zz| E_z (Eq. 28), a magnitude", _noise_corrected),
-    *(Quantity(f"eq32.{v}", f"Eq. 32 coefficient K under the reading {v}", _pair_term(v), needs_omega=False,
-               uses_convention=False) for v in VARIANTS),
+    *(Quantity(f"dv{a}", f"dv_{a}/dt with C_{a} = 1 (Eqs. 20-21): -(gamma-1) when the momentum equation holds",
+               _dv(k), "dv", a, uses_gamma=True, methods=_INTEGRAL_METHODS, axis=(k, k), vectorised=(a != "y"))
+      for k, a in enumerate(_AXES)),
+    *(Quantity(f"S{a}{a}", f"naive scaling S^{a}{a} = dv_{a}|sphere / dv_{a} (Eq. 22), same profile and convention",
+               _scaling(k), "S", a) for k, a in enumerate(_AXES)),
+    Quantity("Ez", "noise E_z relative to a sphere (Eq. 29) from the per-volume I_z of Eq. 25",
+             Point.Ez, "Ez", "z", axisymmetric_only=True),
+    Quantity("Ezcorr", "corrected noise |S_zz| E_z (Eq. 28), a magnitude", Point.Ezcorr, "Ezcorr",
+             "z", axisymmetric_only=True),
+    *(Quantity(f"eq32.{v}", f"Eq. 32 coefficient K of (gamma-1) u G_k/h_0^2 under the reading {v}", _pair_term(v),
+               "eq32", v, needs_omega=False, uses_convention=False, per_point=False) for v in VARIANTS),
 )
 QUANTITIES: dict[str, Quantity] = {q.name: q for q in _ENTRIES}
+#: Quantities by (family, component), as scenes name them.
+BY_FAMILY: dict[tuple[str, str | None], Quantity] = {(q.family, q.component): q for q in _ENTRIES}
+FAMILIES: tuple[str, ...] = tuple(dict.fromkeys(q.family for q in _ENTRIES))
 
 
 def quantity(name: object) -> Quantity:
@@ -149,4 +154,4 @@ def integral_names() -> list[str]:
     return [n for n, q in QUANTITIES.items() if q.axis is not None]
 
 
-__all__ = ["QUANTITIES", "Quantity", "Request", "integral", "integral_names", "quantity"]
+__all__ = ["BY_FAMILY", "FAMILIES", "QUANTITIES", "Quantity", "Request", "integral", "integral_names", "quantity"]

@@ -7,6 +7,8 @@ evaluator as a :class:`~sphsym.api.quantities.Request`.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from sphsym.api import fast
@@ -15,10 +17,12 @@ from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quant
 from sphsym.api.result import Result, result_of
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.double import closed_form_double
-from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.estimate import Estimate, rounds_uniquely
 from sphsym.evaluation.methods import method as lookup_method
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
+from sphsym.model.profile import monaghan_lattanzio as default_profile
+from sphsym.model.setting import Setting, make_setting, profile_of, shape_of
 
 
 def _convention(q: Quantity, convention: str | Convention | None) -> Convention | None:
@@ -30,50 +34,92 @@ def _convention(q: Quantity, convention: str | Convention | None) -> Convention 
     return parse(DEFAULT_CONVENTION if convention is None else convention)
 
 
-def request(name: str, omega: object = None, *, gamma: object = None, digits: object = 30,
-            convention: str | Convention | None = None, method: str | None = None) -> tuple[Quantity, Request]:
-    """Parse and check every option of :func:`value` against the quantity's registry entry."""
-    q = quantity(name)
-    if q.needs_omega and omega is None:
-        raise InputError(f"{q.name} needs omega; give omega > 0 (--omega W)")
-    if not q.needs_omega and omega is not None:
-        raise Unsupported(f"{q.name} takes no omega (it does not depend on it); drop omega")
+def setting_for(q: Quantity, *, setting: Setting | None = None, profile: object = None, shape: object = None,
+                convention: str | Convention | None = None, gamma: object = None) -> Setting:
+    """The Setting of one request: ``setting`` with any of profile, shape, convention, gamma replacing its parts."""
     if gamma is not None and not q.uses_gamma:
         raise Unsupported(f"{q.name} does not depend on gamma; drop gamma (quantities that take it: "
                           f"{', '.join(n for n, e in QUANTITIES.items() if e.uses_gamma)})")
+    conv = _convention(q, convention)
+    if setting is None:
+        return make_setting(profile=profile, shape=shape, convention=conv, gamma=gamma)
+    if not isinstance(setting, Setting):
+        raise InputError(f"setting must be a sphsym Setting (sphsym.make_setting), not {type(setting).__name__}")
+    return replace(setting,
+                   profile=setting.profile if profile is None else profile_of(profile),
+                   shape=setting.shape if shape is None else shape_of(shape),
+                   convention=setting.convention if conv is None or convention is None else conv,
+                   gamma=setting.gamma if gamma is None else inputs.gamma_value(gamma))
+
+
+def request(name: str, omega: object = None, *, gamma: object = None, digits: object = 30,
+            convention: str | Convention | None = None, method: str | None = None, profile: object = None,
+            shape: object = None, setting: Setting | None = None,
+            parameters: dict | None = None) -> tuple[Quantity, Request]:
+    """Parse and check every option of :func:`value` against the quantity's registry entry."""
+    q = quantity(name)
+    s = setting_for(q, setting=setting, profile=profile, shape=shape, convention=convention, gamma=gamma)
+    wanted = s.parameters if q.needs_omega else ()
+    if "omega" in wanted and omega is None:
+        raise InputError(f"{q.name} needs omega; give omega > 0 (--omega W)")
+    if omega is not None and "omega" not in wanted:
+        why = ("it does not depend on it" if not q.needs_omega else f"shape {s.shape_name} has no parameter omega")
+        raise Unsupported(f"{q.name} takes no omega ({why}); drop omega")
+    given = dict(parameters or {})
+    unknown = set(given) - set(wanted) - {"omega"}
+    if unknown:
+        raise InputError(f"unknown shape parameters {', '.join(sorted(unknown))}; shape {s.shape_name} takes "
+                         f"{', '.join(wanted) or 'none'}")
+    point = {k: inputs.exact(v, k) for k, v in given.items()}
+    if "omega" in wanted:
+        point["omega"] = inputs.positive(omega, "omega")
+    missing = set(wanted) - set(point)
+    if missing:
+        raise InputError(f"shape {s.shape_name} needs {', '.join(sorted(missing))} (parameters={{...}})")
     name_of_method = "auto" if method is None else method
     if not isinstance(name_of_method, str):
         raise InputError(f"method must be a name (str), not {type(name_of_method).__name__}")
     lookup_method(name_of_method)  # unknown anywhere: InputError listing every method
     if name_of_method not in q.methods:
         raise Unsupported(f"method {name_of_method} does not apply to {q.name}; accepted: {', '.join(q.methods)}")
-    w = inputs.positive(omega, "omega") if q.needs_omega else None
-    g = inputs.gamma_value(DEFAULT_GAMMA if gamma is None else gamma) if q.uses_gamma else None
-    return q, Request(w, g, inputs.digits_value(digits), _convention(q, convention), name_of_method)
+    return q, Request(s, tuple(sorted(point.items())), inputs.digits_value(digits), name_of_method)
+
+
+#: Extra guard digits tried, in turn, when the ball straddles a rounding boundary of the printed digits.
+ROUNDING_GUARDS = (0, 8, 24)
 
 
 def value(quantity_name: str, omega: object = None, *, gamma: object = None, digits: object = 30,
-          convention: str | Convention | None = None, method: str | None = None) -> Result:
-    """A certified value of ``quantity_name`` at ``omega``.
+          convention: str | Convention | None = None, method: str | None = None, profile: object = None,
+          shape: object = None, setting: Setting | None = None, parameters: dict | None = None) -> Result:
+    """A certified value of ``quantity_name`` at ``omega``, correctly rounded.
 
     Parameters
     ----------
     quantity_name : str
-        A name in :data:`sphsym.QUANTITIES`: ``dvx``, ``dvz``, ``Sxx``, ``Szz``, ``Ez``,
-        ``Ezcorr`` or ``eq32.VARIANT`` (the first-order coefficient of Eq. 32 under a
-        reading; it takes no omega and no convention).
+        A name in :data:`sphsym.QUANTITIES`: ``dvx``, ``dvy``, ``dvz``, ``Sxx``, ``Syy``,
+        ``Szz``, ``Ez``, ``Ezcorr`` or ``eq32.VARIANT`` (the first-order coefficient of
+        Eq. 32 under a reading; it takes no omega and no convention).
     omega : str, int, float, Fraction, Decimal or mpmath.mpf
-        The axis ratio; the string "0.7" is the decimal 0.7 exactly.
+        The axis ratio of the paper's family; the string "0.7" is the decimal 0.7 exactly.
     gamma : same types, > 1
-        Adiabatic index, for dvx and dvz only; default exactly 5/3.
+        Adiabatic index, for dvx, dvy and dvz only; default exactly 5/3.
     digits : int
         Significant digits to print (an absolute bound of 10**-digits at a zero).
-    convention : str
+    convention : str or Convention
         ``paper`` (default), ``consistent`` or ``JACOBIAN-NORMALISATION-GRADIENT``.
     method : str
         ``auto`` (default; certified) or, for dvx and dvz, a name in
         :data:`sphsym.evaluation.methods.METHODS`; the mpmath ones carry mpmath's
         own error estimate (``rigorous=False``), not a bound.
+    profile : str or KernelProfile
+        The radial profile (default ``monaghan-lattanzio``; see :data:`sphsym.PROFILES`).
+    shape : str or Shape
+        ``paper-ellipsoid`` (default, the family in omega) or a Shape.
+    setting : Setting
+        All of the above at once (:func:`sphsym.make_setting`); the keywords replace its parts.
+    parameters : dict
+        Values of a Shape's own parameters, other than omega.
 
     Raises
     ------
@@ -84,20 +130,38 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     NotCertified
         The requested accuracy was not reached within the precision cap.
 
+    Notes
+    -----
+    The printed value is the correctly rounded decimal of the true value whenever the
+    whole enclosure rounds to one decimal; the evaluation is repeated with more guard
+    digits (:data:`ROUNDING_GUARDS`) when the ball straddles a rounding boundary, and
+    only if it still does is the midpoint printed with a bound (``error_bound``).
+
     Examples
     --------
     At omega = 1 the kernel is a sphere and dv_z/dt = -(gamma - 1) = -2/3 exactly:
 
     >>> value("dvz", "1", digits=12).value
     '-0.666666666667'
+
+    The result does not depend on the profile (Eq. 11's radial factor is -3/(4 pi) for
+    every normalised profile):
+
+    >>> value("dvx", "2", digits=12, profile="wendland-c2").value
+    '-2.21231127510'
     """
-    q, req = request(quantity_name, omega, gamma=gamma, digits=digits, convention=convention, method=method)
-    est = q.evaluate(req)
-    if q.axis is not None and req.method == "auto" and not fast.remembered(q.name, req.convention):
+    q, req = request(quantity_name, omega, gamma=gamma, digits=digits, convention=convention, method=method,
+                     profile=profile, shape=shape, setting=setting, parameters=parameters)
+    for guard in ROUNDING_GUARDS:
+        est = q.evaluate(replace(req, digits=req.digits + guard))
+        if guard == ROUNDING_GUARDS[-1] or rounds_uniquely(est, req.digits):
+            break
+    if (q.axis is not None and req.method == "auto" and req.setting.profile is default_profile()
+            and req.setting.shape == "paper-ellipsoid" and not fast.remembered(q.name, req.convention)):
         fast.remember(q.name, req.convention, integral(q.name, req.convention))  # for the command line's next start
     return result_of(q.name, "-" if req.omega is None else inputs.text(req.omega),
-                     "-" if req.gamma is None else inputs.text(req.gamma),
-                     q.name[5:] if req.convention is None else req.convention.name, req.digits, est)
+                     "-" if not q.uses_gamma else inputs.text(req.gamma),
+                     q.name[5:] if not q.uses_convention else req.convention.name, req.digits, est)
 
 
 #: The double paths of :func:`values`.
@@ -105,7 +169,8 @@ PATHS = ("pieces", "direct")
 
 
 def values(quantity_name: str, omega: object, *, gamma: object = None,
-           convention: str | Convention | None = None, path: str = "pieces", extended: bool = True) -> Estimate:
+           convention: str | Convention | None = None, path: str = "pieces", extended: bool = True,
+           profile: object = None) -> Estimate:
     """dvx or dvz at every omega of an array, in double precision.
 
     ``path="pieces"`` (default): the closed form as piecewise polynomials fitted to arb
@@ -137,7 +202,7 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
     conv = _convention(q, convention)
     g = inputs.gamma_value(DEFAULT_GAMMA if gamma is None else gamma)
     w = _omega_array(omega)
-    d = integral(q.name, conv)
+    d = integral(q.name, conv, make_setting(profile=profile, convention=conv))
     if d.elementary is None:
         raise Unsupported(f"no double-precision path under {conv.name} (no A + B L form); use value()")
     if path == "pieces":
@@ -147,7 +212,8 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
         out = for_form(d.closed_form, d.elementary)(flat, g - 1) if flat.size else flat.copy()
         missing = ~np.isfinite(out)
         if missing.any():  # where no fit could be made: the direct path for those entries
-            out[missing] = values(quantity_name, flat[missing], gamma=gamma, convention=conv, path="direct").value
+            out[missing] = values(quantity_name, flat[missing], gamma=gamma, convention=conv, path="direct",
+                                  profile=profile).value
         out = out.reshape(w.shape)
         return Estimate(out, np.spacing(np.abs(out)), "piecewise fit to arb, double-double sum (<= 1 ulp, measured)",
                         False, omega=w)
@@ -180,4 +246,4 @@ def _omega_array(omega: object) -> np.ndarray:
     return w
 
 
-__all__ = ["request", "value", "values"]
+__all__ = ["request", "setting_for", "value", "values"]

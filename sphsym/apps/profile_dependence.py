@@ -45,10 +45,11 @@ def table(*, workers: int = 2) -> list[dict]:
     groups: dict[tuple, list[tuple[str, Fraction, Fraction]]] = {}
     for name, rows in zip(names, per_profile):
         for r in rows:
-            if r["value"] == "":
+            est = r["estimate"]
+            if est is None:
                 continue
             key = (r["quantity"], r["component"], r["convention"], r.get("omega", ""))
-            groups.setdefault(key, []).append((name, Fraction(r["value"]), Fraction(r["error_bound"])))
+            groups.setdefault(key, []).append((name, Fraction(est.mid), Fraction(est.radius)))
     out = []
     for (quantity, comp, conv, w), vals in groups.items():
         lo = max(v - b for _, v, b in vals)  # the intervals share a point iff max(lower) <= min(upper)

@@ -32,52 +32,25 @@ from __future__ import annotations
 
 import itertools
 import tomllib
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import cached_property, lru_cache
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 import sympy as sp
 
-from sphsym.derivation import noise
-from sphsym.errors import InputError, SphsymError
-from sphsym.evaluation.estimate import Estimate
-from sphsym.evaluation.quadrature import sphere_product_rule
+from sphsym.api.engine import NotApplicable, Point
+from sphsym.api.quantities import BY_FAMILY, QUANTITIES, Quantity
+from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
 from sphsym.model.profile import PROFILES, KernelProfile, from_pieces
-from sphsym.model.shape import Shape, custom, paper_ellipsoid, phi, sphere, theta, triaxial
+from sphsym.model.setting import Setting
+from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, custom, from_tensor, phi, theta
 from sphsym.version import __version__
 
-
-def _triaxial_ratios(v: dict[str, sp.Expr]) -> Shape:
-    """Axis ratios chi_y/chi_x and chi_z/chi_x at the sphere's volume (chi_x chi_y chi_z = 1)."""
-    chi_x = (v["ratio_y"] * v["ratio_z"]) ** sp.Rational(-1, 3)
-    return triaxial(chi_x, chi_x * v["ratio_y"], chi_x * v["ratio_z"])
-
-
-@dataclass(frozen=True)
-class Preset:
-    """A named shape family: its parameters and how to build the shape at one point."""
-
-    parameters: tuple[str, ...]
-    build: Callable[[dict[str, sp.Expr]], Shape]
-    description: str
-
-
-#: Shape presets a scene may name; adding one is one entry.
-PRESETS: dict[str, Preset] = {
-    "sphere": Preset((), lambda v: sphere(), "the sphere h = h0"),
-    "paper-ellipsoid": Preset(("omega",), lambda v: paper_ellipsoid(v["omega"]),
-                              "the paper's ellipsoid (Eqs. 13-15): chi_x = chi_y = omega^(-1/2), chi_z = omega"),
-    "triaxial": Preset(("chi_x", "chi_y", "chi_z"), lambda v: triaxial(v["chi_x"], v["chi_y"], v["chi_z"]),
-                       "semi-axes h0 chi_i"),
-    "triaxial-ratios": Preset(("ratio_y", "ratio_z"), _triaxial_ratios,
-                              "semi-axes in the ratios 1 : ratio_y : ratio_z at the sphere's volume"),
-}
 KEYS = {"name", "description", "profile", "conventions", "gamma", "components", "quantities", "digits", "shape",
         "outputs"}
 OUTPUT_KEYS = {"table", "figure", "report"}
@@ -99,12 +72,35 @@ class Scene:
     quantities: tuple[str, ...] = ("dv",)
     outputs: dict[str, str] = field(default_factory=dict)  # table/figure/report -> file name in the output folder
     description: str = ""
+    tensor: tuple[tuple[str, ...], ...] | None = None  # [shape] tensor = G, the entries as given
 
     def shape_at(self, point: dict[str, Fraction]) -> Shape:
         values = {k: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
         if self.preset is not None:
             return PRESETS[self.preset].build(values)
+        if self.tensor is not None:
+            return self.tensor_shape
         return self.symbolic_shape.substitute({self.symbols[k]: v for k, v in values.items()})
+
+    @property
+    def shape_text(self) -> str:
+        """How the scene gave its shape, for tables and reports."""
+        if self.preset is not None:
+            return self.preset
+        if self.tensor is not None:
+            return "tensor G = [" + "; ".join(", ".join(row) for row in self.tensor) + "]"
+        return f"h = {self.expression}"
+
+    def setting(self, conv: Convention, point: dict[str, Fraction]) -> tuple[Setting, dict[str, Fraction]]:
+        """The Setting of one convention and the values of its shape's parameters at ``point``:
+        a preset with a family keeps its parameter symbolic (the closed form in omega), an
+        expression keeps its parameters symbolic (SymPy cancels r/h only then), anything else
+        is the fixed shape at the point."""
+        if self.preset is not None and PRESETS[self.preset].family is not None:
+            return Setting(self.profile, PRESETS[self.preset].family, conv, self.gamma), dict(point)
+        if self.expression is not None:
+            return Setting(self.profile, self.symbolic_shape, conv, self.gamma), dict(point)
+        return Setting(self.profile, self.shape_at(point), conv, self.gamma), {}
 
     @cached_property
     def symbolic_shape(self) -> Shape:
@@ -112,6 +108,21 @@ class Scene:
         parsed once per scene."""
         h = parse_expression(self.expression, parameters=self.symbols, what="shape.h")  # type: ignore[arg-type]
         return custom(self.name, h, {s: "scene parameter" for s in self.symbols.values()})
+
+    @cached_property
+    def tensor_shape(self) -> Shape:
+        entries = [[parse_expression(e, what=f"shape.tensor[{i}][{j}]") for j, e in enumerate(row)]
+                   for i, row in enumerate(self.tensor or ())]
+        for i, row in enumerate(entries):
+            for j, e in enumerate(row):
+                if e.free_symbols:
+                    raise InputError(f"shape.tensor[{i}][{j}] = {self.tensor[i][j]} must be a number (sqrt, pi, sin, "
+                                     "cos of numbers allowed), not an expression in "
+                                     + ", ".join(sorted(map(str, e.free_symbols))))
+        try:
+            return from_tensor(sp.Matrix(entries), name="tensor")
+        except InputError as exc:
+            raise InputError(f"shape.tensor: {exc}") from None
 
 
 def read_toml(path: str) -> dict:
@@ -163,11 +174,20 @@ def load(path: str) -> Scene:
     if isinstance(digits, bool) or not isinstance(digits, int) or not 1 <= digits <= 100:
         raise InputError(f"scene {path}: digits must be an integer in 1..100")
     shape = data.get("shape", {"preset": "paper-ellipsoid", "parameters": {"omega": "2"}})
-    if not isinstance(shape, dict) or set(shape) - {"preset", "h", "parameters"}:
-        raise InputError(f"scene {path}: [shape] takes preset or h, and parameters")
-    preset, expression = shape.get("preset"), shape.get("h")
-    if (preset is None) == (expression is None):
-        raise InputError(f"scene {path}: [shape] needs exactly one of preset = NAME or h = \"EXPRESSION\"")
+    if not isinstance(shape, dict) or set(shape) - {"preset", "h", "tensor", "parameters"}:
+        raise InputError(f"scene {path}: [shape] takes preset, h or tensor, and parameters")
+    preset, expression, tensor = shape.get("preset"), shape.get("h"), shape.get("tensor")
+    if [preset, expression, tensor].count(None) != 2:
+        raise InputError(f"scene {path}: [shape] needs exactly one of preset = NAME, h = \"EXPRESSION\" or "
+                         "tensor = [[G11, G12, G13], [G21, G22, G23], [G31, G32, G33]]")
+    if tensor is not None:
+        if not (isinstance(tensor, list) and len(tensor) == 3 and all(isinstance(r, list) and len(r) == 3 for r in tensor)
+                and all(isinstance(e, (str, int)) and not isinstance(e, bool) for r in tensor for e in r)):
+            raise InputError(f"scene {path}: shape.tensor must be 3 rows of 3 entries, each a number or a string "
+                             "such as \"sqrt(2)\" or \"1/2\"")
+        if shape.get("parameters"):
+            raise InputError(f"scene {path}: shape.tensor takes no parameters (give its entries as numbers)")
+        tensor = tuple(tuple(str(e) for e in r) for r in tensor)
     if preset is not None and preset not in PRESETS:
         raise InputError(f"scene {path}: unknown shape preset {preset!r}; accepted: {', '.join(PRESETS)}")
     params = shape.get("parameters", {})
@@ -190,10 +210,10 @@ def load(path: str) -> Scene:
                   inputs.gamma_value(data.get("gamma", "5/3") if isinstance(data.get("gamma", "5/3"), str)
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols,
-                  tuple(dict.fromkeys(quantities)), outputs, text("description", ""))
+                  tuple(dict.fromkeys(quantities)), outputs, text("description", ""), tensor)
     if preset is not None:
         for name, values in axes.items():
-            bad = [v for v in values if v <= 0]
+            bad = [v for v in values if v <= 0 and name not in SIGNED_PARAMETERS]
             if bad:
                 raise InputError(f"scene {path}: parameter {name} = {inputs.text(bad[0])} of preset {preset}; "
                                  "accepted: numbers > 0 (axis ratios)")
@@ -202,6 +222,8 @@ def load(path: str) -> Scene:
     if expression is not None:
         scene.shape_at(grid[0])  # parse now: a bad expression fails before any work
         _check_positive(path, scene)
+    if tensor is not None:
+        scene.tensor_shape  # parse and check G now (symmetric, positive definite), before any work
     return scene
 
 
@@ -251,7 +273,7 @@ def plan(scene: Scene) -> list[str]:
     axisym = shape.is_axisymmetric
     gridded = [q for q in scene.quantities if SCENE_QUANTITIES[q].per_point]
     lines = [f"scene {scene.name}: profile {scene.profile.name} (kappa = {scene.profile.normalisation}), "
-             f"shape {scene.preset or 'h = ' + str(scene.expression)}, {len(scene.grid)} parameter point(s)",
+             f"shape {scene.shape_text}, {len(scene.grid)} parameter point(s)",
              f"quantities: {', '.join(scene.quantities)}; components: {', '.join(scene.components)} "
              "(only these are derived; the off-diagonal and the others are not)"]
     needs = []
@@ -283,31 +305,12 @@ def plan(scene: Scene) -> list[str]:
     per = 0.3 if axisym else 0.5
     n = 0
     for q in gridded:
-        comps = SCENE_QUANTITIES[q].components
-        n += len(scene.grid) * len(scene.conventions) * len([c for c in scene.components if comps is None or c in comps])
+        n += len(scene.grid) * len(scene.conventions) * len([c for c in scene.components if (q, c) in BY_FAMILY])
     lines.append(f"{n} values; estimated time about {n * per + 2 + (8 if 'eq32' in scene.quantities else 0):.0f} s "
                  "cold (derivations cached after the first run)")
     if scene.outputs:
         lines.append("outputs (in the --out folder): " + ", ".join(f"{k} {v}" for k, v in scene.outputs.items()))
     return lines
-
-
-def _two_d(shape: Shape, conv: Convention, profile: KernelProfile, k: int,
-           values: dict | None = None) -> Estimate:
-    """int x^k dW/dx^k d^3x by the sphere product rule in double; the error is estimated by
-    halving the grid (an estimate, not a bound)."""
-    from sphsym.derivation.integrand import Integrand
-    from sphsym.model.shape import h0
-
-    angular = Integrand(shape, conv, profile).angular(k, k).subs({**(values or {}), h0: 1})
-    f = sp.lambdify((theta, phi), angular, "numpy")
-    results = []
-    for n_u, n_phi in ((48, 32), (96, 64)):
-        T, P, W = sphere_product_rule(n_u, n_phi)
-        with np.errstate(all="ignore"):
-            results.append(float(np.sum(W * f(T, P) * np.ones_like(T))))
-    err = abs(results[1] - results[0]) + 1e-15 * abs(results[1])
-    return Estimate(Fraction(results[1]), Fraction(err), "product rule, double (estimate)", False)
 
 
 #: Grids of at least this many points are spread over every core.
@@ -339,168 +342,33 @@ def compute(scene: Scene, *, workers: int | None = None) -> list[dict]:
     return rows
 
 
-@dataclass(frozen=True)
-class SceneQuantity:
-    """A quantity a scene may ask for.  ``components``: which of the scene's components it
-    has (``None``: all requested; ``("z",)``: E_z is defined for z only); ``per_point``:
-    whether it depends on the shape's parameters (Eq. 32 depends on the profile only)."""
-
-    name: str
-    description: str
-    components: tuple[str, ...] | None
-    per_point: bool = True
-    axisymmetric_only: bool = False
+#: The quantity families a scene may ask for (``dv`` with component ``x`` is the API's ``dvx``):
+#: the API's registry, read here, not kept here.
+SCENE_QUANTITIES: dict[str, Quantity] = {}
+for _q in QUANTITIES.values():
+    SCENE_QUANTITIES.setdefault(_q.family, _q)
 
 
-SCENE_QUANTITIES: dict[str, SceneQuantity] = {q.name: q for q in (
-    SceneQuantity("dv", "dv^k/dt = (gamma-1) C^k int x^k dW/dx^k d^3x with C^k = 1 (Eqs. 20-21); "
-                  "-(gamma-1) when the momentum equation holds", None),
-    SceneQuantity("S", "naive scaling S^kk = dv^k|sphere / dv^k (Eq. 22), same profile and convention", None),
-    SceneQuantity("Ez", "noise E_z relative to a sphere (Eq. 29) from the per-volume I_z of Eq. 25", ("z",),
-                  axisymmetric_only=True),
-    SceneQuantity("Ezcorr", "corrected noise |S_zz| E_z (Eq. 28), a magnitude", ("z",), axisymmetric_only=True),
-    SceneQuantity("eq32", "Eq. 32 coefficient K of (gamma-1) u G_k/h_0^2 for the scene's profile, each reading",
-                  ("z",), per_point=False),
-)}
-
-
-class Point:
-    """The integrals one parameter point needs, each computed once and shared by the quantities."""
-
-    def __init__(self, scene: Scene, point: dict[str, Fraction]) -> None:
-        self.scene, self.point = scene, point
-        self.shape = scene.shape_at(point)
-        self.axisymmetric = self.shape.is_axisymmetric
-        self.digits = scene.digits + 3  # guard digits: S and E_z are ratios of these
-        self._memo: dict = {}
-
-    def _once(self, key: tuple, build):
-        if key not in self._memo:
-            self._memo[key] = build()
-        return self._memo[key]
-
-    def _values(self) -> dict:
-        return {self.scene.symbols[k]: sp.Rational(v.numerator, v.denominator) for k, v in self.point.items()}
-
-    def integral(self, conv: Convention, k: int) -> Estimate:
-        """F = int x^k dW/dx^k d^3x (gamma - 1 left out) at this point."""
-        return self._once(("F", conv, k), lambda: self._integral(conv, k))
-
-    def _integral(self, conv: Convention, k: int) -> Estimate:
-        from sphsym.derivation.store import derive
-        from sphsym.evaluation.methods import METHODS
-        from sphsym.evaluation.quadrature import quad_arb
-        from sphsym.model.symbols import omega
-
-        scene = self.scene
-        if conv.jacobian == "reciprocal" and not self.axisymmetric:
-            raise InputError("not applicable: the reciprocal Jacobian needs an axisymmetric shape")
-        if not self.axisymmetric:
-            if scene.expression is not None:
-                return _two_d(scene.symbolic_shape, conv, scene.profile, k, self._values())
-            return _two_d(self.shape, conv, scene.profile, k)
-        if scene.expression is not None:  # derived once with the parameters symbolic
-            d = derive(k, k, conv, scene.symbolic_shape, scene.profile)
-            return quad_arb(d.integrand.subs(self._values()), omega, Fraction(1), self.digits)
-        if scene.preset == "paper-ellipsoid":  # the engine's own derivation, omega symbolic
-            d = derive(k, k, conv, None, scene.profile)
-            return METHODS["auto"](d, self.point["omega"], self.digits)
-        return METHODS["auto"](derive(k, k, conv, self.shape, scene.profile), Fraction(1), self.digits)
-
-    def sphere_integral(self, conv: Convention, k: int) -> Estimate:
-        return _sphere_integral(self.scene.profile, conv, k, self.digits)
-
-    def noise_moment(self, conv: Convention) -> Estimate:
-        """J = int_0^pi I_z^2 dtheta at this point (certified, acb.integral)."""
-        if not self.axisymmetric:
-            raise InputError("not applicable: E_z (Eq. 25) is defined for an axisymmetric shape")
-        return self._once(("J", conv), lambda: self._noise_moment(conv))
-
-    def _noise_moment(self, conv: Convention) -> Estimate:
-        from sphsym.model.shape import paper_ellipsoid
-
-        scene = self.scene
-        if scene.expression is not None:
-            iz = noise.contribution(scene.symbolic_shape, conv, scene.profile).subs(self._values())
-            return _theta_integral(iz**2, Fraction(1), self.digits)
-        if scene.preset == "paper-ellipsoid":
-            iz = noise.contribution(paper_ellipsoid(), conv, scene.profile)
-            return _theta_integral(iz**2, self.point["omega"], self.digits)
-        return _theta_integral(noise.contribution(self.shape, conv, scene.profile) ** 2, Fraction(1), self.digits)
-
-    # -- the quantities ------------------------------------------------------------
-    def dv(self, conv: Convention, k: int) -> Estimate:
-        return self.integral(conv, k).scaled(self.scene.gamma - 1)
-
-    def S(self, conv: Convention, k: int) -> Estimate:
-        f = self.integral(conv, k)
-        if abs(f.mid) <= f.radius:
-            raise InputError("not applicable: dv = 0 here, S is singular")
-        method = f"{self.sphere_integral(conv, k).method} / {f.method}"
-        return self.sphere_integral(conv, k).times(f.reciprocal(f.method), method)
-
-    def Ez(self, conv: Convention, k: int) -> Estimate:
-        return _sqrt_ratio(self.noise_moment(conv), _sphere_noise_moment(self.scene.profile, conv, self.digits))
-
-    def Ezcorr(self, conv: Convention, k: int) -> Estimate:
-        return self.S(conv, k).absolute().times(self.Ez(conv, k), "|S_zz| E_z: " + self.Ez(conv, k).method)
-
-
-@lru_cache(maxsize=64)
-def _sphere_integral(profile: KernelProfile, conv: Convention, k: int, digits: int) -> Estimate:
-    from sphsym.derivation.store import derive
-    from sphsym.evaluation.methods import METHODS
-
-    return METHODS["auto"](derive(k, k, conv, sphere(), profile), Fraction(1), digits)
-
-
-@lru_cache(maxsize=64)
-def _sphere_noise_moment(profile: KernelProfile, conv: Convention, digits: int) -> Estimate:
-    return _theta_integral(noise.contribution(sphere(), conv, profile) ** 2, Fraction(1), digits)
-
-
-def _theta_integral(expr: sp.Expr, w: Fraction, digits: int) -> Estimate:
-    from sphsym.evaluation.quadrature import quad_arb
-    from sphsym.model.shape import h0
-    from sphsym.model.symbols import omega
-
-    return quad_arb(expr.subs(h0, 1), omega, w, digits, var=theta, interval=(sp.Integer(0), sp.pi))
-
-
-def _sqrt_ratio(a: Estimate, b: Estimate) -> Estimate:
-    """sqrt(a/b) as an arb ball from the two balls (rigorous when both are)."""
-    from flint import arb, ctx
-
-    from sphsym.evaluation.estimate import from_arb, to_arb
-
-    def ball(e: Estimate) -> arb:
-        return to_arb(Fraction(e.mid)) + arb(0, to_arb(Fraction(e.radius)))
-
-    with ctx.workprec(max(128, int((a.mid.denominator.bit_length() + b.mid.denominator.bit_length()) // 2) + 64)):
-        result = from_arb((ball(a) / ball(b)).sqrt(), f"sqrt(J/J_sphere), J by {a.method}")
-    return replace(result, rigorous=a.rigorous and b.rigorous)
+def _description(family: str) -> str:
+    """A family's description without its component (``dv_x/dt ...`` -> ``dv^k/dt ...``)."""
+    return {"dv": "dv^k/dt = (gamma-1) C^k int x^k dW/dx^k d^3x with C^k = 1 (Eqs. 20-21); -(gamma-1) when the "
+                  "momentum equation holds",
+            "S": "naive scaling S^kk = dv^k|sphere / dv^k (Eq. 22), same profile and convention",
+            "eq32": "Eq. 32 coefficient K of (gamma-1) u G_k/h_0^2 for the scene's profile, each reading"}.get(
+        family, SCENE_QUANTITIES[family].description)
 
 
 def _pair_rows(scene: Scene) -> list[dict]:
-    """Eq. 32's coefficient for the scene's profile under every reading: exact rationals by
-    SymPy, each calculus reading cross-checked by the Cartesian quadrature of int dw/dz."""
-    from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
+    """Eq. 32's coefficient for the scene's profile under every reading (the registry's eq32.*
+    entries), each calculus reading cross-checked by the Cartesian quadrature of int dw/dz."""
+    from sphsym.derivation.twobody import cartesian_check
     from sphsym.evaluation.estimate import render
 
     rows = []
-    for variant in VARIANTS:
-        c = coefficient(variant, scene.profile)
-        if c.value.is_Rational:
-            est = Estimate(Fraction(int(c.value.p), int(c.value.q)), Fraction(0), "exact rational (SymPy)", True,
-                           "exact")
-        else:  # a profile with transcendental moments (the truncated Gaussian): its closed form in arb
-            from flint import ctx
-
-            from sphsym.evaluation.backends import compile_expr
-            from sphsym.evaluation.estimate import from_arb
-
-            with ctx.workdps(scene.digits + 20):
-                est = from_arb(compile_expr(c.value, (), "arb")(), "closed form (SymPy), arb")
+    setting = scene.setting(scene.conventions[0], scene.grid[0])[0]
+    for q in (e for e in QUANTITIES.values() if e.family == "eq32"):
+        variant = q.component
+        est = q.compute(Point(setting, {}, scene.digits))
         text, bound, _ = render(est, scene.digits)
         method = est.method
         if not variant.endswith("paper-xhat"):
@@ -508,54 +376,58 @@ def _pair_rows(scene: Scene) -> list[dict]:
             method += f"; Cartesian quadrature {cart:.6f}"
         rows.append({**{k: "" for k in scene.grid[0]}, "convention": variant, "component": "z",
                      "quantity": "eq32", "value": text, "error_bound": bound, "method": method,
-                     "rigorous": True, "momentum": ""})
+                     "rigorous": True, "momentum": "", "estimate": est})
     return rows
 
 
 def _point_rows(task: tuple[Scene, int]) -> list[dict]:
+    """Every row of one grid point: for each convention one engine Point (each integral once),
+    then each requested (quantity, component) from the registry."""
     from sphsym.evaluation.estimate import render
 
     scene, index = task
     point = scene.grid[index]
-    at = Point(scene, point)
     g1 = scene.gamma - 1
     rows = []
-    for name in scene.quantities:
-        q = SCENE_QUANTITIES[name]
-        if not q.per_point:
-            continue
-        for conv in scene.conventions:
+    for conv in scene.conventions:
+        setting, values = scene.setting(conv, point)
+        at = Point(setting, values, scene.digits)
+        for family in scene.quantities:
+            if not SCENE_QUANTITIES[family].per_point:
+                continue
             for comp in scene.components:
-                if q.components is not None and comp not in q.components:
+                q = BY_FAMILY.get((family, comp))
+                if q is None:
                     continue
                 row = {**{k: inputs.text(v) for k, v in point.items()}, "convention": conv.name,
-                       "component": comp, "quantity": name}
+                       "component": comp, "quantity": family}
                 try:
                     if q.axisymmetric_only and not at.axisymmetric:
-                        raise InputError(f"not applicable: {name} is defined for an axisymmetric shape")
-                    est = getattr(at, name)(conv, AXES[comp])
+                        raise NotApplicable(f"not applicable: {family} is defined for an axisymmetric shape")
+                    est = q.compute(at)
                     text, bound, _ = render(est, scene.digits)
-                    row.update(value=text, error_bound=bound, method=est.method, rigorous=est.rigorous)
-                    if name == "dv":
+                    row.update(value=text, error_bound=bound, method=est.method, rigorous=est.rigorous, estimate=est)
+                    if family == "dv":
                         deviation = abs(Fraction(est.mid) + g1)
                         slack = 1 if est.rigorous else 10  # an estimated error gets a margin
                         row["momentum"] = "satisfied" if deviation <= slack * Fraction(est.radius) else "violated"
                     else:
                         row["momentum"] = ""
-                except SphsymError as exc:
+                except (Unsupported, NotCertified) as exc:
                     row.update(value="", error_bound="", method=str(exc).split(";")[0][:100], rigorous=False,
-                               momentum="not applicable" if name == "dv" else "")
+                               momentum="not applicable" if family == "dv" else "", estimate=None)
                 rows.append(row)
-    return rows
+    order = {f: i for i, f in enumerate(scene.quantities)}
+    return sorted(rows, key=lambda r: order[r["quantity"]])  # stable: quantity, then convention, component
 
 
 def csv_text(scene: Scene, rows: list[dict], command: str) -> str:
     from sphsym.apps.tables import commented_csv
 
     meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
-            "profile": scene.profile.name, "shape": scene.preset or f"h = {scene.expression}",
+            "profile": scene.profile.name, "shape": scene.shape_text,
             "gamma": inputs.text(scene.gamma), "digits": str(scene.digits),
-            **{f"quantity {q}": SCENE_QUANTITIES[q].description for q in scene.quantities}}
+            **{f"quantity {q}": _description(q) for q in scene.quantities}}
     header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous",
               "momentum"]
     return commented_csv(meta, header, [[r[k] for k in header] for r in rows])
@@ -609,7 +481,7 @@ def write_outputs(scene: Scene, rows: list[dict], folder: Path, command: str) ->
         axis = figure_axis(scene)
         path = folder / scene.outputs["figure"]
         scene_figure(rows, axis, f"{scene.name}: profile {scene.profile.name}, "
-                     f"{scene.preset or 'h = ' + str(scene.expression)}", path)  # type: ignore[arg-type]
+                     f"{scene.shape_text}", path)  # type: ignore[arg-type]
         written.append(path)
     if "report" in scene.outputs:
         path = folder / scene.outputs["report"]
@@ -619,5 +491,5 @@ def write_outputs(scene: Scene, rows: list[dict], folder: Path, command: str) ->
     return [*written, table]
 
 
-__all__ = ["SCENE_QUANTITIES", "Scene", "SceneQuantity", "compute", "csv_text", "figure_axis", "load", "plan",
+__all__ = ["SCENE_QUANTITIES", "Scene", "compute", "csv_text", "figure_axis", "load", "plan",
            "report_section", "write_outputs"]

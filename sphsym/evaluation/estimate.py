@@ -260,6 +260,27 @@ def _round_up(num: int, den: int, digits: int = 2) -> str:
     return f"{text[0]}.{text[1:]}E{'+' if e >= 0 else '-'}{abs(e):02d}"
 
 
+def rounds_uniquely(est: Estimate, digits: int) -> bool:
+    """Whether every point of the ball rounds to the same printed decimal (so the midpoint's
+    rounding is the correct rounding of the true value).
+
+    ``relative``: ``digits`` significant digits, the ball clear of zero; ``absolute``:
+    ``digits`` decimal places.  An exact value, or an estimate that is not rigorous
+    (its ends are not known to hold the truth), counts as unique: more precision would
+    not make its last digit any more certain.
+    """
+    if est.status == "exact" or not est.rigorous:
+        return True
+    mid, rad = Fraction(est.mid), Fraction(est.radius)
+    lo, hi = mid - rad, mid + rad
+    if est.status == "absolute":
+        return _scaled_round(lo.numerator, lo.denominator, -digits) == _scaled_round(hi.numerator, hi.denominator,
+                                                                                      -digits)
+    if lo <= 0 <= hi:
+        return False
+    return _significant(lo.numerator, lo.denominator, digits) == _significant(hi.numerator, hi.denominator, digits)
+
+
 def render(est: Estimate, digits: int) -> tuple[str, str, str]:
     """(value, error_bound, status) strings: ``est`` rounded to ``digits`` digits, the bound on the printed value.
 
@@ -322,5 +343,5 @@ def _scientific(n: Any, k: int) -> str:
     return f"{sign}{mantissa}E{'+' if e >= 0 else '-'}{abs(e)}"
 
 
-__all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render", "round_significant", "to_arb",
-           "round_up"]
+__all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render",
+           "round_significant", "round_up", "rounds_uniquely", "to_arb"]

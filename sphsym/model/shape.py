@@ -149,3 +149,77 @@ def custom(name: str, h: sp.Expr, params: dict[sp.Symbol, str] | None = None) ->
     if not isinstance(h, sp.Expr):
         raise ShapeError("a custom shape needs a SymPy expression built in code; strings are not parsed")
     return Shape(name, h, params or {})
+
+
+def from_tensor(matrix: sp.Matrix, name: str = "tensor") -> Shape:
+    """h(x_hat) = h_0 / |G x_hat| for a symmetric positive-definite smoothing tensor G (ASPH).
+
+    This is the kernel W(|G x| / h_0 ...) that adaptive-SPH codes (Owen's ASPH, Spheral,
+    SPHinXsys) use: the surface |G x| = h_0 is an ellipsoid whose semi-axes are h_0 over
+    G's eigenvalues.  The paper's ellipsoid is G = diag(sqrt(omega), sqrt(omega), 1/omega).
+    Refused, with the reason, unless G is 3 x 3, symmetric and positive definite (Sylvester's
+    criterion on exact entries).
+    """
+    g = sp.Matrix(matrix)
+    if g.shape != (3, 3):
+        raise ShapeError(f"tensor must be 3 x 3, got {g.shape[0]} x {g.shape[1]}")
+    if any(sp.simplify(g[i, j] - g[j, i]) != 0 for i in range(3) for j in range(i + 1, 3)):
+        raise ShapeError("tensor is not symmetric (G[i][j] != G[j][i]); accepted: a symmetric positive-definite "
+                         "3 x 3 matrix")
+    for n in (1, 2, 3):
+        minor = sp.nsimplify(g[:n, :n].det()) if g[:n, :n].det().is_Rational else sp.simplify(g[:n, :n].det())
+        positive = minor.is_positive
+        if positive is None:  # an algebraic number SymPy cannot sign: 60 digits decide it, or refuse
+            value = sp.N(minor, 60)
+            positive = bool(value > 10**-50) if value.is_real else False
+        if not positive:
+            raise ShapeError(f"tensor is not positive definite (its leading {n} x {n} minor is {minor}); accepted: "
+                             "a symmetric positive-definite 3 x 3 matrix")
+    xhat = sp.Matrix(UNIT)
+    quad = sp.trigsimp(sp.expand((xhat.T * (g.T * g) * xhat)[0, 0]))
+    return Shape(name, h0 / sp.sqrt(quad))
+
+
+def _degrees(x: sp.Expr) -> sp.Expr:
+    return sp.pi * x / 180
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A named shape family: its parameters (exact values given per point) and how to build it."""
+
+    parameters: tuple[str, ...]
+    build: object  # Callable[[dict[str, sp.Expr]], Shape]; a plain attribute keeps the dataclass hashable
+    description: str
+    #: A family of :data:`sphsym.model.setting.FAMILIES` that is this preset with its one parameter
+    #: kept symbolic (the engine's closed form in omega applies to it), or None.
+    family: str | None = None
+
+
+def _triaxial_ratios(v: dict[str, sp.Expr]) -> Shape:
+    """Axis ratios chi_y/chi_x and chi_z/chi_x at the sphere's volume (chi_x chi_y chi_z = 1)."""
+    chi_x = (v["ratio_y"] * v["ratio_z"]) ** sp.Rational(-1, 3)
+    return triaxial(chi_x, chi_x * v["ratio_y"], chi_x * v["ratio_z"])
+
+
+def _rotated(v: dict[str, sp.Expr]) -> Shape:
+    angles = tuple(_degrees(v[k]) for k in ("alpha", "beta", "gamma_euler"))
+    return rotated((v["chi_x"], v["chi_y"], v["chi_z"]), angles)
+
+
+#: Shape presets (scenes' ``[shape] preset = NAME``, ``--shape NAME``); adding one is one entry.
+#: Parameters are positive axis ratios, except the Euler angles of ``rotated`` (degrees, any sign).
+PRESETS: dict[str, Preset] = {
+    "sphere": Preset((), lambda v: sphere(), "the sphere h = h0"),
+    "paper-ellipsoid": Preset(("omega",), lambda v: paper_ellipsoid(v["omega"]),
+                              "the paper's ellipsoid (Eqs. 13-15): chi_x = chi_y = omega^(-1/2), chi_z = omega",
+                              family="paper-ellipsoid"),
+    "triaxial": Preset(("chi_x", "chi_y", "chi_z"), lambda v: triaxial(v["chi_x"], v["chi_y"], v["chi_z"]),
+                       "semi-axes h0 chi_i"),
+    "triaxial-ratios": Preset(("ratio_y", "ratio_z"), _triaxial_ratios,
+                              "semi-axes in the ratios 1 : ratio_y : ratio_z at the sphere's volume"),
+    "rotated": Preset(("chi_x", "chi_y", "chi_z", "alpha", "beta", "gamma_euler"), _rotated,
+                      "semi-axes h0 chi_i turned by z-y-z Euler angles alpha, beta, gamma_euler (degrees)"),
+}
+#: Preset parameters that may be zero or negative (angles); every other one must be > 0.
+SIGNED_PARAMETERS = frozenset({"alpha", "beta", "gamma_euler"})

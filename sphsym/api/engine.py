@@ -1,0 +1,212 @@
+"""The one evaluation path: a setting at one parameter point, each integral computed once.
+
+Every value a user sees -- ``sphsym.value``, ``table``, ``roots``, a scene's rows, the
+report's scene sections -- is an integral of the kernel gradient of a
+:class:`~sphsym.model.setting.Setting` at a point of its shape's parameters, or a ratio
+of such integrals.  :class:`Point` computes each one once and shares it between the
+quantities that need it (S and E_z,corr both need F^zz).
+
+How an integral is evaluated follows from the shape, not from its name:
+
+* a one-parameter family in omega (the paper's ellipsoid, or any shape whose only
+  parameter is called omega): the engine's closed form in omega where it finds one,
+  certified in arb (``auto``), else ``acb.integral`` of the u-integrand;
+* any other axisymmetric shape: the phi integral done symbolically with the
+  parameters kept as symbols (SymPy cancels r/h only then), then ``acb.integral`` at
+  the point;
+* a shape that depends on phi: the 2-D product rule of
+  :func:`sphsym.evaluation.quadrature.product_rule_2d`, refined until its error
+  estimate is below the requested digits or refused (an estimate, labelled so).
+
+Guard digits: every integral is evaluated at ``digits + GUARD_DIGITS``; ratios of
+integrals (S, E_z) combine the balls exactly, so no path adds its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from fractions import Fraction
+from functools import lru_cache
+
+import sympy as sp
+
+from sphsym.api.fast import GUARD_DIGITS
+from sphsym.errors import InputError, Unsupported
+from sphsym.evaluation.estimate import Estimate
+from sphsym.model.conventions import Convention
+from sphsym.model.setting import Setting
+from sphsym.model.shape import h0, sphere, theta
+from sphsym.model.symbols import omega
+
+
+class NotApplicable(Unsupported):
+    """A quantity that is undefined for this setting (E_z of a phi-dependent shape, S at a zero of dv)."""
+
+
+def _rational(x: Fraction) -> sp.Rational:
+    return sp.Rational(x.numerator, x.denominator)
+
+
+class Point:
+    """The integrals one parameter point of a setting needs, each computed once.
+
+    ``values`` maps the shape's parameter names to exact values (``{"omega": 2}`` for the
+    paper's family); ``digits`` is what the caller will print (guard digits are added here).
+    """
+
+    def __init__(self, setting: Setting, values: dict[str, Fraction], digits: int, *, method: str = "auto") -> None:
+        self.setting, self.values, self.method = setting, dict(values), method
+        self.digits = digits + GUARD_DIGITS
+        self._memo: dict = {}
+
+    # -- what the shape is -----------------------------------------------------------
+    @property
+    def family(self) -> bool:
+        """True when the closed-form engine in omega applies (a family in omega alone)."""
+        return self.setting.parameters == ("omega",)
+
+    @property
+    def shape(self):
+        return self.setting.shape_object
+
+    @property
+    def axisymmetric(self) -> bool:
+        return self._once(("axisymmetric",), lambda: self.shape.is_axisymmetric)
+
+    def _symbols(self) -> dict[sp.Symbol, sp.Rational]:
+        if isinstance(self.setting.shape, str):
+            return {omega: _rational(self.values["omega"])}
+        return {s: _rational(self.values[s.name]) for s in self.shape.params}
+
+    def _derive_shape(self):
+        """What :func:`~sphsym.derivation.store.derive` is keyed by: a family by name (None)."""
+        return None if isinstance(self.setting.shape, str) else self.shape
+
+    def _once(self, key: tuple, build):
+        if key not in self._memo:
+            self._memo[key] = build()
+        return self._memo[key]
+
+    # -- the integrals -----------------------------------------------------------------
+    def _complete(self) -> None:
+        """Every parameter of the shape has a value (checked where an integral needs the shape:
+        Eq. 32 depends on the profile alone and takes no point)."""
+        missing = set(self.setting.parameters) - set(self.values)
+        if missing:
+            raise InputError(f"shape {self.setting.shape_name} needs {', '.join(sorted(missing))}; give "
+                             + ", ".join(f"{m} = VALUE" for m in sorted(missing)))
+
+    def integral(self, k: int, l: int | None = None) -> Estimate:
+        """F^kl = int x^l dW/dx^k d^3x (gamma - 1 left out) at this point; l = k by default."""
+        self._complete()
+        l = k if l is None else l
+        return self._once(("F", k, l), lambda: self._integral(k, l))
+
+    def _integral(self, k: int, l: int) -> Estimate:
+        from sphsym.derivation.store import derive
+        from sphsym.evaluation.methods import METHODS
+        from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
+
+        conv, profile = self.setting.convention, self.setting.profile
+        if not self.axisymmetric:
+            if conv.jacobian == "reciprocal":
+                raise NotApplicable("not applicable: the reciprocal Jacobian needs an axisymmetric shape (use a chain "
+                                    "convention)")
+            if self.method != "auto":
+                raise Unsupported(f"method {self.method} needs an axisymmetric shape; this one depends on phi (auto)")
+            from sphsym.derivation.integrand import Integrand
+
+            angular = Integrand(self.shape, conv, profile).angular(k, l).subs({**self._symbols(), h0: 1})
+            return product_rule_2d(angular, self.digits - GUARD_DIGITS)
+        d = derive(k, l, conv, self._derive_shape(), profile)
+        if self.family:
+            return METHODS[self.method](d, self.values["omega"], self.digits)
+        if self.method not in ("auto", "quad-arb"):
+            raise Unsupported(f"method {self.method} needs a family in omega; for this shape use auto or quad-arb")
+        integrand = d.integrand.subs(self._symbols())
+        return quad_arb(integrand, omega, Fraction(1), self.digits)
+
+    def sphere_integral(self, k: int) -> Estimate:
+        """F^kk of the sphere with the same profile and convention (the reference of S and E_z)."""
+        return _sphere_integral(self.setting.profile, self.setting.convention, k, self.digits)
+
+    def noise_moment(self) -> Estimate:
+        """J = int_0^pi I_z^2 dtheta (Eq. 25) at this point, certified by acb.integral."""
+        self._complete()
+        if not self.axisymmetric:
+            raise NotApplicable("not applicable: E_z (Eq. 25) is defined for an axisymmetric shape")
+        return self._once(("J",), self._noise_moment)
+
+    def _noise_moment(self) -> Estimate:
+        from sphsym.derivation import noise
+
+        iz = noise.contribution(self.shape, self.setting.convention, self.setting.profile)
+        if self.family:
+            return _theta_integral(iz**2, self.values["omega"], self.digits)
+        return _theta_integral((iz**2).subs(self._symbols()), Fraction(1), self.digits)
+
+    # -- the quantities ------------------------------------------------------------------
+    def dv(self, k: int) -> Estimate:
+        """dv^k/dt = (gamma - 1) C^k F^kk with C^k = 1 (Eqs. 20-21)."""
+        return self.integral(k).scaled(self.setting.gamma - 1)
+
+    def S(self, k: int) -> Estimate:
+        """S^kk = dv^k|sphere / dv^k (Eq. 22), same profile and convention; gamma cancels."""
+        f = self.integral(k)
+        if abs(f.mid) <= f.radius:
+            raise NotApplicable(f"S is singular here (dv = 0 at {self.where()}); give another point")
+        ref = self.sphere_integral(k)
+        return ref.times(f.reciprocal(f.method), f"{ref.method} / {f.method}")
+
+    def Ez(self) -> Estimate:
+        """E_z = sqrt(J / J_sphere) (Eq. 29)."""
+        ref = _sphere_noise_moment(self.setting.profile, self.setting.convention, self.digits)
+        return _sqrt_ratio(self.noise_moment(), ref)
+
+    def Ezcorr(self) -> Estimate:
+        """|S_zz| E_z (Eq. 28), a magnitude."""
+        ez = self.Ez()
+        return self.S(2).absolute().times(ez, "|S_zz| E_z: " + ez.method)
+
+    def where(self) -> str:
+        from sphsym.model import inputs
+
+        return ", ".join(f"{k} = {inputs.short(v)}" for k, v in self.values.items()) or "this shape"
+
+
+@lru_cache(maxsize=64)
+def _sphere_integral(profile, conv: Convention, k: int, digits: int) -> Estimate:
+    from sphsym.derivation.store import derive
+    from sphsym.evaluation.methods import METHODS
+
+    return METHODS["auto"](derive(k, k, conv, sphere(), profile), Fraction(1), digits)
+
+
+@lru_cache(maxsize=64)
+def _sphere_noise_moment(profile, conv: Convention, digits: int) -> Estimate:
+    from sphsym.derivation import noise
+
+    return _theta_integral(noise.contribution(sphere(), conv, profile) ** 2, Fraction(1), digits)
+
+
+def _theta_integral(expr: sp.Expr, w: Fraction, digits: int) -> Estimate:
+    from sphsym.evaluation.quadrature import quad_arb
+
+    return quad_arb(expr.subs(h0, 1), omega, w, digits, var=theta, interval=(sp.Integer(0), sp.pi))
+
+
+def _sqrt_ratio(a: Estimate, b: Estimate) -> Estimate:
+    """sqrt(a/b) as an arb ball from the two balls (rigorous when both are)."""
+    from flint import arb, ctx
+
+    from sphsym.evaluation.estimate import from_arb, to_arb
+
+    def ball(e: Estimate) -> arb:
+        return to_arb(Fraction(e.mid)) + arb(0, to_arb(Fraction(e.radius)))
+
+    with ctx.workprec(max(128, int((a.mid.denominator.bit_length() + b.mid.denominator.bit_length()) // 2) + 64)):
+        result = from_arb((ball(a) / ball(b)).sqrt(), f"sqrt(J/J_sphere), J by {a.method}")
+    return replace(result, rigorous=a.rigorous and b.rigorous)
+
+
+__all__ = ["NotApplicable", "Point"]

@@ -1,0 +1,134 @@
+"""The setting: the one object every command, scene, table, particle sum and report section takes.
+
+A :class:`Setting` is the kernel a user asks about -- its radial profile, its shape
+h(theta, phi), the convention of the gradient and gamma -- as a frozen, hashable value
+of exact parts, so that it is at once what users name, what functions take and what
+caches are keyed by.
+
+The shape is either a :class:`~sphsym.model.shape.Shape` (whose free parameters, if
+any, are given per evaluation point) or the name of a one-parameter family in
+:data:`FAMILIES`; a family is kept by name so that nothing is built (the paper's
+ellipsoid costs a trigsimp) until a derivation needs it, and the derivation cache can
+key it by that name.
+
+Examples
+--------
+>>> s = make_setting(profile="wendland-c2", convention="consistent")
+>>> s.profile.name, s.shape, s.convention.name, s.gamma
+('wendland-c2', 'paper-ellipsoid', 'consistent', Fraction(5, 3))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from fractions import Fraction
+
+from sphsym.errors import InputError
+from sphsym.model import inputs
+from sphsym.model.conventions import Convention
+from sphsym.model.conventions import parse as parse_convention
+
+#: Defaults of every command and function: the paper's own setting (Eq. 8 profile, the
+#: ellipsoid of Eqs. 13-15, the paper's reading of the gradient, gamma = 5/3).
+DEFAULT_PROFILE = "monaghan-lattanzio"
+DEFAULT_SHAPE = "paper-ellipsoid"
+DEFAULT_CONVENTION = "paper"
+DEFAULT_GAMMA = Fraction(5, 3)
+
+
+def _paper_family():
+    from sphsym.model.shape import paper_ellipsoid
+
+    return paper_ellipsoid()
+
+
+#: One-parameter shape families named by a string (their parameter is ``omega``).
+FAMILIES: dict[str, Callable] = {"paper-ellipsoid": _paper_family}
+
+
+@dataclass(frozen=True)
+class Setting:
+    """Profile x shape x convention x gamma.
+
+    Attributes
+    ----------
+    profile : KernelProfile
+        The radial profile f(q) (:data:`sphsym.model.profile.PROFILES` or a user's pieces).
+    shape : Shape or str
+        h(theta, phi); a string names a family of :data:`FAMILIES` in the parameter omega.
+    convention : Convention
+        How the gradient is taken (:mod:`sphsym.model.conventions`).
+    gamma : Fraction
+        The adiabatic index (> 1), exact.
+    """
+
+    profile: object  # KernelProfile (kept untyped here: the model imports no SymPy until needed)
+    shape: object  # Shape | str
+    convention: Convention
+    gamma: Fraction = DEFAULT_GAMMA
+
+    @property
+    def shape_object(self):
+        """The Shape itself (a family is built on first use)."""
+        return FAMILIES[self.shape]() if isinstance(self.shape, str) else self.shape
+
+    @property
+    def shape_name(self) -> str:
+        return self.shape if isinstance(self.shape, str) else self.shape.name
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """The shape's free parameters, given per evaluation point (omega for a family)."""
+        if isinstance(self.shape, str):
+            return ("omega",)
+        return tuple(sorted(s.name for s in self.shape.params))
+
+    def with_convention(self, convention: str | Convention) -> Setting:
+        return replace(self, convention=parse_convention(convention))
+
+    def describe(self) -> str:
+        """One line for a table's metadata or a report."""
+        return (f"profile {self.profile.name}, shape {self.shape_name}, convention {self.convention.name}, "
+                f"gamma {inputs.text(self.gamma)}")
+
+
+def profile_of(profile: object):
+    """A profile by name (:data:`~sphsym.model.profile.PROFILES`) or a KernelProfile as it is."""
+    from sphsym.model.profile import PROFILES, KernelProfile
+
+    if profile is None:
+        profile = DEFAULT_PROFILE
+    if isinstance(profile, KernelProfile):
+        return profile
+    if isinstance(profile, str) and profile in PROFILES:
+        return PROFILES[profile]()
+    raise InputError(f"unknown profile {inputs.short_input(profile)}; accepted: {', '.join(PROFILES)}, or a "
+                     "KernelProfile (sphsym.model.profile.from_pieces)")
+
+
+def shape_of(shape: object):
+    """A family name of :data:`FAMILIES`, or a Shape as it is."""
+    from sphsym.model.shape import Shape
+
+    if shape is None:
+        return DEFAULT_SHAPE
+    if isinstance(shape, Shape):
+        return shape
+    if isinstance(shape, str) and shape in FAMILIES:
+        return shape
+    raise InputError(f"unknown shape {inputs.short_input(shape)}; accepted: {', '.join(FAMILIES)} (a family in "
+                     "omega), a Shape (sphsym.model.shape), or a scene file (--scene) for presets, expressions "
+                     "and tensors")
+
+
+def make_setting(*, profile: object = None, shape: object = None, convention: str | Convention | None = None,
+                 gamma: object = None) -> Setting:
+    """A Setting from names or objects; every part is checked and a bad one named with what is accepted."""
+    return Setting(profile_of(profile), shape_of(shape),
+                   parse_convention(DEFAULT_CONVENTION if convention is None else convention),
+                   inputs.gamma_value(DEFAULT_GAMMA if gamma is None else gamma))
+
+
+__all__ = ["DEFAULT_CONVENTION", "DEFAULT_GAMMA", "DEFAULT_PROFILE", "DEFAULT_SHAPE", "FAMILIES", "Setting",
+           "make_setting", "profile_of", "shape_of"]
