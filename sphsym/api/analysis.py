@@ -11,7 +11,7 @@ enclosures far out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 
 import numpy as np
@@ -24,7 +24,9 @@ from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import ball_at
 from sphsym.evaluation.estimate import Estimate, render, to_arb
 from sphsym.evaluation.precision import certify
-from sphsym.model.conventions import Convention
+from sphsym.model import inputs
+from sphsym.model.conventions import Convention, parse
+from sphsym.model.setting import Setting, make_setting, profile_of
 from sphsym.model.symbols import omega
 
 SCAN = (-6.0, 6.0, 1201)  # log10 omega range and points of the scan
@@ -58,11 +60,21 @@ def _sign(d, x: Fraction, *, cap: int = 1 << 15) -> int:
     return 1 if ball > 0 else -1
 
 
-def roots(name: str, conv: Convention, digits: int = 30) -> list[Root]:
-    """Certified sign changes in omega of ``name`` for 1e-6 <= omega <= 1e6 (gamma - 1 > 0 does not move them)."""
+def roots(name: str, conv: str | Convention = "paper", digits: int = 30, *, profile: object = None,
+          setting: Setting | None = None) -> list[Root]:
+    """Certified sign changes in omega of ``name`` for 1e-6 <= omega <= 1e6 (gamma - 1 > 0 does not move them).
+
+    ``conv`` is a name (``paper``, ``consistent``, ``J-N-G``) or a Convention; ``profile`` or
+    ``setting`` name the kernel (its shape must be a family in omega).
+    """
     if name not in integral_names():
         raise Unsupported(f"roots are found for {', '.join(integral_names())}, not {name}")
-    d = integral(name, conv)
+    conv = parse(conv)
+    digits = inputs.digits_value(digits)
+    base = setting if setting is not None else make_setting(profile=profile, convention=conv)
+    if profile is not None:
+        base = replace(base, profile=profile_of(profile))
+    d = integral(name, conv, base)
     if d.closed_form is None:
         raise Unsupported(f"{name} under {conv.name} has no closed form; roots need one")
     grid = [Fraction(float(w)) for w in np.logspace(*SCAN)]
@@ -90,9 +102,9 @@ def roots(name: str, conv: Convention, digits: int = 30) -> list[Root]:
     return found
 
 
-def limits(name: str, conv: Convention) -> tuple[Limit, Limit]:
+def limits(name: str, conv: str | Convention = "paper") -> tuple[Limit, Limit]:
     """Limits of ``name`` as omega -> 0 and omega -> oo, with the leading term of a divergence."""
-    d = integral(name, conv)
+    d = integral(name, parse(conv))
     if d.closed_form is None:
         raise Unsupported(f"{name} under {conv.name} has no closed form; limits need one")
     return limits_of(d)

@@ -60,12 +60,14 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     v.add_argument("--convention", help="paper (default), consistent or J-N-G (see README); not taken by eq32.*")
     v.add_argument("--method", help="auto (default: certified) or, for dvx and dvz, one of " + ", ".join(METHODS))
     v.add_argument("--json", action="store_true", help="print one JSON object")
+    _setting_options(v)
 
     r = sub.add_parser("roots", help="certified sign changes of dvx and dvz in omega")
     r.add_argument("--digits", default="30", help=f"digits of each root, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS} "
                    "(default 30)")
-    r.add_argument("--convention", default="paper", help="paper (default), consistent or J-N-G (see README)")
+    r.add_argument("--convention", default=None, help="paper (default), consistent or J-N-G (see README)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
+    _setting_options(r)
 
     c = sub.add_parser("check", help="run every equation check of the ledger")
     c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list (- for stdout)")
@@ -90,6 +92,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     t.add_argument("--roots-and-limits", action="store_true",
                    help="instead: every convention's roots and limits of dvx and dvz as JSON (--digits applies)")
     t.add_argument("--out", default="-", help="output file (default - : standard output)")
+    _setting_options(t)
 
     rp = sub.add_parser("report", help="the derivation as LaTeX and PDF, with the paper's figures redrawn")
     rp.add_argument("--out", default="reports", help="folder for report.tex, report.pdf and the figures "
@@ -134,6 +137,33 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
                    "full run; --quick needs --out, so it never overwrites the committed full-run reports)")
     b.add_argument("--json", metavar="FILE", help="write the rows as JSON here instead of OUT/bench.json")
     return p
+
+
+def _setting_options(p: argparse.ArgumentParser) -> None:
+    """The setting's options, the same for every command that takes a kernel."""
+    p.add_argument("--profile", help="kernel profile (default monaghan-lattanzio; see sphsym profiles)")
+    p.add_argument("--scene", metavar="FILE.toml", help="take the profile, shape, convention and gamma from a scene "
+                   "file; the command's own options replace the scene's grid")
+
+
+def _setting(args: argparse.Namespace, quantity: str | None = None):
+    """(setting, parameters) from --scene and --profile (None, {} when neither is given: the paper's kernel)."""
+    if not getattr(args, "scene", None) and not getattr(args, "profile", None):
+        return None, {}
+    from sphsym.model.setting import make_setting, profile_of
+
+    if args.scene:
+        from sphsym.apps import scenes
+
+        scene = scenes.load(args.scene)
+        conv = scene.conventions[0]
+        setting, point = scene.setting(conv, scene.grid[0])
+        if args.profile:
+            setting = scenes.replace(setting, profile=profile_of(args.profile))
+        if "omega" in setting.parameters and getattr(args, "omega", None) is not None:
+            point = {k: v for k, v in point.items() if k != "omega"}
+        return setting, point
+    return make_setting(profile=args.profile), {}
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -350,9 +380,10 @@ def _table(args: argparse.Namespace) -> int:
         omegas = grid(lo, hi, count(n, "N of --omega-range"), spacing=args.spacing)
     else:
         omegas = grid(args.omega_min, args.omega_max, count(args.points, "points"))
+    setting, _ = _setting(args)
     text = table([q.strip() for q in args.quantity.split(",")], omegas, digits=inputs.digits_value(args.digits),
                  convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma, fmt=args.format,
-                 command=" ".join(["sphsym", *_without_out(args.argv)]))
+                 command=" ".join(["sphsym", *_without_out(args.argv)]), setting=setting)
     target.write(text)
     return 0
 
@@ -375,11 +406,17 @@ def _value(args: argparse.Namespace) -> int:
     from sphsym.api import fast
 
     options = {"gamma": args.gamma, "digits": args.digits, "convention": args.convention, "method": args.method}
-    result = fast.value(args.quantity, args.omega, **options)  # None: no stored program, take SymPy's path
+    result = None
+    if not args.scene and not args.profile:  # the paper's kernel: a stored program may answer without SymPy
+        result = fast.value(args.quantity, args.omega, **options)  # None: no stored program, take SymPy's path
     if result is None:
         from sphsym.api.values import value
 
-        result = value(args.quantity, args.omega, **options)
+        setting, point = _setting(args)
+        omega = args.omega
+        if setting is not None and "omega" in point:
+            omega = point.pop("omega")
+        result = value(args.quantity, omega, setting=setting, parameters=point or None, **options)
     if args.json:
         d = result.as_dict()
         print(json.dumps({k: d[k] for k in JSON_KEYS}))
@@ -394,9 +431,10 @@ def _roots(args: argparse.Namespace) -> int:
     from sphsym.api.analysis import roots
     from sphsym.model.conventions import parse
 
-    conv = parse(args.convention)
+    setting, _ = _setting(args)
+    conv = parse(args.convention or (setting.convention if setting is not None else "paper"))
     digits = inputs.digits_value(args.digits)
-    out = {name: roots(name, conv, digits) for name in ("dvx", "dvz")}
+    out = {name: roots(name, conv, digits, setting=setting) for name in ("dvx", "dvz")}
     if args.json:
         print(json.dumps({name: [r.as_dict() for r in rs] for name, rs in out.items()}))
         return 0

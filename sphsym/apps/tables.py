@@ -31,15 +31,14 @@ import mpmath
 from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.values import value
 from sphsym.errors import SphsymError
-from sphsym.evaluation.estimate import round_significant, round_up
+from sphsym.evaluation.estimate import round_significant, round_up, rounds_uniquely
 from sphsym.model import inputs
 from sphsym.model.conventions import parse
+from sphsym.model.setting import Setting
 from sphsym.progress import Progress
 from sphsym.version import __version__
 
 COLUMNS = ("omega", "quantity", "convention", "value", "error_bound", "rounding", "method")
-#: Extra digits asked of arb, in turn, until the ball rounds one way (Ziv's strategy).
-GUARDS = (4, 12, 40)
 #: Rows computed in one process below this; above it every core is used.
 PARALLEL_FROM = 400
 
@@ -68,31 +67,26 @@ def _plain(d: Decimal, digits: int) -> str:
     return format(d, "f") if -6 <= d.adjusted() < digits else format(d, "E")
 
 
-def certified_cell(name: str, omega: str, conv: str, gamma: str | None, digits: int) -> tuple[str, str, str, str]:
-    """(value, error_bound, rounding, method) of one cell."""
-    last = None
-    for guard in GUARDS:
-        r = value(name, omega, digits=digits + guard, convention=conv, gamma=gamma)
-        est = r.estimate
-        mid, rad = Fraction(est.mid), Fraction(est.radius)
-        last = r
-        if est.status == "exact":
-            return r.value, "0", "exact", r.method
-        lo, hi = mid - rad, mid + rad
-        if lo > 0 or hi < 0:
-            a, b = round_significant(lo, digits), round_significant(hi, digits)
-            if a == b:
-                half_ulp = Fraction(1, 2) * Fraction(10) ** (a.adjusted() - digits + 1)
-                return _plain(a, digits), round_up(half_ulp), "correct", r.method
-    # Zero in the ball, or a rounding boundary within it at every guard: print with a bound.
-    r = value(name, omega, digits=digits, convention=conv, gamma=gamma)
-    return r.value, r.error_bound, "bound", (last or r).method
+def certified_cell(name: str, omega: str, conv: str, gamma: str | None, digits: int,
+                   setting: Setting | None = None) -> tuple[str, str, str, str]:
+    """(value, error_bound, rounding, method) of one cell: ``value`` is correctly rounded where
+    its whole ball rounds to one decimal (``correct``, bound half a unit in the last digit)."""
+    r = value(name, omega, digits=digits, convention=conv, gamma=gamma, setting=setting)
+    est = r.estimate
+    if est.status == "exact":
+        return r.value, "0", "exact", r.method
+    if est.status == "relative" and rounds_uniquely(est, digits):
+        a = round_significant(Fraction(est.mid), digits)
+        half_ulp = Fraction(1, 2) * Fraction(10) ** (a.adjusted() - digits + 1)
+        return r.value, round_up(half_ulp), "correct", r.method
+    # Zero in the ball, or a rounding boundary within it at every guard: printed with a bound.
+    return r.value, r.error_bound, "bound", r.method
 
 
 def _row(task: tuple) -> list[str]:
-    w, name, conv, gamma, digits = task
+    w, name, conv, gamma, digits, setting = task
     try:
-        v, bound, rounding, method = certified_cell(name, w, conv, gamma, digits)
+        v, bound, rounding, method = certified_cell(name, w, conv, gamma, digits, setting)
     except SphsymError as exc:  # a pole (S or E_z,corr at a root): no value, and why
         v, bound, rounding, method = "", "", "none", str(exc).split(";")[0][:120]
     return [w, name, conv, v, bound, rounding, method]
@@ -100,7 +94,7 @@ def _row(task: tuple) -> list[str]:
 
 def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convention: str | list[str] = "paper",
           gamma: str = "5/3", progress: bool | None = None, fmt: str = "csv", command: str | None = None,
-          workers: int | None = None) -> str:
+          workers: int | None = None, setting: Setting | None = None) -> str:
     """The table as text (``fmt`` "csv" or "json"); see the module docstring."""
     conventions = [convention] if isinstance(convention, str) else list(convention)
     names = [parse(c).name for c in conventions]  # an unknown convention fails here
@@ -113,7 +107,7 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
     for w in omegas:
         inputs.positive(w, "omega")
     g = inputs.text(inputs.gamma_value(gamma))
-    tasks = [(w, q, c, g if QUANTITIES[q].uses_gamma else None, digits)
+    tasks = [(w, q, c, g if QUANTITIES[q].uses_gamma else None, digits, setting)
              for w in omegas for q in quantities for c in names]
     rows: list[list[str]] = []
     # A live bar on a terminal only: a table's progress is not worth CI log lines.
@@ -129,11 +123,11 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
                 rows.append(_row(task))
                 if i % 25 == 0:
                     bar.step(i + 1)
-    return _render(rows, fmt, _metadata(rows, names, g, digits, command, quantities))
+    return _render(rows, fmt, _metadata(rows, names, g, digits, command, quantities, setting))
 
 
 def _metadata(rows: list[list[str]], conventions: list[str], gamma: str, digits: int, command: str | None,
-              quantities: list[str]) -> dict:
+              quantities: list[str], setting: Setting | None = None) -> dict:
     from sphsym.model.profile import monaghan_lattanzio
 
     body = "\n".join(",".join(r) for r in rows).encode()
@@ -144,7 +138,8 @@ def _metadata(rows: list[list[str]], conventions: list[str], gamma: str, digits:
         "conventions": ", ".join(conventions),
         "gamma": gamma,
         "C": "1 (C^k = 1 along the quantity's axis)",
-        "profile": monaghan_lattanzio().name,
+        "profile": monaghan_lattanzio().name if setting is None else setting.profile.name,
+        **({} if setting is None else {"shape": setting.shape_name}),
         "methods": ", ".join(sorted({r[6] for r in rows if r[5] != "none"})),
         "digits": str(digits),
         "rounding": "correct: |value - true| <= half a unit in the last digit; bound: |value - true| <= error_bound; "
