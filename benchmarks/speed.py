@@ -469,7 +469,7 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       + ", ".join(f"{k}: {v:.3g}" for k, v in fitted.items())
                       + f"; first call in a fresh process {first_sweep:.2f} s CPU on 0.5..2, {first_mixed:.2f} s on "
                       "1e-12..1e12 (binades fitted on first use); the exhaustive measurement is tests/test_pieces.py "
-                      "and python -m benchmarks.double_accuracy (reports/double-accuracy.md). The direct path "
+                      "and python -m sphsym.benchmarks.double_accuracy (reports/double-accuracy.md). The direct path "
                       "(A + B L in numpy, longdouble refinement): " + ", ".join(f"{k}: {v:.3g}" for k, v in direct.items())
                       + f" values/s, {max_ulp:.2f} ulp where its condition is <= 1000"))
     # 4. Table.

@@ -21,9 +21,9 @@ STAGES = {
     "sphsym.derivation": 2,
     "sphsym.evaluation": 3,
     "sphsym.api": 4,
-    "derivations": 5,
+    "sphsym.derivations": 5,
     "sphsym.ledger": 6,
-    "sphsym.apps": 7, "benchmarks": 7,
+    "sphsym.apps": 7, "sphsym.benchmarks": 7,
     "sphsym": 8,  # the package face (__init__, __main__): imported by nobody inside
 }
 
@@ -31,6 +31,8 @@ STAGES = {
 def _module_name(path: Path) -> str:
     rel = path.relative_to(ROOT).with_suffix("")
     parts = list(rel.parts)
+    if parts[0] in ("derivations", "benchmarks"):  # installed as sphsym.derivations, sphsym.benchmarks
+        parts.insert(0, "sphsym")
     if parts[-1] == "__init__":
         parts.pop()
     return ".".join(parts)
@@ -124,3 +126,21 @@ def test_no_sys_path_edits():
     offenders = [str(p.relative_to(ROOT)) for p in ROOT.joinpath("sphsym").rglob("*.py")
                  if "sys.path" in p.read_text(encoding="utf-8")]
     assert not offenders
+
+
+def test_the_wheel_installs_nothing_outside_the_sphsym_namespace(tmp_path):
+    """derivations/ and benchmarks/ ship as sphsym.derivations and sphsym.benchmarks (setuptools
+    package-dir), so site-packages gets one top-level name: a generic 'derivations' package
+    would shadow, or be shadowed by, another project's."""
+    import subprocess
+    import sys
+    import zipfile
+
+    done = subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--disable-pip-version-check",
+                           "-w", str(tmp_path), str(ROOT)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (wheel,) = tmp_path.glob("*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    top = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
+    assert top == {"sphsym"}, top
+    assert "sphsym/derivations/ledger.toml" in names and "sphsym/benchmarks/speed.py" in names
