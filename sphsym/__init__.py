@@ -22,6 +22,8 @@ _FACE = {
     "InputError": "sphsym.errors", "NotCertified": "sphsym.errors", "SphsymError": "sphsym.errors",
     "Unsupported": "sphsym.errors", "Estimate": "sphsym.evaluation.estimate", "METHODS": "sphsym.evaluation.methods",
     "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
+    "Setting": "sphsym.model.setting", "make_setting": "sphsym.model.setting", "PROFILES": "sphsym.model.profile",
+    "SHAPES": "sphsym.model.shape",
 }
 
 
@@ -35,5 +37,6 @@ def __dir__() -> list[str]:
     return sorted([*globals(), *_FACE])
 
 
-__all__ = ["METHODS", "PRESETS", "QUANTITIES", "Convention", "Estimate", "InputError", "NotCertified", "Result",
-           "SphsymError", "Unsupported", "__version__", "limits", "roots", "value", "values"]
+__all__ = ["METHODS", "PRESETS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
+           "NotCertified", "Result", "Setting", "SphsymError", "Unsupported", "__version__", "limits", "make_setting",
+           "roots", "value", "values"]

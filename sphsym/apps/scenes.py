@@ -41,8 +41,10 @@ import numpy as np
 import sympy as sp
 
 from sphsym.api.engine import NotApplicable, Point
+from sphsym.api.fast import GUARD_DIGITS
 from sphsym.api.quantities import BY_FAMILY, QUANTITIES, Quantity
 from sphsym.errors import InputError, NotCertified, Unsupported
+from sphsym.evaluation.quadrature import PRODUCT_GRIDS
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
@@ -293,11 +295,13 @@ def plan(scene: Scene) -> list[str]:
             if conv.jacobian == "reciprocal" and not axisym:
                 lines.append(f"  {conv.name}: not applicable (the reciprocal Jacobian needs an axisymmetric shape)")
                 continue
+            guarded = scene.digits + GUARD_DIGITS
             how = (f"certified: arb closed form where the engine finds one, else acb.integral, at {scene.digits} "
-                   f"digits + 3 guard (working precision from about {int((scene.digits + 3) * 3.33) + 30} bits, "
+                   f"digits + {GUARD_DIGITS} guard (working precision from about {int(guarded * 3.33) + 30} bits, "
                    "raised until certified)"
-                   if axisym else "double precision, 96 x 64 and 48 x 32 Gauss-Legendre x midpoint grids, "
-                                  "error estimated")
+                   if axisym else f"double precision, Gauss-Legendre x midpoint grids from {PRODUCT_GRIDS[0][0]} x "
+                                  f"{PRODUCT_GRIDS[0][1]}, doubled until the estimated error is 10x below the last "
+                                  f"digit (at most {PRODUCT_GRIDS[-1][0]} x {PRODUCT_GRIDS[-1][1]}; refused beyond)")
             lines.append(f"  {conv.name}: {how}")
     if "eq32" in scene.quantities:
         lines.append("eq32: the profile's radial moments by SymPy (exact), once for the scene; each calculus "

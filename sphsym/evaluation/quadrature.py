@@ -122,13 +122,18 @@ def sphere_product_rule(n_u: int = 96, n_phi: int = 64):
 PRODUCT_GRIDS = ((24, 16), (48, 32), (96, 64), (192, 128), (384, 256), (768, 512))
 
 
+def _small(err: float, value: float, digits: int) -> bool:
+    """err ten times below the last of ``digits`` significant digits of ``value`` (absolute below 1)."""
+    return err <= 0.1 * 10.0 ** -digits * max(abs(value), 1.0) if abs(value) < 1 else err <= 0.1 * 10.0 ** -digits * abs(value)
+
+
 def product_rule_2d(angular: sp.Expr, digits: int) -> Estimate:
     """int over the unit sphere of ``angular``(theta, phi) dOmega, in double, refined until the
     estimated error is ten times below the last of ``digits`` significant digits.
 
     The rule (Gauss-Legendre in u = cos(theta) times midpoints in phi) converges
     spectrally for a smooth, periodic integrand; the error of each grid is estimated by
-    its distance from the grid of half the size (an estimate, not a bound:
+    its distances from the two grids before it (an estimate, not a bound:
     ``rigorous=False``), plus the double rounding of the sum.  When even the finest grid
     does not reach the digits, :class:`~sphsym.errors.NotCertified` says how many it gives.
     """
@@ -139,7 +144,8 @@ def product_rule_2d(angular: sp.Expr, digits: int) -> Estimate:
     from sphsym.model.symbols import theta as _theta
 
     f = sp.lambdify((_theta, _phi), angular, "numpy")
-    previous, err, value = None, None, None
+    values: list[float] = []
+    err, value = float("inf"), float("nan")
     for n_u, n_phi in PRODUCT_GRIDS:
         T, P, W = sphere_product_rule(n_u, n_phi)
         with np.errstate(all="ignore"):
@@ -147,14 +153,16 @@ def product_rule_2d(angular: sp.Expr, digits: int) -> Estimate:
         value = float(np.sum(terms))
         if not np.isfinite(value):
             raise NotCertified("the 2-D product rule met a non-finite integrand value (h = 0 or a pole on the sphere)")
-        rounding = 4e-16 * float(np.sum(np.abs(terms)))
-        if previous is not None:
-            err = abs(value - previous) + rounding
-            if err <= 0.1 * 10.0 ** -digits * abs(value) or err <= 0.1 * 10.0 ** -digits and abs(value) < 1:
+        values.append(value)
+        if len(values) >= 3:
+            # Two successive halvings must both agree: the rule's nodes and weights and the integrand's
+            # own cancellation near the poles leave a floor (seen: 5e-13 at 768 x 512, growing with
+            # the grid) that one halving alone can mistake for convergence.
+            err = abs(values[-1] - values[-2]) + abs(values[-2] - values[-3]) + 4e-16 * float(np.sum(np.abs(terms)))
+            if _small(err, value, digits):
                 return Estimate(Fraction(value), Fraction(err), f"2-D product rule {n_u} x {n_phi}, double (estimate)",
                                 False)
-        previous = value
-    reached = max(0, int(-np.log10(max(err, 1e-300) / max(abs(value), 1e-300))) - 1)
+    reached = max(0, int(-np.log10(max(err, 1e-300) / max(abs(value), 1.0))) - 1)
     raise NotCertified(f"the 2-D product rule in double reaches about {reached} digits for this phi-dependent shape "
                        f"(estimated error {err:.1e} at {PRODUCT_GRIDS[-1][0]} x {PRODUCT_GRIDS[-1][1]}); ask for "
                        f"{reached} digits or fewer")

@@ -223,3 +223,5 @@ PRESETS: dict[str, Preset] = {
 }
 #: Preset parameters that may be zero or negative (angles); every other one must be > 0.
 SIGNED_PARAMETERS = frozenset({"alpha", "beta", "gamma_euler"})
+#: The shape presets under the package face's name (``sphsym.SHAPES``).
+SHAPES = PRESETS
