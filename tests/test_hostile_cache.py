@@ -160,3 +160,235 @@ def test_serial_round_trips_and_refuses_what_it_does_not_know():
             serial.decode(bad)
     with pytest.raises(serial.Unencodable):
         serial.encode(object())
+
+
+# -- the cache is a hint, never an authority (issue: "A forged cache entry is certified") ------
+
+import hmac  # noqa: E402
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+WARNING = "disagrees with an independent check"
+VALUE_DVX = [sys.executable, "-m", "sphsym", "value", "dvx", "--omega", "2"]
+API_DVX = [sys.executable, "-c", "import sphsym; print(sphsym.value('dvx', '2').value)"]
+
+
+def _run(cmd, folder, timeout=300):
+    env = dict(os.environ, SPHSYM_CACHE_DIR=str(folder))
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def warm(tmp_path_factory):
+    """A cache folder holding genuine derive-* and program-* entries for dvx (paper), and
+    what the command line and the API print from it: derived once for the module."""
+    folder = tmp_path_factory.mktemp("warm") / "cache"
+    cli = _run(VALUE_DVX, folder)  # SymPy path: derives, stores the derivation and the program
+    assert cli.returncode == 0, cli.stderr
+    api = _run(API_DVX, folder)
+    assert api.returncode == 0, api.stderr
+    assert list(folder.glob("program-*")) and list(folder.glob("derive-*"))
+    return folder, cli.stdout, api.stdout
+
+
+@pytest.fixture()
+def copy(warm, tmp_path):
+    folder = tmp_path / "cache"
+    shutil.copytree(warm[0], folder)
+    folder.chmod(0o700)
+    return folder
+
+
+def _resign(folder, namespace, old, new):
+    """Rewrite every ``namespace`` entry holding ``old`` and sign it again with the folder's
+    own secret, as anyone who can write the folder can; returns how many were rewritten."""
+    secret = (folder / ".secret").read_bytes()
+    n = 0
+    for path in folder.glob(f"{namespace}-*{cache.SUFFIX}"):
+        head, _, payload = path.read_bytes().split(b"\n", 2)
+        if old not in payload:
+            continue
+        payload = payload.replace(old, new)
+        mac = hmac.new(secret, payload, hashlib.sha256).hexdigest().encode()
+        path.write_bytes(head + b"\n" + mac + b"\n" + payload)
+        n += 1
+    return n
+
+
+# The program's form is -4 + 3 omega^-3 L(omega^-3); its integrand holds 2 - 3 omega^3 ...
+FORM_A = (b'"tree":["Add",[["Integer","-4"]', b'"tree":["Add",[["Integer","-5"]')
+INTEGRAND = (b'["Integer","2"]', b'["Integer","3"]')
+
+
+@pytest.mark.parametrize("old, new", [FORM_A, INTEGRAND], ids=["form", "integrand"])
+def test_a_resigned_forged_program_changes_no_printed_digit(copy, warm, old, new):
+    assert _resign(copy, "program", old, new) >= 1
+    done = _run(VALUE_DVX, copy)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == warm[1]
+    assert done.stderr.count(WARNING) == 1, done.stderr
+    again = _run(VALUE_DVX, copy)  # discarded and stored again: no warning the next time
+    assert again.stdout == warm[1] and WARNING not in again.stderr
+
+
+def test_a_resigned_forged_derivation_changes_no_digit_of_the_api_value(copy, warm):
+    assert _resign(copy, "derive", b'"a":{"sympy":["Integer","-4"]}', b'"a":{"sympy":["Integer","-5"]}') >= 1
+    done = _run(API_DVX, copy)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == warm[2]
+    assert done.stderr.count(WARNING) == 1, done.stderr
+
+
+TEN_4000 = b'["Integer","1' + b"0" * 4000 + b'"]'
+
+
+@pytest.mark.parametrize("namespace, cmd", [("program", VALUE_DVX), ("derive", API_DVX)])
+@pytest.mark.parametrize("old, new", [(b'["Integer","-4"]', b'["Integer"]'), (b'["Integer","-3"]', TEN_4000)],
+                         ids=["Integer-without-value", "exponent-10^4000"])
+def test_malformed_forged_trees_are_a_miss(copy, warm, namespace, cmd, old, new):
+    if namespace == "program":  # the program only: the derivation behind it stays genuine
+        old = b'"tree":["Add",[' + old if old.endswith(b'"-4"]') else old
+    assert _resign(copy, namespace, old, new) >= 1
+    done = _run(cmd, copy)
+    assert done.returncode == 0, done.stderr  # never 70 (an internal error)
+    assert done.stdout == (warm[1] if cmd is VALUE_DVX else warm[2])
+
+
+def test_the_program_is_checked_once_per_process(warm, monkeypatch):
+    """The independent check runs before the first value of a process, not per call."""
+    from sphsym.api import fast
+    from sphsym.evaluation import program
+
+    monkeypatch.setenv("SPHSYM_CACHE_DIR", str(warm[0]))
+    monkeypatch.setattr(fast, "_PROGRAMS", {})
+    monkeypatch.setattr(cache, "_verified", set())
+    calls = []
+    real = program.disagreement
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(fast, "disagreement", counting)
+    for w in ("2", "0.5", "3"):
+        assert fast.value("dvx", w) is not None
+    assert len(calls) == 1
+
+
+def test_forged_check_evidence_is_not_reported(folder, monkeypatch):
+    """A re-signed check-* group under the key the ledger used is not read back."""
+    from sphsym.api.checks import Check
+    from sphsym.ledger import run as ledger
+
+    def genuine():
+        return [Check("eq9", "Eq. 9", "paper", {"paper": "x"}, "recomputed evidence", True, True)]
+
+    monkeypatch.setattr(ledger, "check_factories", lambda: [("section2.demo", genuine)])
+    forged = [Check("eq9", "Eq. 9", "paper", {"paper": "x"}, "FORGED evidence", True, True)]
+    cache.cached("check", ("section2.demo", ledger._inputs_hash()), lambda: forged, types=(Check,))
+    checks = ledger.run(progress=False, reuse=True)
+    assert [c.evidence for c in checks] == ["recomputed evidence"]
+
+
+def test_a_fifo_as_the_secret_does_not_hang(folder):
+    folder.mkdir(mode=0o700)
+    os.mkfifo(folder / ".secret", 0o600)
+    code = "from sphsym.derivation import cache; print(cache.cached('demo', ('k',), lambda: 7))"
+    done = _run([sys.executable, "-c", code], folder, timeout=60)
+    assert done.returncode == 0 and done.stdout == "7\n"
+    assert "secret" in done.stderr and done.stderr.count("\n") == 1
+
+
+def test_a_full_disk_leaves_no_secret(folder, monkeypatch):
+    import errno
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(cache.os, "fsync", full)
+    assert cache.cached("demo", ("k",), lambda: 5) == 5
+    assert not (folder / ".secret").exists() and not list(folder.iterdir())
+
+
+def test_concurrent_first_runs_agree_on_one_secret(tmp_path):
+    """8 processes starting together on an empty folder, several times: none finds a
+    half-written secret, and all read back what one of them stored."""
+    code = ("import sys, time\nfrom sphsym.derivation import cache\nstart = float(sys.argv[1])\n"
+            "while time.time() < start: pass\n"
+            "cache.store('demo', ('k',), 1)\nprint(cache.stored('demo', ('k',)))\n")
+    for trial in range(6):
+        folder = tmp_path / f"c{trial}"
+        start = time.time() + 1.0
+        procs = [subprocess.Popen([sys.executable, "-c", code, str(start)], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True,
+                                  env=dict(os.environ, SPHSYM_CACHE_DIR=str(folder))) for _ in range(8)]
+        outs = [p.communicate(timeout=120) for p in procs]
+        for out, err in outs:
+            assert "secret" not in err, err
+            assert out == "1\n", (out, err)
+        assert len((folder / ".secret").read_bytes()) == cache.SECRET_BYTES
+        assert not list(folder.glob("*.tmp"))
+
+
+def test_clear_removes_only_what_the_cache_wrote(folder, tmp_path):
+    folder.mkdir(mode=0o700)
+    cache.cached("demo", ("k",), lambda: 1)
+    keep = {"check.json": "[]", "bench.json": "{}", "lattice.json": "{}", "double-accuracy.json": "{}",
+            "derive-" + "0" * 32 + ".json": "{}"}  # named like an entry, without the format header
+    for name, text in keep.items():
+        (folder / name).write_text(text)
+    (folder / "sub").mkdir()
+    (folder / "sub" / ("demo-" + "1" * 32 + ".json")).write_bytes(cache.FORMAT + b"x")  # not in the folder itself
+    assert cache.clear() == 1
+    assert sorted(p.name for p in folder.iterdir()) == sorted([*keep, "sub"])
+    assert (folder / "sub" / ("demo-" + "1" * 32 + ".json")).exists()
+
+
+def test_clear_refuses_a_symlinked_or_shared_folder(folder, tmp_path, monkeypatch):
+    folder.mkdir(mode=0o700)
+    cache.cached("demo", ("k",), lambda: 1)
+    before = sorted(p.name for p in folder.iterdir())
+    link = tmp_path / "link"
+    link.symlink_to(folder, target_is_directory=True)
+    monkeypatch.setenv("SPHSYM_CACHE_DIR", str(link))
+    with pytest.raises(OSError):
+        cache.clear()
+    monkeypatch.setenv("SPHSYM_CACHE_DIR", str(folder))
+    folder.chmod(0o777)
+    with pytest.raises(OSError):
+        cache.clear()
+    folder.chmod(0o700)
+    assert sorted(p.name for p in folder.iterdir()) == before
+
+
+def test_a_relative_xdg_cache_home_is_ignored(tmp_path, monkeypatch):
+    monkeypatch.delenv("SPHSYM_CACHE_DIR")
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/cache")
+    assert cache.cache_dir() == tmp_path / ".cache" / "sphsym"
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache.cache_dir() == tmp_path / "xdg" / "sphsym"
+
+
+def test_a_derivation_key_does_not_depend_on_the_command_line_source(tmp_path, monkeypatch):
+    """Editing sphsym/apps/ (or api/) keeps every cached derivation; editing the engine does not."""
+    package = tmp_path / "sphsym"
+    shutil.copytree(Path(cache.__file__).parents[1], package, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(cache, "PACKAGE", package)
+    parts = ("derive", 0, 0, "reciprocal-angular-ratio", "paper-ellipsoid")
+
+    def key_after(edit=None):
+        if edit is not None:
+            with open(package / edit, "a") as fh:
+                fh.write("\n# edited\n")
+        cache._source_hash.cache_clear()
+        return cache.key(*parts)
+
+    before = key_after()
+    assert key_after("apps/cli.py") == before
+    assert key_after("api/fast.py") == before
+    assert key_after("derivation/closedform.py") != before
+    cache._source_hash.cache_clear()

@@ -16,11 +16,12 @@ from pathlib import Path
 from sphsym.api.checks import Check
 from sphsym.progress import Progress
 
-SECTIONS = ("derivations.section2", "derivations.section3", "derivations.section4", "derivations.section5")
+SECTIONS = ("sphsym.derivations.section2", "sphsym.derivations.section3", "sphsym.derivations.section4",
+            "sphsym.derivations.section5")
 
 
 def ledger_path() -> Path:
-    import derivations
+    import sphsym.derivations as derivations
 
     return Path(derivations.__file__).with_name("ledger.toml")
 
@@ -51,38 +52,37 @@ def check_factories() -> list[tuple[str, Callable[[], Iterable[Check]]]]:
 
 
 def _inputs_hash() -> str:
-    """What a group of checks depends on beyond the engine: derivations/ and the libraries."""
+    """What a group of checks depends on: derivations/, the whole package and the libraries
+    (kept for callers that key their own results by it; the groups themselves are not cached)."""
     import hashlib
-    from importlib.metadata import version
+
+    from sphsym.derivation.cache import source_hash
 
     h = hashlib.sha256()
     for path in sorted(ledger_path().parent.glob("*.py")):
         h.update(path.name.encode() + path.read_bytes())
-    for lib in ("sympy", "mpmath", "numpy", "scipy", "python-flint"):
-        h.update(f"{lib}={version(lib)}".encode())
+    h.update(source_hash(("",)).encode())  # a check may use any part of the package
     return h.hexdigest()
 
 
 def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     """Run every check; attach the recorded (step, exact) pairs.
 
-    With ``reuse`` a group of checks whose inputs are unchanged (engine source,
-    ``derivations/`` source, library versions: all in the cache key) is read from the
-    on-disk cache instead of recomputed; its result is a deterministic function of
-    those inputs.  ``reuse=False`` recomputes every group (and stores the new results,
-    so a report made next reads them).
+    Check evidence is always recomputed, never read back from the on-disk cache: the cache
+    is a hint, not an authority (:mod:`sphsym.derivation.cache`), and a stored group has no
+    independent route to check it by other than running it again.  What makes a rerun
+    quick is the cache of the derivations the checks use, each checked against
+    acb.integral before use.  ``reuse`` is kept for callers (``--recompute``); reuse of
+    those derivations is all it could mean, and they are always checked.
     """
-    from sphsym.derivation.cache import cached
-
+    del reuse  # no stored group is ever reused (see above)
     record = recorded()
     factories = check_factories()
     checks: list[Check] = []
-    inputs = _inputs_hash()
     with Progress(len(factories), "check", show=progress) as bar:
         for i, (name, factory) in enumerate(factories, 1):
             bar.step(i, name)
-            group = cached("check", (name, inputs), lambda f=factory: list(f()), types=(Check,), refresh=not reuse)
-            for c in group:
+            for c in factory():
                 c.recorded = recorded_pair(record.get(c.id))
                 c.section = name.split(".")[0]
                 checks.append(c)
