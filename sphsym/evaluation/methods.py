@@ -17,6 +17,7 @@ from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
 from sphsym.evaluation.estimate import Estimate
 from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
+from sphsym.evaluation.verify import disagreement_of_derivation  # noqa: F401 - registers the cache check
 from sphsym.model.symbols import omega as _omega
 
 #: What a method needs from the derivation.
