@@ -1,0 +1,346 @@
+"""The paper's continuum results tested by actual SPH sums over particles.
+
+Setting (the paper's Section 2): uniform density, u = u_0 + C.x, p = (gamma - 1) u rho,
+and the SPH momentum equation dv_i/dt = -sum_j m (p_i/rho^2 + p_j/rho^2) grad_i W_ij.
+With unit number density (m/rho = 1) and an even kernel this is
+
+    dv_i^k/dt = (gamma - 1) sum_j (u_i + u_j) d_W^k(d_j),   d_j = x_j - x_i,
+
+and with u_i = 0 at the particle (the 2 u_i sum_j grad W term measures only the
+lattice's asymmetry, not the kernel) and C^k = 1 it is
+(gamma - 1) sum_j d_j^k dW/dx^k(d_j): the discrete form of the continuum
+(gamma - 1) int x^k dW/dx^k d^3x that :func:`sphsym.value` certifies.
+
+The kernel gradient is the Cartesian one of :mod:`sphsym.derivation.cartesian`,
+differentiated by SymPy from the same profile and shape objects as the continuum
+analysis (nothing of Eq. 8 or Eq. 17 is typed again), compiled once per shape and
+convention.  Only the chain-rule Jacobian gives a gradient that is a vector field; the
+reciprocal-Jacobian conventions (the printed equations') are reported as not
+applicable.  Neighbours come from ``scipy.spatial.cKDTree``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from functools import cached_property, lru_cache
+
+import numpy as np
+import sympy as sp
+from scipy.spatial import cKDTree
+
+from sphsym.api.lattices import LATTICES, points
+from sphsym.api.values import value
+from sphsym.derivation.cartesian import gradient, h_cartesian
+from sphsym.errors import InputError, SphsymError
+from sphsym.model.conventions import ALL, Convention, parse
+from sphsym.model.profile import monaghan_lattanzio, q
+from sphsym.model.setting import Setting, profile_of
+from sphsym.model.shape import h0, paper_ellipsoid
+from sphsym.model.symbols import X, phi, theta
+
+GAMMA = 5 / 3
+APPLICABLE = tuple(c for c in ALL if c.jacobian == "chain")
+NOT_APPLICABLE = tuple(c for c in ALL if c.jacobian != "chain")
+H_RATIOS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 16.0)
+AXES = {"x": 0, "z": 2}
+AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+CHUNK = 1 << 15
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """dW/dx^k of one setting with a fixed shape: numpy functions of the neighbour vectors.
+
+    ``setting`` holds the profile, the shape (no free parameters left: a family is given
+    its omega by :func:`kernel_for`), the convention and gamma; ``omega`` is kept for the
+    paper's family (the tables' column), else "-".
+    """
+
+    setting: Setting
+    omega: str = "-"
+    largest_h: float | None = None  # max h/h_0 over directions when known exactly (the paper's family)
+
+    @property
+    def convention(self) -> Convention:
+        return self.setting.convention
+
+    @property
+    def support(self) -> float:
+        """Largest q of the profile (2 for the cubic spline)."""
+        return float(self.setting.profile.support)
+
+    @cached_property
+    def reach(self) -> float:
+        """Largest |d| with W != 0, per unit h_0: the support times the largest h/h_0 over
+        directions (sampled on a 181 x 360 grid and widened by 1 %: the neighbour search
+        must not miss the support's edge)."""
+        return self.support * (self.largest_h if self.largest_h is not None else _largest_h(self.setting.shape))
+
+    def grad(self, d: np.ndarray, k: int, h: float) -> np.ndarray:
+        return _compiled(self.setting, k)(d, h)
+
+
+@lru_cache(maxsize=64)
+def _largest_h(shape) -> float:
+    f = sp.lambdify((theta, phi), shape.h.subs(h0, 1), "numpy")
+    T, P = np.meshgrid(np.linspace(0, np.pi, 181), np.linspace(0, 2 * np.pi, 360, endpoint=False))
+    with np.errstate(all="ignore"):
+        values = np.asarray(f(T, P), dtype=float) * np.ones_like(T)
+    return 1.01 * float(np.nanmax(values))
+
+
+def _chain_only(c: Convention) -> Convention:
+    if c.jacobian != "chain":
+        raise InputError(f"{c.name}: the reciprocal-Jacobian gradient is not a vector field (singular on a plane); "
+                         f"accepted: {', '.join(x.code for x in APPLICABLE)}")
+    return c
+
+
+def kernel(omega: str, conv: str | Convention, profile: object = None) -> Kernel:
+    """The paper's ellipsoid at ``omega`` with ``profile`` (default the cubic spline) under ``conv``."""
+    c = _chain_only(parse(conv) if isinstance(conv, str) else conv)
+    shape = paper_ellipsoid(sp.Rational(omega))
+    w = float(sp.Rational(omega))
+    # The ellipsoid's largest semi-axis is h_0 max(omega, omega^(-1/2)) (Eqs. 14-15).
+    return Kernel(Setting(profile_of(profile), shape, c, Fraction(5, 3)), omega, max(w, w**-0.5))
+
+
+def kernel_for(setting: Setting, values: dict[str, Fraction] | None = None) -> Kernel:
+    """The kernel of any setting at a point of its shape's parameters (a family: its omega)."""
+    _chain_only(setting.convention)
+    values = dict(values or {})
+    if isinstance(setting.shape, str):
+        w = values["omega"]
+        return kernel(str(sp.Rational(w.numerator, w.denominator)), setting.convention, setting.profile)
+    shape = setting.shape
+    if shape.params:
+        shape = shape.substitute({s: sp.Rational(values[s.name].numerator, values[s.name].denominator)
+                                  for s in shape.params})
+    return Kernel(replace(setting, shape=shape), "-")
+
+
+@lru_cache(maxsize=64)
+def _compiled(setting: Setting, k: int):
+    """The piecewise gradient as one vectorised function (CSE'd lambdas per piece)."""
+    profile, shape, conv = setting.profile, setting.shape_object, setting.convention
+    grad = gradient(shape, conv, k, profile)
+    f = sp.Function("f")
+    pieces = [sp.lambdify((*X, h0), grad.replace(f, sp.Lambda(q, poly)).doit(), "numpy", cse=True)
+              for poly, _ in profile.pieces]
+    bounds = [float(upper) for _, upper in profile.pieces]
+    hfun = sp.lambdify((*X, h0), h_cartesian(shape), "numpy", cse=True)
+
+    def evaluate(d: np.ndarray, h: float) -> np.ndarray:
+        if len(d) > CHUNK:  # blocks that keep the CSE temporaries in cache: 2-3x faster on large sets
+            return np.concatenate([block(d[i:i + CHUNK], h) for i in range(0, len(d), CHUNK)])
+        return block(d, h)
+
+    def block(d: np.ndarray, h: float) -> np.ndarray:
+        x, y, z = d[:, 0], d[:, 1], d[:, 2]
+        with np.errstate(all="ignore"):
+            qv = np.sqrt(x * x + y * y + z * z) / (hfun(x, y, z, h) * np.ones_like(x))
+        out = np.zeros(len(d))
+        lower = 0.0
+        for piece, upper in zip(pieces, bounds):
+            m = (qv >= lower) & (qv < upper)
+            if m.any():
+                with np.errstate(all="ignore"):
+                    out[m] = piece(x[m], y[m], z[m], h) * np.ones(int(m.sum()))
+            lower = upper
+        return out
+
+    return evaluate
+
+
+def neighbours(pts: np.ndarray, centre: np.ndarray, radius: float, *, tree: cKDTree | None = None) -> np.ndarray:
+    """Vectors d = x_j - centre to every point within ``radius`` (the centre itself excluded)."""
+    tree = tree or cKDTree(pts)
+    idx = np.asarray(tree.query_ball_point(centre, radius), dtype=np.int64)
+    d = pts[idx] - centre
+    return d[np.einsum("ij,ij->i", d, d) > 1e-24]
+
+
+def momentum_sum(d: np.ndarray, ker: Kernel, axis: str, h: float) -> float:
+    """(gamma - 1) sum_j d^k dW/dx^k(d_j) with C^k = 1, u_i = 0, unit volume per particle."""
+    k = AXIS_INDEX[axis]
+    return float(float(ker.setting.gamma - 1) * np.sum(d[:, k] * ker.grad(d, k, h)))
+
+
+def brute_force_sum(pts: np.ndarray, centre: np.ndarray, ker: Kernel, axis: str, h: float) -> float:
+    """The same sum over every point, without the tree (for tests)."""
+    d = pts - centre
+    d = d[np.einsum("ij,ij->i", d, d) > 1e-24]
+    return momentum_sum(d, ker, axis, h)
+
+
+def continuum(axis: str, omega: str, conv: Convention, digits: int = 20, profile: object = None) -> float:
+    return float(value("dv" + axis, omega, convention=conv, digits=digits, profile=profile).value)
+
+
+def centre_for(offset: str, seed: int) -> np.ndarray:
+    if offset == "origin":
+        return np.zeros(3)
+    if offset == "random":
+        return np.random.default_rng(1000 + seed).uniform(-0.5, 0.5, 3)
+    raise InputError(f"unknown offset {offset!r}; accepted: origin, random")
+
+
+# --- Convergence -----------------------------------------------------------------------
+
+def convergence(*, lattices=LATTICES, conventions=APPLICABLE, omega: str = "2", ratios=H_RATIOS,
+                offset: str = "origin", seed: int = 0) -> list[dict]:
+    """Rows (lattice, convention, axis, h0/dx, sum, continuum, error) for every combination."""
+    for h in ratios:
+        if not h > 0:
+            raise InputError(f"h0/dx = {h} must be > 0")
+    kers = [kernel(omega, c) for c in conventions]
+    cont = {(c.code, a): continuum(a, omega, c) for c in conventions for a in AXES}
+    rows = []
+    for lat in lattices:
+        reach = max(ratios) * kers[0].reach
+        pts = points(lat, reach + 1, seed=seed)
+        tree = cKDTree(pts)
+        centre = centre_for(offset, seed)
+        for h in ratios:
+            d = neighbours(pts, centre, h * kers[0].reach, tree=tree)
+            for ker in kers:
+                for axis in AXES:
+                    s = momentum_sum(d, ker, axis, h)
+                    ref = cont[(ker.convention.code, axis)]
+                    rows.append({"lattice": lat, "offset": offset, "convention": ker.convention.code, "axis": axis,
+                                 "omega": omega, "h0_dx": h, "neighbours": len(d), "sum": s, "continuum": ref,
+                                 "error": abs(s - ref)})
+    return rows
+
+
+def fitted_order(rows: list[dict], *, from_ratio: float = 2.0) -> float:
+    """Least-squares slope p of log(error) against log(h0/dx), error ~ (h0/dx)^-p, over h0/dx >= from_ratio."""
+    pts = [(np.log(r["h0_dx"]), np.log(r["error"])) for r in rows if r["h0_dx"] >= from_ratio and r["error"] > 0]
+    if len(pts) < 2:
+        return float("nan")
+    x, y = np.array(pts).T
+    return float(-np.polyfit(x, y, 1)[0])
+
+
+# --- Noise -----------------------------------------------------------------------------
+
+NOISE_OMEGAS = ("0.5", "0.6", "0.7", "0.85", "1", "1.2", "1.4", "1.7", "2")
+SIGMAS = (0.02, 0.05, 0.1)
+
+
+def _realisation(task: tuple) -> dict[tuple[str, str], float]:
+    lat, sigma, seed, h, conv_code, omegas = task
+    reach = h * max(kernel(w, conv_code).reach for w in omegas)
+    pts = points(lat, reach + 1, seed=0)
+    rng = np.random.default_rng(seed)
+    moved = pts + sigma * rng.standard_normal(pts.shape)
+    moved[np.argmin(np.einsum("ij,ij->i", pts, pts))] = 0.0  # the particle itself stays at the origin
+    tree = cKDTree(moved)
+    d_all = neighbours(moved, np.zeros(3), reach, tree=tree)
+    out = {}
+    for w in omegas:
+        ker = kernel(w, conv_code)
+        r2 = np.einsum("ij,ij->i", d_all, d_all)
+        d = d_all[r2 <= (h * ker.reach) ** 2]
+        out[(w, "z")] = momentum_sum(d, ker, "z", h)
+    return out
+
+
+def noise(*, lattice: str = "sc", conventions=("consistent", "chain-angular-ratio"), sigmas=SIGMAS,
+          omegas=NOISE_OMEGAS, h: float = 2.0, realisations: int = 32, workers: int | None = None) -> list[dict]:
+    """Spread of dv_z/dt over perturbed lattices, for the ellipsoid relative to the sphere."""
+    if any(s < 0 for s in sigmas):
+        raise InputError("sigma must be >= 0 (the displacement's standard deviation, in spacings)")
+    if realisations < 2:
+        raise InputError("realisations must be >= 2 to measure a spread")
+    if "1" not in omegas:
+        omegas = (*omegas, "1")
+    rows = []
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    for conv in conventions:
+        for sigma in sigmas:
+            tasks = [(lattice, sigma, seed, h, conv, tuple(omegas)) for seed in range(realisations)]
+            if n > 1:
+                with ProcessPoolExecutor(n) as pool:
+                    results = list(pool.map(_realisation, tasks))
+            else:
+                results = [_realisation(t) for t in tasks]
+            std = {w: float(np.std([r[(w, "z")] for r in results], ddof=1)) for w in omegas}
+            for w in omegas:
+                rows.append({"lattice": lattice, "convention": parse(conv).code, "sigma": sigma, "h0_dx": h,
+                             "omega": w, "realisations": realisations, "std_dvz": std[w],
+                             "ratio": std[w] / std["1"],
+                             "Ez_paper": float(value("Ez", w, convention="paper", digits=10).value),
+                             "Ez_consistent": float(value("Ez", w, convention="consistent", digits=10).value),
+                             "Ezcorr_paper": _ezcorr(w)})
+    return rows
+
+
+def _ezcorr(w: str) -> float:
+    try:
+        return float(value("Ezcorr", w, convention="paper", digits=10).value)
+    except SphsymError:  # the pole at the root of the printed dv_z
+        return float("nan")
+
+
+# --- Speed -----------------------------------------------------------------------------
+
+def throughput(*, n: int = 2_000_000, omega: str = "2", conv: str = "consistent", h: float = 4.0,
+               repeats: int = 3) -> dict:
+    """Kernel-gradient evaluations per CPU second (one component), ours against the obvious
+    baseline: SymPy's whole Piecewise gradient lambdified to numpy, evaluated everywhere."""
+    ker = kernel(omega, conv)
+    rng = np.random.default_rng(0)
+    d = rng.uniform(-h * ker.reach, h * ker.reach, size=(n, 3))
+    ker.grad(d[:10], 2, h)  # compile outside the timing
+    profile = monaghan_lattanzio()
+    shape = paper_ellipsoid(sp.Rational(omega))
+    f = sp.Function("f")
+    pw = sp.Piecewise(*[(poly, q < upper) for poly, upper in profile.pieces], (0, True))
+    whole = gradient(shape, ker.convention, 2, profile).replace(f, sp.Lambda(q, pw)).doit()
+    baseline = sp.lambdify((*X, h0), whole, "numpy")
+
+    def cpu(fn) -> float:
+        best = float("inf")
+        for _ in range(repeats):
+            t = time.process_time()
+            fn()
+            best = min(best, time.process_time() - t)
+        return best
+
+    ours = cpu(lambda: ker.grad(d, 2, h))
+    with np.errstate(all="ignore"):
+        base = cpu(lambda: baseline(d[:, 0], d[:, 1], d[:, 2], h))
+        a, b = ker.grad(d, 2, h), np.nan_to_num(np.asarray(baseline(d[:, 0], d[:, 1], d[:, 2], h), dtype=float))
+    agree = float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+    return {"evaluations": n, "ours_per_s": n / ours, "baseline_per_s": n / base, "max_rel_diff": agree,
+            "omega": omega, "convention": parse(conv).code}
+
+
+# --- A whole run ------------------------------------------------------------------------
+
+def summary(conv_rows: list[dict], noise_rows: list[dict]) -> dict:
+    """Per lattice and convention: continuum value, sum at the largest h0/dx, fitted order (dv_x, dv_z);
+    per omega: the measured noise ratio against E_z."""
+    out: dict = {"convergence": [], "noise": [], "not_applicable": [c.code for c in NOT_APPLICABLE]}
+    keys = dict.fromkeys((r["lattice"], r["convention"]) for r in conv_rows)
+    for lat, conv in keys:
+        entry = {"lattice": lat, "convention": conv}
+        for axis in AXES:
+            sel = [r for r in conv_rows if (r["lattice"], r["convention"], r["axis"]) == (lat, conv, axis)]
+            last = max(sel, key=lambda r: r["h0_dx"])
+            entry[axis] = {"continuum": last["continuum"], "sum": last["sum"], "h0_dx": last["h0_dx"],
+                           "error": last["error"], "order": fitted_order(sel)}
+        out["convergence"].append(entry)
+    for r in noise_rows:
+        out["noise"].append({k: r[k] for k in ("lattice", "convention", "sigma", "omega", "ratio", "Ez_paper",
+                                                "Ez_consistent", "Ezcorr_paper")})
+    return out
+
+
+__all__ = ["APPLICABLE", "H_RATIOS", "NOT_APPLICABLE", "Kernel", "brute_force_sum", "continuum", "convergence",
+           "fitted_order", "kernel", "kernel_for", "momentum_sum", "neighbours", "noise", "summary", "throughput"]
