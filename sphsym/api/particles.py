@@ -192,13 +192,13 @@ def centre_for(offset: str, seed: int) -> np.ndarray:
 # --- Convergence -----------------------------------------------------------------------
 
 def convergence(*, lattices=LATTICES, conventions=APPLICABLE, omega: str = "2", ratios=H_RATIOS,
-                offset: str = "origin", seed: int = 0) -> list[dict]:
+                offset: str = "origin", seed: int = 0, profile: object = None) -> list[dict]:
     """Rows (lattice, convention, axis, h0/dx, sum, continuum, error) for every combination."""
     for h in ratios:
         if not h > 0:
             raise InputError(f"h0/dx = {h} must be > 0")
-    kers = [kernel(omega, c) for c in conventions]
-    cont = {(c.code, a): continuum(a, omega, c) for c in conventions for a in AXES}
+    kers = [kernel(omega, c, profile) for c in conventions]
+    cont = {(c.code, a): continuum(a, omega, c, profile=profile) for c in conventions for a in AXES}
     rows = []
     for lat in lattices:
         reach = max(ratios) * kers[0].reach
@@ -344,3 +344,77 @@ def summary(conv_rows: list[dict], noise_rows: list[dict]) -> dict:
 
 __all__ = ["APPLICABLE", "H_RATIOS", "NOT_APPLICABLE", "Kernel", "brute_force_sum", "continuum", "convergence",
            "fitted_order", "kernel", "kernel_for", "momentum_sum", "neighbours", "noise", "summary", "throughput"]
+
+
+# --- Sums for any setting (scenes' [particles]) ---------------------------------------------
+
+#: Largest user position file read (bytes) and rows kept: a file is data, checked like input.
+MAX_POSITION_BYTES = 64 * 2**20
+MAX_POSITIONS = 2_000_000
+
+
+def read_positions(path: str) -> np.ndarray:
+    """An N x 3 array of particle positions at unit number density from ``.npy`` (no pickles)
+    or ``.csv`` (three numbers per line, ``#`` comments); refused unless a regular file of at most
+    :data:`MAX_POSITION_BYTES` bytes holding finite numbers."""
+    import os
+    import stat
+
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise InputError(f"cannot read positions {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"positions {path} is not a regular file; accepted: a .npy or .csv file of N x 3 numbers")
+    if st.st_size > MAX_POSITION_BYTES:
+        raise InputError(f"positions {path} is {st.st_size} bytes; accepted: at most {MAX_POSITION_BYTES}")
+    try:
+        if path.endswith(".npy"):
+            pts = np.load(path, allow_pickle=False)
+        elif path.endswith(".csv"):
+            pts = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
+        else:
+            raise InputError(f"positions {path}: accepted suffixes .npy and .csv")
+    except (ValueError, OSError, EOFError) as exc:
+        raise InputError(f"positions {path} is not an N x 3 array of numbers ({str(exc)[:80]})") from None
+    if pts.ndim != 2 or pts.shape[1] != 3 or not 1 <= len(pts) <= MAX_POSITIONS or pts.dtype.kind not in "fiu":
+        raise InputError(f"positions {path} has shape {pts.shape}; accepted: N x 3 numbers, 1 <= N <= {MAX_POSITIONS}")
+    pts = pts.astype(float)
+    if not np.all(np.isfinite(pts)):
+        raise InputError(f"positions {path} holds a non-finite number")
+    return pts
+
+
+def setting_sums(setting: Setting, values: dict[str, Fraction], *, components: tuple[str, ...],
+                 lattices: tuple[str, ...] = ("sc",), ratios: tuple[float, ...] = (4.0, 8.0),
+                 offset: str = "origin", positions: dict[str, np.ndarray] | None = None) -> list[dict]:
+    """(gamma - 1) sum_j d^k dW/dx^k for one setting at one parameter point, per lattice (or user
+    position set, by name), h0/dx and component: rows with the sum, its rounding estimate
+    (n eps sum |terms|: a double sum, not a bound) and the neighbour count inside the support."""
+    ker = kernel_for(setting, values)
+    sets = {lat: None for lat in lattices}
+    sets.update(positions or {})
+    rows = []
+    for name, given in sets.items():
+        reach = max(ratios) * ker.reach
+        pts = points(name, reach + 1, seed=0) if given is None else given
+        centre = centre_for(offset, 0)
+        if given is not None:  # a user's set must cover the kernel's support, or the sum is silently cut
+            covered = float(min(np.min(np.max(pts, axis=0) - centre), np.min(centre - np.min(pts, axis=0))))
+            if covered < reach:
+                raise InputError(f"positions {name} reach {covered:.3g} spacings from the particle; the kernel at "
+                                 f"h0/dx = {max(ratios):g} reaches {reach:.3g}: give positions covering that radius "
+                                 "or smaller h_ratios")
+        tree = cKDTree(pts)
+        for h in ratios:
+            d = neighbours(pts, centre, h * ker.reach, tree=tree)
+            grads = {axis: ker.grad(d, AXIS_INDEX[axis], h) for axis in components}
+            inside = int(np.count_nonzero(np.any([g != 0 for g in grads.values()], axis=0))) if len(d) else 0
+            for axis, g in grads.items():
+                terms = float(setting.gamma - 1) * d[:, AXIS_INDEX[axis]] * g
+                rows.append({"lattice": name, "h0_dx": h, "component": axis, "sum": float(np.sum(terms)),
+                             "rounding": float(len(d) * 2.0**-53 * np.sum(np.abs(terms))), "neighbours": inside})
+    return rows
+
+
+__all__ += ["read_positions", "setting_sums"]

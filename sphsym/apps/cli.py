@@ -126,6 +126,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     la.add_argument("--noise-h", default="2", help="h0/dx of the noise study (default 2)")
     la.add_argument("--noise-lattice", default="sc", help="lattice of the noise study (default sc)")
     la.add_argument("--out", default="reports", help="folder for lattice-*.csv, lattice.json and the figures")
+    la.add_argument("--profile", help="kernel profile of the convergence study (default monaghan-lattanzio)")
 
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
@@ -334,15 +335,16 @@ def _lattice(args: argparse.Namespace) -> int:
         raise inputs.InputError(f"realisations = {inputs.short_input(args.realisations)}; give 2..10000")
     from sphsym.apps.lattices import check_memory
 
-    check_memory(max(ratios) * particles.kernel(args.omega, convs[0]).reach + 1)
+    check_memory(max(ratios) * particles.kernel(args.omega, convs[0], args.profile).reach + 1)
     print("sphsym: lattice sums (convergence)", file=sys.stderr)
     conv_rows = particles.convergence(lattices=lats, conventions=convs, omega=args.omega, ratios=ratios,
-                                      offset=args.offset)
+                                      offset=args.offset, profile=args.profile)
     print("sphsym: perturbed lattices (noise)", file=sys.stderr)
     noise_rows = particles.noise(lattice=args.noise_lattice, sigmas=sigmas, h=noise_h,
                                  realisations=int(args.realisations))
     meta = {"generator": f"sphsym {__version__}", "command": " ".join(["sphsym", *_without_out(args.argv)]),
-            "setting": "unit number density, u_i = 0, C^k = 1, gamma = 5/3, Monaghan-Lattanzio spline, paper ellipsoid",
+            "setting": f"unit number density, u_i = 0, C^k = 1, gamma = 5/3, profile {args.profile or 'monaghan-lattanzio'}"
+                       " (convergence; the noise study uses the Monaghan-Lattanzio spline), paper ellipsoid",
             "not_applicable": ", ".join(c.code for c in particles.NOT_APPLICABLE) + " (reciprocal Jacobian: not a "
                               "vector field)"}
     files[0].write(particles.csv_text(conv_rows, meta))  # type: ignore[union-attr]

@@ -54,9 +54,63 @@ from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, custom, from_t
 from sphsym.version import __version__
 
 KEYS = {"name", "description", "profile", "conventions", "gamma", "components", "quantities", "digits", "shape",
-        "outputs"}
+        "outputs", "particles"}
+#: [particles] of a scene: SPH sums of the scene's own kernel over lattices or the user's positions.
+PARTICLE_KEYS = {"lattices", "h_ratios", "offset", "positions"}
+#: Keys of the older particle-scene format (sphsym lattice --scene) and what to write instead here.
+OLD_PARTICLE_KEYS = {"lattice": "lattices", "conventions": "the scene's conventions", "omega": "the scene's [shape]",
+                     "sigmas": "sphsym lattice --scene (the noise study)", "realisations": "sphsym lattice --scene",
+                     "noise_h": "sphsym lattice --scene", "noise_lattice": "sphsym lattice --scene"}
 OUTPUT_KEYS = {"table", "figure", "report"}
 AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class Particles:
+    """A scene's [particles]: lattices, h0/dx values, the particle's offset, user position files."""
+
+    lattices: tuple[str, ...]
+    h_ratios: tuple[float, ...]
+    offset: str = "origin"
+    positions: tuple[str, ...] = ()  # resolved paths of .npy / .csv files
+
+
+def _particles(path: str, given: object) -> Particles | None:
+    if given is None:
+        return None
+    from sphsym.api.lattices import LATTICES
+
+    if not isinstance(given, dict):
+        raise InputError(f"scene {path}: [particles] must be a table with {', '.join(sorted(PARTICLE_KEYS))}")
+    old = sorted(set(given) & set(OLD_PARTICLE_KEYS))
+    if old:
+        raise InputError(f"scene {path}: [particles] {old[0]} belongs to the older particle-scene format; here write "
+                         f"{OLD_PARTICLE_KEYS[old[0]]} (accepted keys: {', '.join(sorted(PARTICLE_KEYS))})")
+    unknown = sorted(set(given) - PARTICLE_KEYS)
+    if unknown:
+        raise InputError(f"scene {path}: [particles] has unknown keys {', '.join(unknown)}; accepted: "
+                         f"{', '.join(sorted(PARTICLE_KEYS))}")
+    positions = given.get("positions", [])
+    positions = [positions] if isinstance(positions, str) else positions
+    lattices = given.get("lattices", [] if positions else ["sc"])
+    if not isinstance(lattices, list) or not all(isinstance(x, str) and x in LATTICES for x in lattices):
+        raise InputError(f"scene {path}: particles.lattices must be a list from {', '.join(LATTICES)}")
+    ratios = given.get("h_ratios", [4, 8])
+    if (not isinstance(ratios, list) or not 1 <= len(ratios) <= 32
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x <= 64 for x in ratios)):
+        raise InputError(f"scene {path}: particles.h_ratios must be a list of 1..32 numbers in (0, 64]")
+    offset = given.get("offset", "origin")
+    if offset not in ("origin", "random"):
+        raise InputError(f"scene {path}: particles.offset must be origin or random")
+    if not isinstance(positions, list) or not all(isinstance(x, str) and x and "\0" not in x for x in positions):
+        raise InputError(f"scene {path}: particles.positions must be a file name or a list of them (.npy or .csv)")
+    base = Path(path).resolve().parent
+    resolved = tuple(str(base / x) for x in positions)
+    from sphsym.api.particles import read_positions
+
+    for p in resolved:
+        read_positions(p)  # checked now: a bad file fails before any work
+    return Particles(tuple(lattices), tuple(float(x) for x in ratios), offset, resolved)
 
 
 @dataclass(frozen=True)
@@ -75,6 +129,7 @@ class Scene:
     outputs: dict[str, str] = field(default_factory=dict)  # table/figure/report -> file name in the output folder
     description: str = ""
     tensor: tuple[tuple[str, ...], ...] | None = None  # [shape] tensor = G, the entries as given
+    particles: Particles | None = None
 
     def shape_at(self, point: dict[str, Fraction]) -> Shape:
         values = {k: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
@@ -212,7 +267,8 @@ def load(path: str) -> Scene:
                   inputs.gamma_value(data.get("gamma", "5/3") if isinstance(data.get("gamma", "5/3"), str)
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols,
-                  tuple(dict.fromkeys(quantities)), outputs, text("description", ""), tensor)
+                  tuple(dict.fromkeys(quantities)), outputs, text("description", ""), tensor,
+                  _particles(path, data.get("particles")))
     if preset is not None:
         for name, values in axes.items():
             bad = [v for v in values if v <= 0 and name not in SIGNED_PARAMETERS]
@@ -343,6 +399,36 @@ def compute(scene: Scene, *, workers: int | None = None) -> list[dict]:
             rows = [row for i in range(len(scene.grid)) for row in _point_rows((scene, i))]
     if "eq32" in scene.quantities:
         rows += _pair_rows(scene)
+    if scene.particles is not None:
+        rows += _particle_rows(scene, rows)
+    return rows
+
+
+def _particle_rows(scene: Scene, continuum_rows: list[dict]) -> list[dict]:
+    """SPH sums of the scene's own kernel (profile, shape, chain-rule conventions) at every grid
+    point, beside the continuum dv rows they converge to (their ``continuum`` column)."""
+    from sphsym.api.particles import read_positions, setting_sums
+
+    spec = scene.particles
+    positions = {Path(p).name: read_positions(p) for p in spec.positions}
+    reference = {(*(r[k] for k in scene.grid[0]), r["convention"], r["component"]): r["value"]
+                 for r in continuum_rows if r["quantity"] == "dv"}
+    rows = []
+    for point in scene.grid:
+        for conv in scene.conventions:
+            if conv.jacobian != "chain":
+                continue  # the reciprocal Jacobian's gradient is no vector field: no particle sum
+            setting, values = scene.setting(conv, point)
+            sums = setting_sums(setting, values, components=scene.components, lattices=spec.lattices,
+                                ratios=spec.h_ratios, offset=spec.offset, positions=positions)
+            for s in sums:
+                key = (*(inputs.text(v) for v in point.values()), conv.name, s["component"])
+                rows.append({**{k: inputs.text(v) for k, v in point.items()}, "convention": conv.name,
+                             "component": s["component"], "quantity": "dv", "lattice": s["lattice"],
+                             "h0_dx": format(s["h0_dx"], "g"), "value": repr(s["sum"]),
+                             "error_bound": format(s["rounding"], ".2E"),
+                             "method": f"SPH sum over {s['neighbours']} neighbours, double (rounding estimate)",
+                             "rigorous": False, "momentum": "", "continuum": reference.get(key, ""), "estimate": None})
     return rows
 
 
@@ -434,7 +520,10 @@ def csv_text(scene: Scene, rows: list[dict], command: str) -> str:
             **{f"quantity {q}": _description(q) for q in scene.quantities}}
     header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous",
               "momentum"]
-    return commented_csv(meta, header, [[r[k] for k in header] for r in rows])
+    if scene.particles is not None:  # the sums join the same tidy table
+        header[len(scene.grid[0]) + 3:len(scene.grid[0]) + 3] = ["lattice", "h0_dx"]
+        header.append("continuum")
+    return commented_csv(meta, header, [[r.get(k, "") for k in header] for r in rows])
 
 
 def figure_axis(scene: Scene) -> str | None:
