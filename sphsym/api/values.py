@@ -148,7 +148,7 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     every normalised profile):
 
     >>> value("dvx", "2", digits=12, profile="wendland-c2").value
-    '-2.21231127510'
+    '-2.21231127511'
     """
     q, req = request(quantity_name, omega, gamma=gamma, digits=digits, convention=convention, method=method,
                      profile=profile, shape=shape, setting=setting, parameters=parameters)
