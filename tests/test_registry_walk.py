@@ -1,0 +1,30 @@
+"""Every quantity x convention pair of the registry returns or refuses, in seconds (issue 17)."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+
+import sphsym
+from sphsym.api.quantities import QUANTITIES
+from sphsym.errors import SphsymError
+from sphsym.model.conventions import ALL
+
+PER_POINT = [n for n, q in QUANTITIES.items() if q.per_point]
+
+
+@pytest.mark.parametrize("conv", [c.code for c in ALL])
+def test_every_quantity_returns_or_refuses_in_seconds(conv):
+    got = {}
+    for name in PER_POINT:
+        start = time.monotonic()
+        try:
+            got[name] = sphsym.value(name, "2", digits=12, convention=conv)
+        except SphsymError as exc:  # a clear refusal is an answer; any other exception fails the test
+            got[name] = exc
+        assert time.monotonic() - start < 120, (name, conv)  # seconds, not the 10 minutes of the old E_z path
+    # The paper's ellipsoid is axisymmetric: y and x are the same axis, derived separately.
+    assert got["dvy"].value == got["dvx"].value and got["Syy"].value == got["Sxx"].value
+    assert all(not isinstance(r, SphsymError) for r in got.values()), {k: v for k, v in got.items()
+                                                                       if isinstance(v, SphsymError)}
