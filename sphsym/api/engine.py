@@ -102,7 +102,35 @@ class Point:
         l = k if l is None else l
         return self._once(("F", k, l), lambda: self._integral(k, l))
 
-    def _integral(self, k: int, l: int) -> Estimate:
+    def gradient_integral(self, k: int) -> Estimate:
+        """int dW/dx^k d^3x: zero for a kernel whose gradient integrates to nothing (zeroth order)."""
+        self._complete()
+        return self._once(("G", k), lambda: self._integral(k, None))
+
+    def normalisation(self) -> Estimate:
+        """N = int W d^3x = (1/4 pi) int (h/h_0)^3 dOmega under the volume normalisation, exactly 1
+        under the angular one (the radial integral is kappa m_2 = 1/(4 pi) in every direction)."""
+        self._complete()
+        return self._once(("N",), self._normalisation)
+
+    def _normalisation(self) -> Estimate:
+        from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
+        from sphsym.model.symbols import phi, u
+
+        if self.setting.convention.normalisation == "angular":
+            return Estimate(Fraction(1), Fraction(0), "exact: kappa m_2 = 1/(4 pi) in every direction", True, "exact")
+        ratio = (self.shape.h.subs(h0, 1)) ** 3 / (4 * sp.pi)
+        values = self._symbols()
+        if not self.axisymmetric:
+            return product_rule_2d(ratio.subs(values), self.digits - GUARD_DIGITS)
+        in_u = (2 * sp.pi * sp.expand_trig(ratio)).subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)
+        if in_u.has(theta) or in_u.has(phi):
+            in_u = in_u.subs(theta, sp.acos(u))
+        if self.family:
+            return quad_arb(in_u, omega, self.values["omega"], self.digits)
+        return quad_arb(in_u.subs(values), omega, Fraction(1), self.digits)
+
+    def _integral(self, k: int, l: int | None) -> Estimate:
         from sphsym.derivation.store import derive
         from sphsym.evaluation.methods import METHODS
         from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
@@ -117,8 +145,15 @@ class Point:
             from sphsym.derivation.integrand import Integrand
 
             angular = Integrand(self.shape, conv, profile).angular(k, l).subs({**self._symbols(), h0: 1})
+            if sp.simplify(angular) == 0:
+                return _exact_zero()
             return product_rule_2d(angular, self.digits - GUARD_DIGITS)
         d = derive(k, l, conv, self._derive_shape(), profile)
+        if d.integrand == 0 or (l != k and _odd_in_u(d.integrand)):
+            return _exact_zero()  # zero by symmetry, exactly (an off-diagonal or odd moment of an even shape)
+        if d.integrand.has(h0) or l != k:  # int grad W scales as 1/h_0: the unit kernel (h_0 = 1) is reported
+            w = self.values["omega"] if self.family else Fraction(1)
+            return quad_arb(d.integrand.subs({**self._symbols(), h0: 1}), omega, w, self.digits, absolute=True)
         if self.family:
             return METHODS[self.method](d, self.values["omega"], self.digits)
         if self.method not in ("auto", "quad-arb"):
@@ -168,10 +203,25 @@ class Point:
         ez = self.Ez()
         return self.S(2).absolute().times(ez, "|S_zz| E_z: " + ez.method)
 
+    def first(self, k: int, l: int) -> Estimate:
+        """F^kl = int x^l dW/dx^k d^3x: -delta_kl for a first-order consistent kernel."""
+        return self.integral(k, l)
+
     def where(self) -> str:
         from sphsym.model import inputs
 
         return ", ".join(f"{k} = {inputs.short(v)}" for k, v in self.values.items()) or "this shape"
+
+
+def _odd_in_u(integrand: sp.Expr) -> bool:
+    """g(-u) = -g(u) symbolically: its integral over [-1, 1] is exactly zero."""
+    from sphsym.model.symbols import u
+
+    return sp.simplify(integrand.subs(u, -u) + integrand) == 0
+
+
+def _exact_zero() -> Estimate:
+    return Estimate(Fraction(0), Fraction(0), "exact zero (SymPy: the integrand vanishes identically)", True, "exact")
 
 
 @lru_cache(maxsize=64)

@@ -105,6 +105,14 @@ def _scaling(k: int) -> Callable[[Point], Estimate]:
     return lambda at: at.S(k)
 
 
+def _zeroth(k: int) -> Callable[[Point], Estimate]:
+    return lambda at: at.gradient_integral(k)
+
+
+def _first(k: int, l: int) -> Callable[[Point], Estimate]:
+    return lambda at: at.first(k, l)
+
+
 def _pair_term(variant: str) -> Callable[[Point], Estimate]:
     def evaluate(at: Point) -> Estimate:
         c = coefficient(variant, at.setting.profile).value
@@ -132,6 +140,12 @@ _ENTRIES = (
              Point.Ez, "Ez", "z", axisymmetric_only=True),
     Quantity("Ezcorr", "corrected noise |S_zz| E_z (Eq. 28), a magnitude", Point.Ezcorr, "Ezcorr",
              "z", axisymmetric_only=True),
+    Quantity("normalisation", "N = int W d^3x: 1 for a normalised kernel", Point.normalisation, "normalisation",
+             None, needs_omega=True),
+    *(Quantity(f"zeroth.{a}", f"int dW/dx^{a} d^3x: 0 for a zeroth-order consistent gradient", _zeroth(k), "zeroth", a)
+      for k, a in enumerate(_AXES)),
+    *(Quantity(f"first.{a}{b}", f"F^{a}{b} = int x^{b} dW/dx^{a} d^3x: -delta for a first-order consistent gradient",
+               _first(k, l), "first", f"{a}{b}") for k, a in enumerate(_AXES) for l, b in enumerate(_AXES)),
     *(Quantity(f"eq32.{v}", f"Eq. 32 coefficient K of (gamma-1) u G_k/h_0^2 under the reading {v}", _pair_term(v),
                "eq32", v, needs_omega=False, uses_convention=False, per_point=False) for v in VARIANTS),
 )

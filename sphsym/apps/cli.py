@@ -110,6 +110,11 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     rn.add_argument("--out", default="-", help="a folder: the scene's table, figure and report section are written "
                     "there; or a CSV file, or - for standard output (default)")
 
+    ck = sub.add_parser("check-kernel", help="does the kernel work? normalisation, int grad W and F^kl of a scene's "
+                        "kernel, with the verdict")
+    ck.add_argument("scene", help="the scene file (its profile, shape, conventions, grid and digits)")
+    ck.add_argument("--out", default="-", help="CSV file for the moments (default - : after the summary, on stdout)")
+
     pf = sub.add_parser("profiles", help="which results depend on the kernel profile, computed for every profile")
     pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
 
@@ -205,6 +210,17 @@ def _report(args: argparse.Namespace) -> int:
     done, message = document.compile_pdf(out / "report.tex")
     print(f"sphsym: {message}", file=sys.stderr if not done else sys.stdout)
     return 0 if done else 2
+
+
+def _check_kernel(args: argparse.Namespace) -> int:
+    from sphsym.apps import scenes
+
+    scene = scenes.load(args.scene)
+    target = output(args.out, "--out")
+    summary, rows = scenes.kernel_check(scene)
+    print(scenes.summary_text(summary))
+    target.write(scenes.kernel_check_csv(scene, rows, " ".join(["sphsym", *_without_out(args.argv)])))
+    return 0
 
 
 def _profiles(args: argparse.Namespace) -> int:
@@ -474,7 +490,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
-                "lattice": _lattice, "run": _run, "profiles": _profiles}[args.command](args)
+                "lattice": _lattice, "run": _run, "profiles": _profiles,
+                "check-kernel": _check_kernel}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status

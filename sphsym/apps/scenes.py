@@ -470,6 +470,26 @@ def _pair_rows(scene: Scene) -> list[dict]:
     return rows
 
 
+def _components(family: str, components: tuple[str, ...]) -> list[str | None]:
+    """The registry's components of ``family`` that the scene's components ask for: single axes
+    (dv, S), pairs of them (first: F^kl), or none (normalisation)."""
+    candidates = [*components, *(a + b for a in components for b in components), None]
+    return [c for c in candidates if (family, c) in BY_FAMILY]
+
+
+def _consistent_value(family: str, comp: str | None, g1: Fraction) -> Fraction | None:
+    """What a consistent kernel gives: dv = -(gamma - 1), N = 1, int grad W = 0, F = -I."""
+    if family == "dv":
+        return -g1
+    if family == "normalisation":
+        return Fraction(1)
+    if family == "zeroth":
+        return Fraction(0)
+    if family == "first":
+        return Fraction(-1 if comp[0] == comp[1] else 0)
+    return None
+
+
 def _point_rows(task: tuple[Scene, int]) -> list[dict]:
     """Every row of one grid point: for each convention one engine Point (each integral once),
     then each requested (quantity, component) from the registry."""
@@ -485,30 +505,79 @@ def _point_rows(task: tuple[Scene, int]) -> list[dict]:
         for family in scene.quantities:
             if not SCENE_QUANTITIES[family].per_point:
                 continue
-            for comp in scene.components:
-                q = BY_FAMILY.get((family, comp))
-                if q is None:
-                    continue
+            for comp in _components(family, scene.components):
+                q = BY_FAMILY[(family, comp)]
                 row = {**{k: inputs.text(v) for k, v in point.items()}, "convention": conv.name,
-                       "component": comp, "quantity": family}
+                       "component": comp or "", "quantity": family}
                 try:
                     if q.axisymmetric_only and not at.axisymmetric:
                         raise NotApplicable(f"not applicable: {family} is defined for an axisymmetric shape")
                     est = q.compute(at)
                     text, bound, _ = render(est, scene.digits)
                     row.update(value=text, error_bound=bound, method=est.method, rigorous=est.rigorous, estimate=est)
-                    if family == "dv":
-                        deviation = abs(Fraction(est.mid) + g1)
+                    target = _consistent_value(family, comp, g1)
+                    if target is not None:
+                        deviation = abs(Fraction(est.mid) - target)
                         slack = 1 if est.rigorous else 10  # an estimated error gets a margin
                         row["momentum"] = "satisfied" if deviation <= slack * Fraction(est.radius) else "violated"
                     else:
                         row["momentum"] = ""
                 except (Unsupported, NotCertified) as exc:
                     row.update(value="", error_bound="", method=str(exc).split(";")[0][:100], rigorous=False,
-                               momentum="not applicable" if family == "dv" else "", estimate=None)
+                               momentum="not applicable" if _consistent_value(family, comp, g1) is not None else "",
+                               estimate=None)
                 rows.append(row)
     order = {f: i for i, f in enumerate(scene.quantities)}
     return sorted(rows, key=lambda r: order[r["quantity"]])  # stable: quantity, then convention, component
+
+
+def kernel_check(scene: Scene) -> tuple[list[dict], list[dict]]:
+    """(summary rows, moment rows) of ``sphsym check-kernel``: the API's verdict per point and
+    convention, and N, int grad W, F^kl rendered for the table."""
+    from sphsym.api.consistency import summary_row, verdict
+    from sphsym.evaluation.estimate import render
+
+    summary, rows = [], []
+    for point in scene.grid:
+        for conv in scene.conventions:
+            setting, values = scene.setting(conv, point)
+            where = {k: inputs.text(v) for k, v in point.items()}
+            try:
+                v = verdict(Point(setting, values, scene.digits), "".join(scene.components))
+            except (Unsupported, NotCertified) as exc:
+                summary.append({**where, "convention": conv.name, "N": "", "normalised": "", "zeroth_order": "",
+                                "first_order": "", "defect": str(exc).split(";")[0][:80]})
+                continue
+            n_text = render(v.normalisation, scene.digits)[0]
+            summary.append({**where, "convention": conv.name, "N": n_text, **summary_row(v)})
+            moments = [("normalisation", "", v.normalisation), *(("zeroth", c, e) for c, e in v.zeroth.items()),
+                       *(("first", c, e) for c, e in v.first.items())]
+            for family, comp, est in moments:
+                text, bound, _ = render(est, scene.digits)
+                rows.append({**where, "convention": conv.name, "component": comp, "quantity": family, "value": text,
+                             "error_bound": bound, "method": est.method, "rigorous": est.rigorous})
+    return summary, rows
+
+
+def summary_text(summary: list[dict]) -> str:
+    """The verdicts as an aligned text table (the first thing check-kernel prints)."""
+    if not summary:
+        return ""
+    cols = list(summary[0])
+    widths = {c: max(len(c), *(len(str(r[c])) for r in summary)) for c in cols}
+    lines = ["  ".join(c.ljust(widths[c]) for c in cols), "  ".join("-" * widths[c] for c in cols)]
+    lines += ["  ".join(str(r[c]).ljust(widths[c]) for c in cols) for r in summary]
+    return "\n".join(lines)
+
+
+def kernel_check_csv(scene: Scene, rows: list[dict], command: str) -> str:
+    from sphsym.apps.tables import commented_csv
+
+    meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
+            "profile": scene.profile.name, "shape": scene.shape_text, "digits": str(scene.digits),
+            "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl"}
+    header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous"]
+    return commented_csv(meta, header, [[r[k] for k in header] for r in rows])
 
 
 def csv_text(scene: Scene, rows: list[dict], command: str) -> str:

@@ -64,17 +64,23 @@ def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: i
 
 
 def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
-             var: sp.Symbol = u, interval: tuple = (-1, 1)) -> Estimate:
+             var: sp.Symbol = u, interval: tuple = (-1, 1), absolute: bool = False) -> Estimate:
     """Rigorous enclosure by python-flint's ``acb.integral``.
 
     ``acb.integral`` does not raise when it fails to converge; it returns a wide
     ball.  The radius is checked by :func:`~sphsym.evaluation.precision.certify` and a
     failure reported as :class:`~sphsym.errors.NotCertified`.
     """
+    stray = integrand.free_symbols - {var, param}
+    if stray:  # a symbol left unbound would reach acb.integral as a KeyError inside its callback
+        from sphsym.errors import Unsupported
+
+        raise Unsupported(f"the integrand still depends on {', '.join(sorted(map(str, stray)))}; give those "
+                          "parameters values")
     f = compiled(integrand, (var, param), "acb")
     start = bits(digits) + 20
     ball, status = certify(lambda prec: _acb_integral(f, omega, interval, var, prec, digits), digits=digits,
-                           absolute=False, start_bits=start, cap_bits=4 * start + 256,
+                           absolute=absolute, start_bits=start, cap_bits=4 * start + 256,
                            what=f"acb.integral at omega = {inputs.short(omega)}")
     return from_arb(ball, "quadrature, arb acb.integral", status=status)
 
@@ -160,8 +166,9 @@ def product_rule_2d(angular: sp.Expr, digits: int) -> Estimate:
             # the grid) that one halving alone can mistake for convergence.
             err = abs(values[-1] - values[-2]) + abs(values[-2] - values[-3]) + 4e-16 * float(np.sum(np.abs(terms)))
             if _small(err, value, digits):
+                status = "absolute" if abs(value) <= err else "relative"  # zero within the error: decimals, not digits
                 return Estimate(Fraction(value), Fraction(err), f"2-D product rule {n_u} x {n_phi}, double (estimate)",
-                                False)
+                                False, status)
     reached = max(0, int(-np.log10(max(err, 1e-300) / max(abs(value), 1.0))) - 1)
     raise NotCertified(f"the 2-D product rule in double reaches about {reached} digits for this phi-dependent shape "
                        f"(estimated error {err:.1e} at {PRODUCT_GRIDS[-1][0]} x {PRODUCT_GRIDS[-1][1]}); ask for "
