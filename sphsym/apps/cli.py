@@ -484,6 +484,10 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # A terminal that cannot encode a character (PYTHONIOENCODING=ascii, LANG=C) gets an escape, not a crash.
+    for stream in (sys.stdout, sys.stderr):
+        if hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
     given = list(sys.argv[1:] if argv is None else argv)
     args = _parser(full_help=any(a in ("-h", "--help") for a in given)).parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in a table's metadata
