@@ -116,12 +116,170 @@ def gaussian_truncated() -> KernelProfile:
     return _profile("gaussian-truncated", (sp.exp(-q**2) - sp.exp(-9), 3))
 
 
+#: Functions analytic on the whole real line: smooth wherever their argument is.
+_ENTIRE = (sp.exp, sp.sin, sp.cos, sp.sinh, sp.cosh, sp.tanh, sp.atan)
+#: Functions with a jump or a kink (or defined by cases): never smooth across the point where they switch.
+_KINKED = (sp.Abs, sp.sign, sp.floor, sp.ceiling, sp.Max, sp.Min, sp.Heaviside, sp.Piecewise, sp.frac)
+SMOOTH_ACCEPTED = ("accepted: polynomials in q, exp, sin, cos, sinh, cosh, tanh, atan of such expressions, and "
+                   "division, sqrt, log, tan, asin, acos, non-integer powers only of expressions that do not "
+                   "vanish (or stay > 0) on the piece's interval")
+_ARB_STEPS = 512  # interval evaluations allowed per proof (bisection of the piece's interval)
+
+
+def smoothness_problem(expr: sp.Expr, lower: sp.Rational, upper: sp.Rational) -> str | None:
+    """Why ``expr`` is not shown analytic on the closed interval [lower, upper] of q, or None.
+
+    The engine differentiates each piece on its own and integrates q^n f'(q) piece by
+    piece, so a jump or kink inside a piece (abs, sign, floor, a pole) loses its delta term
+    and gives a wrong certified number.  Continuity between pieces is checked elsewhere;
+    here each piece must be built from a whitelist of analytic operations, and every
+    division, log, sqrt or non-integer power must have an argument proven non-zero
+    (positive) on the whole closed interval: a polynomial argument by exact real-root
+    counting (SymPy), any other by interval arithmetic (python-flint arb) on bisected
+    subintervals.  What cannot be proven is refused."""
+    done: set[sp.Basic] = set()
+
+    def walk(e: sp.Basic) -> str | None:
+        if e in done:
+            return None
+        done.add(e)
+        if isinstance(e, _KINKED):
+            return (f"{_show(e)} is not smooth on [{lower}, {upper}] (abs, sign, floor, ceiling, max/min, "
+                    "Heaviside, Piecewise are refused)")
+        if not e.free_symbols and e.is_extended_real is False:
+            return f"{_show(e)} is not a real number"
+        if e.is_Symbol:
+            return None if e == q else f"{_show(e)} is not the variable q"
+        if e.is_Number:
+            return None if e.is_Rational or e.is_Float else f"{_show(e)} is not a finite real number"
+        if e.is_NumberSymbol:  # pi, E
+            return None
+        if e.is_Add or e.is_Mul:
+            return next((w for a in e.args if (w := walk(a))), None)
+        if e.is_Pow:
+            base, exponent = e.args
+            why = walk(base) or walk(exponent)
+            if why:
+                return why
+            if exponent.is_Integer and exponent >= 0:
+                return None
+            need = "nonzero" if exponent.is_Integer else "positive"
+            return _needs(e, base, need, lower, upper)
+        if isinstance(e, _ENTIRE):
+            return walk(e.args[0])
+        if isinstance(e, sp.log):
+            return walk(e.args[0]) or _needs(e, e.args[0], "positive", lower, upper)
+        if isinstance(e, sp.tan):
+            return walk(e.args[0]) or _needs(e, sp.cos(e.args[0]), "nonzero", lower, upper)
+        if isinstance(e, (sp.asin, sp.acos)):
+            return walk(e.args[0]) or _needs(e, 1 - e.args[0] ** 2, "positive", lower, upper)
+        return f"{_show(e)} is not on the list of functions analytic on [{lower}, {upper}]"
+
+    return walk(expr)
+
+
+def _needs(e: sp.Expr, arg: sp.Expr, need: str, lower: sp.Rational, upper: sp.Rational) -> str | None:
+    """None when ``arg`` is proven ``need`` ("nonzero" or "positive") on [lower, upper],
+    else the reason naming ``e``, the operation that requires it."""
+    where = _proof_failure(arg, need, lower, upper)
+    if where is None:
+        return None
+    return (f"{_show(e)} is not smooth on [{lower}, {upper}]: {_show(arg)} {where} "
+            f"({'a divisor must not vanish' if need == 'nonzero' else 'sqrt, log and non-integer powers need > 0'})")
+
+
+def _proof_failure(arg: sp.Expr, need: str, lower: sp.Rational, upper: sp.Rational) -> str | None:
+    """None if ``arg`` is proven nonzero (positive) on [lower, upper]; else where it fails."""
+    from sympy.polys.polyerrors import BasePolynomialError
+
+    try:
+        poly = sp.Poly(arg, q, domain="QQ")
+    except BasePolynomialError:  # not a polynomial with rational coefficients: interval arithmetic
+        poly = None
+    if poly is not None:  # exact: count the real roots in the closed interval
+        if poly.is_zero:
+            return "is identically 0"
+        if poly.count_roots(lower, upper) > 0:
+            (a, b), _ = poly.intervals(inf=lower, sup=upper, eps=sp.Rational(1, 10**6))[0]
+            return f"vanishes at q = {_show(a) if a == b else sp.Float((a + b) / 2, 6)}"
+        if need == "positive" and poly.eval(lower) < 0:
+            return f"is negative (at q = {lower})"
+        return None
+    return _arb_failure(arg, need, lower, upper)
+
+
+def _arb_failure(arg: sp.Expr, need: str, lower: sp.Rational, upper: sp.Rational) -> str | None:
+    """Interval arithmetic (arb balls) over bisected subintervals of [lower, upper]: None when
+    every subinterval's enclosure of ``arg`` excludes 0 (lies above 0 for "positive")."""
+    import flint
+
+    todo = [(flint.fmpq(int(lower.p), int(lower.q)), flint.fmpq(int(upper.p), int(upper.q)))]
+    steps, smallest = 0, (todo[0][1] - todo[0][0]) / 2**12
+    while todo:
+        a, b = todo.pop()
+        steps += 1
+        ball = flint.arb((flint.arb(a) + flint.arb(b)) / 2, (flint.arb(b) - flint.arb(a)) / 2)
+        value = _arb_eval(arg, ball)
+        if value is not None and value.is_finite() and (value > 0 or (need == "nonzero" and value < 0)):
+            continue
+        if value is not None and need == "positive" and value.is_finite() and value < 0:
+            return f"is negative near q = {_show(sp.Rational(int(a.p), int(a.q)))}"
+        if steps >= _ARB_STEPS or b - a <= smallest:
+            return f"cannot be shown {'> 0' if need == 'positive' else 'nonzero'} near q = " \
+                   f"{_show(sp.Rational(int(a.p), int(a.q)))}"
+        mid = (a + b) / 2
+        todo += [(mid, b), (a, mid)]
+    return None
+
+
+_ARB_FUNCTIONS = {sp.exp: "exp", sp.log: "log", sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.sinh: "sinh",
+                  sp.cosh: "cosh", sp.tanh: "tanh", sp.atan: "atan", sp.asin: "asin", sp.acos: "acos"}
+
+
+def _arb_eval(e: sp.Expr, ball):  # noqa: ANN001, ANN202 -- flint.arb in and out (flint ships no type hints)
+    """An arb enclosure of ``e`` for q in ``ball``, or None for an operation it does not know."""
+    import flint
+
+    if e == q:
+        return ball
+    if e.is_Rational:
+        return flint.arb(flint.fmpq(int(e.p), int(e.q)))
+    if e is sp.pi:
+        return flint.arb.pi()
+    if e is sp.E:
+        return flint.arb(1).exp()
+    args = [_arb_eval(a, ball) for a in e.args]
+    if any(a is None for a in args):
+        return None
+    if e.is_Add:
+        return sum(args[1:], args[0])
+    if e.is_Mul:
+        out = args[0]
+        for a in args[1:]:
+            out = out * a
+        return out
+    if e.is_Pow:
+        if e.args[1].is_Integer:
+            n = int(e.args[1])
+            return args[0] ** n if n >= 0 else 1 / args[0] ** (-n)
+        return (args[1] * args[0].log()).exp()
+    name = _ARB_FUNCTIONS.get(type(e))
+    return getattr(args[0], name)() if name else None
+
+
+def _show(e: sp.Basic) -> str:
+    """``e`` as the user would type it (abs, not Abs)."""
+    return sp.sstr(e).replace("Abs(", "abs(")
+
+
 def from_pieces(name: str, pieces: list[tuple[str, str]]) -> KernelProfile:
     """A user's piecewise profile: (expression in q, upper end) pairs, ends increasing.
 
     The expressions come from scene files and are parsed by
     :func:`sphsym.model.expressions.parse` (never evaluated).  The profile is refused,
-    with the reason, unless it is continuous, vanishes at the edge of its support
+    with the reason, unless every piece is analytic on its closed interval
+    (:func:`smoothness_problem`: a jump inside a piece would drop a delta term from f'),
+    it is continuous, vanishes at the edge of its support
     (compact support) and has a positive normalisation integral.
     """
     from sphsym.errors import InputError
@@ -140,6 +298,9 @@ def from_pieces(name: str, pieces: list[tuple[str, str]]) -> KernelProfile:
         end = parse(piece[1], what=f"profile {name} end {i}")
         if not (end.is_Rational and end > last):
             raise InputError(f"profile {name}: end {i} = {piece[1]} must be a number above {last}")
+        why = smoothness_problem(expr, last, end)
+        if why:
+            raise InputError(f"profile {name} piece {i}: {why}; {SMOOTH_ACCEPTED}")
         out.append((expr, end))
         last = end
     prof = KernelProfile(name, tuple(out))
