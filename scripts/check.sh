@@ -23,5 +23,9 @@ for scene in fig2 triaxial-sweep wendland-c2-analysis; do
   .venv/bin/sphsym run "scenes/$scene.toml" --out reports/scenes
 done
 # The particle-lattice study (its figures and summary go into the report).
+mkdir -p reports/kernels
+for scene in kernel-paper-ellipsoid kernel-triaxial kernel-rotated-tensor kernel-egg; do
+  .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv"
+done
 .venv/bin/sphsym lattice --scene scenes/particles.toml --out reports
 .venv/bin/sphsym report --out reports

@@ -43,7 +43,10 @@ class Verdict:
         return _within(self.normalisation, Fraction(1))
 
     @property
-    def zeroth_order(self) -> bool:
+    def zeroth_order(self) -> bool | None:
+        """None where the convention defines no int grad W (the reciprocal Jacobian)."""
+        if not self.zeroth:
+            return None
         return all(_within(e, Fraction(0)) for e in self.zeroth.values())
 
     @property
@@ -69,16 +72,21 @@ def _close(e: Estimate, target: Fraction, n: Estimate) -> bool:
 
 
 def verdict(point: Point, components: str = AXES) -> Verdict:
-    """N, int grad W and F^kl over ``components`` at ``point``, each computed once (Point's memo)."""
+    """N, int grad W and F^kl over ``components`` at ``point``, each computed once (Point's memo).
+
+    Under the reciprocal Jacobian only the diagonal F^kk exist (its 'gradient' is no vector
+    field): the verdict is then made on those, and the zeroth order is not applicable."""
     idx = {a: i for i, a in enumerate(AXES)}
-    return Verdict(point.normalisation(), {a: point.gradient_integral(idx[a]) for a in components},
-                   {a + b: point.first(idx[a], idx[b]) for a in components for b in components})
+    diagonal_only = point.setting.convention.jacobian == "reciprocal"
+    zeroth = {} if diagonal_only else {a: point.gradient_integral(idx[a]) for a in components}
+    pairs = [(a, b) for a in components for b in components if a == b or not diagonal_only]
+    return Verdict(point.normalisation(), zeroth, {a + b: point.first(idx[a], idx[b]) for a, b in pairs})
 
 
 def summary_row(v: Verdict) -> dict[str, str]:
     """The verdict in words (the writers render the values)."""
-    def yes(flag: bool) -> str:
-        return "yes" if flag else "no"
+    def yes(flag: bool | None) -> str:
+        return "n/a" if flag is None else "yes" if flag else "no"
 
     return {"normalised": yes(v.normalised), "zeroth_order": yes(v.zeroth_order), "first_order": yes(v.first_order),
             "defect": v.defect}

@@ -136,6 +136,9 @@ class Point:
         from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
 
         conv, profile = self.setting.convention, self.setting.profile
+        if conv.jacobian == "reciprocal" and l != k:
+            raise NotApplicable("not applicable: the reciprocal Jacobian (the printed Eqs. 20-21) gives the diagonal "
+                                "F^kk only; its 'gradient' is not a vector field (use a chain convention)")
         if not self.axisymmetric:
             if conv.jacobian == "reciprocal":
                 raise NotApplicable("not applicable: the reciprocal Jacobian needs an axisymmetric shape (use a chain "

@@ -219,7 +219,7 @@ def _check_kernel(args: argparse.Namespace) -> int:
     target = output(args.out, "--out")
     summary, rows = scenes.kernel_check(scene)
     print(scenes.summary_text(summary))
-    target.write(scenes.kernel_check_csv(scene, rows, " ".join(["sphsym", *_without_out(args.argv)])))
+    target.write(scenes.kernel_check_csv(scene, rows, " ".join(["sphsym", *_without_out(args.argv)]), summary))
     return 0
 
 

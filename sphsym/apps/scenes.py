@@ -570,12 +570,17 @@ def summary_text(summary: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def kernel_check_csv(scene: Scene, rows: list[dict], command: str) -> str:
+def kernel_check_csv(scene: Scene, rows: list[dict], command: str, summary: list[dict] | None = None) -> str:
     from sphsym.apps.tables import commented_csv
 
     meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
             "profile": scene.profile.name, "shape": scene.shape_text, "digits": str(scene.digits),
             "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl"}
+    for r in summary or ():
+        where = " ".join(f"{k}={r[k]}" for k in scene.grid[0])
+        meta[f"verdict {where} {r['convention']}".replace("  ", " ")] = (
+            f"N {r['N'] or '-'}; normalised {r['normalised'] or '-'}; zeroth order {r['zeroth_order'] or '-'}; "
+            f"first order {r['first_order'] or '-'}; defect {r['defect']}")
     header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous"]
     return commented_csv(meta, header, [[r[k] for k in header] for r in rows])
 
