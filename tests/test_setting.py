@@ -247,6 +247,6 @@ def test_phi_dependent_shape_gives_its_digits_or_says_which(tmp_path, capsys):
     captured = capsys.readouterr()
     assert status in (2, 3) and not captured.out
     err = captured.err.strip().splitlines()
-    assert len(err) == 1 and "reaches about" in err[0] and "digits" in err[0], err
-    reached = int(err[0].split("reaches about ")[1].split()[0])
+    assert len(err) == 1 and "at most" in err[0] and "digits" in err[0], err  # refused before any grid is tried
+    reached = int(err[0].split("at most ")[1].split()[0])
     assert 1 <= reached < 30

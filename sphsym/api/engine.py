@@ -162,6 +162,9 @@ class Point:
         if self.method not in ("auto", "quad-arb"):
             raise Unsupported(f"method {self.method} needs a family in omega; for this shape use auto or quad-arb")
         integrand = d.integrand.subs(self._symbols())
+        if conv.jacobian == "reciprocal" and _pole_at_equator(integrand):
+            raise NotApplicable("not applicable: the reciprocal Jacobian's 1/cos(theta) makes the integrand of this "
+                                "shape (not even in theta -> pi - theta) diverge at theta = pi/2; no finite value")
         return quad_arb(integrand, omega, Fraction(1), self.digits)
 
     def sphere_integral(self, k: int) -> Estimate:
@@ -214,6 +217,22 @@ class Point:
         from sphsym.model import inputs
 
         return ", ".join(f"{k} = {inputs.short(v)}" for k, v in self.values.items()) or "this shape"
+
+
+def _pole_at_equator(integrand: sp.Expr) -> bool:
+    """True when the u-integrand grows like 1/u at u = 0 (seen: the reciprocal reading of a shape
+    with an odd term); then acb.integral would search for minutes before giving up."""
+    import mpmath
+
+    from sphsym.model.symbols import u
+
+    f = sp.lambdify(u, integrand, "mpmath")
+    with mpmath.workdps(80):
+        try:
+            near, nearer = abs(f(mpmath.mpf("1e-20"))), abs(f(mpmath.mpf("1e-40")))
+        except (ZeroDivisionError, ValueError, TypeError):
+            return True
+    return not mpmath.isfinite(nearer) or nearer > 1e10 * max(near, 1)
 
 
 def _odd_in_u(integrand: sp.Expr) -> bool:

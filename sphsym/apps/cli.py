@@ -439,7 +439,7 @@ def _value(args: argparse.Namespace) -> int:
         d = result.as_dict()
         print(json.dumps({k: d[k] for k in JSON_KEYS}))
     else:
-        bound = "<=" if result.rigorous else "~ (mpmath's estimate, not a bound)"
+        bound = "<=" if result.rigorous else "~ (the method's own estimate, not a bound)"
         print(f"{result.quantity}(omega={result.omega}, gamma={result.gamma}, {result.convention}) = "
               f"{result.value}  (|error| {bound} {result.error_bound}; {result.method})")
     return 0

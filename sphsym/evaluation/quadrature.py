@@ -125,6 +125,8 @@ def sphere_product_rule(n_u: int = 96, n_phi: int = 64):
 
 #: The grids (n_u, n_phi) of the 2-D rule, each twice the last: the error of one is estimated
 #: by its distance from the one before.
+#: The most digits the double-precision 2-D rule is asked for (its floor is about 1e-13 relative).
+DOUBLE_DIGITS = 13
 PRODUCT_GRIDS = ((24, 16), (48, 32), (96, 64), (192, 128), (384, 256), (768, 512))
 
 
@@ -149,6 +151,9 @@ def product_rule_2d(angular: sp.Expr, digits: int) -> Estimate:
     from sphsym.model.symbols import phi as _phi
     from sphsym.model.symbols import theta as _theta
 
+    if digits > DOUBLE_DIGITS:  # refused before any work: double precision cannot give them
+        raise NotCertified(f"the 2-D product rule is in double precision: at most {DOUBLE_DIGITS} digits for a "
+                           f"phi-dependent shape, not {digits}; ask for {DOUBLE_DIGITS} digits or fewer")
     f = sp.lambdify((_theta, _phi), angular, "numpy")
     values: list[float] = []
     err, value = float("inf"), float("nan")
