@@ -13,6 +13,7 @@ import json
 import os
 import sys
 import traceback
+from pathlib import Path
 
 from sphsym.api.result import JSON_KEYS
 from sphsym.apps.outputs import folder, output, outputs
@@ -114,6 +115,8 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
                         "kernel, with the verdict")
     ck.add_argument("scene", help="the scene file (its profile, shape, conventions, grid and digits)")
     ck.add_argument("--out", default="-", help="CSV file for the moments (default - : after the summary, on stdout)")
+    ck.add_argument("--allow-code", action="store_true", help="let a scene's [kernel] python = \"MODULE:FUNCTION\" "
+                    "run: importing the user's module runs its code")
 
     pf = sub.add_parser("profiles", help="which results depend on the kernel profile, computed for every profile")
     pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
@@ -217,9 +220,51 @@ def _check_kernel(args: argparse.Namespace) -> int:
 
     scene = scenes.load(args.scene)
     target = output(args.out, "--out")
+    if scene.user_kernel is not None:
+        return _check_user_kernel(args, scene, target)
     summary, rows = scenes.kernel_check(scene)
     print(scenes.summary_text(summary))
     target.write(scenes.kernel_check_csv(scene, rows, " ".join(["sphsym", *_without_out(args.argv)]), summary))
+    return 0
+
+
+def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
+    """The user's kernel code through the particle sums and the quadrature: imported only with
+    --allow-code, from the file beside the scene (no search path), and said so on stderr."""
+    import importlib.util
+
+    from sphsym.api.user_kernel import UserKernel, continuum_moments, first_order_digits, lattice_moments
+    from sphsym.apps import scenes
+
+    code = scene.user_kernel
+    if not args.allow_code:
+        raise inputs.InputError(f"scene {args.scene} names user code ([kernel] python = {code.describe()}); importing "
+                                "it runs it, so it runs only with --allow-code")
+    print(f"sphsym: running user code: {code.describe()}", file=sys.stderr)
+    spec = importlib.util.spec_from_file_location(f"sphsym_user_kernel_{abs(hash(code.module))}", code.module)
+    module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    try:
+        spec.loader.exec_module(module)  # type: ignore[union-attr]
+    except Exception as exc:  # noqa: BLE001 - the user's code: its failure is reported, not ours
+        raise inputs.InputError(f"user kernel module {code.module} failed to import: {type(exc).__name__}: "
+                                f"{str(exc)[:120]}") from None
+    functions = []
+    for name in (code.grad, code.w):
+        if name is None:
+            functions.append(None)
+            continue
+        if not callable(getattr(module, name, None)):
+            raise inputs.InputError(f"user kernel module {code.module} has no function {name}")
+        functions.append(getattr(module, name))
+    kernel = UserKernel(Path(code.module).stem, functions[0], functions[1], code.reach)
+    spec_p = scene.particles or scenes.Particles(("fcc",), (2.0, 4.0, 8.0))
+    rows = lattice_moments(kernel, lattices=spec_p.lattices, ratios=spec_p.h_ratios, offset=spec_p.offset)
+    continuum = continuum_moments(kernel)
+    print(scenes.summary_text([{"lattice": r["lattice"], "h0_dx": format(r["h0_dx"], "g"),
+                                "N": format(r["normalisation"], ".10f") if "normalisation" in r else "-",
+                                "max |sum grad W|": format(max(abs(r[f"zeroth.{a}"]) for a in "xyz"), ".2e"),
+                                "F = -I to digits": format(first_order_digits(r), ".1f")} for r in rows]))
+    target.write(scenes.user_kernel_csv(scene, rows, continuum, " ".join(["sphsym", *_without_out(args.argv)])))
     return 0
 
 
@@ -276,6 +321,9 @@ def _run(args: argparse.Namespace) -> int:
     from sphsym.apps import scenes
 
     scene = scenes.load(args.scene)
+    if scene.user_kernel is not None:
+        raise inputs.InputError(f"scene {args.scene} names user code ([kernel]); check it with sphsym check-kernel "
+                                f"{args.scene} --allow-code")
     if args.explain:
         print("\n".join(scenes.plan(scene)))
         return 0

@@ -54,7 +54,9 @@ from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, custom, from_t
 from sphsym.version import __version__
 
 KEYS = {"name", "description", "profile", "conventions", "gamma", "components", "quantities", "digits", "shape",
-        "outputs", "particles"}
+        "outputs", "particles", "kernel"}
+#: [kernel]: the user's own kernel code (run only by sphsym check-kernel --allow-code).
+KERNEL_KEYS = {"python", "w", "reach"}
 #: [particles] of a scene: SPH sums of the scene's own kernel over lattices or the user's positions.
 PARTICLE_KEYS = {"lattices", "h_ratios", "offset", "positions"}
 #: Keys of the older particle-scene format (sphsym lattice --scene) and what to write instead here.
@@ -63,6 +65,53 @@ OLD_PARTICLE_KEYS = {"lattice": "lattices", "conventions": "the scene's conventi
                      "noise_h": "sphsym lattice --scene", "noise_lattice": "sphsym lattice --scene"}
 OUTPUT_KEYS = {"table", "figure", "report"}
 AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class UserCode:
+    """A scene's [kernel]: where the user's gradient (and value) functions are, and the reach.
+    Nothing is imported here: a scene alone never runs code."""
+
+    module: str  # the resolved path of MODULE.py beside the scene
+    grad: str  # function names in it
+    w: str | None
+    reach: float
+
+    def describe(self) -> str:
+        return f"{self.module} ({self.grad}{', ' + self.w if self.w else ''})"
+
+
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+
+
+def _user_code(path: str, given: object) -> UserCode | None:
+    import re
+
+    if given is None:
+        return None
+    if not isinstance(given, dict) or set(given) - KERNEL_KEYS or "python" not in given:
+        raise InputError(f"scene {path}: [kernel] takes python = \"MODULE:FUNCTION\" (the gradient), optionally "
+                         "w = \"MODULE:FUNCTION\" and reach = the largest |d|/h0 where W != 0")
+    refs = []
+    for key in ("python", "w"):
+        ref = given.get(key)
+        if ref is None:
+            refs.append(None)
+            continue
+        if not isinstance(ref, str) or not re.fullmatch(rf"{_NAME}:{_NAME}", ref):
+            raise InputError(f"scene {path}: kernel.{key} = {inputs.short_input(ref)}; accepted: \"MODULE:FUNCTION\", "
+                             "MODULE.py a file beside the scene")
+        refs.append(ref.split(":"))
+    modules = {r[0] for r in refs if r is not None}
+    if len(modules) != 1:
+        raise InputError(f"scene {path}: kernel.python and kernel.w must name functions of one module")
+    module = Path(path).resolve().parent / f"{modules.pop()}.py"
+    if not module.is_file():
+        raise InputError(f"scene {path}: kernel module {module} does not exist (it must be beside the scene)")
+    reach = given.get("reach", 2)
+    if isinstance(reach, bool) or not isinstance(reach, (int, float)) or not 0 < reach <= 64:
+        raise InputError(f"scene {path}: kernel.reach must be a number in (0, 64] (|d|/h0 beyond which W = 0)")
+    return UserCode(str(module), refs[0][1], refs[1][1] if refs[1] else None, float(reach))
 
 
 @dataclass(frozen=True)
@@ -130,6 +179,7 @@ class Scene:
     description: str = ""
     tensor: tuple[tuple[str, ...], ...] | None = None  # [shape] tensor = G, the entries as given
     particles: Particles | None = None
+    user_kernel: UserCode | None = None
 
     def shape_at(self, point: dict[str, Fraction]) -> Shape:
         values = {k: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
@@ -268,7 +318,7 @@ def load(path: str) -> Scene:
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols,
                   tuple(dict.fromkeys(quantities)), outputs, text("description", ""), tensor,
-                  _particles(path, data.get("particles")))
+                  _particles(path, data.get("particles")), _user_code(path, data.get("kernel")))
     if preset is not None:
         for name, values in axes.items():
             bad = [v for v in values if v <= 0 and name not in SIGNED_PARAMETERS]
@@ -583,6 +633,25 @@ def kernel_check_csv(scene: Scene, rows: list[dict], command: str, summary: list
             f"first order {r['first_order'] or '-'}; defect {r['defect']}")
     header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous"]
     return commented_csv(meta, header, [[r[k] for k in header] for r in rows])
+
+
+def user_kernel_csv(scene: Scene, rows: list[dict], continuum: dict, command: str) -> str:
+    """The user kernel's sums (one row per lattice, h0/dx and moment) and its quadrature."""
+    from sphsym.apps.tables import commented_csv
+
+    meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
+            "user code": scene.user_kernel.describe(), "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl",
+            "quadrature": "double-precision product rule at h0 = 1, error estimated by halving the grids"}
+    out = []
+    for r in rows:
+        for key, v in r.items():
+            if "." in key or key == "normalisation":
+                quantity, _, comp = key.partition(".")
+                out.append([r["lattice"], format(r["h0_dx"], "g"), quantity, comp, repr(v), "", "particle sum"])
+    for key, (v, err) in continuum.items():
+        quantity, _, comp = key.partition(".")
+        out.append(["continuum", "", quantity, comp, repr(v), format(err, ".2E"), "quadrature, double (estimate)"])
+    return commented_csv(meta, ["lattice", "h0_dx", "quantity", "component", "value", "error_bound", "method"], out)
 
 
 def csv_text(scene: Scene, rows: list[dict], command: str) -> str:

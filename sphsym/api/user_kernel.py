@@ -1,0 +1,115 @@
+"""The user's own kernel code through the same consistency checks as sphsym's kernels.
+
+A user kernel is a gradient ``grad_w(d, h0) -> (N, 3)`` for offset vectors d (N, 3) from the
+particle to its neighbours and the kernel scale h0 in particle spacings (optionally
+``w(d, h0) -> (N,)``), and its reach: the largest |d| / h0 where W != 0.  The callables are
+given by the application (which alone decides whether user code may run); here they are
+only called, and what they return is checked like any input (shape, finiteness).
+
+Two routes, as everywhere in sphsym:
+
+* **particle sums** over lattices at unit number density (volume 1 per particle):
+  N = sum_j W(d_j) (the particle itself included), int grad W ~ sum_j grad W(d_j) and
+  F^kl ~ sum_j d_j^l dW/dx^k(d_j);
+* **a double-precision quadrature** of N and F in spherical coordinates (Gauss-Legendre in
+  r, in u = cos(theta), midpoints in phi) at h0 = 1, its error estimated by halving every
+  grid (an estimate: the kernel's pieces make it converge algebraically).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from sphsym.api.lattices import points
+from sphsym.api.particles import centre_for, neighbours
+from sphsym.errors import InputError
+
+AXES = "xyz"
+
+
+@dataclass(frozen=True)
+class UserKernel:
+    """A kernel from the user's code: its gradient, optionally its value, and its reach."""
+
+    name: str
+    grad_w: Callable[[np.ndarray, float], np.ndarray]
+    w: Callable[[np.ndarray, float], np.ndarray] | None
+    reach: float
+
+    def gradient(self, d: np.ndarray, h0: float) -> np.ndarray:
+        g = np.asarray(self.grad_w(d, h0), dtype=float)
+        if g.shape != d.shape:
+            raise InputError(f"{self.name}: grad_w returned shape {g.shape} for {d.shape} offsets; accepted: (N, 3)")
+        if not np.all(np.isfinite(g)):
+            raise InputError(f"{self.name}: grad_w returned a non-finite value (at |d| = "
+                             f"{float(np.linalg.norm(d[~np.all(np.isfinite(g), axis=1)][0])):.3g})")
+        return g
+
+    def value(self, d: np.ndarray, h0: float) -> np.ndarray:
+        v = np.asarray(self.w(d, h0), dtype=float)  # type: ignore[misc]
+        if v.shape != (len(d),) or not np.all(np.isfinite(v)):
+            raise InputError(f"{self.name}: w returned shape {v.shape} or a non-finite value; accepted: (N,) finite")
+        return v
+
+
+def lattice_moments(kernel: UserKernel, *, lattices: tuple[str, ...], ratios: tuple[float, ...],
+                    offset: str = "origin") -> list[dict]:
+    """N, sum grad W and F^kl of the kernel's particle sums, per lattice and h0/dx."""
+    rows = []
+    for lattice in lattices:
+        reach = max(ratios) * kernel.reach
+        pts = points(lattice, reach + 1, seed=0)
+        tree = cKDTree(pts)
+        centre = centre_for(offset, 0)
+        for h in ratios:
+            d = neighbours(pts, centre, h * kernel.reach, tree=tree)
+            g = kernel.gradient(d, h)
+            entry = {"lattice": lattice, "h0_dx": h, "neighbours": len(d)}
+            if kernel.w is not None:
+                own = np.zeros((1, 3)) if offset == "origin" else np.empty((0, 3))
+                entry["normalisation"] = float(np.sum(kernel.value(d, h)) + np.sum(kernel.value(own, h)))
+            for k, a in enumerate(AXES):
+                entry[f"zeroth.{a}"] = float(np.sum(g[:, k]))
+                for l, b in enumerate(AXES):
+                    entry[f"first.{a}{b}"] = float(np.sum(d[:, l] * g[:, k]))
+            rows.append(entry)
+    return rows
+
+
+def continuum_moments(kernel: UserKernel, *, n_r: int = 256, n_u: int = 64, n_phi: int = 64) -> dict[str, tuple]:
+    """(value, estimated error) of N (when w is given), int grad W and F^kl at h0 = 1, by a product rule."""
+    def rule(nr: int, nu: int, nphi: int) -> dict[str, float]:
+        gr, wr = np.polynomial.legendre.leggauss(nr)
+        gu, wu = np.polynomial.legendre.leggauss(nu)
+        r = 0.5 * kernel.reach * (gr + 1)
+        wr = 0.5 * kernel.reach * wr
+        ph = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
+        R, U, P = np.meshgrid(r, gu, ph, indexing="ij")
+        weight = (np.einsum("i,j->ij", wr, wu)[:, :, None] * (2 * np.pi / nphi) * R**2).reshape(-1)
+        s = np.sqrt(1 - U**2)
+        d = np.stack([R * s * np.cos(P), R * s * np.sin(P), R * U], axis=-1).reshape(-1, 3)
+        g = kernel.gradient(d, 1.0)
+        out = {}
+        if kernel.w is not None:
+            out["normalisation"] = float(np.sum(weight * kernel.value(d, 1.0)))
+        for k, a in enumerate(AXES):
+            out[f"zeroth.{a}"] = float(np.sum(weight * g[:, k]))
+            for l, b in enumerate(AXES):
+                out[f"first.{a}{b}"] = float(np.sum(weight * d[:, l] * g[:, k]))
+        return out
+
+    fine, coarse = rule(n_r, n_u, n_phi), rule(n_r // 2, n_u // 2, n_phi // 2)
+    return {k: (fine[k], abs(fine[k] - coarse[k]) + 1e-15 * max(1.0, abs(fine[k]))) for k in fine}
+
+
+def first_order_digits(entry: dict) -> float:
+    """-log10 max |F^kl + delta_kl|: how many digits of F = -I the sums give."""
+    worst = max(abs(entry[f"first.{a}{b}"] + (1.0 if a == b else 0.0)) for a in AXES for b in AXES)
+    return float("inf") if worst == 0 else float(-np.log10(worst))
+
+
+__all__ = ["UserKernel", "continuum_moments", "first_order_digits", "lattice_moments"]
