@@ -27,5 +27,6 @@ mkdir -p reports/kernels
 for scene in kernel-paper-ellipsoid kernel-triaxial kernel-rotated-tensor kernel-egg; do
   .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv"
 done
+.venv/bin/sphsym conservation --out reports/conservation.csv
 .venv/bin/sphsym lattice --scene scenes/particles.toml --out reports
 .venv/bin/sphsym report --out reports

@@ -118,6 +118,12 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     ck.add_argument("--allow-code", action="store_true", help="let a scene's [kernel] python = \"MODULE:FUNCTION\" "
                     "run: importing the user's module runs its code")
 
+    cs = sub.add_parser("conservation", help="linear and angular momentum of pair forces when every particle has "
+                        "its own kernel, for each symmetrisation codes use")
+    cs.add_argument("--lattice", default="glass", help="sc, bcc, fcc or glass (default glass)")
+    cs.add_argument("--seed", default="0", help="seed of the tensor field (default 0)")
+    cs.add_argument("--out", default="-", help="CSV file (default - : standard output)")
+
     pf = sub.add_parser("profiles", help="which results depend on the kernel profile, computed for every profile")
     pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
 
@@ -265,6 +271,31 @@ def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
                                 "max |sum grad W|": format(max(abs(r[f"zeroth.{a}"]) for a in "xyz"), ".2e"),
                                 "F = -I to digits": format(first_order_digits(r), ".1f")} for r in rows]))
     target.write(scenes.user_kernel_csv(scene, rows, continuum, " ".join(["sphsym", *_without_out(args.argv)])))
+    return 0
+
+
+def _conservation(args: argparse.Namespace) -> int:
+    from sphsym.api.conservation import conserves, measure
+    from sphsym.api.lattices import LATTICES
+    from sphsym.apps.tables import commented_csv
+
+    if args.lattice not in LATTICES:
+        raise inputs.InputError(f"unknown lattice {args.lattice!r}; accepted: {', '.join(LATTICES)}")
+    if not args.seed.isascii() or not args.seed.isdigit() or len(args.seed) > 9:
+        raise inputs.InputError(f"seed = {inputs.short_input(args.seed)}; accepted: an integer 0..999999999")
+    target = output(args.out, "--out")
+    rows = measure(lattice=args.lattice, seed=int(args.seed))
+    meta = {"generator": f"sphsym {__version__}", "command": " ".join(["sphsym", *_without_out(args.argv)]),
+            "setting": "unit density and mass, u = 1 + C.x with C = (0.1, 0.2, 0.3), gamma = 5/3, cubic spline, "
+                       "every particle its own tensor G(x) (det G = 1), h0 = 1.3 spacings",
+            "linear": "|sum_i dv_i| / sum_i |dv_i|", "angular": "|sum_i x_i x dv_i| / sum_i |x_i x dv_i|",
+            "pair_defect": "max |F_ij + F_ji| / max(|F_ij|, |F_ji|)",
+            "conserves": "yes where the relative total is at rounding level (<= 1e-12)"}
+    header = ["form", "dh/dx terms", "particles", "pairs", "linear", "conserves linear", "angular",
+              "conserves angular", "pair_defect"]
+    body = [[r["form"], r["dh/dx terms"], r["particles"], r["pairs"], f"{r['linear']:.3e}", conserves(r["linear"]),
+             f"{r['angular']:.3e}", conserves(r["angular"]), f"{r['pair_defect']:.3e}"] for r in rows]
+    target.write(commented_csv(meta, header, body))
     return 0
 
 
@@ -543,7 +574,7 @@ def main(argv: list[str] | None = None) -> int:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
                 "lattice": _lattice, "run": _run, "profiles": _profiles,
-                "check-kernel": _check_kernel}[args.command](args)
+                "check-kernel": _check_kernel, "conservation": _conservation}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status
