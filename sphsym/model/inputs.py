@@ -8,7 +8,13 @@ Decimals and mpmath numbers are exact.  User input is never handed to ``eval`` o
 Accepted range (so that no input, however long, takes more than a moment to reject):
 at most :data:`MAX_CHARS` characters, ASCII only; a decimal exponent of magnitude at
 most :data:`MAX_EXPONENT`; at most :data:`MAX_NUMBER_DIGITS` digits in a numerator or
-denominator.
+denominator.  Digits are the ASCII 0-9 and nothing else: Python's own ``int`` and
+``Decimal`` also read ``1_000`` and Arabic-Indic digits, which a user who typed them
+did not mean as the number they become.
+
+User text that ends up in outputs (a scene's name or description) goes through
+:func:`label`: one printable line of bounded length, so it cannot start a line of a
+CSV comment block or a LaTeX file.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ MAX_EXPONENT = 4000
 MAX_NUMBER_DIGITS = 4000
 _MAX_BITS = int(MAX_NUMBER_DIGITS * 3.3219280948873626) + 1  # 10**MAX_NUMBER_DIGITS in bits
 _FRACTION = re.compile(r"^\s*([+-]?[0-9]+)\s*/\s*([0-9]+)\s*$")
+_INTEGER = re.compile(r"[+-]?[0-9]+")  # ASCII digits only: re's [0-9] is the literal range
 _RANGE = (f"numbers of at most {MAX_NUMBER_DIGITS} digits with a decimal exponent within "
           f"+-{MAX_EXPONENT}")
 
@@ -51,7 +58,7 @@ def _huge(value: object) -> bool:
     return isinstance(value, int) and value.bit_length() > _MAX_BITS
 
 
-__all__ = ["InputError", "digits_value", "exact", "gamma_value", "mpf_fraction", "positive", "short", "text"]
+__all__ = ["InputError", "digits_value", "exact", "gamma_value", "label", "mpf_fraction", "positive", "short", "text"]
 
 
 def exact(value: object, what: str) -> Fraction:
@@ -89,6 +96,9 @@ def exact(value: object, what: str) -> Fraction:
         if not value.isascii():
             raise InputError(f"{what} = {short_input(value)} has characters other than ASCII; "
                              "give digits 0-9, a decimal point, e/E and a sign")
+        if "_" in value:  # Decimal("1_000") is 1000: not what a user typing 1_000 checked
+            raise InputError(f"{what} = {short_input(value)} has an underscore; "
+                             "give digits 0-9, a decimal point, e/E and a sign, or p/q")
         text = value.strip()
         match = _FRACTION.match(text)
         if match:
@@ -138,16 +148,38 @@ def gamma_value(value: object) -> Fraction:
 
 
 def digits_value(value: object) -> int:
+    """A number of significant digits.  A non-int is read from its text by ASCII digits only:
+    ``int()`` alone would take ``1_0`` and Arabic-Indic digits as 10."""
     if isinstance(value, bool) or not isinstance(value, int):
         if isinstance(value, str) and len(value) > 12:
             raise InputError(f"digits = {short_input(value)} is not an integer in {MIN_DIGITS}..{MAX_DIGITS}")
-        try:
-            value = int(str(value))
-        except ValueError:
-            raise InputError(f"digits = {value!r} is not an integer; give {MIN_DIGITS}..{MAX_DIGITS}") from None
+        spelled = (value if isinstance(value, str) else str(value)).strip()
+        if not _INTEGER.fullmatch(spelled):
+            raise InputError(f"digits = {short_input(value)} is not an integer; give {MIN_DIGITS}..{MAX_DIGITS} "
+                             "in the digits 0-9 (no underscores, no other scripts' digits)")
+        value = int(spelled)
     if not MIN_DIGITS <= value <= MAX_DIGITS:
         raise InputError(f"digits = {value} is out of range; give {MIN_DIGITS}..{MAX_DIGITS}")
     return value
+
+
+def label(text: object, what: str, *, max_length: int = 200) -> str:
+    """User text that is copied into outputs (a scene's name or description), as given.
+
+    Only one line of printable characters is accepted: a line break, carriage return or
+    other control or separator character would let the text start a line of its own in a
+    CSV comment block (a forged header or row for ``comment="#"`` readers) or in a LaTeX
+    file.  The length is bounded so that it fits a message and a heading.
+    """
+    accepted = f"one line of printable text, at most {max_length} characters"
+    if not isinstance(text, str):
+        raise InputError(f"{what} has type {type(text).__name__}; accepted: a string, {accepted}")
+    if len(text) > max_length:
+        raise InputError(f"{what} is {len(text)} characters long; accepted: {accepted}")
+    if not text.isprintable():  # False for \n, \r, \t, \x1b, \x85, \u2028 and every other control
+        bad = next(ch for ch in text if not ch.isprintable())
+        raise InputError(f"{what} = {short_input(text)} has the non-printable character {bad!r}; accepted: {accepted}")
+    return text
 
 
 def text(x: Fraction) -> str:
