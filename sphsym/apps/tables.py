@@ -156,11 +156,23 @@ def _render(rows: list[list[str]], fmt: str, meta: dict) -> str:
     return commented_csv(meta, COLUMNS, rows)
 
 
+def _one_line(text: object) -> str:
+    """``text`` with every non-printable character (line breaks, carriage returns, other
+    controls, Unicode line separators) spelled as its escape (``\\n``, ``\\x1b``, ``\\u2028``):
+    a metadata value from the user (a scene's name) must not start a line of its own,
+    where a ``comment="#"`` reader would take it for the header or a row."""
+    s = str(text)
+    if s.isprintable():
+        return s
+    return "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in s)
+
+
 def commented_csv(meta: dict, header: Sequence[str], rows: Iterable[Sequence]) -> str:
-    """CSV with its metadata as ``# key: value`` lines first (pandas: ``comment="#"``)."""
+    """CSV with its metadata as ``# key: value`` lines first (pandas: ``comment="#"``); each key
+    and value is kept on its one line (:func:`_one_line`)."""
     out = io.StringIO()
     for k, v in meta.items():
-        out.write(f"# {k}: {v}\n")
+        out.write(f"# {_one_line(k)}: {_one_line(v)}\n")
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(header)
     writer.writerows(rows)
