@@ -9,8 +9,6 @@ marked points by :func:`sphsym.value` (certified), the sign changes by
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +17,7 @@ import sympy as sp
 
 from sphsym.api.analysis import limits, roots
 from sphsym.api.values import value, values
+from sphsym.apps.outputs import write_binary
 from sphsym.errors import SphsymError
 from sphsym.model.conventions import parse
 from sphsym.model.symbols import omega as omega_symbol
@@ -36,22 +35,23 @@ class Figure:
 
 
 def _save(fig, folder: Path, name: str) -> None:
-    """PDF and PNG, each written to a temporary name, then renamed (never half-written)."""
+    """PDF and PNG, each written by :func:`_save_one` (never half-written)."""
     for ext in ("pdf", "png"):
         _save_one(fig, folder / f"{name}.{ext}")
 
 
 def _save_one(fig, path: Path) -> None:
-    """One file, format from its suffix, without dates or software names (byte-identical reruns)."""
+    """One file, format from its suffix, without dates or software names (byte-identical reruns).
+
+    Written like every other output (:mod:`sphsym.apps.outputs`): to an unpredictable
+    temporary name in the folder (a link planted at a fixed name is not followed), with
+    the mode ``0666 & ~umask`` or the existing file's own, through a symlink, and in place
+    on a device; a read-only existing file is refused.
+    """
     ext = path.suffix.lstrip(".")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format=ext, metadata={"CreationDate": None} if ext == "pdf" else {"Software": None},
-                    **({"dpi": 150} if ext == "png" else {}))
-        os.replace(tmp, path)
-    finally:
-        Path(tmp).unlink(missing_ok=True)
+    options = {"metadata": {"CreationDate": None} if ext == "pdf" else {"Software": None},
+               **({"dpi": 150} if ext == "png" else {})}
+    write_binary(path, lambda fh: fig.savefig(fh, format=ext, **options), path.name)
 
 
 def _pyplot():

@@ -3,10 +3,17 @@
 * ``-`` is standard output.
 * A regular file (new or existing) is written atomically in its own folder: a
   temporary file, flushed and fsynced, then renamed over the target.  A symlink is
-  written *through*: its target is replaced, the link stays.
+  written *through*: its target is replaced, the link stays.  The temporary file has an
+  unpredictable name created with ``O_EXCL`` (:func:`tempfile.mkstemp`), so a link
+  planted at a guessable name (``.report.pdf.tmp``) is never followed.
+* An existing file keeps its mode (a private 0600 file stays private); one the user
+  could not write (no write permission, or no write bit for anyone, which also stops
+  root) is refused, as a shell redirect refuses it.  A new file gets ``0666 & ~umask``,
+  like every other program's output.
 * Anything else that exists and is not a regular file or folder (``/dev/null``,
   ``/dev/stdout``, ``/dev/full``, a FIFO, a terminal), and every path under ``/dev`` or
-  ``/proc``, is opened and written in place, never replaced.
+  ``/proc``, is opened and written in place, never replaced.  A target is never read
+  (a link to ``/dev/zero`` must not be copied anywhere).
 * A folder, a missing or unwritable parent folder, or two outputs that are the same
   file is an :class:`~sphsym.errors.InputError` at once, before any computation.
 """
@@ -17,8 +24,10 @@ import os
 import stat
 import sys
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from sphsym.errors import InputError
 
@@ -38,11 +47,22 @@ class Output:
         if self.kind == "stdout":
             sys.stdout.write(text)
             sys.stdout.flush()
-        elif self.kind == "stream":
-            with open(self.path, "w", encoding="utf-8") as fh:  # type: ignore[arg-type]
-                fh.write(text)
         else:
-            _replace(self.path, text)  # type: ignore[arg-type]
+            data = text.encode("utf-8")
+            self.write_with(lambda fh: fh.write(data))
+
+    def write_with(self, fill: Callable[[BinaryIO], object]) -> None:
+        """``fill`` writes the content to a binary file object (a figure's ``savefig``, a copy):
+        the same rules as :meth:`write` for content that is not text."""
+        if self.kind == "stdout":
+            sys.stdout.flush()
+            fill(sys.stdout.buffer)
+            sys.stdout.buffer.flush()
+        elif self.kind == "stream":
+            with open(self.path, "wb") as fh:  # type: ignore[arg-type]
+                fill(fh)
+        else:
+            _replace(self.path, fill, self.given)  # type: ignore[arg-type]
 
 
 def output(given: str | os.PathLike, what: str = "output") -> Output:
@@ -61,6 +81,8 @@ def output(given: str | os.PathLike, what: str = "output") -> Output:
     if st is not None and stat.S_ISDIR(st.st_mode):
         raise InputError(f"cannot write {text}: it is a folder; give a file name")
     absolute = os.path.abspath(text)
+    if st is not None and stat.S_ISREG(st.st_mode):
+        _refuse_read_only(text, st)
     if (st is not None and not stat.S_ISREG(st.st_mode)) or absolute.startswith(_IN_PLACE_ROOTS):
         if st is None:
             raise InputError(f"cannot write {text}: no such device or file")
@@ -115,16 +137,46 @@ def _probe(parent: Path, given: str) -> None:
     os.unlink(tmp)
 
 
-def _replace(path: Path, text: str) -> None:
+def _refuse_read_only(given: str, st: os.stat_result) -> None:
+    """An existing file the user could not write is refused, not replaced (a rename would
+    succeed: it needs only the folder).  ``access`` answers for the real user; root is
+    told yes for every file, so a file with no write bit for anyone is refused as well."""
+    if not os.access(given, os.W_OK) or not st.st_mode & 0o222:
+        raise InputError(f"cannot write {given}: it is read-only (mode {stat.S_IMODE(st.st_mode):04o}); "
+                         "make it writable (chmod u+w) or give another file")
+
+
+def _umask() -> int:
+    """The process umask: there is no getter, so set it to 0 and restore it at once."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _new_mode(path: Path, given: str) -> int:
+    """The mode the written file gets: an existing file's own permission bits (refused if it
+    is read-only), else ``0666 & ~umask`` (mkstemp alone makes 0600)."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return 0o666 & ~_umask()
+    if not stat.S_ISREG(st.st_mode):
+        return 0o666 & ~_umask()
+    _refuse_read_only(given, st)
+    return st.st_mode & 0o777  # no set-id bits on new content
+
+
+def _replace(path: Path, fill: Callable[[BinaryIO], object], given: str | None = None) -> None:
+    """Write ``path`` (a resolved, non-link path) atomically: an unpredictable temporary name in
+    its folder, created exclusively, filled, fsynced, given its mode, then renamed over it."""
+    mode = _new_mode(path, given or str(path))
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fill(fh)
             fh.flush()
             os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
+            os.fchmod(fh.fileno(), mode)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -136,4 +188,10 @@ def atomic_write(path: str | os.PathLike, text: str) -> None:
     output(path).write(text)
 
 
-__all__ = ["Output", "atomic_write", "folder", "output", "outputs"]
+def write_binary(path: str | os.PathLike, fill: Callable[[BinaryIO], object], what: str = "output") -> None:
+    """Validate and write one binary output (a figure, a PDF) by the same rules: ``fill`` gets
+    the open file; nothing is written to a fixed temporary name and no target is read."""
+    output(path, what).write_with(fill)
+
+
+__all__ = ["Output", "atomic_write", "folder", "output", "outputs", "write_binary"]
