@@ -11,7 +11,9 @@ from __future__ import annotations
 import importlib
 import json
 import os
+import re
 import shutil
+import stat
 import subprocess
 import tempfile
 from functools import lru_cache
@@ -24,9 +26,11 @@ from sphsym.api.checks import Check
 from sphsym.api.quantities import QUANTITIES
 from sphsym.api.values import value
 from sphsym.apps.figures import Figure
+from sphsym.apps.outputs import output
 from sphsym.derivation.twobody import coefficient
 from sphsym.derivations.section3 import ROOT_X as PRINTED_ROOT_X
 from sphsym.derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
+from sphsym.errors import InputError, SphsymError
 from sphsym.evaluation.methods import METHODS
 from sphsym.model.conventions import ALL, parse
 from sphsym.version import __version__
@@ -47,10 +51,53 @@ _ESCAPES = {"\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": 
             "…": r"\ldots{}", "−": "-", "±": r"$\pm$", "≤": r"$\le$", "≥": r"$\ge$"}
 
 
+#: A file name LaTeX reads as it is (``\includegraphics``, ``\input``): no character TeX or
+#: graphicx gives a meaning (``{ } % # ^ ~ \`` and spaces), no path.
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9._-]+")
+_INCLUDE_LINE = re.compile(r"\\includegraphics(\[[^\]\n]*\])?\{([^\n]*)\}\s*$")
+
+
 def tex(text: object) -> str:
-    """Plain text made safe for LaTeX (no math, no commands from the input)."""
+    """Plain text made safe for LaTeX (no math, no commands from the input).
+
+    Every character TeX gives a meaning (``\\ { } % $ & # _ ^ ~``) becomes its printed form,
+    so ``^^5c`` cannot form TeX's ``^^`` notation (each ``^`` is ``\\^{}``); a line break or
+    other control character becomes a space or ``?`` (a blank line would end the paragraph
+    inside a heading's argument); non-ASCII beyond the table becomes ``?``.
+    """
     s = str(text).replace("+/-", "±").replace("<=", "≤").replace(">=", "≥")
-    return "".join(_ESCAPES.get(ch, ch) if ord(ch) < 128 or ch in _ESCAPES else "?" for ch in s)
+    return "".join(_ESCAPES.get(ch, ch) if 32 <= ord(ch) < 127 or ch in _ESCAPES
+                   else " " if ch in "\t\n\r\f\v" else "?" for ch in s)
+
+
+def include_name(name: str, what: str = "figure") -> str:
+    """A file name for ``\\includegraphics`` or ``\\input``, as given, or InputError: only
+    ``[A-Za-z0-9._-]`` (``a}b.png`` would end the argument early, ``%`` comment out the rest)."""
+    if not _PLAIN_NAME.fullmatch(name) or name.startswith("."):
+        raise InputError(f"{what} {name!r} cannot be included in LaTeX; accepted: file names of letters A-Z a-z, "
+                         "digits, '.', '_' and '-' (not starting with '.')")
+    return name
+
+
+def _regular(path: Path) -> bool:
+    """A regular file (through a link): only these are read or copied, so a link to
+    ``/dev/zero`` or a FIFO planted beside the report is never read."""
+    try:
+        return stat.S_ISREG(path.stat().st_mode)
+    except OSError:
+        return False
+
+
+def _checked_fragment(path: Path) -> str:
+    """A scene fragment's name for ``\\input``, after every ``\\includegraphics`` in it is checked
+    to name a plain file (a scene figure named ``a}b.png`` would stop pdflatex with "Extra }")."""
+    if not _regular(path):
+        raise InputError(f"scene section {path} is not a regular file; remove it, or write it with sphsym run")
+    for line in path.read_text(errors="replace").splitlines():
+        if r"\includegraphics" in line:
+            match = _INCLUDE_LINE.search(line)
+            include_name(match.group(2) if match else line.strip(), f"figure in {path.name}")
+    return include_name(path.name, "scene section")
 
 
 def math(expr: sp.Basic) -> str:
@@ -151,7 +198,8 @@ def _figures(figures: list[Figure]) -> list[str]:
     out = [r"\section{Figures}"]
     for f in figures:
         width = r"0.98\textwidth" if f.name in ("fig1", "fig-wide") else r"0.6\textwidth"
-        out += [r"\begin{figure}[htbp]\centering", rf"\includegraphics[width={width}]{{{f.name}.pdf}}",
+        name = include_name(f"{f.name}.pdf")
+        out += [r"\begin{figure}[htbp]\centering", rf"\includegraphics[width={width}]{{{name}}}",
                 rf"\caption{{{tex(f.caption)}}}\label{{{f.name}}}", r"\end{figure}"]
     return out + [r"\clearpage"]
 
@@ -253,12 +301,13 @@ def _scenes(reports: Path) -> list[str]:
             out.append(" & ".join(tex(r[c]) for c in ("quantity", "component", "convention", "omega", "verdict",
                                                        "lowest", "highest")) + r"\\")
         out.append(r"\bottomrule\end{longtable}}")
-    fragments = sorted((reports / "scenes").glob("*.tex")) if (reports / "scenes").is_dir() else []
+    fragments = sorted(f for f in (reports / "scenes").glob("*.tex") if not f.name.startswith(".")) \
+        if (reports / "scenes").is_dir() else []
     if fragments:
         out += [r"\section{Scenes}", r"The shipped scenes (\texttt{scenes/}) as \texttt{sphsym run SCENE --out "
                 r"reports/scenes} writes them; each section is the scene's own LaTeX output.",
                 r"\graphicspath{{scenes/}}"]
-        out += [rf"\input{{scenes/{f.name}}}" for f in fragments]
+        out += [rf"\input{{scenes/{_checked_fragment(f)}}}" for f in fragments]
     return [*out, r"\clearpage"] if out else []
 
 
@@ -310,24 +359,35 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
     return "\n".join(lines)
 
 
+def _copy_inputs(source: Path, work: Path, suffixes: tuple[str, ...], skip: str = "") -> None:
+    """The plain-named regular files of ``source`` with these suffixes, copied into ``work``."""
+    for item in source.iterdir():
+        if item.suffix in suffixes and item.name != skip and _PLAIN_NAME.fullmatch(item.name) and _regular(item):
+            shutil.copyfile(item, work / item.name)
+
+
 def compile_pdf(tex_path: Path) -> tuple[bool, str]:
-    """pdflatex (twice, for the contents and references) in a scratch folder; the PDF is moved
-    next to ``tex_path``.  Returns (done, message)."""
+    """pdflatex (twice, for the contents and references) in a scratch folder; the PDF is then
+    written next to ``tex_path`` like every output (:mod:`sphsym.apps.outputs`: an
+    unpredictable temporary name, through a link, a read-only report.pdf refused).
+    Returns (done, message)."""
     engine = shutil.which("pdflatex")
     if engine is None:
         return False, ("no pdflatex: report.tex is written; install TeX with "
                        "'apt-get install texlive-latex-recommended latexmk' (as root) to get the PDF")
+    try:
+        pdf_out = output(tex_path.with_name("report.pdf"), "report.pdf")  # refused now, not after pdflatex
+    except SphsymError as err:
+        return False, str(err)
+    if not _regular(tex_path):
+        return False, f"{tex_path} is not a regular file (a device or pipe); write report.tex to a file for the PDF"
     with tempfile.TemporaryDirectory() as work:
-        for item in tex_path.parent.iterdir():
-            if item.suffix in (".pdf", ".png") and item.name != "report.pdf":
-                shutil.copy(item, work)
-        shutil.copy(tex_path, Path(work) / "report.tex")
+        _copy_inputs(tex_path.parent, Path(work), (".pdf", ".png"), skip="report.pdf")
+        shutil.copyfile(tex_path, Path(work) / "report.tex")
         scenes = tex_path.parent / "scenes"
         if scenes.is_dir():  # the scenes' sections and figures (sphsym run --out reports/scenes)
             (Path(work) / "scenes").mkdir()
-            for item in scenes.iterdir():
-                if item.suffix in (".tex", ".png", ".pdf"):
-                    shutil.copy(item, Path(work) / "scenes")
+            _copy_inputs(scenes, Path(work) / "scenes", (".tex", ".png", ".pdf"))
         for _ in range(2):
             # A fixed date makes the PDF (its dates and /ID) the same on every run.
             env = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}
@@ -338,10 +398,12 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
                 return False, f"pdflatex failed: {tail[0] if tail else 'see report.log'}"
         log = (Path(work) / "report.log").read_text(errors="replace")
         overfull = log.count("Overfull \\hbox")
-        tmp = tex_path.with_name(".report.pdf.tmp")
-        shutil.copy(Path(work) / "report.pdf", tmp)
-        tmp.replace(tex_path.with_name("report.pdf"))
+        with open(Path(work) / "report.pdf", "rb") as made:
+            try:
+                pdf_out.write_with(lambda fh: shutil.copyfileobj(made, fh))
+            except SphsymError as err:
+                return False, str(err)
     return True, f"report.pdf written ({overfull} overfull lines)"
 
 
-__all__ = ["build", "compile_pdf", "entry", "forms", "math", "tex"]
+__all__ = ["build", "compile_pdf", "entry", "forms", "include_name", "math", "tex"]
