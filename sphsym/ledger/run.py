@@ -65,6 +65,11 @@ def _inputs_hash() -> str:
     return h.hexdigest()
 
 
+#: Groups computed in this process, by name: reused within the process when ``reuse`` (nothing
+#: is read from disk; a process trusts only its own work).
+_COMPUTED: dict[str, list[Check]] = {}
+
+
 def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     """Run every check; attach the recorded (step, exact) pairs.
 
@@ -82,7 +87,9 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     with Progress(len(factories), "check", show=progress) as bar:
         for i, (name, factory) in enumerate(factories, 1):
             bar.step(i, name)
-            for c in factory():
+            if not reuse or name not in _COMPUTED:
+                _COMPUTED[name] = list(factory())
+            for c in _COMPUTED[name]:
                 c.recorded = recorded_pair(record.get(c.id))
                 c.section = name.split(".")[0]
                 checks.append(c)
