@@ -77,10 +77,9 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     is a hint, not an authority (:mod:`sphsym.derivation.cache`), and a stored group has no
     independent route to check it by other than running it again.  What makes a rerun
     quick is the cache of the derivations the checks use, each checked against
-    acb.integral before use.  ``reuse`` is kept for callers (``--recompute``); reuse of
-    those derivations is all it could mean, and they are always checked.
+    acb.integral before use.  With ``reuse`` a group already computed in this process is
+    taken again (the report after the checks, the tests); ``--recompute`` redoes it.
     """
-    del reuse  # no stored group is ever reused (see above)
     record = recorded()
     factories = check_factories()
     checks: list[Check] = []
