@@ -8,6 +8,7 @@ lines.  The text is deterministic: two runs on the same inputs give the same byt
 
 from __future__ import annotations
 
+import csv
 import importlib
 import io
 import json
