@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from functools import cached_property, lru_cache
@@ -36,6 +35,7 @@ from sphsym.api.lattices import LATTICES, points
 from sphsym.api.values import value
 from sphsym.derivation.cartesian import gradient, h_cartesian
 from sphsym.errors import InputError, SphsymError
+from sphsym.executor import pool
 from sphsym.model.conventions import ALL, Convention, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.setting import Setting, profile_of
@@ -265,8 +265,8 @@ def noise(*, lattice: str = "sc", conventions=("consistent", "chain-angular-rati
         for sigma in sigmas:
             tasks = [(lattice, sigma, seed, h, conv, tuple(omegas)) for seed in range(realisations)]
             if n > 1:
-                with ProcessPoolExecutor(n) as pool:
-                    results = list(pool.map(_realisation, tasks))
+                with pool(n) as executor:
+                    results = list(executor.map(_realisation, tasks))
             else:
                 results = [_realisation(t) for t in tasks]
             std = {w: float(np.std([r[(w, "z")] for r in results], ddof=1)) for w in omegas}

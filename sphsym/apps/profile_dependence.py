@@ -11,10 +11,10 @@ section 2) says why dv, S and E_z cannot depend on it; this table is the measure
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
 from fractions import Fraction
 
 from sphsym.apps.scenes import SCENE_QUANTITIES, Scene, compute
+from sphsym.executor import pool
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES
 
@@ -38,8 +38,8 @@ def table(*, workers: int = 2) -> list[dict]:
     """One row per (quantity, component, convention, omega): independent or depends, with the range."""
     names = list(PROFILES)
     if workers > 1:
-        with ProcessPoolExecutor(workers) as pool:
-            per_profile = list(pool.map(_rows, names))
+        with pool(workers) as executor:
+            per_profile = list(executor.map(_rows, names))
     else:
         per_profile = [_rows(n) for n in names]
     groups: dict[tuple, list[tuple[str, Fraction, Fraction]]] = {}

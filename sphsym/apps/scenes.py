@@ -84,7 +84,7 @@ class UserCode:
 _NAME = r"[A-Za-z_][A-Za-z0-9_]*"
 
 
-def _user_code(path: str, given: object) -> UserCode | None:
+def _user_code(path: str, given: object, base: Path) -> UserCode | None:
     import re
 
     if given is None:
@@ -105,7 +105,7 @@ def _user_code(path: str, given: object) -> UserCode | None:
     modules = {r[0] for r in refs if r is not None}
     if len(modules) != 1:
         raise InputError(f"scene {path}: kernel.python and kernel.w must name functions of one module")
-    module = Path(path).resolve().parent / f"{modules.pop()}.py"
+    module = base / f"{modules.pop()}.py"
     if not module.is_file():
         raise InputError(f"scene {path}: kernel module {module} does not exist (it must be beside the scene)")
     reach = given.get("reach", 2)
@@ -124,7 +124,7 @@ class Particles:
     positions: tuple[str, ...] = ()  # resolved paths of .npy / .csv files
 
 
-def _particles(path: str, given: object) -> Particles | None:
+def _particles(path: str, given: object, base: Path) -> Particles | None:
     if given is None:
         return None
     from sphsym.api.lattices import LATTICES
@@ -153,7 +153,6 @@ def _particles(path: str, given: object) -> Particles | None:
         raise InputError(f"scene {path}: particles.offset must be origin or random")
     if not isinstance(positions, list) or not all(isinstance(x, str) and x and "\0" not in x for x in positions):
         raise InputError(f"scene {path}: particles.positions must be a file name or a list of them (.npy or .csv)")
-    base = Path(path).resolve().parent
     resolved = tuple(str(base / x) for x in positions)
     from sphsym.api.particles import read_positions
 
@@ -245,7 +244,33 @@ def read_toml(path: str) -> dict:
 
 def load(path: str) -> Scene:
     """Read and check a scene file; every problem is one InputError naming the key."""
-    data = read_toml(path)
+    return load_data(read_toml(path), str(path), Path(path).resolve().parent)
+
+
+def load_data(data: dict, source: str, base: Path) -> Scene:
+    """Check a scene given as plain data (a TOML file's tables, or a dict); every problem is one
+    InputError naming the key.
+
+    Parameters
+    ----------
+    data : dict
+        The scene's keys, as :func:`read_toml` returns them.
+    source : str
+        What messages name the scene by (a file's path, or ``<dict>``).
+    base : Path
+        The folder that relative paths ([particles] positions, [kernel] modules) resolve against.
+
+    Returns
+    -------
+    Scene
+
+    Example
+    -------
+    >>> from pathlib import Path
+    >>> load_data({"profile": "wendland-c2"}, "<dict>", Path(".")).profile.name
+    'wendland-c2'
+    """
+    path = source
     unknown = set(data) - KEYS
     if unknown:
         raise InputError(f"scene {path}: unknown keys {', '.join(sorted(unknown))}; accepted: {', '.join(sorted(KEYS))}")
@@ -318,7 +343,7 @@ def load(path: str) -> Scene:
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols,
                   tuple(dict.fromkeys(quantities)), outputs, text("description", ""), tensor,
-                  _particles(path, data.get("particles")), _user_code(path, data.get("kernel")))
+                  _particles(path, data.get("particles"), base), _user_code(path, data.get("kernel"), base))
     if preset is not None:
         for name, values in axes.items():
             bad = [v for v in values if v <= 0 and name not in SIGNED_PARAMETERS]
@@ -435,15 +460,16 @@ def compute(scene: Scene, *, workers: int | None = None) -> list[dict]:
     every core); the rows come back in the grid's order.
     """
     import os
-    from concurrent.futures import ProcessPoolExecutor
+
+    from sphsym.executor import pool
 
     n = workers if workers is not None else (os.cpu_count() or 1)
     gridded = [q for q in scene.quantities if SCENE_QUANTITIES[q].per_point]
     rows: list[dict] = []
     if gridded:
         if n > 1 and len(scene.grid) >= PARALLEL_FROM:
-            with ProcessPoolExecutor(n) as pool:
-                parts = pool.map(_point_rows, [(scene, i) for i in range(len(scene.grid))])
+            with pool(n) as executor:
+                parts = executor.map(_point_rows, [(scene, i) for i in range(len(scene.grid))])
                 rows = [row for part in parts for row in part]
         else:
             rows = [row for i in range(len(scene.grid)) for row in _point_rows((scene, i))]
@@ -727,5 +753,5 @@ def write_outputs(scene: Scene, rows: list[dict], folder: Path, command: str) ->
     return [*written, table]
 
 
-__all__ = ["SCENE_QUANTITIES", "Scene", "compute", "csv_text", "figure_axis", "load", "plan",
+__all__ = ["SCENE_QUANTITIES", "Scene", "compute", "csv_text", "figure_axis", "load", "load_data", "plan",
            "report_section", "write_outputs"]
