@@ -14,6 +14,8 @@ entry's own evidence:
 
 from __future__ import annotations
 
+import html
+import re
 from dataclasses import dataclass, field
 
 VERDICTS = ("follows", "does-not-follow", "typo", "not-checkable")
@@ -83,8 +85,84 @@ class Check:
     def matches_record(self) -> bool:
         return self.recorded is not None and self.recorded == self.pair
 
+    def _repr_latex_(self) -> str:
+        r"""The entry typeset for Jupyter (``text/latex``): id, equation, the line as printed, both verdicts.
+
+        Example
+        -------
+        >>> c = Check("eq16", "Eq. 16", "h0^2*omega", {"all": "omega*h0^2"}, "SymPy", True, True)
+        >>> print(c._repr_latex_())
+        $\text{eq16 (Eq. 16)}:\ h_{0}^{2} \omega\quad\text{step: follows; exact: follows}$
+        """
+        from sphsym.api.result import latex_text
+
+        head = latex_text(f"{self.id} ({self.equation})")
+        verdicts = latex_text(f"step: {self.step}; exact: {self.exact}"
+                              + ("" if self.crosscheck else "; methods disagree"))
+        return f"${head}:\\ {expression_latex(self.paper)}\\quad{verdicts}$"
+
+    def _repr_html_(self) -> str:
+        """The entry as a small HTML table (every text escaped; the printed line typeset by MathJax).
+
+        Example
+        -------
+        >>> c = Check("eq16", "Eq. 16", "<b>", {"all": "x"}, "SymPy", True, False)
+        >>> "&lt;b&gt;" in c._repr_html_() and "<b>" not in c._repr_html_()
+        True
+        """
+        from sphsym.api.result import html_table
+
+        latex = _parsed_latex(self.paper)
+        paper = f"\\({html.escape(latex)}\\)" if latex is not None else f"<code>{html.escape(self.paper)}</code>"
+        derived = "<br>".join(f"{html.escape(str(k))}: <code>{html.escape(str(v))}</code>" for k, v in self.derived.items())
+        cells = [("id", html.escape(self.id)), ("equation", html.escape(self.equation)), ("paper", paper),
+                 ("derived", derived), ("step", html.escape(self.step)), ("exact", html.escape(self.exact)),
+                 ("crosscheck", "agree" if self.crosscheck else "disagree"), ("evidence", html.escape(self.evidence))]
+        return html_table([n for n, _ in cells], [[c for _, c in cells]], raw=True)
+
     def as_dict(self) -> dict:
         """The JSON row: the record's text and both verdicts (the raw booleans stay internal)."""
         return {"id": self.id, "equation": self.equation, "paper": self.paper, "derived": self.derived,
                 "step": self.step, "exact": self.exact, "evidence": self.evidence,
                 "crosscheck": self.crosscheck, "recorded": self.recorded, "matches_record": self.matches_record}
+
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _parsed_latex(text: str) -> str | None:
+    """``text`` (SymPy's or the paper's plain notation, sides joined by `` = ``) as LaTeX, parsed by
+    the package's safe parser (nothing evaluated); None when a side does not parse."""
+    import sympy as sp
+
+    from sphsym.errors import SphsymError
+    from sphsym.model.expressions import _LEGENDRE, CONSTANTS, FUNCTIONS, parse
+
+    sides = []
+    for side in str(text).split(" = "):
+        names = {n for n in _IDENT.findall(side) if n not in FUNCTIONS and n not in CONSTANTS
+                 and n not in ("theta", "phi", "h0") and not _LEGENDRE.fullmatch(n)}
+        try:
+            sides.append(sp.latex(parse(side, parameters={n: sp.Symbol(n) for n in names}, what="paper")))
+        except (SphsymError, ValueError, TypeError, RecursionError):
+            return None
+    return " = ".join(sides)
+
+
+def expression_latex(text: str) -> str:
+    r"""A line of the paper as LaTeX: parsed and typeset where the safe parser reads it (a note in
+    ``[...]`` after two spaces stays text), else the text itself, escaped.
+
+    Example
+    -------
+    >>> print(expression_latex("(gamma - 1)*omega**2"))
+    \omega^{2} \left(\gamma - 1\right)
+    >>> print(expression_latex("h = h_0 (omega sin^2)"))
+    \text{h = h\_0 (omega sin}\hat{}\text{2)}
+    """
+    from sphsym.api.result import latex_text
+
+    body, sep, note = str(text).partition("  [")
+    latex = _parsed_latex(body)
+    out = latex if latex is not None else latex_text(body)
+    return out + (r"\ " + latex_text("[" + note) if sep else "")
