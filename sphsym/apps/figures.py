@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
@@ -21,6 +22,9 @@ from sphsym.apps.outputs import write_binary
 from sphsym.errors import SphsymError
 from sphsym.model.conventions import parse
 from sphsym.model.symbols import omega as omega_symbol
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure as MplFigure
 
 #: The paper's Fig. 1 and 2 setting.
 GAMMA = sp.Rational(5, 3)
@@ -178,7 +182,7 @@ def all_figures(folder: Path) -> list[Figure]:
     return [fig1(folder), *fig2(folder), wide(folder)]
 
 
-__all__ = ["Figure", "all_figures", "fig1", "fig2", "scene_figure", "wide"]
+__all__ = ["Figure", "all_figures", "fig1", "fig2", "figure_of_rows", "scene_figure", "wide"]
 
 
 def lattice_convergence(rows: list[dict], folder: Path) -> Figure:
@@ -238,14 +242,52 @@ def lattice_noise(rows: list[dict], folder: Path) -> Figure:
 def scene_figure(rows: list[dict], axis: str, title: str, path: Path) -> None:
     """One panel per (quantity, component) of a scene against its parameter ``axis``, one line per
     convention (and per value of the other parameters); written to ``path`` (.png or .pdf) atomically."""
-    plt = _pyplot()
+    _pyplot()
+    fig = figure_of_rows(rows, axis, title)
+    _save_one(fig, path)
+
+
+def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
+    """The figure of :func:`scene_figure` as a matplotlib Figure, drawn without pyplot (so nothing
+    is left open, no backend is chosen, and Jupyter shows it once, inline).
+
+    Parameters
+    ----------
+    rows : list of dict
+        A scene's rows (:func:`sphsym.apps.scenes.compute`): the parameters, convention,
+        component, quantity and value of each.
+    axis : str
+        The parameter drawn on the x axis.
+    title : str
+        The figure's title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Example
+    -------
+    >>> rows = [{"omega": w, "convention": "paper", "component": "x", "quantity": "dv", "value": v}
+    ...         for w, v in (("1", "-0.6667"), ("2", "-2.2123"))]
+    >>> len(figure_of_rows(rows, "omega", "dv").axes)
+    1
+    """
+    import matplotlib
+    from matplotlib.figure import Figure as MplFigure
+
+    with matplotlib.rc_context({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3}):
+        return _draw_rows(MplFigure, rows, axis, title)
+
+
+def _draw_rows(make: type, rows: list[dict], axis: str, title: str) -> MplFigure:
     rows = [r for r in rows if r["value"] != "" and r[axis] != ""]
     panels = list(dict.fromkeys((r["quantity"], r["component"]) for r in rows))
     others = [k for k in rows[0] if k not in (axis, "convention", "component", "quantity", "value", "error_bound",
-                                                 "method", "rigorous", "momentum")] if rows else []
+                                                 "method", "rigorous", "momentum", "estimate")] if rows else []
     ncols = min(3, max(1, len(panels)))
     nrows = max(1, -(-len(panels) // ncols))
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.6 * ncols, 2.9 * nrows), squeeze=False)
+    fig = make(figsize=(3.6 * ncols, 2.9 * nrows))
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     xs_all = [float(r[axis]) for r in rows]
     log_x = bool(xs_all) and min(xs_all) > 0 and max(xs_all) / min(xs_all) >= 10
     for ax, (quantity, comp) in zip(axes.flat, panels):
@@ -269,7 +311,4 @@ def scene_figure(rows: list[dict], axis: str, title: str, path: Path) -> None:
         ax.set_visible(False)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    try:
-        _save_one(fig, path)
-    finally:
-        plt.close(fig)
+    return fig
