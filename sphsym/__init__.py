@@ -9,8 +9,7 @@ convention, dv/dt = -(gamma - 1) C = -2/3 for gamma = 5/3 (Eq. 5):
 ('-0.666666666666667', True)
 """
 
-from importlib import import_module
-from typing import Any
+from importlib import import_module as _import_module
 
 from sphsym.version import __version__
 
@@ -23,20 +22,21 @@ _FACE = {
     "Unsupported": "sphsym.errors", "Estimate": "sphsym.evaluation.estimate", "METHODS": "sphsym.evaluation.methods",
     "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
     "Setting": "sphsym.model.setting", "make_setting": "sphsym.model.setting", "PROFILES": "sphsym.model.profile",
-    "SHAPES": "sphsym.model.shape",
+    "SHAPES": "sphsym.model.shape", "run_scene": "sphsym.apps.notebook", "SceneResult": "sphsym.apps.notebook",
 }
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:
     if name in _FACE:
-        return getattr(import_module(_FACE[name]), name)
+        return getattr(_import_module(_FACE[name]), name)
     raise AttributeError(f"module 'sphsym' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *_FACE])
+    """The public face only: the names of ``__all__`` (and the module's dunders), no helpers."""
+    return sorted({*__all__, *(n for n in globals() if n.startswith("__") and n.endswith("__"))})
 
 
 __all__ = ["METHODS", "PRESETS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
-           "NotCertified", "Result", "Setting", "SphsymError", "Unsupported", "__version__", "limits", "make_setting",
-           "roots", "value", "values"]
+           "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported", "__version__", "limits",
+           "make_setting", "roots", "run_scene", "value", "values"]

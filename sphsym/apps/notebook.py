@@ -1,0 +1,239 @@
+"""The notebook face: a scene run from a dict or a file, its rows as typed records.
+
+:func:`run_scene` checks a scene exactly as ``sphsym run`` does (the dict is read by
+:func:`sphsym.apps.scenes.load_data`, nothing is written to disk) and returns a
+:class:`SceneResult`: typed :class:`Row` records, ``.to_pandas()`` (pandas is the optional
+extra ``sphsym[notebook]``), an HTML table for Jupyter and ``.figure()``, a matplotlib
+Figure that Jupyter shows inline.
+"""
+
+from __future__ import annotations
+
+import html
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from sphsym.api.result import html_number, html_table
+from sphsym.apps import scenes
+from sphsym.errors import InputError
+from sphsym.evaluation.estimate import Estimate
+
+if TYPE_CHECKING:
+    import pandas
+    from matplotlib.figure import Figure
+
+#: Rows shown by :meth:`SceneResult._repr_html_` (the DataFrame has them all).
+HTML_ROWS = 20
+#: Where a dict scene's name appears in messages (a file's messages name its path).
+DICT_SOURCE = "<dict>"
+_ROW_KEYS = ("convention", "component", "quantity", "value", "error_bound", "method", "rigorous", "estimate")
+PANDAS_MISSING = "pandas is not installed; pip install 'sphsym[notebook]'"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of a scene: a (point, convention, component, quantity) and its certified value.
+
+    Attributes
+    ----------
+    point : dict
+        The shape's parameters at this row (``{"omega": "2"}``), as the scene gave them.
+    value, error_bound : str
+        The certified decimal and the bound on |value - true value| ("" when not applicable,
+        and then ``method`` says why).
+    rigorous : bool
+        False when ``error_bound`` is the method's own estimate, not a bound.
+    momentum : str
+        "satisfied" / "violated" (dv = -(gamma - 1)?), "not applicable" or "".
+    extra : dict
+        Any further columns (a particle row's lattice, h0_dx and continuum).
+    estimate : Estimate or None
+        The unrounded estimate behind ``value``.
+    """
+
+    point: dict[str, str]
+    convention: str
+    component: str
+    quantity: str
+    value: str
+    error_bound: str
+    method: str
+    rigorous: bool
+    momentum: str = ""
+    extra: dict[str, str] = field(default_factory=dict)
+    estimate: Estimate | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def value_float(self) -> float:
+        """``value`` as a float (NaN when there is none)."""
+        return _float(self.value)
+
+    @property
+    def error_float(self) -> float:
+        """``error_bound`` as a float (NaN when there is none)."""
+        return _float(self.error_bound)
+
+    def as_dict(self) -> dict[str, object]:
+        """The flat record: the point's parameters, then the row's columns (no estimate)."""
+        return {**self.point, "convention": self.convention, "component": self.component, "quantity": self.quantity,
+                "value": self.value, "error_bound": self.error_bound, "value_float": self.value_float,
+                "error_float": self.error_float, "method": self.method, "rigorous": self.rigorous,
+                "momentum": self.momentum, **self.extra}
+
+
+def _float(text: str) -> float:
+    try:
+        return float(Fraction(text))
+    except (ValueError, ZeroDivisionError):
+        return float("nan")
+
+
+def _row(raw: dict, parameters: list[str]) -> Row:
+    extra = {k: str(v) for k, v in raw.items() if k not in (*parameters, *_ROW_KEYS, "momentum")}
+    return Row(point={k: str(raw[k]) for k in parameters}, convention=str(raw["convention"]),
+               component=str(raw["component"]), quantity=str(raw["quantity"]), value=str(raw["value"]),
+               error_bound=str(raw["error_bound"]), method=str(raw["method"]), rigorous=bool(raw["rigorous"]),
+               momentum=str(raw.get("momentum", "")), extra=extra, estimate=raw.get("estimate"))
+
+
+class SceneResult:
+    """What :func:`run_scene` returns: the scene and its rows.
+
+    Attributes
+    ----------
+    scene : Scene
+        The checked scene.
+    rows : list of Row
+        One typed record per (point, convention, component, quantity), in the order of
+        ``sphsym run``'s table.
+    """
+
+    def __init__(self, scene: scenes.Scene, raw: list[dict]) -> None:
+        self.scene = scene
+        self._raw = raw
+        self.rows: list[Row] = [_row(r, list(scene.grid[0])) for r in raw]
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def __repr__(self) -> str:
+        return f"<SceneResult {self.scene.name}: {len(self.rows)} rows>"
+
+    def to_pandas(self) -> pandas.DataFrame:
+        """The rows as a DataFrame: the certified strings ``value`` and ``error_bound`` beside
+        the numeric ``value_float`` and ``error_float``.
+
+        Raises
+        ------
+        InputError
+            When pandas is not installed (it is the optional extra ``sphsym[notebook]``).
+
+        Example
+        -------
+        >>> import sphsym
+        >>> df = sphsym.run_scene({"shape": {"preset": "sphere", "parameters": {}}}).to_pandas()  # doctest: +SKIP
+        >>> list(df["value_float"].round(6))  # doctest: +SKIP
+        [-0.666667, -0.666667, -0.666667, -0.666667]
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise InputError(PANDAS_MISSING) from None
+        return pd.DataFrame([r.as_dict() for r in self.rows])
+
+    def _repr_html_(self) -> str:
+        """The first :data:`HTML_ROWS` rows as an HTML table (every cell escaped)."""
+        params = list(self.scene.grid[0])
+        header = [*params, "convention", "component", "quantity", "value", "error bound", "method", "status"]
+        body = []
+        for r in self.rows[:HTML_ROWS]:
+            bound = html_number(r.error_bound) if r.error_bound else ""
+            body.append([*(html.escape(r.point[k]) for k in params), html.escape(r.convention),
+                         html.escape(r.component), html.escape(r.quantity), f"<code>{html.escape(r.value)}</code>",
+                         ("&plusmn; " + bound) if bound else "", html.escape(r.method),
+                         "rigorous" if r.rigorous else "estimate"])
+        more = len(self.rows) - HTML_ROWS
+        caption = (f"<p>Scene <b>{html.escape(self.scene.name)}</b>: profile {html.escape(self.scene.profile.name)}, "
+                   f"{html.escape(self.scene.shape_text)}; {len(self.rows)} rows"
+                   + (f" ({more} more in <code>.to_pandas()</code>)" if more > 0 else "") + "</p>")
+        return caption + html_table(header, body, raw=True)
+
+    def figure(self, axis: str | None = None) -> Figure:
+        """One panel per (quantity, component) against ``axis`` (default: the first parameter given
+        as a list), one line per convention: a matplotlib Figure, shown inline by Jupyter.
+
+        Raises
+        ------
+        InputError
+            When the scene has no parameter given as a list (nothing to draw against), or
+            ``axis`` is not one of its parameters.
+
+        Example
+        -------
+        >>> import sphsym
+        >>> scene = {"shape": {"preset": "paper-ellipsoid", "parameters": {"omega": ["1", "2"]}}}
+        >>> sphsym.run_scene(scene).figure().axes[0].get_xlabel()  # doctest: +SKIP
+        'omega'
+        """
+        from sphsym.apps.figures import figure_of_rows
+
+        params = list(self.scene.grid[0])
+        axis = axis if axis is not None else scenes.figure_axis(self.scene)
+        if axis is None:
+            raise InputError(f"scene {self.scene.name}: a figure needs a parameter given as a list (its x axis)")
+        if axis not in params:
+            raise InputError(f"scene {self.scene.name}: axis {axis!r} is not a parameter of the scene; accepted: "
+                             f"{', '.join(params) or 'none'}")
+        title = f"{self.scene.name}: profile {self.scene.profile.name}, {self.scene.shape_text}"
+        return figure_of_rows(self._raw, axis, title)
+
+
+def run_scene(scene: Mapping | str | Path, *, workers: int | None = None) -> SceneResult:
+    """Run a scene given as a dict (the TOML file's tables as Python data) or as a file.
+
+    A dict is checked like a file (the same messages, naming ``<dict>`` instead of a path;
+    relative paths resolve against the current folder) and nothing is written to disk.
+    A scene that names user code ([kernel]) is refused, as by ``sphsym run``.
+
+    Parameters
+    ----------
+    scene : dict, str or Path
+        The scene's keys, or the path of a scene file.
+    workers : int, optional
+        Processes for a large grid (default: every core), as :func:`sphsym.apps.scenes.compute`.
+
+    Returns
+    -------
+    SceneResult
+
+    Raises
+    ------
+    InputError
+        For a malformed scene (one message naming the key).
+
+    Example
+    -------
+    >>> import sphsym
+    >>> res = sphsym.run_scene({"profile": "wendland-c2", "components": ["x"], "conventions": ["consistent"],
+    ...                         "digits": 10, "shape": {"preset": "paper-ellipsoid", "parameters": {"omega": "2"}}})
+    >>> [(r.convention, r.quantity, r.component, r.value) for r in res.rows]
+    [('consistent', 'dv', 'x', '-0.6666666667')]
+    """
+    if isinstance(scene, Mapping):
+        loaded = scenes.load_data(dict(scene), DICT_SOURCE, Path.cwd().resolve())
+        source = DICT_SOURCE
+    elif isinstance(scene, (str, Path)):
+        source = str(scene)
+        loaded = scenes.load(source)
+    else:
+        raise InputError(f"run_scene takes a dict or the path of a scene file, not {type(scene).__name__}")
+    if loaded.user_kernel is not None:
+        raise InputError(f"scene {source} names user code ([kernel]); check it with sphsym check-kernel "
+                         "--allow-code")
+    return SceneResult(loaded, scenes.compute(loaded, workers=workers))
+
+
+__all__ = ["HTML_ROWS", "PANDAS_MISSING", "Row", "SceneResult", "run_scene"]
