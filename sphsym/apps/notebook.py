@@ -188,7 +188,29 @@ class SceneResult:
             raise InputError(f"scene {self.scene.name}: axis {axis!r} is not a parameter of the scene; accepted: "
                              f"{', '.join(params) or 'none'}")
         title = f"{self.scene.name}: profile {self.scene.profile.name}, {self.scene.shape_text}"
-        return figure_of_rows(self._raw, axis, title)
+        fig = figure_of_rows(self._raw, axis, title)
+        _inline_display(type(fig))
+        return fig
+
+
+def _inline_display(kind: type) -> None:
+    """Inside IPython, let a Figure made without pyplot show as a PNG (as ``%matplotlib inline``
+    does for pyplot's); a formatter the user registered is kept."""
+    import sys
+
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None else None
+    if shell is None:
+        return
+    png = shell.display_formatter.formatters.get("image/png")
+    if png is None:
+        return
+    try:
+        png.lookup_by_type(kind)
+    except KeyError:
+        from IPython.core.pylabtools import print_figure
+
+        png.for_type(kind, lambda fig: print_figure(fig, "png"))
 
 
 def run_scene(scene: Mapping | str | Path, *, workers: int | None = None) -> SceneResult:
