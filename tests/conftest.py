@@ -50,3 +50,8 @@ def pytest_terminal_summary(terminalreporter):
                                     f"(plus {len(module._FRAGMENTS)} fixed fragments)")
     if module is not None and getattr(module, "SCENES_TRIED", None):
         terminalreporter.write_line(f"sphsym: {len(module.SCENES_TRIED)} malformed scene files tried by hypothesis")
+    limits = sys.modules.get("test_hostile_limits") or sys.modules.get("tests.test_hostile_limits")
+    if limits is not None and getattr(limits, "TRIED", None):
+        slowest = max(limits.TRIED, key=lambda t: t[1])
+        terminalreporter.write_line(f"sphsym: {len(limits.TRIED)} hostile limit inputs tried, all refused; slowest "
+                                    f"refusal {slowest[1]:.2f} s as a whole process ({slowest[0]})")

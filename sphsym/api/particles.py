@@ -342,7 +342,7 @@ def summary(conv_rows: list[dict], noise_rows: list[dict]) -> dict:
     return out
 
 
-__all__ = ["APPLICABLE", "H_RATIOS", "NOT_APPLICABLE", "Kernel", "brute_force_sum", "continuum", "convergence",
+__all__ = ["APPLICABLE", "H_RATIOS", "NOISE_OMEGAS", "NOT_APPLICABLE", "Kernel", "brute_force_sum", "continuum", "convergence",
            "fitted_order", "kernel", "kernel_for", "momentum_sum", "neighbours", "noise", "summary", "throughput"]
 
 

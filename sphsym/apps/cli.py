@@ -13,6 +13,7 @@ import json
 import os
 import sys
 import traceback
+from fractions import Fraction
 from pathlib import Path
 
 from sphsym.api.result import JSON_KEYS
@@ -385,6 +386,8 @@ def _scene(args: argparse.Namespace) -> None:
 
     data = read_toml(args.scene)
     particles = data.get("particles", data)
+    if not isinstance(particles, dict):
+        raise inputs.InputError(f"scene {args.scene}: [particles] must be a table of {', '.join(_SCENE_KEYS)}")
     unknown = set(particles) - set(_SCENE_KEYS) - {"name", "description"}
     if unknown:
         raise inputs.InputError(f"scene {args.scene}: unknown keys {', '.join(sorted(unknown))}; "
@@ -407,12 +410,14 @@ def _lattice(args: argparse.Namespace) -> int:
     out = folder(args.out, "--out")
     files = outputs(*((out / n, n) for n in ("lattice-convergence.csv", "lattice-noise.csv", "lattice.json")))
 
-    def numbers(text: str, what: str, *, positive: bool) -> list[float]:
+    def numbers(text: str, what: str, *, positive: bool, most: int) -> list[float]:
+        """Exact decimals, each checked against its range before any float is made (1e4000 overflows)."""
         vals = []
         for part in text.split(","):
             x = inputs.exact(part.strip(), what)
-            if (positive and x <= 0) or x < 0:
-                raise inputs.InputError(f"{what} = {part.strip()} must be {'> 0' if positive else '>= 0'}")
+            if (positive and x <= 0) or x < 0 or x > most:
+                raise inputs.InputError(f"{what} = {inputs.short_input(part.strip())}; accepted: numbers "
+                                        f"{'> 0' if positive else '>= 0'} and at most {most}")
             vals.append(float(x))
         return vals
 
@@ -420,17 +425,22 @@ def _lattice(args: argparse.Namespace) -> int:
     for lat in [*lats, args.noise_lattice]:
         if lat not in LATTICES:
             raise inputs.InputError(f"unknown lattice {lat!r}; accepted: {', '.join(LATTICES)}")
+    w = inputs.positive(args.omega, "omega")
+    if not Fraction(1, 1000) <= w <= 1000:
+        raise inputs.InputError(f"omega = {inputs.short_input(args.omega)}; accepted for particle sums: 0.001..1000 "
+                                "(the support's extent grows as max(omega, omega^-1/2))")
     convs = (list(particles.APPLICABLE) if args.convention == "chain"
              else [particles.kernel(args.omega, c.strip()).convention for c in args.convention.split(",")])
-    inputs.positive(args.omega, "omega")
-    ratios = numbers(args.h_ratios, "h0/dx", positive=True)
-    sigmas = numbers(args.sigma, "sigma", positive=False)
-    noise_h = numbers(args.noise_h, "noise h0/dx", positive=True)[0]
-    if not args.realisations.isdigit() or not 2 <= int(args.realisations) <= 10_000:
+    ratios = numbers(args.h_ratios, "h0/dx", positive=True, most=64)
+    sigmas = numbers(args.sigma, "sigma", positive=False, most=10)
+    noise_h = numbers(args.noise_h, "noise h0/dx", positive=True, most=64)[0]
+    if not args.realisations.isascii() or not args.realisations.isdigit() or not 2 <= int(args.realisations) <= 10_000:
         raise inputs.InputError(f"realisations = {inputs.short_input(args.realisations)}; give 2..10000")
     from sphsym.apps.lattices import check_memory
 
+    # Both studies' memory is checked before either starts (the noise study's was found only after the first).
     check_memory(max(ratios) * particles.kernel(args.omega, convs[0], args.profile).reach + 1)
+    check_memory(noise_h * max(particles.kernel(x, "consistent").reach for x in particles.NOISE_OMEGAS) + 1)
     print("sphsym: lattice sums (convergence)", file=sys.stderr)
     conv_rows = particles.convergence(lattices=lats, conventions=convs, omega=args.omega, ratios=ratios,
                                       offset=args.offset, profile=args.profile)

@@ -231,15 +231,41 @@ class Scene:
             raise InputError(f"shape.tensor: {exc}") from None
 
 
+#: A scene file larger than this is refused unread: scenes are a few hundred bytes.
+MAX_SCENE_BYTES = 2**20
+
+
 def read_toml(path: str) -> dict:
-    """A scene file's TOML as plain data; an unreadable or malformed file is one InputError."""
+    """A scene file's TOML as plain data; an unreadable or malformed file is one InputError.
+
+    Only a regular file of at most :data:`MAX_SCENE_BYTES` is read (``/dev/zero`` or a FIFO is
+    refused before any byte), opened non-blocking; invalid UTF-8 and nesting too deep for the
+    parser are input errors, not tracebacks."""
+    import os
+    import stat
+
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as exc:
         raise InputError(f"cannot read scene {path}: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"scene {path} is not a regular file; accepted: a TOML file of at most "
+                             f"{MAX_SCENE_BYTES} bytes")
+        if st.st_size > MAX_SCENE_BYTES:
+            raise InputError(f"scene {path} is {st.st_size} bytes; accepted: at most {MAX_SCENE_BYTES}")
+        raw = fh.read(MAX_SCENE_BYTES + 1)
+    if not raw.strip():
+        raise InputError(f"scene {path} is empty; a scene names at least its [shape] or quantities (see README)")
+    try:
+        return tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InputError(f"scene {path} is not UTF-8 (byte {exc.start}); accepted: a UTF-8 TOML file") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"scene {path} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"scene {path} nests too deeply for a scene (accepted: a few levels of tables)") from None
 
 
 def load(path: str) -> Scene:

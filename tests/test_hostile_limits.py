@@ -1,0 +1,62 @@
+"""Limits before work (issue 19, items 14-17): every hostile input is refused in one line, exit 2,
+no traceback, in well under a second of the refusal's own work."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+#: (inputs tried, seconds) of every refusal in this module, printed by conftest's summary.
+TRIED: list[tuple[str, float]] = []
+
+
+def _write(tmp: Path, name: str, data: bytes) -> str:
+    path = tmp / name
+    path.write_bytes(data)
+    return str(path)
+
+
+CASES = [
+    ("lattice", ["--h-ratios", "1e4000"], "at most 64"),
+    ("lattice", ["--omega", "1e4000"], "0.001..1000"),
+    ("lattice", ["--omega", "1e-4000"], "0.001..1000"),
+    ("lattice", ["--sigma", "1e4000"], "at most 10"),
+    ("lattice", ["--noise-h", "1e4000"], "at most 64"),
+    ("lattice", ["--noise-h", "10000"], "at most 64"),
+    ("lattice", ["--noise-h", "60"], "GiB"),
+    ("lattice", ["--realisations", "١٠"], "2..10000"),
+    ("run", ["/dev/zero"], "not a regular file"),
+    ("run", ["/dev/null"], "not a regular file"),
+    ("lattice", ["--scene", "/dev/zero"], "not a regular file"),
+    ("run", ["{bad_utf8}"], "not UTF-8"),
+    ("run", ["{deep}"], "nests too deeply"),
+    ("run", ["{empty}"], "is empty"),
+    ("lattice", ["--scene", "{particles5}"], "must be a table"),
+    ("lattice", ["--scene", "{bad_utf8}"], "not UTF-8"),
+    ("run", ["{huge}"], "at most 1048576"),
+]
+
+
+@pytest.mark.parametrize("command, args, words", CASES)
+def test_refused_before_work(tmp_path, command, args, words):
+    files = {"bad_utf8": _write(tmp_path, "bad.toml", b"\xff\xfename = 1\n"),
+             "deep": _write(tmp_path, "deep.toml", b"a = " + b"[" * 5000 + b"]" * 5000 + b"\n"),
+             "empty": _write(tmp_path, "empty.toml", b"\n"),
+             "particles5": _write(tmp_path, "p5.toml", b"particles = 5\n"),
+             "huge": _write(tmp_path, "huge.toml", b"# " + b"x" * (2**20 + 10) + b"\n")}
+    argv = [a.format(**files) for a in args]
+    extra = ["--out", str(tmp_path)] if command == "lattice" else []
+    start = time.monotonic()
+    done = subprocess.run([sys.executable, "-m", "sphsym", command, *argv, *extra], capture_output=True, text=True,
+                          timeout=120)
+    took = time.monotonic() - start
+    TRIED.append((f"{command} {' '.join(args)}", took))
+    assert done.returncode == 2, (done.returncode, done.stderr)
+    assert words in done.stderr and "Traceback" not in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert not any(tmp_path.glob("lattice*")), "something was written"
+    assert took < 30, took  # a process start and imports; the refusal itself is immediate
