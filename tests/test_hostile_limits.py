@@ -20,6 +20,12 @@ def _write(tmp: Path, name: str, data: bytes) -> str:
     return str(path)
 
 
+def _three_by_thousand() -> bytes:
+    values = ", ".join(f'"{i}"' for i in range(1, 1001))
+    return (f'[shape]\nh = "h0*(1+a*b*c*cos(theta)^2/10^9)"\nparameters = {{ a = [{values}], b = [{values}], '
+            f'c = [{values}] }}\n').encode()
+
+
 CASES = [
     ("lattice", ["--h-ratios", "1e4000"], "at most 64"),
     ("lattice", ["--omega", "1e4000"], "0.001..1000"),
@@ -38,6 +44,10 @@ CASES = [
     ("lattice", ["--scene", "{particles5}"], "must be a table"),
     ("lattice", ["--scene", "{bad_utf8}"], "not UTF-8"),
     ("run", ["{huge}"], "at most 1048576"),
+    ("run", ["{omega200}", "--explain"], "accepted: 0.000001..1000000"),
+    ("run", ["{omega1000}", "--explain"], "accepted: 0.000001..1000000"),
+    ("run", ["{chi200}"], "accepted: 0.000001..1000000"),
+    ("run", ["{grid}", "--explain"], "at most 10000"),
 ]
 
 
@@ -47,7 +57,13 @@ def test_refused_before_work(tmp_path, command, args, words):
              "deep": _write(tmp_path, "deep.toml", b"a = " + b"[" * 5000 + b"]" * 5000 + b"\n"),
              "empty": _write(tmp_path, "empty.toml", b"\n"),
              "particles5": _write(tmp_path, "p5.toml", b"particles = 5\n"),
-             "huge": _write(tmp_path, "huge.toml", b"# " + b"x" * (2**20 + 10) + b"\n")}
+             "huge": _write(tmp_path, "huge.toml", b"# " + b"x" * (2**20 + 10) + b"\n"),
+             "omega200": _write(tmp_path, "o200.toml", b'[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "1e200" }\n'),
+             "omega1000": _write(tmp_path, "o1000.toml",
+                                 b'[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "1e1000" }\n'),
+             "chi200": _write(tmp_path, "chi.toml",
+                              b'[shape]\npreset = "triaxial"\nparameters = { chi_x = "1e200", chi_y = "1", chi_z = "1" }\n'),
+             "grid": _write(tmp_path, "grid.toml", _three_by_thousand())}
     argv = [a.format(**files) for a in args]
     extra = ["--out", str(tmp_path)] if command == "lattice" else []
     start = time.monotonic()

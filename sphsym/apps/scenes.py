@@ -231,6 +231,10 @@ class Scene:
             raise InputError(f"shape.tensor: {exc}") from None
 
 
+#: Most points a scene's grid may have, and the range of a preset's axis ratios in a scene (far
+#: beyond it the shape's SymPy forms grow without bound: omega = 1e200 took 39 s to plan).
+MAX_GRID = 10_000
+PRESET_RANGE = (Fraction(1, 10**6), Fraction(10**6))
 #: A scene file larger than this is refused unread: scenes are a few hundred bytes.
 MAX_SCENE_BYTES = 2**20
 
@@ -355,14 +359,23 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         raise InputError(f"scene {path}: preset {preset} takes parameters "
                          f"{', '.join(PRESETS[preset].parameters) or 'none'}")
     axes = {}
+    count = 1
     for name, given in params.items():
         values = given if isinstance(given, list) else [given]
         if not values or not all(isinstance(v, (str, int)) and not isinstance(v, bool) for v in values):
             raise InputError(f"scene {path}: parameter {name} must be a decimal string, an integer or a list of them")
+        count *= len(values)
+        if count > MAX_GRID:  # counted before anything is parsed or built
+            raise InputError(f"scene {path}: the parameter grid has at least {count} points; accepted: at most "
+                             f"{MAX_GRID}")
         axes[name] = [inputs.exact(str(v), f"parameter {name}") for v in values]
+        if preset is not None and name not in SIGNED_PARAMETERS:
+            far = [v for v in axes[name] if v > 0 and not PRESET_RANGE[0] <= v <= PRESET_RANGE[1]]
+            if far:
+                raise InputError(f"scene {path}: parameter {name} = {inputs.short(far[0])} of preset {preset}; "
+                                 f"accepted: {inputs.text(PRESET_RANGE[0])}..{inputs.text(PRESET_RANGE[1])} in a scene "
+                                 "(sphsym value takes any omega of the paper's family)")
     grid = tuple(dict(zip(axes, combo)) for combo in itertools.product(*axes.values())) or ({},)
-    if len(grid) > 10_000:
-        raise InputError(f"scene {path}: the parameter grid has {len(grid)} points; accepted: at most 10000")
     symbols = {n: sp.Symbol(n, real=True) for n in params} if expression is not None else {}
     scene = Scene(text("name", "scene"), profile, tuple(parse(c) for c in convs),
                   inputs.gamma_value(data.get("gamma", "5/3") if isinstance(data.get("gamma", "5/3"), str)
