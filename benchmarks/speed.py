@@ -639,10 +639,12 @@ def pareto_plot(report: Report, path: Path) -> bool:
     fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("sphsym bench: time against accuracy (lower right is better)")
     fig.tight_layout(rect=(0, 0.13, 1, 1))
-    tmp = path.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    from sphsym.apps.outputs import write_binary
+
+    try:  # an unpredictable temporary beside the target, through a link, never reading it
+        write_binary(path, lambda fh: fig.savefig(fh, format="png", dpi=110), "bench-pareto.png")
+    finally:
+        plt.close(fig)
     return True
 
 

@@ -106,15 +106,20 @@ def test_interrupted_write_leaves_nothing(tmp_path, monkeypatch):
 
 
 def test_cache_clear_on_a_read_only_folder_is_one_line(tmp_path, capsys, monkeypatch):
-    from pathlib import Path
+
+    import os
+
+    from sphsym.derivation import cache
 
     monkeypatch.setenv("SPHSYM_CACHE_DIR", str(tmp_path))
-    (tmp_path / "demo-0.json").write_text("x")
+    tmp_path.chmod(0o700)
+    # An entry clear would remove (its name pattern and format header): clear removes only its own files.
+    (tmp_path / f"demo-{'0' * 32}.json").write_bytes(cache.FORMAT + b"{}")
 
-    def refuse(self, missing_ok=False):
-        raise PermissionError(errno.EACCES, "Permission denied", str(self))
+    def refuse(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied")
 
-    monkeypatch.setattr(Path, "unlink", refuse)
+    monkeypatch.setattr(os, "unlink", refuse)
     assert main(["cache", "clear"]) == 2
     assert "cannot clear the cache" in _one_line(capsys)
 

@@ -309,7 +309,8 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         v = data.get(key, default)
         if not isinstance(v, str):
             raise InputError(f"scene {path}: {key} must be a string")
-        return v
+        # One printable line: a name reaches CSV comments, LaTeX and figure titles.
+        return inputs.label(v, f"scene {path}: {key}", max_length=200 if key == "name" else 2000)
 
     given = data.get("profile", "monaghan-lattanzio")
     if isinstance(given, dict):  # a user's piecewise profile: [profile] name = ..., pieces = [[f, end], ...]
@@ -753,7 +754,10 @@ def report_section(scene: Scene, rows: list[dict], figure: str | None) -> str:
         lines.append(tex(scene.description))
     lines += [r"\begin{itemize}", *(rf"\item {tex(ln)}" for ln in plan(scene)), r"\end{itemize}"]
     if figure:
-        lines += [r"\begin{center}", rf"\includegraphics[width=0.95\linewidth]{{{figure}}}", r"\end{center}"]
+        from sphsym.apps.document import include_name
+
+        lines += [r"\begin{center}", rf"\includegraphics[width=0.95\linewidth]{{{include_name(figure)}}}",
+                  r"\end{center}"]
     lines += [rf"\begin{{longtable}}{{{'l' * (len(cols) - 2)}rr}}", r"\toprule",
               " & ".join(tex(c) for c in cols) + r" \\", r"\midrule", r"\endhead"]
     for r in rows:
