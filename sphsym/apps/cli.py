@@ -322,7 +322,7 @@ def _show(args: argparse.Namespace) -> int:
     printed, derived = document.forms()
     reason = ledger.recorded().get(c.id, {}).get("reason", "")
     if args.latex:
-        print("\n".join(document.entry(c, reason, printed.get(c.id), derived.get(c.id, {}))))
+        print("\n".join(document.entry(c, reason, printed.get(c.id), derived.get(c.id, {}), display="multline*")))
         return 0
     print(f"{c.id}  ({c.equation})\nstep: {c.step}   exact: {c.exact}\npaper states: {c.paper}")
     if c.id in printed:

@@ -126,15 +126,20 @@ def _verdict(v: str) -> str:
             "typo": r"\textit{typo}", "not-checkable": r"\textit{not checkable}"}[v]
 
 
-def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp.Basic]) -> list[str]:
+def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp.Basic], *,
+          display: str = "dmath*") -> list[str]:
+    """One ledger entry as LaTeX.  ``display`` is the environment of its equations: breqn's
+    ``dmath*`` in the report (it breaks long lines), ``multline*`` for ``sphsym show --latex``,
+    whose output must paste into an article that loads only amsmath."""
     out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}}}",
            rf"\noindent step: {_verdict(c.step)}; exact: {_verdict(c.exact)}.\par",
            *([rf"\noindent\textit{{The paper states:}} {tex(c.paper)}\par"] if printed is None else [])]
     if printed is not None:
-        out += [r"\noindent\textit{As printed:}", r"\begin{dmath*}", math(printed), r"\end{dmath*}"]
+        out += [r"\noindent\textit{As printed:}", rf"\begin{{{display}}}", math(printed), rf"\end{{{display}}}"]
     if derived:
         for reading, expr in derived.items():
-            out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", r"\begin{dmath*}", math(expr), r"\end{dmath*}"]
+            out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", rf"\begin{{{display}}}", math(expr),
+                    rf"\end{{{display}}}"]
     else:
         out.append(r"\noindent\textit{Derived:} " + "; ".join(
             rf"\textsf{{{tex(k)}}}: {tex(v)}" for k, v in c.derived.items()) + r"\par")
