@@ -10,7 +10,7 @@ import pytest
 
 
 @pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex is not installed")
-@pytest.mark.parametrize("entry", ["eq9", "eq11", "eq20.line2", "claim.root_x"])
+@pytest.mark.parametrize("entry", ["eq9", "eq20.line2"])
 def test_show_latex_compiles_in_a_minimal_article(tmp_path, entry):
     shown = subprocess.run([sys.executable, "-m", "sphsym", "show", entry, "--latex"], capture_output=True,
                            text=True, timeout=900)

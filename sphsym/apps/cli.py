@@ -313,12 +313,14 @@ def _show(args: argparse.Namespace) -> int:
     from sphsym.apps import document
     from sphsym.ledger import run as ledger
 
-    checks = {c.id: c for c in ledger.run(progress=False)}
-    if args.id not in checks:
-        close = [i for i in checks if i.startswith(args.id.split(".")[0])][:8]
-        raise inputs.InputError(f"unknown ledger id {args.id!r}; accepted: ids from sphsym check"
+    known = ledger.recorded()
+    if args.id not in known:  # refused before any check runs: the ledger names every id
+        close = [i for i in known if i.startswith(args.id.split(".")[0])][:8]
+        raise inputs.InputError(f"unknown ledger id {inputs.short_input(args.id)}; accepted: ids from sphsym check"
                                 + (f", e.g. {', '.join(close)}" if close else ""))
-    c = checks[args.id]
+    c, _ = ledger.find(args.id)
+    if c is None:
+        raise inputs.InputError(f"ledger id {args.id!r} is recorded but no check produced it; run sphsym check")
     printed, derived = document.forms()
     reason = ledger.recorded().get(c.id, {}).get("reason", "")
     if args.latex:

@@ -95,6 +95,23 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     return checks
 
 
+def find(check_id: str) -> tuple[Check | None, list[str]]:
+    """(the check with ``check_id``, the ids seen): groups run in order until it appears, so
+    ``sphsym show`` computes only what comes before its entry, not the whole ledger."""
+    record = recorded()
+    seen: list[str] = []
+    for name, factory in check_factories():
+        if name not in _COMPUTED:
+            _COMPUTED[name] = list(factory())
+        for c in _COMPUTED[name]:
+            c.recorded = recorded_pair(record.get(c.id))
+            c.section = name.split(".")[0]
+            seen.append(c.id)
+            if c.id == check_id:
+                return c, seen
+    return None, seen
+
+
 def failures(checks: list[Check]) -> list[str]:
     """Reasons for a non-zero exit: failed cross-checks, moved or unrecorded verdict pairs."""
     out = []
