@@ -54,10 +54,13 @@ def test_a_forged_program_is_refused():
     from sphsym.model.conventions import parse
 
     conv = parse("chain-volume-ratio")
-    store("program", ("dvx", conv.code), {"tree": ["Function", "eval", [["Symbol", "omega", {}]]],
-                                          "parameter": "omega", "kind": "atan"})
+    fast._PROGRAMS.clear()  # nothing remembered from earlier tests in this process
+    # Stored under the key the fast path reads (fast._parts), so the forged entries are what it finds.
+    store("program", fast._parts("dvx", conv), {"tree": ["Function", "eval", [["Symbol", "omega", {}]]],
+                                                "parameter": "omega", "kind": "atan"})
     assert fast.value("dvx", "2", convention="chain-volume-ratio") is None
-    store("program", ("dvx", conv.code), {"tree": ["Symbol", "__import__", {}], "parameter": "omega", "kind": "x"})
+    store("program", fast._parts("dvx", conv), {"tree": ["Symbol", "__import__", {}], "parameter": "omega",
+                                                "kind": "x"})
     assert fast.value("dvx", "2", convention="chain-volume-ratio") is None
 
 

@@ -344,8 +344,10 @@ def test_a_figure_scene_needs_a_folder(tmp_path, capsys):
 
 
 def test_unknown_quantities_are_named(tmp_path, capsys):
-    _refused('quantities = ["dv", "noise"]', "quantities must be a list from dv, S, Ez, Ezcorr, eq32", tmp_path,
-             capsys)
+    from sphsym.apps.scenes import SCENE_QUANTITIES
+
+    _refused('quantities = ["dv", "noise"]', "quantities must be a list from " + ", ".join(SCENE_QUANTITIES),
+             tmp_path, capsys)
 
 
 def test_profile_dependence_is_measured_and_current(tmp_path):

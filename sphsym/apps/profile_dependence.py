@@ -13,12 +13,14 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from sphsym.apps.scenes import SCENE_QUANTITIES, Scene, compute
+from sphsym.apps.scenes import Scene, compute
 from sphsym.executor import pool
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES
 
 OMEGAS = (Fraction(1, 2), Fraction(2))
+#: The paper's quantities (the consistency moments of check-kernel are profile-free by construction).
+PAPER_QUANTITIES = ("dv", "S", "Ez", "Ezcorr", "eq32")
 CONVENTIONS = ("paper", "consistent")
 DIGITS = 12
 COLUMNS = ("quantity", "component", "convention", "omega", "verdict", "lowest", "highest", "profiles")
@@ -27,7 +29,7 @@ COLUMNS = ("quantity", "component", "convention", "omega", "verdict", "lowest", 
 def _scene(profile_name: str) -> Scene:
     return Scene(f"profile-{profile_name}", PROFILES[profile_name](), tuple(parse(c) for c in CONVENTIONS),
                  Fraction(5, 3), ("x", "z"), DIGITS, "paper-ellipsoid", None,
-                 tuple({"omega": w} for w in OMEGAS), {}, tuple(SCENE_QUANTITIES))
+                 tuple({"omega": w} for w in OMEGAS), {}, PAPER_QUANTITIES)
 
 
 def _rows(profile_name: str) -> list[dict]:
