@@ -156,6 +156,20 @@ def _compiled(setting: Setting, k: int):
     return evaluate
 
 
+def _support_mask(d: np.ndarray, ker: Kernel, h: float) -> np.ndarray:
+    """Which offsets lie inside the kernel's support: |d| < support * h(d_hat) * h0."""
+    f = _h_function(ker.setting.shape_object)
+    r = np.sqrt(np.einsum("ij,ij->i", d, d))
+    with np.errstate(all="ignore"):
+        hh = np.asarray(f(d[:, 0], d[:, 1], d[:, 2]), dtype=float) * np.ones(len(d))
+    return r < ker.support * h * hh
+
+
+@lru_cache(maxsize=64)
+def _h_function(shape):
+    return sp.lambdify(X, h_cartesian(shape).subs(h0, 1), "numpy")
+
+
 def neighbours(pts: np.ndarray, centre: np.ndarray, radius: float, *, tree: cKDTree | None = None) -> np.ndarray:
     """Vectors d = x_j - centre to every point within ``radius`` (the centre itself excluded)."""
     tree = tree or cKDTree(pts)
@@ -207,12 +221,14 @@ def convergence(*, lattices=LATTICES, conventions=APPLICABLE, omega: str = "2", 
         centre = centre_for(offset, seed)
         for h in ratios:
             d = neighbours(pts, centre, h * kers[0].reach, tree=tree)
+            # Neighbours inside the kernel's support (q < its end), not the search sphere around it.
+            inside = int(np.count_nonzero(_support_mask(d, kers[0], h)))
             for ker in kers:
                 for axis in AXES:
                     s = momentum_sum(d, ker, axis, h)
                     ref = cont[(ker.convention.code, axis)]
                     rows.append({"lattice": lat, "offset": offset, "convention": ker.convention.code, "axis": axis,
-                                 "omega": omega, "h0_dx": h, "neighbours": len(d), "sum": s, "continuum": ref,
+                                 "omega": omega, "h0_dx": h, "neighbours": inside, "sum": s, "continuum": ref,
                                  "error": abs(s - ref)})
     return rows
 
