@@ -235,11 +235,26 @@ def convergence(*, lattices=LATTICES, conventions=APPLICABLE, omega: str = "2", 
 
 def fitted_order(rows: list[dict], *, from_ratio: float = 2.0) -> float:
     """Least-squares slope p of log(error) against log(h0/dx), error ~ (h0/dx)^-p, over h0/dx >= from_ratio."""
+    return order_fit(rows, from_ratio=from_ratio)["order"]
+
+
+#: A fitted order is reported as meaningful only from this many points, positive, and with an
+#: rms residual in log(error) below this (a factor of about 1.6): else the error does not follow a power.
+MIN_FIT_POINTS, MAX_FIT_RESIDUAL = 3, 0.5
+
+
+def order_fit(rows: list[dict], *, from_ratio: float = 2.0) -> dict:
+    """The fitted order with what it rests on: points, rms residual of log(error), and whether it
+    is meaningful (enough points, p > 0, a power law within the residual bound)."""
     pts = [(np.log(r["h0_dx"]), np.log(r["error"])) for r in rows if r["h0_dx"] >= from_ratio and r["error"] > 0]
     if len(pts) < 2:
-        return float("nan")
+        return {"order": float("nan"), "points": len(pts), "residual": float("nan"), "meaningful": False}
     x, y = np.array(pts).T
-    return float(-np.polyfit(x, y, 1)[0])
+    slope, intercept = np.polyfit(x, y, 1)
+    residual = float(np.sqrt(np.mean((y - (slope * x + intercept)) ** 2)))
+    order = float(-slope)
+    return {"order": order, "points": len(pts), "residual": residual,
+            "meaningful": len(pts) >= MIN_FIT_POINTS and order > 0 and residual <= MAX_FIT_RESIDUAL}
 
 
 # --- Noise -----------------------------------------------------------------------------
@@ -349,8 +364,10 @@ def summary(conv_rows: list[dict], noise_rows: list[dict]) -> dict:
         for axis in AXES:
             sel = [r for r in conv_rows if (r["lattice"], r["convention"], r["axis"]) == (lat, conv, axis)]
             last = max(sel, key=lambda r: r["h0_dx"])
+            fit = order_fit(sel)
             entry[axis] = {"continuum": last["continuum"], "sum": last["sum"], "h0_dx": last["h0_dx"],
-                           "error": last["error"], "order": fitted_order(sel)}
+                           "error": last["error"], "order": fit["order"], "fit_points": fit["points"],
+                           "fit_residual": fit["residual"], "order_meaningful": fit["meaningful"]}
         out["convergence"].append(entry)
     for r in noise_rows:
         out["noise"].append({k: r[k] for k in ("lattice", "convention", "sigma", "omega", "ratio", "Ez_paper",
@@ -359,7 +376,7 @@ def summary(conv_rows: list[dict], noise_rows: list[dict]) -> dict:
 
 
 __all__ = ["APPLICABLE", "H_RATIOS", "NOISE_OMEGAS", "NOT_APPLICABLE", "Kernel", "brute_force_sum", "continuum", "convergence",
-           "fitted_order", "kernel", "kernel_for", "momentum_sum", "neighbours", "noise", "summary", "throughput"]
+           "fitted_order", "kernel", "order_fit", "kernel_for", "momentum_sum", "neighbours", "noise", "summary", "throughput"]
 
 
 # --- Sums for any setting (scenes' [particles]) ---------------------------------------------

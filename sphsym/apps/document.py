@@ -276,9 +276,12 @@ def _particles(reports: Path) -> list[str]:
            r"{\small\begin{longtable}{llrrrrrr}\toprule lattice & convention & $dv_x$ continuum & sum & order & "
            r"$dv_z$ continuum & sum & order\\\midrule\endhead"]
     for e in data["convergence"]:
-        cells = " & ".join(f"{e[a]['continuum']:.6f} & {e[a]['sum']:.6f} & {e[a]['order']:.2f}" for a in ("x", "z"))
+        cells = " & ".join(f"{e[a]['continuum']:.6f} & {e[a]['sum']:.6f} & "
+                           f"{e[a]['order']:.2f}{'' if e[a].get('order_meaningful', True) else '$^*$'}" for a in ("x", "z"))
         out.append(rf"{tex(e['lattice'])} & {tex(e['convention'])} & {cells}\\")
     out.append(r"\bottomrule\end{longtable}}")
+    out.append(r"{\small $^*$ not a meaningful order: fewer than 3 points, $p\le 0$, or an rms residual of "
+               r"$\log|\mathrm{error}|$ above 0.5 (the error follows no power law).\par}")
     for name, caption in (("lattice-convergence", "Convergence of the particle sums to the continuum values "
                            "(chain-volume-ratio and chain-volume-full coincide: a constant normalisation has no "
                            "derivative)."),

@@ -8,6 +8,12 @@ from sphsym.api.particles import *  # noqa: F403 - the public names of the compu
 from sphsym.api.particles import __all__ as _computed
 
 
+def order_text(axis_entry: dict) -> str:
+    """A fitted order, bracketed when the fit does not support it (older lattice.json: as it is)."""
+    text = f"{axis_entry['order']:.2f}"
+    return text if axis_entry.get("order_meaningful", True) else f"({text})"
+
+
 def readme_block(summary: dict) -> str:
     """The README's particle tables, from ``lattice.json``."""
     out = ["| lattice | convention | dv_x continuum | dv_x sum | order | dv_z continuum | dv_z sum | order |",
@@ -16,8 +22,10 @@ def readme_block(summary: dict) -> str:
     for e in summary["convergence"]:
         h = e["z"]["h0_dx"]
         out.append(f"| {e['lattice']} | `{e['convention']}` | " + " | ".join(
-            f"{e[a]['continuum']:.6f} | {e[a]['sum']:.6f} | {e[a]['order']:.2f}" for a in ("x", "z")) + " |")
-    out += ["", f"Sums at h₀/Δx = {h:g}; order p fitted to |error| ∝ (h₀/Δx)⁻ᵖ over h₀/Δx ≥ 2. "
+            f"{e[a]['continuum']:.6f} | {e[a]['sum']:.6f} | {order_text(e[a])}" for a in ("x", "z")) + " |")
+    out += ["", f"Sums at h₀/Δx = {h:g}; order p fitted to |error| ∝ (h₀/Δx)⁻ᵖ over h₀/Δx ≥ 2 "
+            f"(in brackets where it is not meaningful: fewer than 3 points, p ≤ 0 or an rms residual of log|error| "
+            f"above 0.5, i.e. the error follows no power law). "
             f"Not applicable: {', '.join(summary['not_applicable'])} (the reciprocal Jacobian is not a vector field).",
             "", "| ω | " + " | ".join(f"measured, {c}, σ = {s}" for c, s in dict.fromkeys(
                 (r["convention"], r["sigma"]) for r in summary["noise"])) + " | E_z paper | E_z consistent |"]
@@ -38,4 +46,4 @@ def csv_text(rows: list[dict], meta: dict) -> str:
 
 
 
-__all__ = [*_computed, "csv_text", "readme_block"]
+__all__ = [*_computed, "csv_text", "order_text", "readme_block"]
