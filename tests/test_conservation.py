@@ -30,9 +30,9 @@ def test_anisotropic_pair_forces_are_not_central(rows):
     assert all(r["angular"] > 1e-6 for r in rows.values())
 
 
-def test_the_measurement_sees_conservation_when_it_holds(monkeypatch):
-    """Spherical kernels everywhere (G = I): central forces, so angular momentum is conserved too."""
-    monkeypatch.setattr(conservation, "tensor_field", lambda x, seed: np.broadcast_to(np.eye(3), (len(x), 3, 3)).copy())
-    got = {(r["form"], r["dh/dx terms"]): r for r in conservation.measure(lattice="sc", radius=3.0)}
+def test_the_measurement_sees_conservation_when_it_holds():
+    """Spherical kernels everywhere (anisotropy 0: G = I): central forces, so angular momentum is conserved too."""
+    assert np.array_equal(conservation.tensor_field(np.ones((2, 3)), 0, 0.0), np.broadcast_to(np.eye(3), (2, 3, 3)))
+    got = {(r["form"], r["dh/dx terms"]): r for r in conservation.measure(lattice="sc", radius=3.0, amplitude=0.0)}
     assert got[("kernel mean", "without")]["angular"] <= 1e-12
     assert got[("kernel mean", "without")]["linear"] <= 1e-12

@@ -233,3 +233,18 @@ def test_readme_value_table_is_what_value_gives():
         for (quantity, convention), cell in zip(columns, row[1:], strict=True):
             assert sphsym.value(quantity, omega, convention=convention, digits=12).value == cell.strip(), \
                 (quantity, convention, omega)
+
+
+def test_readme_conservation_sentence_is_the_committed_measurement():
+    """Which symmetrisations conserve linear and angular momentum: the README says what
+    reports/conservation.csv (sphsym conservation) measured, in document.conservation_summary's words."""
+    import csv
+    import io
+
+    from sphsym.apps.document import conservation_summary
+
+    text = (ROOT / "reports" / "conservation.csv").read_text()
+    rows = list(csv.DictReader(io.StringIO("".join(ln for ln in text.splitlines(True) if not ln.startswith("#")))))
+    shown = README.split("<!-- conservation:begin -->\n", 1)[1].split("\n<!-- conservation:end -->", 1)[0]
+    assert shown == conservation_summary(rows)
+    assert "kernel mean (without dh/dx terms)" in shown.split(";")[0]  # the kernel mean conserves linear momentum

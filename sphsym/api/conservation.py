@@ -38,14 +38,18 @@ def _spline(q: np.ndarray) -> np.ndarray:
     return np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0)) / np.pi
 
 
-def tensor_field(x: np.ndarray, seed: int) -> np.ndarray:
+#: The default anisotropy: the field's axis ratio w = 1 + A (0.15 + sin) stays in [0.7, 1.4] at A = 0.35.
+ANISOTROPY = 0.35
+
+
+def tensor_field(x: np.ndarray, seed: int, amplitude: float = ANISOTROPY) -> np.ndarray:
     """G(x) (N, 3, 3): diag(sqrt(w), sqrt(w), 1/w) turned about y by beta, with w and beta smooth
-    seeded fields (w in [0.7, 1.4], |beta| <= 0.6); det G = 1."""
+    seeded fields (w = 1 + A (0.15 + sin(...)), |beta| <= 0.6 A / 0.35); det G = 1.  A = 0 is the sphere."""
     rng = np.random.default_rng(seed)
     k1, k2 = rng.normal(size=3) * 0.4, rng.normal(size=3) * 0.4
     p1, p2 = rng.uniform(0, 2 * np.pi, 2)
-    w = 1.05 + 0.35 * np.sin(x @ k1 + p1)
-    beta = 0.6 * np.sin(x @ k2 + p2)
+    w = 1 + amplitude * (1 / 7 + np.sin(x @ k1 + p1))
+    beta = (0.6 / ANISOTROPY) * amplitude * np.sin(x @ k2 + p2)
     c, s = np.cos(beta), np.sin(beta)
     rot = np.zeros((len(x), 3, 3))
     rot[:, 0, 0], rot[:, 0, 2], rot[:, 1, 1], rot[:, 2, 0], rot[:, 2, 2] = c, s, 1, -s, c
@@ -85,7 +89,7 @@ FORMS: dict[str, Callable] = {
 }
 
 
-def _grad_i(form: Callable, d, xi, gi, gj, h0, field: bool, seed: int) -> np.ndarray:
+def _grad_i(form: Callable, d, xi, gi, gj, h0, field: bool, seed: int, amplitude: float) -> np.ndarray:
     """Central difference of phi_ij in x_i (through d = x_i - x_j); with ``field`` G_i moves with x_i.
 
     The reversed pair gets d_ji = -d_ij exactly (negation is exact), and fl(e - d) = -fl(d - e)
@@ -95,19 +99,20 @@ def _grad_i(form: Callable, d, xi, gi, gj, h0, field: bool, seed: int) -> np.nda
         e = np.zeros(3)
         e[k] = STEP
         if field:
-            up = form(d + e, tensor_field(xi + e, seed), gj, h0)
-            down = form(d - e, tensor_field(xi - e, seed), gj, h0)
+            up = form(d + e, tensor_field(xi + e, seed, amplitude), gj, h0)
+            down = form(d - e, tensor_field(xi - e, seed, amplitude), gj, h0)
         else:
             up, down = form(d + e, gi, gj, h0), form(d - e, gi, gj, h0)
         out[:, k] = (up - down) / (2 * STEP)
     return out
 
 
-def measure(*, lattice: str = "glass", radius: float = 4.0, h0: float = 1.3, seed: int = 0) -> list[dict]:
+def measure(*, lattice: str = "glass", radius: float = 4.0, h0: float = 1.3, seed: int = 0,
+            amplitude: float = ANISOTROPY) -> list[dict]:
     """One row per (form, field): linear and angular momentum (relative) and the worst pair defect."""
     pts = points(lattice, radius + 1, seed=seed)
     x = pts[np.einsum("ij,ij->i", pts, pts) <= radius**2]
-    g = tensor_field(x, seed)
+    g = tensor_field(x, seed, amplitude)
     reach = 2 * h0 * 1.5  # the support 2 h0 times the largest axis the field allows (1 / sqrt(0.7) < 1.5)
     pairs = cKDTree(x).query_pairs(reach, output_type="ndarray")
     i, j = np.concatenate([pairs[:, 0], pairs[:, 1]]), np.concatenate([pairs[:, 1], pairs[:, 0]])  # both orders
@@ -117,7 +122,7 @@ def measure(*, lattice: str = "glass", radius: float = 4.0, h0: float = 1.3, see
     rows = []
     for name, form in FORMS.items():
         for field in (False, True):
-            grad = _grad_i(form, d, x[i], g[i], g[j], h0, field, seed)
+            grad = _grad_i(form, d, x[i], g[i], g[j], h0, field, seed, amplitude)
             force = -(p[i] + p[j])[:, None] * grad  # on i from j
             dv = np.zeros_like(x)
             np.add.at(dv, i, force)
@@ -126,11 +131,18 @@ def measure(*, lattice: str = "glass", radius: float = 4.0, h0: float = 1.3, see
             pair_sum = np.linalg.norm(force[:half] + force[half:], axis=1)
             size = np.maximum(np.linalg.norm(force[:half], axis=1), np.linalg.norm(force[half:], axis=1))
             mask = size > 1e-8 * size.max()
-            rows.append({"form": name, "dh/dx terms": "with" if field else "without", "particles": len(x),
+            rows.append({"form": name, "dh/dx terms": "with" if field else "without", "h0": h0, "anisotropy": amplitude,
+                         "particles": len(x),
                          "pairs": half, "linear": float(np.linalg.norm(dv.sum(0)) / np.sum(np.linalg.norm(dv, axis=1))),
                          "angular": float(np.linalg.norm(torque.sum(0)) / np.sum(np.linalg.norm(torque, axis=1))),
                          "pair_defect": float(np.max(pair_sum[mask] / size[mask]))})
     return rows
+
+
+def sweeps(*, lattice: str = "glass", seed: int = 0) -> dict[str, list[dict]]:
+    """The measurement against h0/dx (at the default anisotropy) and against the anisotropy (at h0 = 1.3)."""
+    return {"h0": [r for h in (1.0, 1.3, 1.8, 2.4) for r in measure(lattice=lattice, seed=seed, h0=h)],
+            "anisotropy": [r for a in (0.05, 0.15, 0.35) for r in measure(lattice=lattice, seed=seed, amplitude=a)]}
 
 
 def conserves(value: float) -> str:
@@ -138,4 +150,4 @@ def conserves(value: float) -> str:
     return "yes" if value <= 1e-12 else "no"
 
 
-__all__ = ["FORMS", "conserves", "measure", "tensor_field"]
+__all__ = ["ANISOTROPY", "FORMS", "conserves", "measure", "sweeps", "tensor_field"]

@@ -231,6 +231,11 @@ def _check_kernel(args: argparse.Namespace) -> int:
         return _check_user_kernel(args, scene, target)
     summary, rows = scenes.kernel_check(scene)
     print(scenes.summary_text(summary))
+    if args.out != "-" and rows:  # the consistency figure beside the table
+        from sphsym.apps.figures import consistency_figure
+
+        consistency_figure(rows, f"{scene.name}: distance from $F=-I$, $N=1$, $\\int\\nabla W=0$",
+                           Path(args.out).with_suffix(".png"))
     target.write(scenes.kernel_check_csv(scene, rows, " ".join(["sphsym", *_without_out(args.argv)]), summary))
     return 0
 
@@ -286,6 +291,11 @@ def _conservation(args: argparse.Namespace) -> int:
         raise inputs.InputError(f"seed = {inputs.short_input(args.seed)}; accepted: an integer 0..999999999")
     target = output(args.out, "--out")
     rows = measure(lattice=args.lattice, seed=int(args.seed))
+    if args.out != "-":  # the figure beside the table: against h0/dx and the anisotropy
+        from sphsym.api.conservation import sweeps
+        from sphsym.apps.figures import conservation_figure
+
+        conservation_figure(sweeps(lattice=args.lattice, seed=int(args.seed)), Path(args.out).with_suffix(".png"))
     meta = {"generator": f"sphsym {__version__}", "command": " ".join(["sphsym", *_without_out(args.argv)]),
             "setting": "unit density and mass, u = 1 + C.x with C = (0.1, 0.2, 0.3), gamma = 5/3, cubic spline, "
                        "every particle its own tensor G(x) (det G = 1), h0 = 1.3 spacings",

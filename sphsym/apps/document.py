@@ -359,6 +359,17 @@ def _verdicts(path: Path) -> list[tuple[str, str, dict[str, str]]]:
     return out
 
 
+def conservation_summary(rows: list[dict]) -> str:
+    """Which forms conserve what, in one sentence, from the rows of reports/conservation.csv
+    (the report and the README say it in these words, so the README is tested against the run)."""
+    def listed(key: str) -> str:
+        got = [f"{r['form']} ({r['dh/dx terms']} dh/dx terms)" for r in rows if r[key] == "yes"]
+        return ", ".join(got) if got else "none"
+
+    return (f"conserve linear momentum to rounding (<= 1e-12): {listed('conserves linear')}; "
+            f"conserve angular momentum: {listed('conserves angular')}.")
+
+
 def _kernels(reports: Path) -> list[str]:
     """The section "Does the kernel work?": the shipped kernel scenes' verdicts (sphsym check-kernel,
     reports/kernels/) and the conservation table (sphsym conservation), as the main command wrote
@@ -383,6 +394,12 @@ def _kernels(reports: Path) -> list[str]:
                      f.get("first order", ""), f.get("defect", ""))
             out.append(" & ".join(tex(x) for x in cells) + r"\\")
     out += [r"\bottomrule\end{longtable}}"]
+    for path in files:
+        if path.with_suffix(".png").is_file():
+            out += [r"\begin{figure}[htbp]\centering",
+                    rf"\includegraphics[width=0.9\textwidth]{{kernels/{include_name(path.stem + '.png')}}}",
+                    rf"\caption{{Scene {tex(path.stem)}: each moment's distance from a consistent kernel "
+                    r"($F^{kl}+\delta_{kl}$, $N-1$, $\int\partial_k W$) per convention; zero is exact.}\end{figure}"]
     if conservation.is_file():
         rows = list(csv.DictReader(io.StringIO("".join(ln for ln in conservation.read_text(encoding="utf-8")
                                                        .splitlines(True) if not ln.startswith("#")))))
@@ -397,13 +414,13 @@ def _kernels(reports: Path) -> list[str]:
             cells = (r["form"], r["dh/dx terms"], r["linear"], r["conserves linear"], r["angular"], r["pair_defect"])
             out.append(" & ".join(tex(x) for x in cells) + r"\\")
 
-        def listed(key: str) -> str:
-            got = [f"{r['form']} ({r['dh/dx terms']} dh/dx terms)" for r in rows if r[key] == "yes"]
-            return ", ".join(got) if got else "none"
-
-        out += [r"\bottomrule\end{longtable}}",
-                tex(f"Measured here: conserve linear momentum to rounding (<= 1e-12): {listed('conserves linear')}. "
-                    f"Conserve angular momentum: {listed('conserves angular')}.")]
+        out += [r"\bottomrule\end{longtable}}", tex("Measured here: " + conservation_summary(rows))]
+        if conservation.with_suffix(".png").is_file():
+            out += [r"\begin{figure}[htbp]\centering",
+                    rf"\includegraphics[width=0.95\textwidth]{{{include_name(conservation.stem + '.png')}}}",
+                    r"\caption{The relative total linear (top) and angular (bottom) momentum against $h_0/\Delta x$ "
+                    r"and against the anisotropy of the tensor field, without the $\partial h/\partial x$ terms; "
+                    r"the dotted line is $10^{-12}$.}\end{figure}"]
     return out
 
 
@@ -462,6 +479,10 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
         if scenes.is_dir():  # the scenes' sections and figures (sphsym run --out reports/scenes)
             (Path(work) / "scenes").mkdir()
             _copy_inputs(scenes, Path(work) / "scenes", (".tex", ".png", ".pdf"))
+        kernels = tex_path.parent / "kernels"
+        if kernels.is_dir():  # the kernel scenes' consistency figures (sphsym check-kernel --out)
+            (Path(work) / "kernels").mkdir()
+            _copy_inputs(kernels, Path(work) / "kernels", (".png",))
         for _ in range(2):
             # A fixed date makes the PDF (its dates and /ID) the same on every run.
             env = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}

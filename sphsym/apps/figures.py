@@ -182,7 +182,67 @@ def all_figures(folder: Path) -> list[Figure]:
     return [fig1(folder), *fig2(folder), wide(folder)]
 
 
-__all__ = ["Figure", "all_figures", "fig1", "fig2", "figure_of_rows", "scene_figure", "wide"]
+
+def consistency_figure(rows: list[dict], title: str, path: Path) -> None:
+    """The nine F^kl + delta_kl (the distance from a first-order consistent kernel, F = -I) per
+    convention, and N - 1 and the three int grad W beside them: grouped bars on a symlog axis, so
+    an exact zero sits on the line and a defect of 1e-12 and one of 1 are both visible."""
+    plt = _pyplot()
+    conventions = list(dict.fromkeys(r["convention"] for r in rows))
+    labels = [f"F{c}" for c in ("xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz")] + ["N-1", "Gx", "Gy", "Gz"]
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    width = 0.8 / max(1, len(conventions))
+    hatches = ["", "//", "..", "xx", "\\\\"]
+    for i, conv in enumerate(conventions):
+        got = {(r["quantity"], r["component"]): float(r["value"]) for r in rows
+               if r["convention"] == conv and r["value"] not in ("", None)}
+        ys = [got.get(("first", c[1:]), np.nan) + (1.0 if c[1] == c[2] else 0.0) for c in labels[:9]]
+        ys += [got.get(("normalisation", ""), np.nan) - 1.0, *(got.get(("zeroth", a), np.nan) for a in "xyz")]
+        ax.bar(np.arange(len(labels)) + (i - (len(conventions) - 1) / 2) * width, ys, width, label=conv,
+               color=f"C{i}", hatch=hatches[i % len(hatches)], edgecolor="black", linewidth=0.4)
+    ax.set_yscale("symlog", linthresh=1e-3)
+    ax.axhline(0, color="black", lw=0.8)
+    ax.set_xticks(np.arange(len(labels)), [c[1:] if c.startswith("F") else ("$N-1$" if c == "N-1" else
+                                                                             f"$G_{c[1]}$") for c in labels])
+    ax.set_xlabel(r"$kl$ of $F^{kl}+\delta_{kl}$;  then $N-1$ and $G_k=\int\partial_k W\,d^3x$", fontsize=9)
+    ax.set_ylabel("distance from a consistent kernel")
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1), fontsize=8, frameon=False)
+    fig.tight_layout()
+    _save_one(fig, path)
+    plt.close(fig)
+
+
+def conservation_figure(sweeps: dict[str, list[dict]], path: Path) -> None:
+    """Relative total linear and angular momentum of each symmetrisation against h0/dx and against
+    the anisotropy of the tensor field (without the dh/dx terms): log axes, one marker and line
+    style per form, so the curves stay apart in greyscale."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(8, 5.6), sharey="row")
+    styles = ["o-", "s--", "^-.", "v:", "D-"]
+    for col, (key, label) in enumerate((("h0", "$h_0/\\Delta x$"), ("anisotropy", "anisotropy amplitude"))):
+        rows = [r for r in sweeps[key] if r["dh/dx terms"] == "without"]
+        forms = list(dict.fromkeys(r["form"] for r in rows))
+        for row, (quantity, name) in enumerate((("linear", "linear momentum"), ("angular", "angular momentum"))):
+            ax = axes[row][col]
+            for i, form in enumerate(forms):
+                sel = sorted((r[key], max(r[quantity], 1e-18)) for r in rows if r["form"] == form)
+                ax.plot([a for a, _ in sel], [b for _, b in sel], styles[i % len(styles)], color=f"C{i}", ms=4,
+                        lw=1, label=form)
+            ax.set_yscale("log")
+            ax.set_xlabel(label)
+            if col == 0:
+                ax.set_ylabel(f"relative total {name}")
+    axes[0][0].axhline(1e-12, color="grey", lw=0.6, ls=":")
+    handles, names = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.suptitle("Pair forces with a kernel per particle: what each symmetrisation conserves", fontsize=10)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    _save_one(fig, path)
+    plt.close(fig)
+
+
+__all__ = ["consistency_figure", "conservation_figure", "Figure", "all_figures", "fig1", "fig2", "figure_of_rows", "scene_figure", "wide"]
 
 
 def lattice_convergence(rows: list[dict], folder: Path) -> Figure:
