@@ -125,6 +125,9 @@ def test_to_pandas_without_pandas(dict_result, monkeypatch):
 
 
 def test_scene_result_html_and_figure(dict_result):
+    import matplotlib.pyplot as plt
+
+    open_before = plt.get_fignums()  # other tests of the session may have pyplot figures open
     page = dict_result._repr_html_()
     assert "<table" in page and "nb-test" in page and "-0.6666666667" in page
     fig = dict_result.figure()
@@ -132,9 +135,7 @@ def test_scene_result_html_and_figure(dict_result):
 
     assert isinstance(fig, Figure) and fig.axes[0].get_xlabel() == "omega"
     assert len(fig.axes[0].lines) == 2  # one line per convention
-    import matplotlib.pyplot as plt
-
-    assert plt.get_fignums() == []  # drawn without pyplot: nothing left open
+    assert plt.get_fignums() == open_before  # drawn without pyplot: nothing new left open
 
 
 def test_package_face_is_the_public_api():

@@ -64,12 +64,12 @@ def test_reciprocal_conventions_are_not_applicable():
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["--h-ratios", "0"], "must be > 0"),
-    (["--h-ratios", "1,-2"], "must be > 0"),
+    (["--h-ratios", "0"], "accepted: numbers > 0"),
+    (["--h-ratios", "1,-2"], "accepted: numbers > 0"),
     (["--lattice", "hcp"], "unknown lattice"),
-    (["--sigma", "-0.1"], "must be >= 0"),
+    (["--sigma", "-0.1"], "accepted: numbers >= 0"),
     (["--convention", "paper"], "not a vector field"),
-    (["--h-ratios", "5000"], "GiB"),
+    (["--h-ratios", "60"], "GiB"),
     (["--realisations", "1"], "realisations"),
 ])
 def test_bad_options_are_one_line(args, fragment, tmp_path, capsys):

@@ -27,10 +27,11 @@ def built(checks, tmp_path_factory):
     reasons = {k: v["reason"] for k, v in tomllib.loads((ROOT / "derivations" / "ledger.toml").read_text()).items()}
     text = document.build(checks, reasons, figures, REPORTS)
     (folder / "report.tex").write_text(text)
-    for name in ("bench-pareto.png", "lattice-convergence.pdf", "lattice-noise.pdf"):
+    for name in ("bench-pareto.png", "lattice-convergence.pdf", "lattice-noise.pdf", "conservation.png"):
         if (REPORTS / name).is_file():
             shutil.copy(REPORTS / name, folder)
     shutil.copytree(REPORTS / "scenes", folder / "scenes")  # the shipped scenes' sections and figures
+    shutil.copytree(REPORTS / "kernels", folder / "kernels")  # the kernel scenes' consistency figures
     return folder, text, figures
 
 
@@ -89,6 +90,6 @@ def test_show_prints_both_forms_and_verdicts(checks, capsys):
     assert "step: does-not-follow" in out and "as printed:" in out and "derived (consistent):" in out
     assert main(["show", "eq20.line2", "--latex"]) == 0
     latex = capsys.readouterr().out
-    assert "\\begin{dmath*}" in latex and "does not follow" in latex
+    assert "\\begin{multline*}" in latex and "does not follow" in latex  # amsmath only: it pastes anywhere
     assert main(["show", "eq99"]) == 2
     assert "unknown ledger id" in capsys.readouterr().err
