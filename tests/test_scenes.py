@@ -139,7 +139,7 @@ def test_explain_plans_without_computing(capsys, monkeypatch):
     ("not toml = = =", "not valid TOML"),
     ('[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = "-2" }', "accepted: numbers > 0"),
     ('[shape]\npreset = "triaxial-ratios"\nparameters = { ratio_y = ["1", "0"], ratio_z = "1" }', "numbers > 0"),
-    ('[shape]\nh = "h0*(1 + a*cos(theta))"\nparameters = { a = ["0.5", "2"] }', "h is not positive"),
+    ('[shape]\nh = "h0*(1 + a*cos(theta))"\nparameters = { a = ["0.5", "2"] }', "h is not proved positive"),
     ('[profile]\npieces = 3', "1..16 pieces"),
 ])
 def test_bad_scenes_are_one_line(text, fragment, tmp_path, capsys):

@@ -63,6 +63,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     v.add_argument("--method", help="auto (default: certified) or, for dvx and dvz, one of " + ", ".join(METHODS))
     v.add_argument("--json", action="store_true", help="print one JSON object")
     _setting_options(v)
+    _budget_option(v)
 
     r = sub.add_parser("roots", help="certified sign changes of dvx and dvz in omega")
     r.add_argument("--digits", default="30", help=f"digits of each root, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS} "
@@ -70,6 +71,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     r.add_argument("--convention", default=None, help="paper (default), consistent or J-N-G (see README)")
     r.add_argument("--json", action="store_true", help="print one JSON object")
     _setting_options(r)
+    _budget_option(r)
 
     c = sub.add_parser("check", help="run every equation check of the ledger")
     c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list (- for stdout)")
@@ -95,6 +97,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
                    help="instead: every convention's roots and limits of dvx and dvz as JSON (--digits applies)")
     t.add_argument("--out", default="-", help="output file (default - : standard output)")
     _setting_options(t)
+    _budget_option(t)
 
     rp = sub.add_parser("report", help="the derivation as LaTeX and PDF, with the paper's figures redrawn")
     rp.add_argument("--out", default="reports", help="folder for report.tex, report.pdf and the figures "
@@ -111,6 +114,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     rn.add_argument("--explain", action="store_true", help="print the plan without computing")
     rn.add_argument("--out", default="-", help="a folder: the scene's table, figure and report section are written "
                     "there; or a CSV file, or - for standard output (default)")
+    _budget_option(rn)
 
     ck = sub.add_parser("check-kernel", help="does the kernel work? normalisation, int grad W and F^kl of a scene's "
                         "kernel, with the verdict")
@@ -142,6 +146,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     la.add_argument("--noise-lattice", default="sc", help="lattice of the noise study (default sc)")
     la.add_argument("--out", default="reports", help="folder for lattice-*.csv, lattice.json and the figures")
     la.add_argument("--profile", help="kernel profile of the convergence study (default monaghan-lattanzio)")
+    _budget_option(la)
 
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
@@ -152,6 +157,10 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     b.add_argument("--out", help="folder for bench.md, bench.json and bench-pareto.png (default: reports for the "
                    "full run; --quick needs --out, so it never overwrites the committed full-run reports)")
     b.add_argument("--json", metavar="FILE", help="write the rows as JSON here instead of OUT/bench.json")
+    # --debug is a global option, but people put it where they put every other option: after
+    # the command.  SUPPRESS leaves the global value alone when it is not given there.
+    for command in sub.choices.values():
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     return p
 
 
@@ -160,6 +169,17 @@ def _setting_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", help="kernel profile (default monaghan-lattanzio; see sphsym profiles)")
     p.add_argument("--scene", metavar="FILE.toml", help="take the profile, shape, convention and gamma from a scene "
                    "file; the command's own options replace the scene's grid")
+
+
+def _budget_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--budget", metavar="SECONDS", help="refuse work estimated to take longer (default 600); the "
+                   "estimate is printed with the refusal")
+
+
+def _budget(args: argparse.Namespace) -> float:
+    from sphsym.api.cost import budget_value
+
+    return budget_value(getattr(args, "budget", None))
 
 
 def _setting(args: argparse.Namespace, quantity: str | None = None):
@@ -371,9 +391,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.explain:
         print("\n".join(scenes.plan(scene)))
         return 0
+    from sphsym.api import cost
+
+    cost.within(scenes.estimated_seconds(scene), _budget(args), f"scene {scene.name}",
+                "ask for fewer grid points, conventions or digits (sphsym run SCENE --explain shows the plan)")
     command = " ".join(["sphsym", *_without_out(args.argv)])
     if args.out != "-" and os.path.isdir(args.out):
         where = folder(args.out, "--out")
+        scenes.check_outputs(scene, where)
         rows = scenes.compute(scene)
         for path in scenes.write_outputs(scene, rows, where, command):
             print(f"wrote {path}", file=sys.stderr)
@@ -453,6 +478,13 @@ def _lattice(args: argparse.Namespace) -> int:
     # Both studies' memory is checked before either starts (the noise study's was found only after the first).
     check_memory(max(ratios) * particles.kernel(args.omega, convs[0], args.profile).reach + 1)
     check_memory(noise_h * max(particles.kernel(x, "consistent").reach for x in particles.NOISE_OMEGAS) + 1)
+    from sphsym.api import cost
+
+    reaches = [r * particles.kernel(args.omega, c, args.profile).reach for c in convs for r in ratios] * len(lats)
+    noise_reach = noise_h * max(particles.kernel(x, "consistent").reach for x in particles.NOISE_OMEGAS)
+    cost.within(cost.lattice_seconds(sums=reaches, realisations=int(args.realisations), sigmas=len(sigmas),
+                                     noise_reach=noise_reach, glass="glass" in [*lats, args.noise_lattice]),
+                _budget(args), "the lattice study", "ask for fewer realisations, sigmas or h0/dx values")
     print("sphsym: lattice sums (convergence)", file=sys.stderr)
     conv_rows = particles.convergence(lattices=lats, conventions=convs, omega=args.omega, ratios=ratios,
                                       offset=args.offset, profile=args.profile)
@@ -492,15 +524,34 @@ def _table(args: argparse.Namespace) -> int:
         return 0
     if args.omega and args.omega_range:
         raise inputs.InputError("give --omega or --omega-range, not both")
-    if args.omega:
-        omegas = [w.strip() for given in args.omega for w in given.split(",") if w.strip()]
-    elif args.omega_range:
-        lo, hi, n = args.omega_range
-        omegas = grid(lo, hi, count(n, "N of --omega-range"), spacing=args.spacing)
-    else:
-        omegas = grid(args.omega_min, args.omega_max, count(args.points, "points"))
     setting, _ = _setting(args)
-    text = table([q.strip() for q in args.quantity.split(",")], omegas, digits=inputs.digits_value(args.digits),
+    from sphsym.api import cost
+
+    # Count, estimate and refuse before the grid is built (a million exact omegas take a minute).
+    digits = inputs.digits_value(args.digits)
+    if args.omega:
+        explicit = [w.strip() for given in args.omega for w in given.split(",")]
+        if not explicit or any(not w for w in explicit):
+            raise inputs.InputError(f"--omega {','.join(args.omega)!r} has an empty entry; give comma-separated "
+                                    "decimals such as --omega 0.5,1,2")
+        points = len(explicit)
+    else:
+        points = count(args.omega_range[2] if args.omega_range else args.points,
+                       "N of --omega-range" if args.omega_range else "points")
+    per_point = len(args.convention.split(","))
+    cells = points * len(args.quantity.split(",")) * per_point
+    integrated = points * per_point * sum(q.strip() in ("Ez", "Ezcorr") for q in args.quantity.split(","))
+    cost.within(cost.table_seconds(cells, digits, family=setting is None or setting.parameters == ("omega",),
+                                   quadrature=integrated), _budget(args),
+                f"a table of {cells} values at {digits} digits", "ask for fewer points or digits")
+    if args.omega:
+        omegas = explicit
+    elif args.omega_range:
+        lo, hi, _n = args.omega_range
+        omegas = grid(lo, hi, points, spacing=args.spacing)
+    else:
+        omegas = grid(args.omega_min, args.omega_max, points)
+    text = table([q.strip() for q in args.quantity.split(",")], omegas, digits=digits,
                  convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma, fmt=args.format,
                  command=" ".join(["sphsym", *_without_out(args.argv)]), setting=setting)
     target.write(text)
@@ -522,9 +573,15 @@ def _cache(args: argparse.Namespace) -> int:
 
 
 def _value(args: argparse.Namespace) -> int:
-    from sphsym.api import fast
+    from sphsym.api import cost, fast
 
     options = {"gamma": args.gamma, "digits": args.digits, "convention": args.convention, "method": args.method}
+    budget = _budget(args)
+    digits = inputs.digits_value(args.digits)
+    family = not args.scene
+    cost.within(cost.value_seconds(digits, args.method or "auto", family=family), budget,
+                f"{args.quantity} at {digits} digits by {args.method or 'auto'}",
+                "ask for fewer digits" + (" or the default method (auto)" if args.method else ""))
     result = None
     if not args.scene and not args.profile:  # the paper's kernel: a stored program may answer without SymPy
         result = fast.value(args.quantity, args.omega, **options)  # None: no stored program, take SymPy's path
@@ -553,6 +610,10 @@ def _roots(args: argparse.Namespace) -> int:
     setting, _ = _setting(args)
     conv = parse(args.convention or (setting.convention if setting is not None else "paper"))
     digits = inputs.digits_value(args.digits)
+    from sphsym.api import cost
+
+    cost.within(cost.roots_seconds(digits), _budget(args), f"the roots of dvx and dvz at {digits} digits",
+                "ask for fewer digits")
     out = {name: roots(name, conv, digits, setting=setting) for name in ("dvx", "dvz")}
     if args.json:
         print(json.dumps({name: [r.as_dict() for r in rs] for name, rs in out.items()}))
@@ -601,7 +662,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status
     except OSError as err:  # an output that cannot be written
-        print(f"sphsym: cannot write {err.filename or 'the output'}: {err.strerror or err}", file=sys.stderr)
+        target = err.filename or _named_output(args)
+        print(f"sphsym: cannot write {target}: {err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("sphsym: interrupted", file=sys.stderr)
@@ -612,6 +674,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sphsym: internal error ({type(err).__name__}: {str(err)[:200]}); this is a bug: please report it "
               "with the command that caused it (rerun with --debug for the traceback)", file=sys.stderr)
         return INTERNAL_ERROR
+
+
+def _named_output(args: argparse.Namespace) -> str:
+    """The output the user named (an error raised by a write or a flush, such as ENOSPC on
+    /dev/full, often carries no file name)."""
+    for name in ("out", "json", "markdown"):
+        given = getattr(args, name, None)
+        if isinstance(given, str) and given != "-":
+            return given
+    return "the output"
 
 
 if __name__ == "__main__":

@@ -102,6 +102,13 @@ def _checked_fragment(path: Path) -> str:
     return include_name(path.name, "scene section")
 
 
+def prose(text: object) -> str:
+    """Check text with its SymPy expressions typeset (:mod:`sphsym.apps.prose`), the rest escaped."""
+    from sphsym.apps import prose as _prose
+
+    return _prose.latex(text, tex)
+
+
 def math(expr: sp.Basic) -> str:
     return sp.latex(expr)
 
@@ -142,9 +149,9 @@ def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp
                     rf"\end{{{display}}}"]
     else:
         out.append(r"\noindent\textit{Derived:} " + "; ".join(
-            rf"\textsf{{{tex(k)}}}: {tex(v)}" for k, v in c.derived.items()) + r"\par")
-    out += [rf"\noindent\textit{{Why:}} {tex(reason)}\par",
-            rf"{{\small\noindent\textit{{Evidence:}} {tex(c.evidence)}\par}}", ""]
+            rf"\textsf{{{tex(k)}}}: {prose(v)}" for k, v in c.derived.items()) + r"\par")
+    out += [rf"\noindent\textit{{Why:}} {prose(reason)}\par",
+            rf"{{\small\noindent\textit{{Evidence:}} {prose(c.evidence)}\par}}", ""]
     return out
 
 

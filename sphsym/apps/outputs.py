@@ -80,6 +80,12 @@ def output(given: str | os.PathLike, what: str = "output") -> Output:
         raise InputError(f"cannot write {text}: {exc.strerror}") from None
     if st is not None and stat.S_ISDIR(st.st_mode):
         raise InputError(f"cannot write {text}: it is a folder; give a file name")
+    parent = os.path.dirname(text) or "."
+    if st is None and not os.path.isdir(parent):
+        # As the system reads it (component by component): sub/../x.csv needs a folder sub,
+        # which a shell redirect refuses and os.path.realpath would silently skip.
+        raise InputError(f"cannot write {text}: folder {_missing_part(parent)} does not exist; create it or "
+                         "give another file")
     absolute = os.path.abspath(text)
     if st is not None and stat.S_ISREG(st.st_mode):
         _refuse_read_only(text, st)
@@ -92,6 +98,16 @@ def output(given: str | os.PathLike, what: str = "output") -> Output:
     target = Path(os.path.realpath(text))  # through any symlink, dangling or not
     _probe(target.parent, text)
     return Output(text, "file", target)
+
+
+def _missing_part(parent: str) -> str:
+    """The first folder along ``parent`` that does not exist (what the user must create)."""
+    parts = Path(parent).parts
+    for i in range(1, len(parts) + 1):
+        head = os.path.join(*parts[:i])
+        if not os.path.isdir(head):
+            return head
+    return parent
 
 
 def outputs(*given: tuple[str | os.PathLike | None, str]) -> list[Output | None]:

@@ -37,7 +37,6 @@ from fractions import Fraction
 from functools import cached_property
 from pathlib import Path
 
-import numpy as np
 import sympy as sp
 
 from sphsym.api.engine import NotApplicable, Point
@@ -50,7 +49,7 @@ from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
 from sphsym.model.profile import PROFILES, KernelProfile, from_pieces
 from sphsym.model.setting import Setting
-from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, custom, from_tensor, phi, theta
+from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, custom, from_tensor
 from sphsym.version import __version__
 
 KEYS = {"name", "description", "profile", "conventions", "gamma", "components", "quantities", "digits", "shape",
@@ -401,21 +400,23 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
 
 
 def _check_positive(path: str, scene: Scene) -> None:
-    """h(theta, phi) > 0 and finite at 24 x 12 directions of every grid point (h0 = 1), in double:
-    a kernel with h <= 0 somewhere is no kernel; refused before any derivation."""
+    """h(theta, phi) > 0 and finite in every direction at every grid point (h0 = 1), proved by
+    interval arithmetic (:func:`~sphsym.evaluation.positivity.prove_positive`): a kernel with
+    h <= 0 somewhere is no kernel, and a sampled check misses zeros between its samples."""
+    from sphsym.evaluation.positivity import prove_positive
     from sphsym.model.shape import h0
 
-    syms = list(scene.symbols.values())
-    f = sp.lambdify((theta, phi, *syms), scene.symbolic_shape.h.subs(h0, 1), "numpy")
-    T, P = np.meshgrid(np.linspace(0.01, np.pi - 0.01, 24), np.linspace(0, 2 * np.pi, 12, endpoint=False))
+    h = scene.symbolic_shape.h.subs(h0, 1)
     for point in scene.grid:
-        with np.errstate(all="ignore"):
-            h = np.asarray(f(T, P, *(float(point[k]) for k in scene.symbols)), dtype=complex) * np.ones_like(T)
-        if not (np.all(np.isfinite(h)) and np.all(np.abs(h.imag) <= 1e-12 * np.abs(h.real))
-                and np.all(h.real > 0)):
-            where = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items()) or "the only point"
-            raise InputError(f"scene {path}: h is not positive and finite in every direction at {where}; "
-                             "accepted: a shape with h > 0 everywhere")
+        values = {scene.symbols[k]: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
+        result = prove_positive(h.subs(values))
+        if not result.proved:
+            at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
+            direction = (f" near theta = {result.where[0]:.6g}, phi = {result.where[1]:.6g}"
+                         if result.where else "")
+            raise InputError(f"scene {path}: h is not proved positive and finite in every direction"
+                             f"{' at ' + at if at else ''}{direction}: {result.why}; accepted: a shape with "
+                             "h > 0 everywhere")
 
 
 _SUFFIXES = {"table": (".csv",), "figure": (".png", ".pdf"), "report": (".tex",)}
@@ -477,15 +478,39 @@ def plan(scene: Scene) -> list[str]:
     if "eq32" in scene.quantities:
         lines.append("eq32: the profile's radial moments by SymPy (exact), once for the scene; each calculus "
                      "reading cross-checked by a 3-D Cartesian quadrature (about 2 s each)")
-    per = 0.3 if axisym else 0.5
-    n = 0
-    for q in gridded:
-        n += len(scene.grid) * len(scene.conventions) * len([c for c in scene.components if (q, c) in BY_FAMILY])
-    lines.append(f"{n} values; estimated time about {n * per + 2 + (8 if 'eq32' in scene.quantities else 0):.0f} s "
-                 "cold (derivations cached after the first run)")
+    n = _values(scene)
+    lines.append(f"{n} values; estimated time about {estimated_seconds(scene):.0f} s "
+                 "cold (derivations cached after the first run; an estimate)")
     if scene.outputs:
         lines.append("outputs (in the --out folder): " + ", ".join(f"{k} {v}" for k, v in scene.outputs.items()))
     return lines
+
+
+def _values(scene: Scene) -> int:
+    gridded = [q for q in scene.quantities if SCENE_QUANTITIES[q].per_point]
+    return sum(len(scene.grid) * len(scene.conventions) * len([c for c in scene.components if (q, c) in BY_FAMILY])
+               for q in gridded)
+
+
+def estimated_seconds(scene: Scene) -> float:
+    """CPU seconds the scene is estimated to take cold (an estimate from measured per-value
+    costs: about 0.3 s per value for an axisymmetric shape, 0.5 s otherwise, growing with
+    the digits like a quadrature; the particle study by its sums)."""
+    from sphsym.api.cost import value_seconds
+
+    axisym = scene.shape_at(scene.grid[0]).is_axisymmetric
+    per = (0.3 if axisym else 0.5) * max(1.0, value_seconds(scene.digits, "quad-arb") / value_seconds(15, "quad-arb"))
+    seconds = _values(scene) * per + 2 + (8 if "eq32" in scene.quantities else 0)
+    if scene.particles is not None:
+        seconds += particle_seconds(scene)
+    return seconds
+
+
+def particle_seconds(scene: Scene) -> float:
+    """The [particles] study: a few milliseconds per lattice sum (an estimate)."""
+    p = scene.particles
+    sums = len(getattr(p, "h_ratios", ()) or ()) * max(1, len(getattr(p, "lattices", ()) or ()))
+    return 0.05 * sums * len(scene.conventions) * len(scene.grid)
 
 
 #: Grids of at least this many points are spread over every core.
@@ -774,6 +799,21 @@ def report_section(scene: Scene, rows: list[dict], figure: str | None) -> str:
     return "\n".join(lines)
 
 
+def output_paths(scene: Scene, folder: Path) -> dict[str, Path]:
+    """Where each output the scene names goes inside ``folder`` (the table always)."""
+    paths = {kind: folder / scene.outputs[kind] for kind in ("figure", "report") if kind in scene.outputs}
+    paths["table"] = folder / scene.outputs.get("table", f"{scene.name}.csv")
+    return paths
+
+
+def check_outputs(scene: Scene, folder: Path) -> None:
+    """Every output the scene writes can be written (a name too long for the file system, a
+    read-only file, two outputs that are one file): refused before any computation."""
+    from sphsym.apps.outputs import outputs
+
+    outputs(*((path, f"outputs.{kind}") for kind, path in output_paths(scene, folder).items()))
+
+
 def write_outputs(scene: Scene, rows: list[dict], folder: Path, command: str) -> list[Path]:
     """The table, figure and report fragment the scene names, inside ``folder``: each written to a
     temporary file and renamed, the table last (its presence means the run finished)."""
@@ -781,15 +821,16 @@ def write_outputs(scene: Scene, rows: list[dict], folder: Path, command: str) ->
     from sphsym.apps.outputs import atomic_write
 
     written = []
-    table = folder / scene.outputs.get("table", f"{scene.name}.csv")
+    paths = output_paths(scene, folder)
+    table = paths["table"]
     if "figure" in scene.outputs:
         axis = figure_axis(scene)
-        path = folder / scene.outputs["figure"]
+        path = paths["figure"]
         scene_figure(rows, axis, f"{scene.name}: profile {scene.profile.name}, "
                      f"{scene.shape_text}", path)  # type: ignore[arg-type]
         written.append(path)
     if "report" in scene.outputs:
-        path = folder / scene.outputs["report"]
+        path = paths["report"]
         atomic_write(path, report_section(scene, rows, scene.outputs.get("figure")))
         written.append(path)
     atomic_write(table, csv_text(scene, rows, command))
@@ -797,4 +838,4 @@ def write_outputs(scene: Scene, rows: list[dict], folder: Path, command: str) ->
 
 
 __all__ = ["SCENE_QUANTITIES", "Scene", "compute", "csv_text", "figure_axis", "load", "load_data", "plan",
-           "report_section", "write_outputs"]
+           "check_outputs", "output_paths", "report_section", "write_outputs"]
