@@ -132,25 +132,140 @@ def check_eq31_35():
         except ValueError:
             checks[v] = None
     cross = all(abs(checks[v] - float(coeffs[v].value)) < 1e-4 for v in VARIANTS if checks[v] is not None)
-    paper_ok = coeffs["direction-ratio-paper-xhat"].value == EQ32_COEFFICIENT
+    # Step: the paper's own definitions.  Eq. 9 defines d/dx_hat^k as r d/dx^k, so
+    # d x_hat^n/d x_hat^k = delta^nk - x_hat^n x_hat^k (direction-ratio-true-xhat, 14/5), and
+    # line 2 takes h out of the r-integral, which holds only for a direction-only h (Eq. 31's
+    # h_0 + g.x gives 3: position-ratio).  56/15 needs d x_hat^n/d x_hat^k = delta, the x_hat^k
+    # treated as free variables (direction-ratio-delta-xhat).
+    # Exact: Eq. 31's h = h_0 + g.x with the full gradient of Eq. 8's kernel.
+    by_definition = coeffs["direction-ratio-true-xhat"].value
+    delta = coeffs["direction-ratio-delta-xhat"].value
+    paper_ok = by_definition == EQ32_COEFFICIENT
     exact_ok = coeffs["position-full"].value == EQ32_COEFFICIENT
-    others = ", ".join(f"{coeffs[v].value} ({v})" for v in VARIANTS if v != "direction-ratio-paper-xhat")
+    others = ", ".join(f"{coeffs[v].value} ({v})" for v in VARIANTS
+                       if v not in ("direction-ratio-true-xhat", "direction-ratio-delta-xhat"))
     rows = [f"{v}: {coeffs[v].value}" + (f" (Cartesian {checks[v]:.6f})" if checks[v] is not None else
                                          " (isotropic sphere moments; no Cartesian counterpart)") for v in VARIANTS]
     out.append(Check(
         id="eq32", equation="Eq. 32", paper=f"dv^k/dt = {EQ32_COEFFICIENT} (gamma-1) u (dh/dx_hat^k)/h_0^2",
-        derived={"paper": f"{coeffs['direction-ratio-paper-xhat'].value}", "consistent": f"{coeffs['position-full'].value}",
+        derived={"paper": f"{by_definition}", "consistent": f"{coeffs['position-full'].value}",
+                 **{v: str(coeffs[v].value) for v in VARIANTS}},
+        step_ok=paper_ok, exact_ok=exact_ok,
+        evidence=(f"Line 5 sets d x_hat^n/d x_hat^k = delta; with Eq. 9's own d/dx_hat^k = r d/dx^k it is "
+                  f"delta - x_hat^n x_hat^k and the coefficient is {by_definition} (direction-ratio-true-xhat), "
+                  f"not the printed {EQ32_COEFFICIENT}, which only the free-variable reading gives ({delta}, "
+                  "direction-ratio-delta-xhat). Line 2 takes h out of the r-integral, valid only for an h that "
+                  f"varies with direction alone; Eq. 31's h = h_0 + g.x gives {coeffs['position-ratio'].value} "
+                  f"(position-ratio). Other readings: {others}; exact calculus (position-full, divergence theorem) "
+                  f"gives {coeffs['position-full'].value}. The coefficient depends on the profile (through kappa "
+                  "m'_2): "
+                  + "; ".join(f"{n} {sp.nsimplify(coefficient('direction-ratio-true-xhat', f()).value)}"
+                              if not f().pieces[0][0].has(sp.exp) else
+                              f"{n} {sp.N(coefficient('direction-ratio-true-xhat', f()).value, 8)}"
+                              for n, f in PROFILES.items()) + ". "
+                  + "; ".join(rows)),
+        crosscheck=bool(cross),
+    ))
+    xs = sp.symbols("x y z", real=True)
+    h = sp.Function("h", positive=True)(*xs)
+    f = sp.Function("f")
+    rr = sp.sqrt(sum(v**2 for v in xs))
+    w = f(rr / h) / (sp.pi * h**3)
+    eq9 = (xs[2] / (h * rr) - rr * sp.diff(h, xs[2]) / h**2) * sp.Subs(
+        sp.Derivative(f(sp.Symbol("u")), sp.Symbol("u")), sp.Symbol("u"), rr / h) / (sp.pi * h**3)
+    residual = sp.simplify((sp.diff(w, xs[2]) - eq9).doit())
+    return residual == 0, residual
+
+
+def check_eq30():
+    cmp = equal(EQ30_FACTOR[0], EQ30_FACTOR[1])
+    eq9_exact, residual = _eq9_is_exact()
+    out = [Check(
+        id="eq30", equation="Eq. 30", paper="m(gamma-1)(u_i/rho_i + u_j/rho_j)(x_ij/(h_i r) - r dh/dx|_i/h_i^2) dw/d(r/h)",
+        derived={"paper": "prefactor " + cmp.describe(), "consistent": "adds -3 f dh/dx^k/(pi h^4) (Eq. 9)"},
+        # Step: Eqs. 3 and 9 as printed give it; exact: only if Eq. 9 is the derivative of Eq. 8's w.
+        step_ok=cmp.equal, exact_ok=cmp.equal and eq9_exact,
+        evidence="p = (gamma-1) u rho gives the prefactor; the gradient is Eq. 9's (its last factor inherits "
+                 f"the dropped normalisation derivative: d w/dz - Eq. 9 = {residual}). The text cites 'Eqs. 3 "
+                 "and 18' for it and calls it 'Eq. 22' after: Eq. 9 and Eq. 30 are meant.",
+    )]
+    xi = sp.symbols("x_i y_i z_i", real=True)
+    xj = sp.symbols("x_j y_j z_j", real=True)
+    hh, dh = sp.symbols("h g", positive=True)
+    for averaged, cid, what in ((False, "claim.pair_symmetric", "Eq. 30 with h_i = h_j, dh_i = dh_j"),
+                                (True, "claim.eq33_conserves", "Eq. 33 (h and dh/dx averaged)")):
+        hi, hj, dhi, dhj = (hh, hh, dh, dh) if not averaged else sp.symbols("h_i h_j g_i g_j", positive=True)
+        a = _pair_term(xi, xj, hi, hj, dhi, dhj, averaged)
+        b = _pair_term(xj, xi, hj, hi, dhj, dhi, averaged)
+        # Momentum: m dv_ij + m dv_ji = 0 needs the factor to be odd under i <-> j.
+        antisym = equal(a + b, sp.Integer(0), symbolic=True)
+        residual = sp.simplify(a + b)
+        exact_sum = sp.simplify(_pair_term(xi, xj, hi, hj, dhi, dhj, averaged, full=True)
+                                + _pair_term(xj, xi, hj, hi, dhj, dhi, averaged, full=True))
+        out.append(Check(
+            id=cid, equation="text after Eq. 30" if not averaged else "Eq. 33",
+            paper=("symmetric in i and j (momentum conserved) if h_i = h_j and dh/dx|_i = dh/dx|_j"
+                   if not averaged else "averaging h and dh/dx conserves the momentum"),
+            derived={"paper": f"dv_ij + dv_ji factor = {residual}", "consistent": f"dv_ij + dv_ji factor = {exact_sum}"},
+            # Step: with Eq. 9's gradient as printed; exact: with the normalisation's derivative too.
+            step_ok=antisym.equal, exact_ok=exact_sum == 0,
+            evidence=(f"{what}: x_ij/r is odd under i <-> j but r dh/dx^k is even, so the pair forces do not "
+                      f"cancel unless dh/dx^k = 0 ({antisym.describe()}). The paper's 'dv_ij = dv_ji' is "
+                      f"the wrong condition: conservation needs dv_ij = -dv_ji."),
+        ))
+    return out
+
+
+def check_eq31_35():
+    out = [Check(id="eq31", equation="Eq. 31", paper="h = h_0 + dh/dx^l|_0 x^l", derived={"all": "definition"},
+                 step_ok=None, exact_ok=None,
+                 evidence="The premise of Eq. 32; its readings are the Eq. 32 variants.")]
+    from sphsym.model.profile import monaghan_lattanzio
+
+    prof = monaghan_lattanzio()
+    radial = prof.normalisation * prof.derivative_moment(2)
+    with mpmath.workdps(30):
+        num = sum(mpmath.quad(sp.lambdify(sp.Symbol("q", nonnegative=True), sp.Symbol("q", nonnegative=True) ** 2
+                                          * sp.diff(p, sp.Symbol("q", nonnegative=True)), "mpmath"), [lo, int(hi)])
+                  for (p, hi), lo in zip(prof.pieces, (0, 1))) / mpmath.pi
+        ok_num = abs(num - mpmath.mpf(-7) / (10 * mpmath.pi)) < 1e-25
+    out.append(Check(
+        id="eq32.radial", equation="Eq. 32, third line", paper="int_0^oo dr r^2 dw/d(r/h) = -7/(10 pi)",
+        # A radial moment of the profile: no gradient reading enters, so the two verdicts agree.
+        derived={"all": str(radial)}, step_ok=radial == EQ32_RADIAL, exact_ok=radial == EQ32_RADIAL,
+        evidence=(f"kappa m'_2 = {radial} (SymPy); mpmath quadrature {mpmath.nstr(num, 20)}. Specific to the spline: "
+                  + "; ".join(f"{n}: {sp.N(f().normalisation * f().derivative_moment(2), 12)}"
+                              if f().pieces[0][0].has(sp.exp) else f"{n}: {f().normalisation * f().derivative_moment(2)}"
+                              for n, f in PROFILES.items())),
+        crosscheck=bool(ok_num),
+    ))
+    coeffs = {v: coefficient(v) for v in VARIANTS}
+    checks = {}
+    for v in VARIANTS:
+        try:
+            checks[v] = cartesian_check(v)
+        except ValueError:
+            checks[v] = None
+    cross = all(abs(checks[v] - float(coeffs[v].value)) < 1e-4 for v in VARIANTS if checks[v] is not None)
+    paper_ok = coeffs["direction-ratio-delta-xhat"].value == EQ32_COEFFICIENT
+    exact_ok = coeffs["position-full"].value == EQ32_COEFFICIENT
+    others = ", ".join(f"{coeffs[v].value} ({v})" for v in VARIANTS if v != "direction-ratio-delta-xhat")
+    rows = [f"{v}: {coeffs[v].value}" + (f" (Cartesian {checks[v]:.6f})" if checks[v] is not None else
+                                         " (isotropic sphere moments; no Cartesian counterpart)") for v in VARIANTS]
+    out.append(Check(
+        id="eq32", equation="Eq. 32", paper=f"dv^k/dt = {EQ32_COEFFICIENT} (gamma-1) u (dh/dx_hat^k)/h_0^2",
+        derived={"paper": f"{coeffs['direction-ratio-delta-xhat'].value}", "consistent": f"{coeffs['position-full'].value}",
                  **{v: str(coeffs[v].value) for v in VARIANTS}},
         # Step: the paper's own steps (direction-only h, Eq. 9, d x_hat^n/d x_hat^k = delta);
         # exact: Eq. 31's h = h_0 + g.x with the full gradient of Eq. 8's kernel.
         step_ok=paper_ok, exact_ok=exact_ok,
         evidence=(f"The paper's steps (h varying with direction only, the r/h-only gradient, d x_hat^n/d x_hat^k = "
-                  f"delta) give {coeffs['direction-ratio-paper-xhat'].value}; the other readings give {others}; "
+                  f"delta) give {coeffs['direction-ratio-delta-xhat'].value}; the other readings give {others}; "
                   f"exact calculus (position-full, divergence theorem) gives {coeffs['position-full'].value}. "
                   "The paper's coefficient depends on the profile (through kappa m'_2): "
-                  + "; ".join(f"{n} {sp.nsimplify(coefficient('direction-ratio-paper-xhat', f()).value)}"
+                  + "; ".join(f"{n} {sp.nsimplify(coefficient('direction-ratio-delta-xhat', f()).value)}"
                               if not f().pieces[0][0].has(sp.exp) else
-                              f"{n} {sp.N(coefficient('direction-ratio-paper-xhat', f()).value, 8)}"
+                              f"{n} {sp.N(coefficient('direction-ratio-delta-xhat', f()).value, 8)}"
                               for n, f in PROFILES.items()) + ". "
                   + "; ".join(rows)),
         crosscheck=bool(cross),
@@ -179,9 +294,9 @@ def check_eq31_35():
     out.append(Check(
         id="claim.varying_h_errors", equation="text after Eq. 32",
         paper="with constant pressure the acceleration is not zero if h varies over the kernel",
-        derived={"paper": f"{coeffs['direction-ratio-paper-xhat'].value} (gamma-1)u G/h0^2",
+        derived={"paper": f"{coeffs['direction-ratio-true-xhat'].value} (gamma-1)u G/h0^2",
                  "consistent": "0 for every reading with the full gradient"},
-        step_ok=coeffs["direction-ratio-paper-xhat"].value != 0, exact_ok=coeffs["position-full"].value != 0,
+        step_ok=coeffs["direction-ratio-true-xhat"].value != 0, exact_ok=coeffs["position-full"].value != 0,
         evidence="Nonzero only for the r/h-only gradient (Eq. 9); the exact gradient integrates to 0. "
                  + "; ".join(rows),
         crosscheck=bool(cross),

@@ -63,11 +63,26 @@ def test_inherited_errors_are_charged_once_by_step_and_everywhere_by_exact(by_id
     """Issue 8 item 6: eq30 and eq33 (both on Eq. 9's gradient) and eq19 against the Eq. 20-21
     lines after the break get their verdicts by the same rule."""
     assert (by_id["eq9"].step, by_id["eq9"].exact) == ("does-not-follow", "does-not-follow")
-    for cid in ("eq11", "eq19", "eq30", "eq33", "eq20.line3", "eq20.line4", "eq20.line5",
+    for cid in ("eq11", "eq19", "eq30", "eq33", "eq20.line2", "eq20.line3", "eq20.line4", "eq20.line5",
                 "eq21.line2", "eq21.line3", "eq21.line4"):
         assert (by_id[cid].step, by_id[cid].exact) == ("follows", "does-not-follow"), cid
-    # The break itself: the reciprocal Jacobian step.
-    assert by_id["eq20.line2"].step == by_id["eq21.line1"].step == "does-not-follow"
+    # The break itself: the reciprocal Jacobian step, charged where it is printed (Eq. 20's line 1
+    # once its transcription's missing factor is restored; the transcribed line stays a typo).
+    assert by_id["eq20.line1-restored"].step == by_id["eq21.line1"].step == "does-not-follow"
+    assert by_id["eq20.line1"].step == "typo"
+
+
+def test_eq32_does_not_follow_from_the_papers_own_definitions(by_id):
+    """Issue 19 item 4: Eq. 9's d/dx_hat^k = r d/dx^k gives d x_hat^n/d x_hat^k = delta - x_hat^n
+    x_hat^k and 14/5; the printed 56/15 needs the x_hat^k as free variables."""
+    c = by_id["eq32"]
+    assert (c.step, c.exact) == ("does-not-follow", "does-not-follow")
+    assert c.derived["paper"] == "14/5" and c.derived["direction-ratio-delta-xhat"] == "56/15"
+
+
+def test_not_integrable_is_checked_on_the_divergent_limits(by_id):
+    c = by_id["claim.not_integrable"]
+    assert (c.step, c.exact) == ("follows", "does-not-follow")
 
 
 def test_only_if_is_refuted_by_a_shape_that_is_not_an_ellipsoid(by_id):

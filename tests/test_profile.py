@@ -66,8 +66,8 @@ def test_the_eq32_coefficient_depends_on_the_profile():
     from sphsym.derivation.twobody import coefficient
     from sphsym.model.profile import wendland_c2
 
-    assert coefficient("direction-ratio-paper-xhat").value == sp.Rational(56, 15)
-    assert coefficient("direction-ratio-paper-xhat", wendland_c2()).value == 4
+    assert coefficient("direction-ratio-delta-xhat").value == sp.Rational(56, 15)
+    assert coefficient("direction-ratio-delta-xhat", wendland_c2()).value == 4
     assert coefficient("position-full", wendland_c2()).value == 0  # exact calculus: zero for every profile
 
 

@@ -363,13 +363,13 @@ def test_profile_dependence_is_measured_and_current(tmp_path):
     verdict = profile_dependence.summary(_rows_of(out))
     assert {k: verdict[k] for k in ("dv", "S", "Ez", "Ezcorr")} == dict.fromkeys(("dv", "S", "Ez", "Ezcorr"),
                                                                                   "independent")
-    assert verdict["eq32.direction-ratio-paper-xhat"] == "depends"
+    assert verdict["eq32.direction-ratio-delta-xhat"] == "depends"
     assert verdict["eq32.position-ratio"] == "independent"
 
 
 def test_readme_states_the_measured_spread_of_eq32():
     rows = _rows_of(ROOT / "reports" / "profile-dependence.csv")
-    paper = next(r for r in rows if r["convention"] == "direction-ratio-paper-xhat")
+    paper = next(r for r in rows if r["convention"] == "direction-ratio-delta-xhat")
     text = (ROOT / "README.md").read_text()
     assert f"({float(paper['lowest']):.2f} to {float(paper['highest']):.2f} over the six)" in text
 

@@ -59,7 +59,7 @@ def test_eq32_variants_against_cartesian_quadrature(variant):
 
 
 def test_eq32_paper_reading_reproduces_the_print_and_api_names_variants():
-    r = value("eq32.direction-ratio-paper-xhat", digits=10)
+    r = value("eq32.direction-ratio-delta-xhat", digits=10)
     assert Fraction(r.value) == Fraction("3.733333333")
     with pytest.raises(ValueError):
         value("eq32.nonsense")

@@ -138,7 +138,7 @@ def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp
     """One ledger entry as LaTeX.  ``display`` is the environment of its equations: breqn's
     ``dmath*`` in the report (it breaks long lines), ``multline*`` for ``sphsym show --latex``,
     whose output must paste into an article that loads only amsmath."""
-    out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}}}",
+    out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}}}\label{{{_label(c.id)}}}",
            rf"\noindent step: {_verdict(c.step)}; exact: {_verdict(c.exact)}.\par",
            *([rf"\noindent\textit{{The paper states:}} {tex(c.paper)}\par"] if printed is None else [])]
     if printed is not None:
@@ -201,7 +201,7 @@ def _summary(checks: list[Check]) -> list[str]:
     out.append(r"The printed equations tend to " + "; ".join(
         rf"${math(lim.value * sp.Rational(2, 3))}$ for {q} as $\omega \to {_TO[lim.where]}$"
         for q, lim in finite) + r" ($\gamma = 5/3$).")
-    k_paper = coefficient("direction-ratio-paper-xhat").value
+    k_paper = coefficient("direction-ratio-delta-xhat").value
     k_exact = coefficient("position-full").value
     out.append(rf"The paper's two-body steps give the coefficient ${math(k_paper)}$ of Eq.~32; exact calculus gives "
                rf"${math(k_exact)}$ (SymPy, exact; cross-checked by Cartesian quadrature in the ledger).")
@@ -431,20 +431,118 @@ def _kernels(reports: Path) -> list[str]:
     return out
 
 
+#: The paper, as its title page gives it (the seed text names no journal or year).
+CITATION = (r"M.~Selhammar, \emph{The Use of Non-Spherical Kernels in Smooth Particle Hydrodynamics}, "
+            r"Uppsala Astronomical Observatory, Box 515, S-751 21 Uppsala, Sweden.")
+#: What the report's stamp is taken from: a commit that touches none of these leaves the
+#: report's date and commit (and so its bytes) unchanged.
+SOURCES = ("sphsym", "derivations", "scenes", "benchmarks", "pyproject.toml")
+
+
+@lru_cache(maxsize=1)
+def source_stamp() -> tuple[int, str]:
+    """(seconds since 1970, commit) of the last commit that changed the package's sources:
+    the report's date and provenance, stable across regenerations of the same sources (the
+    commit that adds the regenerated reports does not move it).  (0, "unknown") outside git."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        done = subprocess.run(["git", "-C", str(root), "log", "-1", "--format=%ct %H", "--", *SOURCES],
+                              capture_output=True, text=True, timeout=20, check=False)
+        epoch, commit = done.stdout.split()
+        return int(epoch), commit
+    except (OSError, ValueError, subprocess.SubprocessError):
+        return 0, "unknown"
+
+
+def _versions() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = []
+    for name in ("sympy", "mpmath", "python-flint", "numpy", "scipy"):
+        try:
+            out.append(f"{name} {version(name)}")
+        except PackageNotFoundError:
+            out.append(f"{name} (not installed)")
+    return ", ".join(out)
+
+
+def _label(check_id: str) -> str:
+    return "entry-" + re.sub(r"[^A-Za-z0-9]", "-", check_id)
+
+
+def _date(epoch: int) -> str:
+    import datetime
+
+    return datetime.datetime.fromtimestamp(epoch, datetime.UTC).strftime("%Y-%m-%d")
+
+
+def _abstract(checks: list[Check]) -> list[str]:
+    """What a referee reads first, from the same computations as the summary."""
+    breaks = [c for c in checks if c.step == "does-not-follow"]
+    paper_roots = {q: roots(q, parse("paper"), 3) for q in ("dvx", "dvz")}
+    exact_roots = [q for q in ("dvx", "dvz") if roots(q, parse("consistent"), 10)]
+    k_paper = coefficient("direction-ratio-delta-xhat").value
+    k_def = coefficient("direction-ratio-true-xhat").value
+    k_exact = coefficient("position-full").value
+    root_text = " and ".join(rf"$\omega = {r.value}$" for q in ("dvx", "dvz") for r in paper_roots[q])
+    return [r"\begin{abstract}",
+            rf"Of the paper's {len(checks)} checked equations and claims, the paper's own step does not follow in "
+            rf"{len(breaks)}. Two errors carry through to its conclusions. First, Eqs.~20--21 take "
+            r"$\partial\theta/\partial\hat x^k$ as the reciprocal of $\partial\hat x^k/\partial\theta$ where "
+            r"the chain rule gives the derivative itself (\texttt{eq20.line1-restored}). Second, Eq.~9's gradient "
+            r"through $r/h$ drops the derivative of the kernel's normalisation $1/h^3$ (\texttt{eq9}). "
+            rf"With the printed equations the adiabatic acceleration changes sign at {root_text}, as the paper says. "
+            r"Under exact calculus it is $-(\gamma-1)C^k$ for every shape, with "
+            + ("no" if not exact_roots else "some") + r" sign change, so the printed sign changes and the "
+            r"finite asymptotes are artefacts of these two steps, not properties of "
+            rf"non-spherical kernels. The two-body coefficient ${math(k_paper)}$ of Eq.~32 needs "
+            r"$\partial\hat x^n/\partial\hat x^k = \delta^{nk}$. Eq.~9's own definition gives "
+            rf"${math(k_def)}$, and exact calculus gives ${math(k_exact)}$. "
+            rf"What still holds under exact calculus ({len([c for c in checks if c.exact == 'follows'])} entries) "
+            r"is listed in the summary. Anisotropic kernels are consistent in the continuum when the gradient is "
+            r"taken exactly; the failures the paper reports come from the steps above, and the particle and "
+            r"conservation sections measure what remains in actual SPH sums.",
+            r"\end{abstract}"]
+
+
+def _findings(checks: list[Check]) -> list[str]:
+    """The findings ranked: major (the paper's own step fails), minor (typos, not checkable)."""
+    def item(c: Check) -> str:
+        return (rf"\item \hyperref[{_label(c.id)}]{{\texttt{{{tex(c.id)}}}}} ({tex(c.equation)}): "
+                rf"step {tex(c.step.replace('-', ' '))}, exact {tex(c.exact.replace('-', ' '))}")
+
+    major = [c for c in checks if c.step == "does-not-follow"]
+    minor = [c for c in checks if c.step in ("typo", "not-checkable") or c.exact == "typo"]
+    out = [r"\section*{Findings, ranked}", r"\addcontentsline{toc}{section}{Findings, ranked}",
+           r"\textbf{Major} (the paper's own step does not follow; each links to its entry):",
+           r"\begin{enumerate}", *map(item, major), r"\end{enumerate}",
+           r"\textbf{Minor} (typos in the print or the transcription, and statements that cannot be checked):",
+           r"\begin{enumerate}", *map(item, minor), r"\end{enumerate}"]
+    return out
+
+
 def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], reports: Path) -> str:
     """The whole LaTeX document."""
     printed, derived = forms()
+    epoch, commit = source_stamp()
+    title = "The use of non-spherical kernels in SPH, checked equation by equation"
     lines = [r"\documentclass[10pt,a4paper]{article}", r"\usepackage[margin=2cm]{geometry}",
              r"\usepackage[T1]{fontenc}", r"\usepackage{lmodern}", r"\usepackage{amsmath,amssymb}", r"\usepackage{breqn}",
              r"\usepackage{graphicx,booktabs,longtable}", r"\usepackage[hidelinks]{hyperref}",
+             rf"\hypersetup{{pdftitle={{{title}}}, pdfauthor={{sphsym {tex(__version__)}}}, "
+             r"pdfsubject={Verification of M. Selhammar, The Use of Non-Spherical Kernels in Smooth Particle "
+             r"Hydrodynamics}, pdfkeywords={SPH, anisotropic kernels, verification}}",
              r"\setlength{\parindent}{0pt}\setlength{\parskip}{3pt}\sloppy",
-             r"\title{The use of non-spherical kernels in SPH, checked equation by equation}",
-             rf"\author{{generated by sphsym {tex(__version__)} (\texttt{{sphsym report}})}}", r"\date{}",
-             r"\begin{document}", r"\maketitle",
-             r"\noindent This report regenerates the derivation of M.~Selhammar, \emph{The Use of Non-Spherical "
-             r"Kernels in Smooth Particle Hydrodynamics}, from its premises with SymPy, and sets each printed "
-             r"equation beside the one derived. Everything in it is generated by the package; nothing is typed.",
-             r"\tableofcontents", r"\clearpage", *_summary(checks), r"\clearpage"]
+             rf"\title{{{title}}}",
+             rf"\author{{generated by sphsym {tex(__version__)} (\texttt{{sphsym report}})}}",
+             rf"\date{{{_date(epoch)}}}",
+             r"\begin{document}", r"\maketitle", *_abstract(checks),
+             r"\noindent This report regenerates the derivation of " + CITATION + r" It derives the paper from its "
+             r"premises with SymPy and sets each printed equation beside the one derived. Everything in it is "
+             r"generated by the package; nothing is typed.",
+             rf"\par\noindent{{\small Sources: commit \texttt{{{tex(commit[:12])}}} of {_date(epoch)}; "
+             rf"{tex(_versions())}.}}",
+             r"\tableofcontents", r"\clearpage", *_summary(checks), *_findings(checks), r"\clearpage"]
     for section, title in SECTION_TITLES.items():
         lines.append(rf"\section{{{title}}}")
         for c in checks:
@@ -492,7 +590,7 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
             _copy_inputs(kernels, Path(work) / "kernels", (".png",))
         for _ in range(2):
             # A fixed date makes the PDF (its dates and /ID) the same on every run.
-            env = {**os.environ, "SOURCE_DATE_EPOCH": "0", "FORCE_SOURCE_DATE": "1"}
+            env = {**os.environ, "SOURCE_DATE_EPOCH": str(source_stamp()[0]), "FORCE_SOURCE_DATE": "1"}
             done = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"], cwd=work,
                                   capture_output=True, text=True, check=False, env=env)
             if done.returncode:

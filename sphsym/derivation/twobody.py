@@ -13,8 +13,8 @@ The coefficient K of
 * ``paper-xhat`` / ``true-xhat``: d x_hat^n / d x_hat^k = delta (the paper's last step)
   or the true tangential projection delta_nk - x_hat^n x_hat^k.
 
-Variant names: ``direction-ratio-paper-xhat`` (the paper's), ``direction-ratio-true-xhat``,
-``direction-full-paper-xhat``, ``direction-full-true-xhat``, ``position-ratio``, ``position-full``.
+Variant names: ``direction-ratio-delta-xhat`` (the paper's), ``direction-ratio-true-xhat``,
+``direction-full-delta-xhat``, ``direction-full-true-xhat``, ``position-ratio``, ``position-full``.
 """
 
 from __future__ import annotations
@@ -35,8 +35,8 @@ X = sp.symbols("X_x X_y X_z", real=True)  # the unit vector x_hat as three Carte
 eps = sp.Symbol("epsilon")
 
 VARIANTS = (
-    "direction-ratio-paper-xhat", "direction-ratio-true-xhat",
-    "direction-full-paper-xhat", "direction-full-true-xhat",
+    "direction-ratio-delta-xhat", "direction-ratio-true-xhat",
+    "direction-full-delta-xhat", "direction-full-true-xhat",
     "position-ratio", "position-full",
 )
 

@@ -47,8 +47,6 @@ def certify(at: Callable[[int], Any], *, digits: int, what: str | Callable[[], s
     Fails when the value is zero or so close to it that even an absolute bound needs
     more than the cap, or when ``at`` never returns a finite ball.
     """
-    from flint import ctx
-
     goal = bits(digits)
     prec = start_bits or goal + 30
     relative_cap = cap_bits or 8 * goal + 2000
@@ -56,13 +54,6 @@ def certify(at: Callable[[int], Any], *, digits: int, what: str | Callable[[], s
     tolerance = Fraction(1, 10**digits)
     last = None
     while prec <= absolute_cap:
-        # flint keeps constants and Gauss-Legendre nodes from earlier work (at whatever
-        # precision they were made) and reuses them, so the same ball at the same
-        # precision came back with a radius that depended on what the process computed
-        # before (seen: a scene's bound printed 4.6E-25 warm, 4.7E-25 cold).  Freeing
-        # those caches first makes every bound a function of its inputs alone, and the
-        # regenerated reports byte-identical; it costs a few microseconds.
-        ctx.cleanup()
         ball = at(prec)
         if ball.is_finite():
             last = ball

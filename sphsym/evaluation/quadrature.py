@@ -87,6 +87,14 @@ def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int,
 
 def _acb_integral(f: Callable, omega: Fraction, interval: tuple, var: sp.Symbol, prec: int,
                   digits: int) -> arb:
+    # acb.integral keeps the Gauss-Legendre nodes of earlier integrals (at whatever precision
+    # they were made) and reuses them, so the same integral at the same precision came back
+    # with a radius that depended on what the process integrated before (seen: a scene's
+    # bound printed 4.6E-25 warm, 4.7E-25 cold).  Freeing flint's caches first makes every
+    # bound a function of its inputs alone, and regenerated reports byte-identical; beside
+    # an integral it costs nothing measurable.  (Closed forms do not need it: their bounds
+    # were already the same across processes, and there it would cost a third of a value.)
+    ctx.cleanup()
     with ctx.workprec(prec):
         w = acb(to_arb(omega))
         ends = [acb(to_arb(Fraction(int(x.p), int(x.q)))) if isinstance(x, sp.Rational)

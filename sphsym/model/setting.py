@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from functools import lru_cache
 
 from sphsym.errors import InputError
 from sphsym.model import inputs
@@ -37,7 +38,9 @@ DEFAULT_CONVENTION = "paper"
 DEFAULT_GAMMA = Fraction(5, 3)
 
 
+@lru_cache(maxsize=1)
 def _paper_family():
+    """Built once: Shape is immutable, and building it (SymPy) cost a fifth of a value."""
     from sphsym.model.shape import paper_ellipsoid
 
     return paper_ellipsoid()

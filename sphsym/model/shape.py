@@ -20,6 +20,11 @@ UNIT = (sp.sin(theta) * sp.cos(phi), sp.sin(theta) * sp.sin(phi), sp.cos(theta))
 AXES = ("x", "y", "z")
 
 
+@lru_cache(maxsize=256)
+def _axisymmetric(h: sp.Expr) -> bool:
+    return phi not in h.free_symbols or sp.simplify(sp.diff(h, phi)) == 0
+
+
 class ShapeError(InputError):
     """A shape that the engine cannot use, with what would be accepted."""
 
@@ -53,8 +58,9 @@ class Shape:
 
     @property
     def is_axisymmetric(self) -> bool:
-        """True when h does not depend on phi (checked symbolically)."""
-        return sp.simplify(sp.diff(self.h, phi)) == 0
+        """True when h does not depend on phi (checked symbolically, once per expression: a
+        value asks it every time, and the derivative cost a third of a 15-digit value)."""
+        return _axisymmetric(self.h)
 
     def is_even(self, *, samples: int = 24, seed: int = 1) -> bool:
         """h(-x) == h(x) at random directions and parameter values (Eq. 10's premise).
