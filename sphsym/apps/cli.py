@@ -234,6 +234,9 @@ def _report(args: argparse.Namespace) -> int:
     figures = all_figures(out)
     print("sphsym: writing report.tex", file=sys.stderr)
     tex_out.write(document.build(checks, reasons, figures, out))  # type: ignore[union-attr]
+    for title, command in document.missing_sections(out):
+        print(f"sphsym: left out the section {title!r}: its input is not in {out}; write it with: {command}",
+              file=sys.stderr)
     if args.no_pdf:
         print(f"wrote {out / 'report.tex'} and {len(figures)} figures")
         return 0

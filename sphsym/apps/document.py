@@ -68,8 +68,10 @@ def tex(text: object) -> str:
     inside a heading's argument); non-ASCII beyond the table becomes ``?``.
     """
     s = str(text).replace("+/-", "±").replace("<=", "≤").replace(">=", "≥")
+    # "--" would print as an en dash (a TeX ligature, even in typewriter type): a command's
+    # "--out" must read back from the PDF as two hyphens, so they are kept apart.
     return "".join(_ESCAPES.get(ch, ch) if 32 <= ord(ch) < 127 or ch in _ESCAPES
-                   else " " if ch in "\t\n\r\f\v" else "?" for ch in s)
+                   else " " if ch in "\t\n\r\f\v" else "?" for ch in s).replace("--", "-{}-").replace("-{}--", "-{}-{}-")
 
 
 def include_name(name: str, what: str = "figure") -> str:
@@ -264,9 +266,36 @@ def _speed(reports: Path) -> list[str]:
         out += [r"{\small\begin{longtable}{p{0.14\textwidth}p{0.42\textwidth}p{0.26\textwidth}l}\toprule target & goal & "
                 r"measured & met\\\midrule\endhead"]
         for t in data.get("targets", []):
-            out.append(rf"{tex(t['name'])} & {tex(t['goal'])} & {tex(t['measured'])} & {tex(t['met'])}\\")
+            out.append(rf"{tex(t['name'])} & {tex(t['goal'])} & {tex(t['measured'])} & "
+                       rf"{ {True: 'yes', False: 'no', None: '--'}.get(t['met'], tex(t['met']))}\\")
         out += [r"\bottomrule\end{longtable}}"]
     return out
+
+
+#: The sections built from other commands' outputs: (title, the file it reads, the command that
+#: writes it into the report's folder).  A section whose file is absent is left out, and said so.
+OPTIONAL_SECTIONS = (
+    ("Particle sums", "lattice.json", "sphsym lattice --scene scenes/particles.toml --out DIR"),
+    ("Which results depend on the kernel profile", "profile-dependence.csv", "sphsym profiles --out DIR/profile-dependence.csv"),
+    ("Scenes", "scenes", "sphsym run scenes/fig2.toml --out DIR/scenes (each scene)"),
+    ("Does the kernel work?", "conservation.csv", "sphsym conservation --out DIR/conservation.csv"),
+    ("Speed against accuracy", "bench.json", "sphsym bench --out DIR"),
+)
+
+
+def missing_sections(reports: Path) -> list[tuple[str, str]]:
+    """(title, command) of each optional section whose input is not in ``reports``."""
+    return [(title, command) for title, name, command in OPTIONAL_SECTIONS if not (reports / name).exists()]
+
+
+def _left_out(reports: Path) -> list[str]:
+    missing = missing_sections(reports)
+    if not missing:
+        return []
+    return [r"\section*{Sections left out}", r"ddcontentsline{toc}{section}{Sections left out}",
+            r"Their inputs are not in this report's folder; each is written by the command beside it "
+            r"(	exttt{bash scripts/check.sh} writes them all into 	exttt{reports/}).", r"egin{itemize}",
+            *(rf"\item {tex(title)}: 	exttt{{{tex(command)}}}" for title, command in missing), r"\end{itemize}"]
 
 
 def _particles(reports: Path) -> list[str]:
@@ -550,7 +579,7 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
                 lines += entry(c, reasons.get(c.id, ""), printed.get(c.id), derived.get(c.id, {}))
         lines.append(r"\clearpage")
     lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_particles(reports), *_kernels(reports),
-              *_scenes(reports), *_speed(reports), *_appendix(),
+              *_scenes(reports), *_speed(reports), *_left_out(reports), *_appendix(),
               r"\end{document}", ""]
     return "\n".join(lines)
 

@@ -275,12 +275,16 @@ def lattice_convergence(rows: list[dict], folder: Path) -> Figure:
 def lattice_noise(rows: list[dict], folder: Path) -> Figure:
     """Measured spread ratio against omega, beside the Section 4 predictions."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(4.8, 3.4))
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
     groups = list(dict.fromkeys((r["convention"], r["sigma"]) for r in rows))
-    for i, (conv, sigma) in enumerate(groups):
+    sigmas = list(dict.fromkeys(r["sigma"] for r in rows))
+    conventions = list(dict.fromkeys(r["convention"] for r in rows))
+    for conv, sigma in groups:  # colour: sigma; marker and line style: the convention (greyscale-safe)
+        j, k = sigmas.index(sigma), conventions.index(conv)
         sel = sorted((r for r in rows if (r["convention"], r["sigma"]) == (conv, sigma)), key=lambda r: float(r["omega"]))
-        ax.plot([np.log10(float(r["omega"])) for r in sel], [r["ratio"] for r in sel], "o-", ms=3, lw=1,
-                color=f"C{i}", label=f"measured, {conv}, sigma = {sigma}")
+        ax.plot([np.log10(float(r["omega"])) for r in sel], [r["ratio"] for r in sel], marker="os^v"[k % 4],
+                ls=("-", "--", "-.")[k % 3], ms=3, lw=1, color=f"C{j}",
+                label=f"measured, {conv}, sigma = {sigma} dx")
     ref = sorted({r["omega"]: r for r in rows}.values(), key=lambda r: float(r["omega"]))
     lw = [np.log10(float(r["omega"])) for r in ref]
     ax.plot(lw, [r["Ez_paper"] for r in ref], "k-", lw=1.4, label="E_z, paper (Eq. 29)")
@@ -288,11 +292,13 @@ def lattice_noise(rows: list[dict], folder: Path) -> Figure:
     ax.set_yscale("log")
     ax.set_xlabel(r"$\log_{10}\omega$")
     ax.set_ylabel(r"spread of $dv_z/dt$ relative to the sphere")
-    ax.legend(fontsize=6)
+    r0 = rows[0]
+    ax.set_title(f"noise of perturbed {r0['lattice']} lattices, h0/dx = {r0['h0_dx']}, {r0['realisations']} "
+                 "realisations", fontsize=8)
+    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False)  # outside the data
     fig.tight_layout()
     _save(fig, folder, "lattice-noise")
     plt.close(fig)
-    r0 = rows[0]
     return Figure("lattice-noise", f"Noise: the standard deviation of dv_z/dt over {r0['realisations']} perturbed "
                   f"{r0['lattice']} lattices (Gaussian displacements of sigma dx, fixed seeds, the same displacements "
                   f"for every omega), h0/dx = {r0['h0_dx']}, relative to the sphere (omega = 1), beside the Section 4 "
@@ -339,6 +345,45 @@ def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
         return _draw_rows(MplFigure, rows, axis, title)
 
 
+#: Panel titles and y labels in words, by scene quantity.
+QUANTITY_WORDS = {"dv": ("adiabatic acceleration (Eqs. 20-21)", "dv/dt (u = C = 1)"),
+                  "S": ("naive scaling S (Eq. 22)", "S"),
+                  "Ez": ("noise E_z (Eq. 29)", "E_z"),
+                  "Ezcorr": ("corrected noise |S_zz| E_z (Eq. 28)", "|S_zz| E_z"),
+                  "eq32": ("two-body coefficient (Eq. 32)", "coefficient"),
+                  "normalisation": ("normalisation N = int W", "N"),
+                  "first": ("first moment F^kl", "F^kl")}
+AXIS_WORDS = {"omega": "omega (axis ratio)"}
+
+
+def _pole_breaks(points: list[tuple[float, float]], signs: list[tuple[float, float]] | None) -> list[float]:
+    """Where a curve crosses a pole between two grid points: S = dv_sphere/dv changes sign only
+    through one (dv_sphere never vanishes), and |S_zz| E_z has one where dv_z changes sign.
+    The pole is placed where the reciprocal, interpolated linearly, vanishes."""
+    source = signs if signs is not None else points
+    out = []
+    for (x0, y0), (x1, y1) in zip(source, source[1:]):
+        if y0 == 0 or y1 == 0 or (y0 > 0) == (y1 > 0):
+            continue
+        if signs is None:  # S itself: 1/S is smooth through the pole
+            r0, r1 = 1 / y0, 1 / y1
+        else:  # dv itself vanishes there
+            r0, r1 = y0, y1
+        out.append(x0 + (x1 - x0) * r0 / (r0 - r1))
+    return out
+
+
+def _with_breaks(points: list[tuple[float, float]], poles: list[float]) -> tuple[list[float], list[float]]:
+    xs, ys = [], []
+    for i, (x, y) in enumerate(points):
+        if i and any(points[i - 1][0] < p < x for p in poles):
+            xs.append(float("nan"))
+            ys.append(float("nan"))
+        xs.append(x)
+        ys.append(y)
+    return xs, ys
+
+
 def _draw_rows(make: type, rows: list[dict], axis: str, title: str) -> MplFigure:
     rows = [r for r in rows if r["value"] != "" and r[axis] != ""]
     panels = list(dict.fromkeys((r["quantity"], r["component"]) for r in rows))
@@ -346,29 +391,62 @@ def _draw_rows(make: type, rows: list[dict], axis: str, title: str) -> MplFigure
                                                  "method", "rigorous", "momentum", "estimate")] if rows else []
     ncols = min(3, max(1, len(panels)))
     nrows = max(1, -(-len(panels) // ncols))
-    fig = make(figsize=(3.6 * ncols, 2.9 * nrows))
+    fig = make(figsize=(3.6 * ncols, 2.9 * nrows + 0.9))
     axes = fig.subplots(nrows, ncols, squeeze=False)
     xs_all = [float(r[axis]) for r in rows]
     log_x = bool(xs_all) and min(xs_all) > 0 and max(xs_all) / min(xs_all) >= 10
+    legend: dict[str, object] = {}
     for ax, (quantity, comp) in zip(axes.flat, panels):
         sel = [r for r in rows if (r["quantity"], r["component"]) == (quantity, comp)]
         lines = list(dict.fromkeys((r["convention"], *(r[k] for k in others)) for r in sel))
         conventions = list(dict.fromkeys(key[0] for key in lines))
         variants = list(dict.fromkeys(key[1:] for key in lines))
+        marked: set[float] = set()
         for key in lines:  # colour: the other parameters; line style: the convention (equal curves stay visible)
             i = variants.index(key[1:])
             pts = sorted((float(r[axis]), float(r["value"])) for r in sel
                          if (r["convention"], *(r[k] for k in others)) == key)
+            poles: list[float] = []
+            if quantity == "S":
+                poles = _pole_breaks(pts, None)
+            elif quantity == "Ezcorr":
+                dv = sorted((float(r[axis]), float(r["value"])) for r in rows
+                            if r["quantity"] == "dv" and r["component"] == comp
+                            and (r["convention"], *(r[k] for k in others)) == key)
+                poles = _pole_breaks(pts, dv) if dv else []
+            xs, ys = _with_breaks(pts, poles)
             label = key[0] + "".join(f", {k} = {v}" for k, v in zip(others, key[1:]))
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="os^v"[conventions.index(key[0]) % 4], ms=3, lw=1,
-                    ls=("-", "--", ":", "-.")[conventions.index(key[0]) % 4], color=f"C{i % 10}", label=label)
+            (handle,) = ax.plot(xs, ys, marker="os^v"[conventions.index(key[0]) % 4], ms=3, lw=1,
+                                ls=("-", "--", ":", "-.")[conventions.index(key[0]) % 4], color=f"C{i % 10}",
+                                label=label)
+            legend.setdefault(label, handle)
+            for p in poles:
+                if round(p, 3) not in marked:
+                    marked.add(round(p, 3))
+                    ax.axvline(p, color="0.5", lw=0.8, ls=(0, (1, 2)))
+                    ax.annotate(f"pole near {p:.3g}", (p, 1), xycoords=("data", "axes fraction"), fontsize=6,
+                                rotation=90, va="top", ha="right", color="0.35")
+        if marked:  # a pole: the y range of the values away from it, so the rest stays readable
+            span = (max(xs_all) - min(xs_all)) or 1.0
+            away = [float(r["value"]) for r in sel
+                    if all(abs(float(r[axis]) - p) > 0.08 * span for p in marked)]
+            if away:
+                lo, hi = min(away), max(away)
+                pad = 0.4 * ((hi - lo) or abs(hi) or 1.0)
+                ax.set_ylim(lo - pad, hi + pad)
         if log_x:
             ax.set_xscale("log")
-        ax.set_xlabel(axis)
-        ax.set_title(f"{quantity}" + (f" ({comp})" if quantity in ("dv", "S") else ""), fontsize=9)
-        ax.legend(fontsize=5)
+        ax.set_xlabel(AXIS_WORDS.get(axis, axis))
+        words, ylabel = QUANTITY_WORDS.get(quantity, (quantity, quantity))
+        ax.set_ylabel(ylabel + (f", {comp}" if quantity in ("dv", "S") else ""), fontsize=8)
+        ax.set_title(words + (f", {comp} component" if quantity in ("dv", "S") else ""), fontsize=8)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
+    if legend:  # one legend for every panel, below them: never over the data
+        fig.legend(list(legend.values()), list(legend), loc="lower center", ncol=min(4, len(legend)), fontsize=7,
+                   frameon=False)
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    rows_of_legend = -(-len(legend) // 4) if legend else 0
+    fig.tight_layout(rect=(0, min(0.3, 0.05 + 0.035 * rows_of_legend * 3 / max(1, nrows + 1)), 1, 0.97))
     return fig
+
