@@ -31,7 +31,7 @@ not a test: nothing here asserts.
 Run (from the repository root)::
 
     .venv/bin/python -m sphsym.benchmarks.double_accuracy            # full run, 200000 points: about 3 minutes CPU
-    .venv/bin/python -m sphsym.benchmarks.double_accuracy --quick    # 20000 points: about 30 s
+    .venv/bin/python -m sphsym.benchmarks.double_accuracy --quick --out /tmp    # 20000 points: about 30 s
     .venv/bin/python -m sphsym.benchmarks.double_accuracy --points N
 
 It writes reports/double-accuracy.json and reports/double-accuracy.md (atomically).
@@ -311,12 +311,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--points", type=int, default=None, help=f"random omegas per row (default {DEFAULT_POINTS})")
     parser.add_argument("--quick", action="store_true", help=f"{QUICK_POINTS} points per row (about 30 s)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default=None, help="folder for double-accuracy.json and .md (default: reports for "
+                        "the full run; --quick and --points need --out, as sphsym bench --quick does, so a short run "
+                        "never overwrites the committed full-run reports)")
     args = parser.parse_args(argv)
+    if (args.quick or args.points is not None) and args.out is None:
+        parser.error("--quick and --points need --out FOLDER (the committed reports are the full run's)")
+    out = Path(args.out) if args.out is not None else REPORTS
+    if not out.is_dir():
+        parser.error(f"--out {out} is not an existing folder")
     points = args.points if args.points is not None else QUICK_POINTS if args.quick else DEFAULT_POINTS
     result = measure(points, args.seed)
-    _write(REPORTS / "double-accuracy.json", json.dumps(result, indent=1, allow_nan=False) + "\n")
+    _write(out / "double-accuracy.json", json.dumps(result, indent=1, allow_nan=False) + "\n")
     text = markdown(result)
-    _write(REPORTS / "double-accuracy.md", text)
+    _write(out / "double-accuracy.md", text)
     print(text, end="")
 
 

@@ -85,13 +85,14 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     t.add_argument("--omega", action="append", metavar="W[,W...]",
                    help="exact decimal omegas (repeatable); replaces the grid")
     t.add_argument("--omega-range", nargs=3, metavar=("LO", "HI", "N"), help="N omegas from LO to HI (see --spacing)")
-    t.add_argument("--spacing", default="log", choices=["log", "linear"], help="of --omega-range (default log)")
-    t.add_argument("--omega-min", default="0.5", help="first omega of the default grid (default 0.5)")
-    t.add_argument("--omega-max", default="2", help="last omega of the default grid (default 2)")
-    t.add_argument("--points", default="1000", help="omegas of the default log grid, 2..1000000 (default 1000)")
+    t.add_argument("--spacing", choices=["log", "linear"], help="of --omega-range (default log)")
+    t.add_argument("--omega-min", help="first omega of the default grid (default 0.5)")
+    t.add_argument("--omega-max", help="last omega of the default grid (default 2)")
+    t.add_argument("--points", help="omegas of the default log grid, 2..1000000 (default 1000)")
     t.add_argument("--digits", default="50", help=f"digits, {inputs.MIN_DIGITS}..{inputs.MAX_DIGITS} (default 50)")
-    t.add_argument("--convention", default="paper", help="comma-separated: paper (default), consistent or J-N-G")
-    t.add_argument("--gamma", default="5/3", help="adiabatic index for dvx and dvz (default 5/3)")
+    t.add_argument("--convention", default="paper", help="comma-separated: paper (default), consistent or J-N-G; "
+                   "'chain' for the four chain-rule conventions")
+    t.add_argument("--gamma", help="adiabatic index for dvx and dvz (default 5/3)")
     t.add_argument("--format", default="csv", choices=["csv", "json"], help="csv (default) or json")
     t.add_argument("--roots-and-limits", action="store_true",
                    help="instead: every convention's roots and limits of dvx and dvz as JSON (--digits applies)")
@@ -527,6 +528,11 @@ def _table(args: argparse.Namespace) -> int:
         return 0
     if args.omega and args.omega_range:
         raise inputs.InputError("give --omega or --omega-range, not both")
+    _refuse_unused(args)
+    if args.convention.strip() == "chain":
+        from sphsym.model.conventions import ALL
+
+        args.convention = ",".join(c.name for c in ALL if c.jacobian == "chain")
     setting, _ = _setting(args)
     from sphsym.api import cost
 
@@ -540,7 +546,8 @@ def _table(args: argparse.Namespace) -> int:
         points = len(explicit)
     else:
         points = count(args.omega_range[2] if args.omega_range else args.points,
-                       "N of --omega-range" if args.omega_range else "points")
+                       "N of --omega-range" if args.omega_range else "points") if args.omega_range or args.points \
+            else 1000
     per_point = len(args.convention.split(","))
     cells = points * len(args.quantity.split(",")) * per_point
     integrated = points * per_point * sum(q.strip() in ("Ez", "Ezcorr") for q in args.quantity.split(","))
@@ -551,14 +558,34 @@ def _table(args: argparse.Namespace) -> int:
         omegas = explicit
     elif args.omega_range:
         lo, hi, _n = args.omega_range
-        omegas = grid(lo, hi, points, spacing=args.spacing)
+        omegas = grid(lo, hi, points, spacing=args.spacing or "log")
     else:
-        omegas = grid(args.omega_min, args.omega_max, points)
+        omegas = grid(args.omega_min or "0.5", args.omega_max or "2", points)
     text = table([q.strip() for q in args.quantity.split(",")], omegas, digits=digits,
-                 convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma, fmt=args.format,
+                 convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma or "5/3",
+                 fmt=args.format,
                  command=" ".join(["sphsym", *_without_out(args.argv)]), setting=setting)
     target.write(text)
     return 0
+
+
+def _refuse_unused(args: argparse.Namespace) -> None:
+    """An option that would be ignored is refused with the reason (a silent no-op hides a typo)."""
+    grid_options = [o for o, v in (("--points", args.points), ("--omega-min", args.omega_min),
+                                   ("--omega-max", args.omega_max)) if v is not None]
+    if (args.omega or args.omega_range) and grid_options:
+        raise inputs.InputError(f"{', '.join(grid_options)} set the default grid, which --omega and --omega-range "
+                                "replace; give one or the other")
+    if args.spacing is not None and not args.omega_range:
+        raise inputs.InputError("--spacing applies to --omega-range only")
+    if args.gamma is not None:
+        from sphsym.api.quantities import QUANTITIES
+
+        names = [q.strip() for q in args.quantity.split(",")]
+        unused = [q for q in names if q in QUANTITIES and not QUANTITIES[q].uses_gamma]
+        if unused and len(unused) == len(names):
+            raise inputs.InputError(f"--gamma does not apply to {', '.join(unused)} (gamma cancels in S and E_z); "
+                                    "it applies to dvx, dvy and dvz")
 
 
 def _cache(args: argparse.Namespace) -> int:

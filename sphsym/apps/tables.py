@@ -20,6 +20,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import sys
 from collections.abc import Iterable, Sequence
 from decimal import Decimal
@@ -151,9 +152,20 @@ def _metadata(rows: list[list[str]], conventions: list[str], gamma: str, digits:
 
 def _render(rows: list[list[str]], fmt: str, meta: dict) -> str:
     if fmt == "json":  # one row per line: readable, and diffs stay small
-        head = json.dumps({"metadata": meta, "columns": list(COLUMNS)}, indent=1)[:-2]
-        return head + ',\n "rows": [\n' + ",\n".join("  " + json.dumps(r) for r in rows) + "\n ]\n}\n"
+        counts = {**meta, "digits": int(meta["digits"]), "rows": int(meta["rows"])}  # numbers as numbers
+        head = json.dumps({"metadata": counts, "columns": list(COLUMNS)}, indent=1)[:-2]
+        return head + ',\n "rows": [\n' + ",\n".join("  " + _json_row(r) for r in rows) + "\n ]\n}\n"
     return commented_csv(meta, COLUMNS, rows)
+
+
+_JSON_NUMBER = re.compile(r"-?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][-+]?[0-9]+)?")
+
+
+def _json_row(row: list[str]) -> str:
+    """A row as a JSON list: decimal cells (omega, value, bound) as JSON numbers written with
+    exactly their printed digits (``json.loads(..., parse_float=decimal.Decimal)`` reads them
+    back exactly), the rest as strings."""
+    return "[" + ", ".join(cell if _JSON_NUMBER.fullmatch(cell) else json.dumps(cell) for cell in row) + "]"
 
 
 def _one_line(text: object) -> str:
