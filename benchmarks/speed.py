@@ -509,7 +509,53 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     out.append(Target("particles", ">= 2e7 kernel-gradient evaluations per second on one core",
                       f"{tp['ours_per_s']:.3g}/s ({tp['ours_per_s'] / tp['baseline_per_s']:.1f}x the baseline)",
                       tp["ours_per_s"] >= 2e7, detail))
+    _say(progress, "kernel gradients against a hand-written numba loop")
+    hand = against_hand_written(n=200_000 if quick else 2_000_000)
+    out.append(Target("compiled kernel", "sphsym.kernel_gradient within 1.5x of a hand-written numba loop of the "
+                      "same kernel (benchmarks/hand_kernel.py)",
+                      f"{hand['ratio']:.2f}x the hand-written loop's time ({hand['ours_per_s']:.3g} against "
+                      f"{hand['hand_per_s']:.3g} offsets/s, all three components)", hand["ratio"] <= 1.5,
+                      f"cubic spline, paper ellipsoid omega = 2, chain-volume-full, {hand['n']} offsets; max relative "
+                      f"difference {hand['max_rel_diff']:.1e}; the numpy path: {hand['numpy_per_s']:.3g}/s"))
     return out
+
+
+def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int = 3) -> dict:
+    """CPU time of sphsym's compiled gradient against benchmarks/hand_kernel.py on the same offsets
+    (both compiled before timing; best of ``repeats``)."""
+    from sphsym.api.compiled_kernel import gradients
+    from sphsym.api.particles import kernel
+    from sphsym.benchmarks import hand_kernel
+
+    ker = kernel(omega, "chain-volume-full")
+    rng = np.random.default_rng(1)
+    d = rng.uniform(-2.2 * ker.reach, 2.2 * ker.reach, size=(n, 3))
+    w = float(Fraction(omega))
+    gradients(ker.setting, d[:8], 1.0)
+    hand_kernel.gradients(d[:8], w, 1.0)
+
+    def cpu(fn) -> float:
+        best = float("inf")
+        for _ in range(repeats):
+            t = time.process_time()
+            fn()
+            best = min(best, time.process_time() - t)
+        return best
+
+    ours = cpu(lambda: gradients(ker.setting, d, 1.0))
+    hand = cpu(lambda: hand_kernel.gradients(d, w, 1.0))
+    numpy_path = cpu(lambda: [ker.setting and _numpy_component(ker, d, k) for k in range(3)])
+    a, b = gradients(ker.setting, d, 1.0), hand_kernel.gradients(d, w, 1.0)
+    ok = np.isfinite(a) & np.isfinite(b)
+    diff = float(np.max(np.abs(a[ok] - b[ok])) / max(np.max(np.abs(b[ok])), 1e-300))
+    return {"n": n, "ours_per_s": n / ours, "hand_per_s": n / hand, "numpy_per_s": n / numpy_path,
+            "ratio": ours / hand, "max_rel_diff": diff}
+
+
+def _numpy_component(ker, d: np.ndarray, k: int) -> np.ndarray:
+    from sphsym.api.particles import _compiled
+
+    return _compiled(ker.setting, k)(d, 1.0)
 
 
 def scene_ratios() -> list[tuple[str, float, float]]:

@@ -23,6 +23,7 @@ _FACE = {
     "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
     "Setting": "sphsym.model.setting", "make_setting": "sphsym.model.setting", "PROFILES": "sphsym.model.profile",
     "SHAPES": "sphsym.model.shape", "run_scene": "sphsym.apps.notebook", "SceneResult": "sphsym.apps.notebook",
+    "kernel_gradient": "sphsym.api.compiled_kernel",
 }
 
 
@@ -38,5 +39,5 @@ def __dir__() -> list[str]:
 
 
 __all__ = ["METHODS", "PRESETS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
-           "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported", "__version__", "limits",
-           "make_setting", "roots", "run_scene", "value", "values"]
+           "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported", "__version__", "kernel_gradient",
+           "limits", "make_setting", "roots", "run_scene", "value", "values"]

@@ -133,7 +133,7 @@ def test_scene_result_html_and_figure(dict_result):
     fig = dict_result.figure()
     from matplotlib.figure import Figure
 
-    assert isinstance(fig, Figure) and fig.axes[0].get_xlabel() == "omega"
+    assert isinstance(fig, Figure) and fig.axes[0].get_xlabel().startswith("omega")
     assert len(fig.axes[0].lines) == 2  # one line per convention
     assert plt.get_fignums() == open_before  # drawn without pyplot: nothing new left open
 

@@ -52,7 +52,7 @@ def test_ezcorr_is_a_magnitude_even_above_the_root():
     assert float(value("Szz", "2").value) < 0
 
 
-@pytest.mark.parametrize("variant", [v for v in VARIANTS if not v.endswith("paper-xhat")])
+@pytest.mark.parametrize("variant", [v for v in VARIANTS if not v.endswith("delta-xhat")])
 def test_eq32_variants_against_cartesian_quadrature(variant):
     exact = coefficient(variant).value
     assert abs(cartesian_check(variant) - float(exact)) < 1e-4

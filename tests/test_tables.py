@@ -53,7 +53,9 @@ def test_metadata_hash_and_byte_identical_runs():
     assert len(rows) == 12 and list(_rows(a)[0]) == list(COLUMNS)
     body = "\n".join(",".join(r) for r in rows).encode()
     assert meta["rows_sha256"].split()[0] == hashlib.sha256(body).hexdigest()
-    j = json.loads(table(*args, digits=12, convention=["paper", "consistent"], progress=False, fmt="json"))
+    # Numbers are JSON numbers written with their printed digits: read back as text, they are the CSV cells.
+    j = json.loads(table(*args, digits=12, convention=["paper", "consistent"], progress=False, fmt="json"),
+                   parse_float=str, parse_int=str)
     assert j["rows"] == rows and j["metadata"]["rows_sha256"] == meta["rows_sha256"]
 
 

@@ -49,6 +49,8 @@ H_RATIOS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 16.0)
 AXES = {"x": 0, "z": 2}
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
 CHUNK = 1 << 15
+#: Offsets from which a gradient goes through the compiled loop (below, numpy is quicker than a compilation).
+COMPILED_FROM = 200_000
 
 
 @dataclass(frozen=True)
@@ -81,7 +83,23 @@ class Kernel:
         return self.support * (self.largest_h if self.largest_h is not None else _largest_h(self.setting.shape))
 
     def grad(self, d: np.ndarray, k: int, h: float) -> np.ndarray:
+        """dW/dx^k at the offsets ``d`` (N, 3).  Large sets go through the compiled loop
+        (:mod:`sphsym.api.compiled_kernel`, numba: about 10x the numpy path); small ones
+        through numpy, where a compilation (about half a second) would not pay."""
+        if len(d) >= COMPILED_FROM:
+            from sphsym.api.compiled_kernel import gradients
+
+            out = gradients(self.setting, d, h)
+            if out is not None:
+                return out[:, k]
         return _compiled(self.setting, k)(d, h)
+
+    def grads(self, d: np.ndarray, h: float) -> np.ndarray:
+        """All three components at once, (N, 3): one pass of the compiled loop."""
+        from sphsym.api.compiled_kernel import gradients
+
+        out = gradients(self.setting, d, h)
+        return out if out is not None else np.stack([_compiled(self.setting, k)(d, h) for k in range(3)], axis=1)
 
 
 @lru_cache(maxsize=64)

@@ -602,7 +602,7 @@ def _pair_rows(scene: Scene) -> list[dict]:
         est = q.compute(Point(setting, {}, scene.digits))
         text, bound, _ = render(est, scene.digits)
         method = est.method
-        if not variant.endswith("paper-xhat"):
+        if not variant.endswith("delta-xhat"):
             cart = cartesian_check(variant, profile=scene.profile)
             method += f"; Cartesian quadrature {cart:.6f}"
         rows.append({**{k: "" for k in scene.grid[0]}, "convention": variant, "component": "z",

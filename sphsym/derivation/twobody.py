@@ -10,10 +10,10 @@ The coefficient K of
   integral treats h as constant along a ray);
 * ``position``: h = h_0 + g . x with G = h_0 g (the text's Eq. 31);
 * ``ratio`` / ``full``: gradient through r/h only (Eq. 9), or of the normalisation too;
-* ``paper-xhat`` / ``true-xhat``: d x_hat^n / d x_hat^k = delta (the paper's last step)
+* ``delta-xhat`` / ``true-xhat``: d x_hat^n / d x_hat^k = delta (the paper's line 5, the x_hat as free variables)
   or the true tangential projection delta_nk - x_hat^n x_hat^k.
 
-Variant names: ``direction-ratio-delta-xhat`` (the paper's), ``direction-ratio-true-xhat``,
+Variant names: ``direction-ratio-delta-xhat`` (the printed 56/15), ``direction-ratio-true-xhat`` (Eq. 9's own definition),
 ``direction-full-delta-xhat``, ``direction-full-true-xhat``, ``position-ratio``, ``position-full``.
 """
 
@@ -82,7 +82,7 @@ def coefficient(variant: str, profile: KernelProfile | None = None) -> Coefficie
         return Coefficient(variant, sp.nsimplify(k_value),
                            f"3 kappa 4 pi m_2 = {k_value} (g = G/h_0)")
     h = h0 + sum(G[i] * X[i] for i in range(3))
-    if variant.endswith("paper-xhat"):
+    if variant.endswith("delta-xhat"):
         dh = G[k]  # d h / d x_hat^n * d x_hat^n / d x_hat^k with the latter = delta
     else:
         dh = G[k] - sum(G[i] * X[i] for i in range(3)) * X[k]  # tangential projection
@@ -128,7 +128,7 @@ def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 16,
     Only the readings that are calculus can be checked this way: the ``true-xhat``
     and ``position`` variants.  Central difference in the size of the variation.
     """
-    if variant.endswith("paper-xhat"):
+    if variant.endswith("delta-xhat"):
         raise Unsupported("the paper's d x_hat^n/d x_hat^k = delta is not a derivative; "
                          "it has no Cartesian counterpart")
     full = "-full" in variant

@@ -1,0 +1,197 @@
+"""The particle kernel gradient compiled from its symbolic source (numba).
+
+The gradient dW/dx^k of a setting (profile x shape x convention) is derived by SymPy in
+x, y, z (:func:`sphsym.derivation.cartesian.gradient`), each profile piece substituted, the
+three components of each piece reduced by one common-subexpression pass, and printed by
+SymPy's Python code printer into one loop over the offsets: for each offset, r, h(d_hat),
+q = r/h, the piece that holds q, and the three components at once.  No text from a user
+reaches the generator: a user's shape or profile is a SymPy tree built by sphsym's own
+parser, and only SymPy's printer writes the source.  numba compiles it (about a second per
+setting, once per process); without numba the callable falls back to the numpy path.
+
+``kernel_gradient`` is the public face::
+
+    >>> import numpy as np
+    >>> from sphsym import kernel_gradient
+    >>> grad = kernel_gradient(omega="2", convention="consistent")
+    >>> grad(np.array([[0.3, 0.1, 0.2]])).shape
+    (1, 3)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from fractions import Fraction
+from functools import lru_cache
+
+import numpy as np
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+from sphsym.model.setting import Setting
+from sphsym.model.symbols import X, h0, q
+
+
+class _Printer(PythonCodePrinter):
+    """math.* calls and float literals; integer powers as repeated products (numba's pow of
+    a float by a small int is slower than the product, and exact to the same rounding)."""
+
+    def _print_Pow(self, expr, rational=False):
+        base, e = expr.args
+        if e.is_Integer and 1 <= abs(int(e)) <= 4:
+            b = self.parenthesize(base, 100)
+            prod = "*".join([b] * abs(int(e)))
+            return f"({prod})" if int(e) > 0 else f"(1.0/({prod}))"
+        if e == sp.Rational(1, 2):
+            return f"math.sqrt({self._print(base)})"
+        if e == -sp.Rational(1, 2):
+            return f"(1.0/math.sqrt({self._print(base)}))"
+        return super()._print_Pow(expr, rational=rational)
+
+    def _print_Symbol(self, expr):
+        # Only the loop's own names can appear: x, y, z, h0 and the CSE temporaries t0, t1, ...
+        name = {h0.name: "h0"}.get(expr.name, expr.name)
+        if name not in ("x", "y", "z", "h0", "qq") and not (name[:1] == "t" and name[1:].isdigit()):
+            raise ValueError(f"unexpected symbol {expr.name!r} in a kernel gradient (give the shape's parameters)")
+        return name
+
+    def _print_Rational(self, expr):
+        return repr(float(expr))
+
+    def _print_Integer(self, expr):
+        return repr(float(expr))
+
+
+def _source(setting: Setting) -> str:
+    from sphsym.derivation.cartesian import gradient, h_cartesian
+
+    profile, shape, conv = setting.profile, setting.shape_object, setting.convention
+    f = sp.Function("f")
+    printer = _Printer({"fully_qualified_modules": True})
+    x, y, z = X
+    lines = ["def _grad_all(d, h_value, out):",
+             "    for i in range(d.shape[0]):",
+             "        x = d[i, 0]", "        y = d[i, 1]", "        z = d[i, 2]", "        h0 = h_value",
+             f"        qq = {printer.doprint(_argument(shape))}"]
+    # The profile's argument r/h is the loop's qq, computed once: it is replaced by a symbol
+    # before the pieces are substituted, so f(q) and f'(q) are polynomials in qq.
+    rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
+    argument = rr / h_cartesian(shape)
+    qq = sp.Symbol("qq", nonnegative=True)
+    grads = [gradient(shape, conv, k, profile).xreplace({argument: qq}) for k in range(3)]
+    keyword = "if"
+    for poly, upper in profile.pieces:
+        comps = [g.replace(f, sp.Lambda(q, poly)).doit() for g in grads]
+        subs, reduced = sp.cse(comps, symbols=sp.numbered_symbols("t"))
+        lines.append(f"        {keyword} qq < {float(upper)!r}:")
+        for sym, expr in subs:
+            lines.append(f"            {sym} = {printer.doprint(expr)}")
+        for k, expr in enumerate(reduced):
+            lines.append(f"            out[i, {k}] = {printer.doprint(expr)}")
+        keyword = "elif"
+    lines += ["        else:", "            out[i, 0] = 0.0", "            out[i, 1] = 0.0", "            out[i, 2] = 0.0"]
+    del x, y, z
+    return "\n".join(lines) + "\n"
+
+
+def _argument(shape) -> sp.Expr:
+    """q = r/h(d_hat) in x, y, z, simplified when that is cheap (for an ellipsoid r cancels:
+    q = |G d|/h0, one square root, as a hand-written loop has it)."""
+    from sphsym.derivation.cartesian import h_cartesian
+
+    argument = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2) / h_cartesian(shape)
+    if sp.count_ops(argument) > 80:
+        return argument
+    simpler = sp.simplify(sp.powdenest(argument, force=False))
+    return simpler if sp.count_ops(simpler) < sp.count_ops(argument) else argument
+
+
+def _numba():
+    try:
+        import numba
+    except ImportError:  # numba is optional: the numpy path answers
+        return None
+    return numba
+
+
+@lru_cache(maxsize=32)
+def compiled_loop(setting: Setting) -> Callable[[np.ndarray, float, np.ndarray], None] | None:
+    """The compiled loop ``loop(d, h0, out)`` of a setting (None without numba)."""
+    numba = _numba()
+    if numba is None:
+        return None
+    namespace: dict = {"math": math}
+    exec(compile(_source(setting), f"<sphsym kernel gradient: {setting.profile.name}>", "exec"), namespace)  # noqa: S102 - SymPy's printer wrote it
+    # error_model="numpy": r = 0 gives nan (as the numpy path does), never an exception in the loop.
+    return numba.njit(nogil=True, error_model="numpy")(namespace["_grad_all"])
+
+
+def gradients(setting: Setting, d: np.ndarray, h: float) -> np.ndarray | None:
+    """dW/dx^k for k = x, y, z at the offsets ``d`` (N, 3), or None without numba."""
+    loop = compiled_loop(setting)
+    if loop is None:
+        return None
+    d = np.ascontiguousarray(d, dtype=np.float64)
+    out = np.empty((len(d), 3))
+    loop(d, float(h), out)
+    return out
+
+
+def kernel_gradient(*, profile: object = None, shape: object = "paper-ellipsoid", convention: str = "consistent",
+                    omega: str | Fraction | None = None, parameters: dict | None = None,
+                    h0: float = 1.0) -> Callable[[np.ndarray], np.ndarray]:
+    """The gradient of one kernel as a compiled callable: offsets d (N, 3) -> grad W (N, 3).
+
+    Parameters
+    ----------
+    profile : str or KernelProfile, optional
+        The radial profile (default the paper's cubic spline).
+    shape : str or Shape, optional
+        ``"paper-ellipsoid"`` (give ``omega``) or a Shape (:func:`sphsym.model.shape.from_tensor`
+        for a smoothing tensor); its parameters go in ``parameters``.
+    convention : str
+        A chain-rule convention (``consistent`` by default); the reciprocal ones are not vector
+        fields and are refused.
+    omega, parameters
+        The shape's parameter values.
+    h0 : float
+        The smoothing length's scale.
+
+    Returns
+    -------
+    callable
+        ``grad(d)`` with d of shape (N, 3), returning (N, 3) in float64; compiled by numba
+        when it is installed (else the numpy path, about 5x slower).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> grad = kernel_gradient(omega="1", convention="consistent")
+    >>> g = grad(np.array([[0.5, 0.0, 0.0]]))
+    >>> bool(g[0, 0] < 0 and g[0, 1] == 0.0)
+    True
+    """
+    from sphsym.api.particles import kernel_for
+    from sphsym.model.setting import make_setting
+
+    setting = make_setting(profile=profile, shape=shape, convention=convention)
+    values = {k: Fraction(str(v)) for k, v in (parameters or {}).items()}
+    if omega is not None:
+        values["omega"] = Fraction(str(omega))
+    ker = kernel_for(setting, values)
+    h = float(h0)
+
+    def grad(d: np.ndarray) -> np.ndarray:
+        d = np.asarray(d, dtype=np.float64)
+        if d.ndim != 2 or d.shape[1] != 3:
+            raise ValueError(f"offsets must have shape (N, 3), not {d.shape}")
+        out = gradients(ker.setting, d, h)
+        if out is None:
+            out = np.stack([ker.grad(d, k, h) for k in range(3)], axis=1)
+        return out
+
+    return grad
+
+
+__all__ = ["compiled_loop", "gradients", "kernel_gradient"]

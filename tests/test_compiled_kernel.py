@@ -1,0 +1,74 @@
+"""The compiled kernel gradient (issue 21): generated from the symbolic source, equal to the
+numpy path for every profile, shape and chain-rule convention, and public."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import sphsym
+from sphsym.api.compiled_kernel import _source, gradients
+from sphsym.api.particles import _compiled, kernel, kernel_for
+from sphsym.model.conventions import ALL
+from sphsym.model.setting import make_setting
+from sphsym.model.shape import from_tensor
+
+CHAIN = [c.name for c in ALL if c.jacobian == "chain"]
+PROFILES = ["monaghan-lattanzio", "wendland-c2", "wendland-c4", "gaussian-truncated"]
+
+
+def _numpy(ker, d: np.ndarray, h: float) -> np.ndarray:
+    return np.stack([_compiled(ker.setting, k)(d, h) for k in range(3)], axis=1)
+
+
+def _agree(ker, h: float = 1.3, n: int = 4000, seed: int = 0) -> float:
+    rng = np.random.default_rng(seed)
+    d = rng.uniform(-1.1 * h * ker.reach, 1.1 * h * ker.reach, size=(n, 3))
+    a, b = gradients(ker.setting, d, h), _numpy(ker, d, h)
+    ok = np.isfinite(b)
+    assert ok.mean() > 0.99
+    return float(np.max(np.abs(a[ok] - b[ok])) / np.max(np.abs(b[ok])))
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.sampled_from(CHAIN), st.sampled_from(PROFILES), st.sampled_from(["0.5", "1", "2", "3/2"]))
+def test_compiled_equals_numpy_on_the_paper_family(conv, profile, omega):
+    from sphsym.model.profile import PROFILES as REGISTRY
+
+    if profile not in REGISTRY:
+        pytest.skip(f"{profile} is not a registered profile here")
+    assert _agree(kernel(omega, conv, profile)) < 1e-12
+
+
+@pytest.mark.parametrize("conv", CHAIN)
+def test_compiled_equals_numpy_for_a_smoothing_tensor(conv):
+    G = [[sp.Rational(3, 2), sp.Rational(1, 5), 0], [sp.Rational(1, 5), 1, 0], [0, 0, sp.Rational(2, 3)]]
+    setting = make_setting(shape=from_tensor(G), convention=conv)
+    assert _agree(kernel_for(setting, {})) < 1e-12
+
+
+def test_the_public_callable_and_its_refusals():
+    grad = sphsym.kernel_gradient(omega="2", convention="chain-volume-full")
+    d = np.array([[0.2, -0.1, 0.3], [5.0, 5.0, 5.0], [0.0, 0.0, 0.0]])
+    g = grad(d)
+    assert g.shape == (3, 3) and np.all(g[1] == 0) and np.all(g[2] == 0)
+    # Odd: the gradient of an even kernel changes sign with the offset.
+    assert np.allclose(grad(-d[:1]), -g[:1], rtol=1e-14)
+    with pytest.raises(ValueError):
+        grad(np.zeros((4, 2)))
+    with pytest.raises(sphsym.InputError):
+        sphsym.kernel_gradient(omega="2", convention="reciprocal-angular-ratio")
+
+
+def test_only_sympys_printer_writes_the_source():
+    """The generated loop has nothing but arithmetic, math.* and the loop's own names."""
+    import re
+
+    src = _source(kernel("2", "consistent").setting)
+    names = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", src))
+    allowed = {"def", "for", "in", "range", "if", "elif", "else", "math", "sqrt", "pi", "d", "shape", "out", "i",
+               "x", "y", "z", "h0", "h_value", "qq", "_grad_all", "exp", "e"}
+    assert names - allowed <= {n for n in names if re.fullmatch(r"t[0-9]+", n)}, names - allowed
