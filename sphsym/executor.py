@@ -6,8 +6,11 @@ parent does: on Linux each worker asks the kernel for SIGTERM at its parent's de
 (``prctl(PR_SET_PDEATHSIG)``), and every worker also checks, between tasks, that its parent
 is still the process that started it.  A killed ``sphsym run`` or ``table`` therefore leaves
 no worker computing for nobody (seen before: 17 minutes).  Code that fans out asks for
-:func:`pool` and uses only ``submit``/``map``, so another executor with the same interface
-(a Dask client's, say) can take its place here.
+:func:`pool` and uses only ``map``, so another executor with the same interface takes its
+place here: when a Dask scheduler is named (``--scheduler tcp://HOST:PORT`` on the command
+line, or ``$SPHSYM_SCHEDULER``), :func:`pool` returns a :class:`DaskExecutor` on it instead.
+The tasks and so the rows are the same whichever executor ran them; Dask retries a task
+whose worker was lost (twice) instead of failing the run.
 """
 
 from __future__ import annotations
@@ -15,7 +18,9 @@ from __future__ import annotations
 import os
 import signal
 import sys
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
+from typing import Any
 
 _PR_SET_PDEATHSIG = 1
 _parent: int | None = None
@@ -42,8 +47,59 @@ def orphaned() -> bool:
     return _parent is not None and os.getppid() != _parent
 
 
+#: Where the Dask scheduler's address is read from (the command line's --scheduler sets it).
+SCHEDULER_ENV = "SPHSYM_SCHEDULER"
+#: Retries of a task whose worker was lost.
+RETRIES = 2
+
+
+def scheduler() -> str | None:
+    """The Dask scheduler to use, or None (local processes)."""
+    address = os.environ.get(SCHEDULER_ENV, "").strip()
+    return address or None
+
+
+def distributed() -> bool:
+    """True when independent tasks go to a Dask scheduler (then even small grids are sent)."""
+    return scheduler() is not None
+
+
+class DaskExecutor(Executor):
+    """``map`` over a ``dask.distributed`` Client: results in the order of the inputs, each
+    task retried on another worker if its worker is lost."""
+
+    def __init__(self, address: str) -> None:
+        from sphsym.errors import InputError
+
+        try:
+            import distributed
+        except ImportError:
+            raise InputError(f"a Dask scheduler is named ({address}) but dask.distributed is not installed; "
+                             "install it with: pip install 'sphsym[dask]' (or unset SPHSYM_SCHEDULER)") from None
+        try:
+            self.client = distributed.Client(address, timeout=20, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"cannot reach the Dask scheduler at {address}: {exc}; start one with "
+                             "'dask scheduler' and workers with 'dask worker ADDRESS'") from None
+
+    def map(self, fn: Callable, *iterables: Iterable, timeout: float | None = None,
+            chunksize: int = 1) -> Iterator[Any]:
+        futures = self.client.map(fn, *iterables, pure=False, retries=RETRIES)
+        return iter(self.client.gather(futures))
+
+    def submit(self, fn: Callable, /, *args: Any, **kwargs: Any) -> Any:
+        return self.client.submit(fn, *args, pure=False, retries=RETRIES, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self.client.close()
+
+
 def pool(workers: int) -> Executor:
-    """A process pool of ``workers`` whose workers end with this process."""
+    """A process pool of ``workers`` whose workers end with this process, or the named Dask
+    scheduler's executor (:func:`scheduler`)."""
+    address = scheduler()
+    if address is not None:
+        return DaskExecutor(address)
     return ProcessPoolExecutor(workers, initializer=_die_with_parent, initargs=(os.getpid(),))
 
 
@@ -52,4 +108,4 @@ def workers(requested: int | None = None) -> int:
     return requested if requested is not None else (os.cpu_count() or 1)
 
 
-__all__ = ["orphaned", "pool", "workers"]
+__all__ = ["SCHEDULER_ENV", "DaskExecutor", "distributed", "orphaned", "pool", "scheduler", "workers"]

@@ -35,7 +35,7 @@ from sphsym.api.lattices import LATTICES, points
 from sphsym.api.values import value
 from sphsym.derivation.cartesian import gradient, h_cartesian
 from sphsym.errors import InputError, SphsymError
-from sphsym.executor import pool
+from sphsym.executor import distributed, pool
 from sphsym.model.conventions import ALL, Convention, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.setting import Setting, profile_of
@@ -313,7 +313,7 @@ def noise(*, lattice: str = "sc", conventions=("consistent", "chain-angular-rati
     for conv in conventions:
         for sigma in sigmas:
             tasks = [(lattice, sigma, seed, h, conv, tuple(omegas)) for seed in range(realisations)]
-            if n > 1:
+            if n > 1 or distributed():
                 with pool(n) as executor:
                     results = list(executor.map(_realisation, tasks))
             else:

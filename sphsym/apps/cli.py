@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import traceback
 from fractions import Fraction
@@ -99,6 +100,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     t.add_argument("--out", default="-", help="output file (default - : standard output)")
     _setting_options(t)
     _budget_option(t)
+    _scheduler_option(t)
 
     rp = sub.add_parser("report", help="the derivation as LaTeX and PDF, with the paper's figures redrawn")
     rp.add_argument("--out", default="reports", help="folder for report.tex, report.pdf and the figures "
@@ -116,6 +118,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     rn.add_argument("--out", default="-", help="a folder: the scene's table, figure and report section are written "
                     "there; or a CSV file, or - for standard output (default)")
     _budget_option(rn)
+    _scheduler_option(rn)
 
     ck = sub.add_parser("check-kernel", help="does the kernel work? normalisation, int grad W and F^kl of a scene's "
                         "kernel, with the verdict")
@@ -148,6 +151,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     la.add_argument("--out", default="reports", help="folder for lattice-*.csv, lattice.json and the figures")
     la.add_argument("--profile", help="kernel profile of the convergence study (default monaghan-lattanzio)")
     _budget_option(la)
+    _scheduler_option(la)
 
     k = sub.add_parser("cache", help="the on-disk cache of symbolic derivations")
     k.add_argument("action", choices=["clear", "path"], help="clear: empty it; path: print where it is")
@@ -175,6 +179,27 @@ def _setting_options(p: argparse.ArgumentParser) -> None:
 def _budget_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget", metavar="SECONDS", help="refuse work estimated to take longer (default 600); the "
                    "estimate is printed with the refusal")
+
+
+def _scheduler_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run the independent tasks on this Dask scheduler "
+                   "(tcp://HOST:PORT; default $SPHSYM_SCHEDULER, else local processes); needs sphsym[dask]")
+
+
+_SCHEDULER = re.compile(r"(tcp|tls|ws|wss|inproc)://[A-Za-z0-9._\-\[\]:/]{1,200}")
+
+
+def _use_scheduler(args: argparse.Namespace) -> None:
+    """--scheduler names where the tasks go (checked now; the executor reads it from the environment)."""
+    address = getattr(args, "scheduler", None)
+    if address is None:
+        return
+    if not _SCHEDULER.fullmatch(address):
+        raise inputs.InputError(f"--scheduler {inputs.short_input(address)} is not a scheduler address; give "
+                                "tcp://HOST:PORT (as printed by 'dask scheduler')")
+    from sphsym.executor import SCHEDULER_ENV
+
+    os.environ[SCHEDULER_ENV] = address
 
 
 def _budget(args: argparse.Namespace) -> float:
@@ -683,7 +708,21 @@ def main(argv: list[str] | None = None) -> int:
     given = list(sys.argv[1:] if argv is None else argv)
     args = _parser(full_help=any(a in ("-h", "--help") for a in given)).parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # recorded in a table's metadata
+    from sphsym.executor import SCHEDULER_ENV
+
+    before = os.environ.get(SCHEDULER_ENV)
     try:
+        return _dispatch(args)
+    finally:  # --scheduler holds for this command only (main() may be called again in-process)
+        if before is None:
+            os.environ.pop(SCHEDULER_ENV, None)
+        else:
+            os.environ[SCHEDULER_ENV] = before
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    try:
+        _use_scheduler(args)
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
                 "lattice": _lattice, "run": _run, "profiles": _profiles,

@@ -526,13 +526,13 @@ def compute(scene: Scene, *, workers: int | None = None) -> list[dict]:
     """
     import os
 
-    from sphsym.executor import pool
+    from sphsym.executor import distributed, pool
 
     n = workers if workers is not None else (os.cpu_count() or 1)
     gridded = [q for q in scene.quantities if SCENE_QUANTITIES[q].per_point]
     rows: list[dict] = []
     if gridded:
-        if n > 1 and len(scene.grid) >= PARALLEL_FROM:
+        if distributed() or (n > 1 and len(scene.grid) >= PARALLEL_FROM):
             with pool(n) as executor:
                 parts = executor.map(_point_rows, [(scene, i) for i in range(len(scene.grid))])
                 rows = [row for part in parts for row in part]

@@ -32,7 +32,7 @@ from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.values import value
 from sphsym.errors import SphsymError
 from sphsym.evaluation.estimate import round_significant, round_up, rounds_uniquely
-from sphsym.executor import pool
+from sphsym.executor import distributed, pool
 from sphsym.model import inputs
 from sphsym.model.conventions import parse
 from sphsym.model.setting import Setting
@@ -114,7 +114,7 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
     # A live bar on a terminal only: a table's progress is not worth CI log lines.
     with Progress(len(tasks), "table cells", show=sys.stderr.isatty() if progress is None else progress) as bar:
         n = workers if workers is not None else (os.cpu_count() or 1)
-        if n > 1 and len(tasks) >= PARALLEL_FROM:
+        if distributed() or (n > 1 and len(tasks) >= PARALLEL_FROM):
             with pool(n) as executor:
                 for i, row in enumerate(executor.map(_row, tasks, chunksize=max(1, len(tasks) // (8 * n)))):
                     rows.append(row)
