@@ -665,13 +665,20 @@ def pareto_plot(report: Report, path: Path) -> bool:
         return False
     fig, axes = plt.subplots(1, 3, figsize=(15, 5.8), sharey=True)
     methods = sorted({r.method for r in report.rows if r.omega == "2"})
-    colours = {m: plt.get_cmap("tab20")(i % 20) for i, m in enumerate(methods)}  # one colour per method
+    # sphsym's own paths and the hand-written baselines in colour, each in the legend; every
+    # other method (the individual engines) as a thin grey line under one legend entry: 17
+    # coloured entries were unreadable.
+    shown = [m for m in methods if m.startswith(("sphsym", "plain"))]
+    colours = {m: plt.get_cmap("tab10")(i % 10) for i, m in enumerate(shown)}
     for ax, name in zip(axes, ("dvx", "dvz", "Ez")):
         for m in methods:
             pts = sorted((r.correct_digits, r.seconds) for r in report.rows
                          if r.method == m and r.omega == "2" and r.quantity == name and r.seconds == r.seconds)
             if pts:
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=colours[m], label=m)
+                if m in colours:
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=colours[m], label=m)
+                else:
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker=".", color="0.65", lw=0.8)
         for r in report.rows:  # the vectorised path: time per value within a 1e6 array
             if r.quantity == name and r.method == "sphsym.values (pieces, the default)" and r.omega.startswith("mixed"):
                 ax.plot([r.correct_digits], [r.seconds], marker="*", markersize=14, color="black", linestyle="")
@@ -679,10 +686,13 @@ def pareto_plot(report: Report, path: Path) -> bool:
         ax.set_xlabel(f"correct significant digits ({name}, omega = 2)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("seconds per value (median)")
-    handles = [plt.Line2D([], [], color=colours[m], marker="o", label=m) for m in methods]
+    handles = [plt.Line2D([], [], color=colours[m], marker="o", label=m) for m in shown]
+    if len(shown) < len(methods):
+        handles.append(plt.Line2D([], [], color="0.65", marker=".", lw=0.8,
+                                  label=f"the {len(methods) - len(shown)} engines behind them (bench.md names each)"))
     handles.append(plt.Line2D([], [], color="black", marker="*", markersize=12, linestyle="",
                               label="sphsym.values (default path): per value in a 1e6 array (mixed omega)"))
-    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=9, frameon=False)
     fig.suptitle("sphsym bench: time against accuracy (lower right is better)")
     fig.tight_layout(rect=(0, 0.13, 1, 1))
     from sphsym.apps.outputs import write_binary

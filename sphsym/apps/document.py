@@ -140,7 +140,8 @@ def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp
     """One ledger entry as LaTeX.  ``display`` is the environment of its equations: breqn's
     ``dmath*`` in the report (it breaks long lines), ``multline*`` for ``sphsym show --latex``,
     whose output must paste into an article that loads only amsmath."""
-    out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}}}\label{{{_label(c.id)}}}",
+    back = r" {\small\hyperref[ledger-table]{(ledger)}}" if display == "dmath*" else ""
+    out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}{back}}}\label{{{_label(c.id)}}}",
            rf"\noindent step: {_verdict(c.step)}; exact: {_verdict(c.exact)}.\par",
            *([rf"\noindent\textit{{The paper states:}} {tex(c.paper)}\par"] if printed is None else [])]
     if printed is not None:
@@ -221,10 +222,12 @@ def _figures(figures: list[Figure]) -> list[str]:
 
 
 def _ledger_table(checks: list[Check]) -> list[str]:
-    out = [r"\section{The claims ledger}", r"{\small\begin{longtable}{llll}\toprule id & equation & step & exact\\",
-           r"\midrule\endhead"]
+    out = [r"\section{The claims ledger}\label{ledger-table}",
+           r"Each id links to its entry; each entry's heading links back here.",
+           r"{\small\begin{longtable}{llll}\toprule id & equation & step & exact\\", r"\midrule\endhead"]
     for c in checks:
-        out.append(rf"\texttt{{{tex(c.id)}}} & {tex(c.equation)} & {tex(c.step)} & {tex(c.exact)}\\")
+        out.append(rf"\hyperref[{_label(c.id)}]{{\texttt{{{tex(c.id)}}}}} & {tex(c.equation)} & {tex(c.step)} & "
+                   rf"{tex(c.exact)}\\")
     return out + [r"\bottomrule\end{longtable}}"]
 
 

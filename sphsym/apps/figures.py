@@ -157,24 +157,32 @@ def wide(folder: Path) -> Figure:
             if lim.leading is not None:
                 f = sp.lambdify(omega_symbol, lim.leading * (GAMMA - 1), "numpy")
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
-                ax.plot(lw[side], f(w[side]) * np.ones(side.sum()), color="C0", ls="--", lw=1.4,
+                ax.plot(lw[side], f(w[side]) * np.ones(side.sum()), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
                 rows.append(f"{name}, omega -> {lim.where}: {sp.sstr(lim.leading * (GAMMA - 1))}")
             else:
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
-                ax.plot(lw[side], np.full(side.sum(), float(lim.value) * g1), color="C0", ls="--", lw=1.4,
+                ax.plot(lw[side], np.full(side.sum(), float(lim.value) * g1), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
                 rows.append(f"{name}, omega -> {lim.where}: {sp.sstr(lim.value * (GAMMA - 1))}")
         ax.set_yscale("symlog", linthresh=1.0)
-        ax.set_xlabel(r"$\log_{10}\omega$")
-        ax.set_ylabel(label)
+        # Plain numbers near zero (-1, 0, 1, 10), powers of ten only beyond: "10^0" and "-10^0"
+        # beside "0" were hard to read.
+        from matplotlib.ticker import FuncFormatter
+
+        ax.yaxis.set_major_formatter(FuncFormatter(
+            lambda y, _: f"{y:g}" if abs(y) < 100 else rf"$\pm 10^{{{round(np.log10(abs(y)))}}}$".replace(
+                r"\pm ", "" if y > 0 else "-")))
+        ax.set_xlabel(r"$\log_{10}\omega$ (axis ratio)")
+        ax.set_ylabel(label + r"  [$u\,C$; symlog]")
+        ax.set_title(f"{label} from $\\omega = 10^{{-6}}$ to $10^{{6}}$", fontsize=9)
     handles, labels = axes[1].get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=4)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     _save(fig, folder, "fig-wide")
     plt.close(fig)
     return Figure("fig-wide", "dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
-                  "line styles as in Fig. 1. Dashed blue: the leading asymptotes of the printed equations, "
+                  "line styles as in Fig. 1. Dash-dotted blue: the leading asymptotes of the printed equations, "
                   "taken by SymPy from the elementary closed form: " + "; ".join(rows) + ".")
 
 
