@@ -85,10 +85,10 @@ def test_pdf_compiles_and_reads_back(built, checks):
 
 
 def test_show_prints_both_forms_and_verdicts(checks, capsys):
-    assert main(["show", "eq20.line2"]) == 0
+    assert main(["show", "eq20.line1-restored"]) == 0
     out = capsys.readouterr().out
     assert "step: does-not-follow" in out and "as printed:" in out and "derived (consistent):" in out
-    assert main(["show", "eq20.line2", "--latex"]) == 0
+    assert main(["show", "eq20.line1-restored", "--latex"]) == 0
     latex = capsys.readouterr().out
     assert "\\begin{multline*}" in latex and "does not follow" in latex  # amsmath only: it pastes anywhere
     assert main(["show", "eq99"]) == 2
