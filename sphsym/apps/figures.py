@@ -9,6 +9,7 @@ marked points by :func:`sphsym.value` (certified), the sign changes by
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -142,6 +143,12 @@ def fig2(folder: Path) -> list[Figure]:
     return out
 
 
+def _plain(x: object) -> str:
+    """An expression for a caption (plain text): x^2 rather than Python's x**2, infinity for oo."""
+    text = sp.sstr(x) if isinstance(x, sp.Basic) else str(x)
+    return re.sub(r"\boo\b", "infinity", text.replace("**", "^"))
+
+
 def wide(folder: Path) -> Figure:
     """dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 with their leading asymptotes."""
     plt = _pyplot()
@@ -159,12 +166,12 @@ def wide(folder: Path) -> Figure:
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
                 ax.plot(lw[side], f(w[side]) * np.ones(side.sum()), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
-                rows.append(f"{name}, omega -> {lim.where}: {sp.sstr(lim.leading * (GAMMA - 1))}")
+                rows.append(f"{name}, omega -> {_plain(lim.where)}: {_plain(lim.leading * (GAMMA - 1))}")
             else:
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
                 ax.plot(lw[side], np.full(side.sum(), float(lim.value) * g1), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
-                rows.append(f"{name}, omega -> {lim.where}: {sp.sstr(lim.value * (GAMMA - 1))}")
+                rows.append(f"{name}, omega -> {_plain(lim.where)}: {_plain(lim.value * (GAMMA - 1))}")
         ax.set_yscale("symlog", linthresh=1.0)
         # Plain numbers near zero (-1, 0, 1, 10), powers of ten only beyond: "10^0" and "-10^0"
         # beside "0" were hard to read.

@@ -23,7 +23,7 @@ _SAFE = re.compile(r"[-+*/()A-Za-z0-9_. ,']+")
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _OPERATOR = re.compile(r"\*\*|[*/^]|\w\(|[+-]\s*\w|\boo\b|\bpi\b|\bomega\b|\btheta\b|\bsqrt\b")
 _PROSE = re.compile(r"[A-Za-z]{3,}\s+[A-Za-z]{3,}")
-_SEPARATORS = ("; ", ": ", ", ", " = ", " -> ", " ~ ", " <= ", " >= ", " < ", " > ")
+_SEPARATORS = ("; ", ": ", ", ", ". ", " = ", " -> ", " ~ ", " <= ", " >= ", " < ", " > ")
 _WORDS = {"True": "yes", "False": "no", "None": "none"}
 _FUNCTIONS = {name: getattr(sp, name) for name in (
     "sin", "cos", "tan", "sqrt", "log", "exp", "atan", "atanh", "asin", "asinh", "acos", "Abs", "sign",
@@ -105,6 +105,12 @@ def latex(text: object, escape: Callable[[str], str]) -> str:
 
 
 def _piece(piece: str, escape: Callable[[str], str]) -> str:
+    # Closing punctuation and unmatched closing parentheses are text, not part of an expression.
+    body = piece.rstrip(".;, ")
+    while body.count(")") > body.count("(") and body.endswith(")"):
+        body = body[:-1]
+    if body != piece and body:
+        return _piece(body, escape) + escape(piece[len(body):])
     stripped = piece.strip()
     if stripped in _WORDS:
         return piece.replace(stripped, _WORDS[stripped])
