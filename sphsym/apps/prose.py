@@ -42,15 +42,19 @@ def _is_word(name: str) -> bool:
 
 
 def _split(text: str) -> list[str]:
-    """``text`` cut at the separators that lie outside parentheses (separators kept)."""
-    out, depth, start, i = [], 0, 0, 0
+    """``text`` cut at the separators that lie outside mathematical parentheses (separators
+    kept).  A parenthesis that opens prose ("(its last factor ...") does not hide the
+    separators inside it; one that groups mathematics ("h(x, y, z)", "(sin(theta) + 1)") does."""
+    out, stack, start, i = [], [], 0, 0
     while i < len(text):
         ch = text[i]
         if ch in "([{":
-            depth += 1
+            prose = (i == 0 or text[i - 1].isspace()) and re.match(r"[(\[{]\s*[A-Za-z]{2,}\s", text[i:]) is not None
+            stack.append(prose)
         elif ch in ")]}":
-            depth = max(0, depth - 1)
-        elif depth == 0:
+            if stack:
+                stack.pop()
+        elif not any(not p for p in stack):
             sep = next((s for s in _SEPARATORS if text.startswith(s, i)), None)
             if sep:
                 out += [text[start:i], sep]
