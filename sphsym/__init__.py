@@ -23,7 +23,7 @@ _FACE = {
     "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
     "Setting": "sphsym.model.setting", "make_setting": "sphsym.model.setting", "PROFILES": "sphsym.model.profile",
     "SHAPES": "sphsym.model.shape", "run_scene": "sphsym.apps.notebook", "SceneResult": "sphsym.apps.notebook",
-    "kernel_gradient": "sphsym.api.compiled_kernel",
+    "kernel_gradient": "sphsym.api.particles",
 }
 
 

@@ -256,8 +256,12 @@ def test_fig2_scene_quadrature_agrees_with_the_closed_form(shipped):
     from sphsym import value
 
     rows = _rows_of(shipped / "scene-fig2.csv")
-    assert {r["quantity"] for r in rows} == {"Ez", "Ezcorr"} and len(rows) == 12 * 2 * 2
+    points = len({r["omega"] for r in rows})
+    # dv_z is drawn too (the pole of |S_zz| E_z is where it changes sign); the grid is refined there.
+    assert {r["quantity"] for r in rows} == {"dv", "Ez", "Ezcorr"} and len(rows) == points * 2 * 3 and points >= 17
     for r in rows:
+        if r["quantity"] == "dv":
+            continue
         expected = value(r["quantity"], r["omega"], convention=r["convention"], digits=12)
         assert abs(Fraction(r["value"]) - Fraction(expected.value)) <= Fraction(r["error_bound"]) + Fraction(
             expected.error_bound), (r, expected)

@@ -9,7 +9,7 @@ reaches the generator: a user's shape or profile is a SymPy tree built by sphsym
 parser, and only SymPy's printer writes the source.  numba compiles it (about a second per
 setting, once per process); without numba the callable falls back to the numpy path.
 
-``kernel_gradient`` is the public face::
+The public face is :func:`sphsym.api.particles.kernel_gradient` (``sphsym.kernel_gradient``)::
 
     >>> import numpy as np
     >>> from sphsym import kernel_gradient
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from fractions import Fraction
 from functools import lru_cache
 
 import numpy as np
@@ -138,60 +137,4 @@ def gradients(setting: Setting, d: np.ndarray, h: float) -> np.ndarray | None:
     return out
 
 
-def kernel_gradient(*, profile: object = None, shape: object = "paper-ellipsoid", convention: str = "consistent",
-                    omega: str | Fraction | None = None, parameters: dict | None = None,
-                    h0: float = 1.0) -> Callable[[np.ndarray], np.ndarray]:
-    """The gradient of one kernel as a compiled callable: offsets d (N, 3) -> grad W (N, 3).
-
-    Parameters
-    ----------
-    profile : str or KernelProfile, optional
-        The radial profile (default the paper's cubic spline).
-    shape : str or Shape, optional
-        ``"paper-ellipsoid"`` (give ``omega``) or a Shape (:func:`sphsym.model.shape.from_tensor`
-        for a smoothing tensor); its parameters go in ``parameters``.
-    convention : str
-        A chain-rule convention (``consistent`` by default); the reciprocal ones are not vector
-        fields and are refused.
-    omega, parameters
-        The shape's parameter values.
-    h0 : float
-        The smoothing length's scale.
-
-    Returns
-    -------
-    callable
-        ``grad(d)`` with d of shape (N, 3), returning (N, 3) in float64; compiled by numba
-        when it is installed (else the numpy path, about 5x slower).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> grad = kernel_gradient(omega="1", convention="consistent")
-    >>> g = grad(np.array([[0.5, 0.0, 0.0]]))
-    >>> bool(g[0, 0] < 0 and g[0, 1] == 0.0)
-    True
-    """
-    from sphsym.api.particles import kernel_for
-    from sphsym.model.setting import make_setting
-
-    setting = make_setting(profile=profile, shape=shape, convention=convention)
-    values = {k: Fraction(str(v)) for k, v in (parameters or {}).items()}
-    if omega is not None:
-        values["omega"] = Fraction(str(omega))
-    ker = kernel_for(setting, values)
-    h = float(h0)
-
-    def grad(d: np.ndarray) -> np.ndarray:
-        d = np.asarray(d, dtype=np.float64)
-        if d.ndim != 2 or d.shape[1] != 3:
-            raise ValueError(f"offsets must have shape (N, 3), not {d.shape}")
-        out = gradients(ker.setting, d, h)
-        if out is None:
-            out = np.stack([ker.grad(d, k, h) for k in range(3)], axis=1)
-        return out
-
-    return grad
-
-
-__all__ = ["compiled_loop", "gradients", "kernel_gradient"]
+__all__ = ["compiled_loop", "gradients"]
