@@ -85,11 +85,20 @@ def test_pdf_compiles_and_reads_back(built, checks):
 
 
 def test_show_prints_both_forms_and_verdicts(checks, capsys):
-    assert main(["show", "eq20.line1-restored"]) == 0
+    assert main(["show", "eq21.line1"]) == 0
     out = capsys.readouterr().out
     assert "step: does-not-follow" in out and "as printed:" in out and "derived (consistent):" in out
-    assert main(["show", "eq20.line1-restored", "--latex"]) == 0
+    assert main(["show", "eq21.line1", "--latex"]) == 0
     latex = capsys.readouterr().out
     assert "\\begin{multline*}" in latex and "does not follow" in latex  # amsmath only: it pastes anywhere
     assert main(["show", "eq99"]) == 2
     assert "unknown ledger id" in capsys.readouterr().err
+
+
+def test_a_restored_line_is_not_called_printed(checks, capsys):
+    """eq20.line1-restored is the transcribed line with its missing factor put back: show and the
+    report say so rather than 'as printed'."""
+    assert main(["show", "eq20.line1-restored"]) == 0
+    assert "as printed, with the missing factor restored:" in capsys.readouterr().out
+    assert main(["show", "eq20.line1-restored", "--latex"]) == 0
+    assert "As printed, with the missing factor restored:" in capsys.readouterr().out

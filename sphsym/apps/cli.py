@@ -387,7 +387,8 @@ def _show(args: argparse.Namespace) -> int:
         return 0
     print(f"{c.id}  ({c.equation})\nstep: {c.step}   exact: {c.exact}\npaper states: {c.paper}")
     if c.id in printed:
-        print(f"as printed: {printed[c.id]}")
+        print(f"{'as printed, with the missing factor restored' if c.id.endswith('-restored') else 'as printed'}: "
+              f"{printed[c.id]}")
     for reading, expr in derived.get(c.id, {}).items():
         print(f"derived ({reading}): {expr}")
     if c.id not in derived:

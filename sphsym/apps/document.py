@@ -130,6 +130,12 @@ def forms() -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
     return printed, derived
 
 
+def printed_label(c: Check) -> str:
+    """"As printed", unless the line is a transcription's line with a missing factor restored
+    (``eq20.line1-restored``): then it says so, since that form is not what the page shows."""
+    return "As printed, with the missing factor restored" if c.id.endswith("-restored") else "As printed"
+
+
 def _verdict(v: str) -> str:
     return {"follows": r"\textbf{follows}", "does-not-follow": r"\textbf{does not follow}",
             "typo": r"\textit{typo}", "not-checkable": r"\textit{not checkable}"}[v]
@@ -145,7 +151,8 @@ def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp
            rf"\noindent step: {_verdict(c.step)}; exact: {_verdict(c.exact)}.\par",
            *([rf"\noindent\textit{{The paper states:}} {tex(c.paper)}\par"] if printed is None else [])]
     if printed is not None:
-        out += [r"\noindent\textit{As printed:}", rf"\begin{{{display}}}", math(printed), rf"\end{{{display}}}"]
+        out += [rf"\noindent\textit{{{printed_label(c)}:}}", rf"\begin{{{display}}}", math(printed),
+                rf"\end{{{display}}}"]
     if derived:
         for reading, expr in derived.items():
             out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", rf"\begin{{{display}}}", math(expr),
