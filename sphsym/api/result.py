@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import html
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 from sphsym.evaluation.estimate import Estimate
 
@@ -48,10 +50,25 @@ class Result:
     method: str
     bound: str = "relative"
     rigorous: bool = True
-    estimate: Estimate | None = field(default=None, repr=False, compare=False)
+    #: The Estimate, or a function making it on first read (:attr:`estimate`): the lean path
+    #: (:mod:`sphsym.api.lean`) renders from integers, and most callers never look at the
+    #: exact Fractions behind the printed digits.
+    source: Estimate | Callable[[], Estimate] | None = field(default=None, repr=False, compare=False)
+    #: True when the whole ball is known to round to ``value`` (the lean path decided it);
+    #: None when not decided here (:func:`sphsym.evaluation.estimate.rounds_uniquely` decides).
+    correctly_rounded: bool | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def estimate(self) -> Estimate | None:
+        """The unrounded estimate behind the printed value (exact midpoint and radius)."""
+        source = self.source
+        if source is not None and not isinstance(source, Estimate):
+            source = source()
+            object.__setattr__(self, "source", source)
+        return source
 
     def as_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "estimate"}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("source", "correctly_rounded")}
 
     def __float__(self) -> float:
         return float(self.value)
@@ -92,13 +109,24 @@ class Result:
         return html_table([name for name, _ in cells], [[cell for _, cell in cells]], raw=True)
 
 
-def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: int, est: Estimate) -> Result:
-    """``est`` rendered to ``digits`` digits as the Result a user gets (the one place a Result is made)."""
-    from sphsym.evaluation.estimate import render
+def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: int, est: Estimate | Any, *,
+              rendered: tuple[str, str] | None = None) -> Result:
+    """``est`` rendered to ``digits`` digits as the Result a user gets (the one place a Result is made).
 
-    text, bound, status = render(est, digits)
+    ``est`` is an Estimate, or a :class:`sphsym.api.lean.Ball` (integer parts, its Estimate
+    made only if read); ``rendered`` is the (value, error_bound) that
+    :func:`~sphsym.evaluation.estimate.render_if_unique` already made of a Ball."""
+    from sphsym.evaluation.estimate import render, render_parts
+
+    if isinstance(est, Estimate):
+        text, bound, status = render(est, digits)
+        source: Any = est
+    else:
+        text, bound, status = (*rendered, est.status) if rendered else render_parts(*est.parts, est.status, digits)
+        source = est.to_estimate
     return Result(quantity=quantity, omega=omega, gamma=gamma, convention=convention, digits=digits, value=text,
-                  error_bound=bound, method=est.method, bound=status, rigorous=est.rigorous, estimate=est)
+                  error_bound=bound, method=est.method, bound=status, rigorous=est.rigorous, source=source,
+                  correctly_rounded=True if rendered else None)
 
 
 #: The quantity families' symbols (``dv`` with component ``x`` is ``dv_x``).

@@ -8,16 +8,18 @@ evaluator as a :class:`~sphsym.api.quantities.Request`.
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
-from sphsym.api import fast
+from sphsym.api import fast, lean
 from sphsym.api.fast import DEFAULT_CONVENTION, DEFAULT_GAMMA
 from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quantity
 from sphsym.api.result import Result, result_of
-from sphsym.errors import InputError, Unsupported
+from sphsym.errors import InputError, SphsymError, Unsupported
 from sphsym.evaluation.double import closed_form_double
-from sphsym.evaluation.estimate import Estimate, rounds_uniquely
+from sphsym.evaluation.estimate import Estimate, render_if_unique, rounds_uniquely
 from sphsym.evaluation.methods import method as lookup_method
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
@@ -85,6 +87,77 @@ def request(name: str, omega: object = None, *, gamma: object = None, digits: ob
     return q, Request(s, tuple(sorted(point.items())), inputs.digits_value(digits), name_of_method)
 
 
+class Prepared(NamedTuple):
+    """One parsed call of :func:`value`: the request and what every evaluation of it reuses."""
+
+    quantity: Quantity
+    request: Request
+    plan: lean.Plan | None  # the lean path's plan, None where the general path runs
+    labels: tuple[str, str, str]  # omega, gamma and convention as the Result prints them
+    remember: bool  # whether the command line's fast path keeps this quantity's form
+
+
+def prepare(q: Quantity, req: Request) -> Prepared:
+    labels = ("-" if req.omega is None else inputs.text(req.omega), "-" if not q.uses_gamma else inputs.text(req.gamma),
+              q.name[5:] if not q.uses_convention else req.convention.name)
+    remember = (q.axis is not None and req.method == "auto" and req.setting.profile is default_profile()
+                and req.setting.shape == "paper-ellipsoid")
+    return Prepared(q, req, lean.plan(q.name, q.axis, req.setting, req.method), labels, remember)
+
+
+@lru_cache(maxsize=256, typed=True)
+def _template(*options: object) -> Prepared | None:
+    """The parsed options but omega (parsed at omega = 1), for a quantity whose only point
+    parameter is omega; None otherwise.  Errors come in :func:`request`'s order: the
+    setting's before omega's."""
+    prepared = prepare(*request(options[0], 1, gamma=options[1], digits=options[2], convention=options[3],
+                                method=options[4], profile=options[5], shape=options[6], setting=options[7]))
+    return prepared if tuple(k for k, _ in prepared.request.point) == ("omega",) else None
+
+
+def _with_omega(t: Prepared, omega: object) -> Prepared:
+    """The template at the caller's omega: the one option parsed per call."""
+    if omega is None:
+        raise InputError(f"{t.quantity.name} needs omega; give omega > 0 (--omega W)")
+    w = inputs.positive(omega, "omega")
+    r = t.request
+    return Prepared(t.quantity, Request(r.setting, (("omega", w),), r.digits, r.method), t.plan,
+                    (inputs.text(w), *t.labels[1:]), t.remember)
+
+
+@lru_cache(maxsize=4096, typed=True)
+def _cached_request(*options: object) -> Prepared:
+    name, omega, *rest = options
+    try:
+        t = _template(name, *rest)
+    except SphsymError:
+        t = None  # the full parse below raises the error the options deserve
+    if t is not None:
+        return _with_omega(t, omega)
+    return prepare(*request(options[0], options[1], gamma=options[2], digits=options[3], convention=options[4],
+                            method=options[5], profile=options[6], shape=options[7], setting=options[8]))
+
+
+def _request(name: object, omega: object, gamma: object, digits: object, convention: object, method: object,
+             profile: object, shape: object, setting: object, parameters: dict | None) -> Prepared:
+    """:func:`request` and :func:`prepare`, remembered for options that hash (a repeated call
+    parses nothing).
+
+    ``typed=True`` keeps 1, 1.0 and True apart (they hash alike but are not accepted alike);
+    an unhashable option (a dict of parameters, a list) is parsed each time."""
+    options = (name, omega, gamma, digits, convention, method, profile, shape, setting)
+    if parameters is None:
+        try:
+            hash(options)
+        except TypeError:
+            pass
+        else:
+            return _cached_request(*options)
+    return prepare(*request(name, omega, gamma=gamma, digits=digits, convention=convention,  # type: ignore[arg-type]
+                            method=method, profile=profile, shape=shape, setting=setting,  # type: ignore[arg-type]
+                            parameters=parameters))
+
+
 #: Extra guard digits tried, in turn, when the ball straddles a rounding boundary of the printed digits.
 ROUNDING_GUARDS = (0, 8, 24)
 
@@ -150,18 +223,72 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     >>> value("dvx", "2", digits=12, profile="wendland-c2").value
     '-2.21231127511'
     """
-    q, req = request(quantity_name, omega, gamma=gamma, digits=digits, convention=convention, method=method,
-                     profile=profile, shape=shape, setting=setting, parameters=parameters)
-    for guard in ROUNDING_GUARDS:
-        est = q.evaluate(replace(req, digits=req.digits + guard))
-        if guard == ROUNDING_GUARDS[-1] or rounds_uniquely(est, req.digits):
-            break
-    if (q.axis is not None and req.method == "auto" and req.setting.profile is default_profile()
-            and req.setting.shape == "paper-ellipsoid" and not fast.remembered(q.name, req.convention)):
+    q, req, p, labels, remember = _request(quantity_name, omega, gamma, digits, convention, method, profile, shape,
+                                           setting, parameters)
+    est: Estimate | lean.Ball | None = None
+    rendered = None
+    if p is not None:  # the lean path; None from it (a ball too wide) hands the request to the general one
+        for guard in ROUNDING_GUARDS:
+            est = lean.estimate(p, req.omega, req.digits + guard)
+            if est is None:
+                break
+            rendered = render_if_unique(*est.parts, req.digits)
+            if rendered is not None:
+                break
+    if est is None:
+        for guard in ROUNDING_GUARDS:
+            est = q.evaluate(replace(req, digits=req.digits + guard))
+            if rounds_uniquely(est, req.digits):
+                break
+    if remember and not fast.remembered(q.name, req.convention):
         fast.remember(q.name, req.convention, integral(q.name, req.convention))  # for the command line's next start
-    return result_of(q.name, "-" if req.omega is None else inputs.text(req.omega),
-                     "-" if not q.uses_gamma else inputs.text(req.gamma),
-                     q.name[5:] if not q.uses_convention else req.convention.name, req.digits, est)
+    return result_of(q.name, *labels, req.digits, est, rendered=rendered)
+
+
+def certified_values(quantity_name: str, omegas: object, *, digits: object = 30, gamma: object = None,
+                     convention: str | Convention | None = None, profile: object = None, shape: object = None,
+                     setting: Setting | None = None) -> list[Result]:
+    """:func:`value` at every omega of a sequence, as a list of Results equal to ``value``'s.
+
+    The options are parsed once; for dv_x and dv_z of a family in omega (the lean path,
+    :mod:`sphsym.api.lean`) the whole batch is evaluated at one working precision, and
+    only the entries whose ball straddles a rounding boundary are evaluated again with
+    more guard digits (:data:`ROUNDING_GUARDS`); an entry whose ball is too wide, and
+    every other quantity, goes through :func:`value` one at a time.
+
+    Examples
+    --------
+    >>> [r.value for r in certified_values("dvz", ["1", "2"], digits=6)]
+    ['-0.666667', '0.968176']
+    """
+    items = list(omegas) if not isinstance(omegas, str) else [omegas]
+    if not items:
+        return []
+    options = dict(digits=digits, gamma=gamma, convention=convention, profile=profile, shape=shape, setting=setting)
+    q, req, p, labels, remember = _request(quantity_name, items[0], gamma, digits, convention, None, profile, shape,
+                                           setting, None)
+    if p is None:
+        return [value(quantity_name, w, **options) for w in items]
+    ws = [inputs.positive(w, "omega") for w in items]  # every omega checked before any work
+    out: list[Result | None] = [None] * len(ws)
+    todo, general = list(range(len(ws))), []
+    for guard in ROUNDING_GUARDS:
+        again = []
+        for i, ball in zip(todo, lean.estimates(p, [ws[i] for i in todo], req.digits + guard)):
+            if ball is None:
+                general.append(i)
+                continue
+            rendered = render_if_unique(*ball.parts, req.digits)
+            if rendered is None and guard != ROUNDING_GUARDS[-1]:
+                again.append(i)
+                continue
+            out[i] = result_of(q.name, inputs.text(ws[i]), *labels[1:], req.digits, ball, rendered=rendered)
+        todo = again
+    for i in general:
+        out[i] = value(quantity_name, ws[i], **options)
+    if remember and not fast.remembered(q.name, req.convention):
+        fast.remember(q.name, req.convention, integral(q.name, req.convention))
+    return out  # type: ignore[return-value]
 
 
 #: The double paths of :func:`values`.
@@ -170,8 +297,12 @@ PATHS = ("pieces", "direct")
 
 def values(quantity_name: str, omega: object, *, gamma: object = None,
            convention: str | Convention | None = None, path: str = "pieces", extended: bool = True,
-           profile: object = None) -> Estimate:
-    """dvx or dvz at every omega of an array, in double precision.
+           profile: object = None, digits: int | None = None) -> Estimate | list[Result]:
+    """dvx or dvz at every omega of an array, in double precision; with ``digits``, certified.
+
+    ``digits=D``: a list of certified Results, one per omega, each what :func:`value` gives
+    (:func:`certified_values`: one working precision for the batch, more only for the
+    entries that need it).  Without it, doubles:
 
     ``path="pieces"`` (default): the closed form as piecewise polynomials fitted to arb
     (:mod:`sphsym.evaluation.pieces`), zeros factored out, summed in double-double and
@@ -193,6 +324,11 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
     >>> [bool(abs(v + 2 / 3) < 1e-15) for v in r.value]
     [True, True]
     """
+    if digits is not None:
+        if path != "pieces" or not extended:
+            raise InputError("path and extended choose a double-precision path; drop them with digits")
+        return certified_values(quantity_name, omega, digits=digits, gamma=gamma, convention=convention,
+                                profile=profile)
     q = quantity(quantity_name)
     if not q.vectorised:
         vectorised = [n for n, e in QUANTITIES.items() if e.vectorised]

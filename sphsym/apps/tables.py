@@ -29,7 +29,8 @@ from fractions import Fraction
 import mpmath
 
 from sphsym.api.quantities import QUANTITIES, quantity
-from sphsym.api.values import value
+from sphsym.api.result import Result
+from sphsym.api.values import certified_values, value
 from sphsym.errors import SphsymError
 from sphsym.evaluation.estimate import round_significant, round_up, rounds_uniquely
 from sphsym.executor import distributed, pool
@@ -72,7 +73,14 @@ def certified_cell(name: str, omega: str, conv: str, gamma: str | None, digits: 
                    setting: Setting | None = None) -> tuple[str, str, str, str]:
     """(value, error_bound, rounding, method) of one cell: ``value`` is correctly rounded where
     its whole ball rounds to one decimal (``correct``, bound half a unit in the last digit)."""
-    r = value(name, omega, digits=digits, convention=conv, gamma=gamma, setting=setting)
+    return cell_of(value(name, omega, digits=digits, convention=conv, gamma=gamma, setting=setting), digits)
+
+
+def cell_of(r: Result, digits: int) -> tuple[str, str, str, str]:
+    """(value, error_bound, rounding, method) of a Result, as :func:`certified_cell` gives it."""
+    if r.correctly_rounded:  # the lean path already knows (its Fractions are never made)
+        half_ulp = Fraction(1, 2) * Fraction(10) ** (Decimal(r.value).adjusted() - digits + 1)
+        return r.value, round_up(half_ulp), "correct", r.method
     est = r.estimate
     if est.status == "exact":
         return r.value, "0", "exact", r.method
@@ -82,6 +90,22 @@ def certified_cell(name: str, omega: str, conv: str, gamma: str | None, digits: 
         return r.value, round_up(half_ulp), "correct", r.method
     # Zero in the ball, or a rounding boundary within it at every guard: printed with a bound.
     return r.value, r.error_bound, "bound", r.method
+
+
+def _rows(task: tuple) -> list[list[str]]:
+    """The rows of one batch of omegas for one (quantity, convention): certified together
+    (:func:`sphsym.api.values.certified_values`); a cell that has no value (a pole) makes
+    the batch fall back to one cell at a time, so the others keep theirs."""
+    ws, name, conv, gamma, digits, setting = task
+    try:
+        results = certified_values(name, ws, digits=digits, convention=conv, gamma=gamma, setting=setting)
+    except SphsymError:
+        return [_row((w, name, conv, gamma, digits, setting)) for w in ws]
+    return [[w, name, conv, *cell_of(r, digits)] for w, r in zip(ws, results)]
+
+
+#: Omegas per batch: large enough that a batch's set-up is nothing, small enough to share out.
+BATCH = 64
 
 
 def _row(task: tuple) -> list[str]:
@@ -108,22 +132,26 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
     for w in omegas:
         inputs.positive(w, "omega")
     g = inputs.text(inputs.gamma_value(gamma))
-    tasks = [(w, q, c, g if QUANTITIES[q].uses_gamma else None, digits, setting)
-             for w in omegas for q in quantities for c in names]
-    rows: list[list[str]] = []
+    cells = len(omegas) * len(quantities) * len(names)
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    parallel = distributed() or (n > 1 and cells >= PARALLEL_FROM)
+    size = min(BATCH, max(1, -(-len(omegas) // (4 * n)))) if parallel else BATCH
+    # Batches of omegas per (quantity, convention); the rows are put back in (omega, quantity, convention) order.
+    batches = [(omegas[i:i + size], q, c, g if QUANTITIES[q].uses_gamma else None, digits, setting)
+               for q in quantities for c in names for i in range(0, len(omegas), size)]
+    done: dict[tuple[str, str, str], list[str]] = {}
     # A live bar on a terminal only: a table's progress is not worth CI log lines.
-    with Progress(len(tasks), "table cells", show=sys.stderr.isatty() if progress is None else progress) as bar:
-        n = workers if workers is not None else (os.cpu_count() or 1)
-        if distributed() or (n > 1 and len(tasks) >= PARALLEL_FROM):
+    with Progress(cells, "table cells", show=sys.stderr.isatty() if progress is None else progress) as bar:
+        if parallel:
             with pool(n) as executor:
-                for i, row in enumerate(executor.map(_row, tasks, chunksize=max(1, len(tasks) // (8 * n)))):
-                    rows.append(row)
-                    bar.step(i + 1)
+                for batch_rows in executor.map(_rows, batches):
+                    done.update(((r[0], r[1], r[2]), r) for r in batch_rows)
+                    bar.step(len(done))
         else:
-            for i, task in enumerate(tasks):
-                rows.append(_row(task))
-                if i % 25 == 0:
-                    bar.step(i + 1)
+            for batch in batches:
+                done.update(((r[0], r[1], r[2]), r) for r in _rows(batch))
+                bar.step(len(done))
+    rows = [done[(w, q, c)] for w in omegas for q in quantities for c in names]
     return _render(rows, fmt, _metadata(rows, names, g, digits, command, quantities, setting))
 
 

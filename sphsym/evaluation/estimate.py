@@ -175,14 +175,12 @@ def _floor_log10(num: int, den: int) -> int:
     The bit lengths give the answer to within one; two exact comparisons settle it.
     Costs two big-integer powers of ten, not a multiprecision log10.
     """
-    guess = int((num.bit_length() - den.bit_length()) * 0.30102999566398120)
-    for k in (guess - 1, guess, guess + 1):
-        if _ge_power10(num, den, k) and not _ge_power10(num, den, k + 1):
-            return k
-    # The guess is off by more than one only in pathological bit patterns: walk.
-    k = guess
-    while _ge_power10(num, den, k + 1):
-        k += 1
+    k = int((num.bit_length() - den.bit_length()) * 0.30102999566398120)
+    if _ge_power10(num, den, k):  # walk up or down from the guess (one step at most, in practice)
+        while _ge_power10(num, den, k + 1):
+            k += 1
+        return k
+    k -= 1
     while not _ge_power10(num, den, k):
         k -= 1
     return k
@@ -195,11 +193,17 @@ def _ge_power10(num: int, den: int, k: int) -> bool:
     return num * _pow10(-k) >= den
 
 
+#: Below this many bits Python's own integers are faster than FLINT's (each fmpz operation
+#: costs about 0.4 us of wrapping, a Python one 0.1 us); above it FLINT's quasi-linear
+#: multiplication and division win (Python's division is quadratic).
+SMALL_BITS = 2000
+
+
 @lru_cache(maxsize=512)
 def _pow10(k: int) -> Any:
-    """10**k as an fmpz (it mixes with Python ints exactly), kept: rendering D digits needs the
-    same few powers again and again."""
-    return fmpz(10) ** k
+    """10**k, kept (rendering D digits needs the same few powers again and again): a Python
+    int while it is small, else an fmpz (the two mix exactly)."""
+    return 10**k if k * 3.33 < SMALL_BITS else fmpz(10) ** k
 
 
 def _round_half_even(num: int, den: int) -> int:
@@ -271,14 +275,30 @@ def rounds_uniquely(est: Estimate, digits: int) -> bool:
     """
     if est.status == "exact" or not est.rigorous:
         return True
+    mn, md, rn, rd = parts(est)
+    return unique_parts(mn, md, rn, rd, est.status, digits)
+
+
+def parts(est: Estimate) -> tuple[Any, Any, Any, Any]:
+    """(mid numerator, mid denominator, radius numerator, radius denominator): Python ints while
+    they are short, fmpz once one of them is long (:data:`SMALL_BITS`)."""
     mid, rad = Fraction(est.mid), Fraction(est.radius)
-    lo, hi = mid - rad, mid + rad
-    if est.status == "absolute":
-        return _scaled_round(lo.numerator, lo.denominator, -digits) == _scaled_round(hi.numerator, hi.denominator,
-                                                                                      -digits)
+    out = (mid.numerator, mid.denominator, rad.numerator, rad.denominator)
+    if max(x.bit_length() for x in out) >= SMALL_BITS:  # all of one kind: mixing converts on every operation
+        return tuple(fmpz(x) for x in out)  # type: ignore[return-value]
+    return out
+
+
+def unique_parts(mn: Any, md: Any, rn: Any, rd: Any, status: str, digits: int) -> bool:
+    """:func:`rounds_uniquely` on the parts: the ball's ends over the common denominator
+    md rd, never reduced (a Fraction sum would take a gcd of two 3000-bit numbers at 1000
+    digits, several times the arb evaluation)."""
+    lo, hi, den = mn * rd - rn * md, mn * rd + rn * md, md * rd
+    if status == "absolute":
+        return _scaled_round(lo, den, -digits) == _scaled_round(hi, den, -digits)
     if lo <= 0 <= hi:
         return False
-    return _significant(lo.numerator, lo.denominator, digits) == _significant(hi.numerator, hi.denominator, digits)
+    return _significant(lo, den, digits) == _significant(hi, den, digits)
 
 
 def render(est: Estimate, digits: int) -> tuple[str, str, str]:
@@ -289,13 +309,17 @@ def render(est: Estimate, digits: int) -> tuple[str, str, str]:
     printed place); with ``absolute`` it gets ``digits`` decimal places.  The bound is
     the radius plus the rounding to the printed decimal, rounded up to two digits.
 
-    All of it is exact integer arithmetic on the numerators and denominators, done in
-    FLINT's fmpz: at 1000 digits and beyond Python's own big integers (their division
-    and decimal conversion are quadratic) cost ten times the arb evaluation.
+    All of it is exact integer arithmetic on the numerators and denominators, in Python
+    ints while they are short and in FLINT's fmpz once they are long (:data:`SMALL_BITS`): at
+    1000 digits and beyond Python's own big integers (their division and decimal
+    conversion are quadratic) cost ten times the arb evaluation.
     """
-    mid, rad = Fraction(est.mid), Fraction(est.radius)
-    mn, md, rn, rd = fmpz(mid.numerator), fmpz(mid.denominator), fmpz(rad.numerator), fmpz(rad.denominator)
-    status = est.status
+    return render_parts(*parts(est), est.status, digits)
+
+
+def render_parts(mn: Any, md: Any, rn: Any, rd: Any, status: str, digits: int) -> tuple[str, str, str]:
+    """:func:`render` of a ball given as integer parts mid = mn/md, radius = rn/rd (md, rd > 0, not
+    necessarily in lowest terms: every step below is exact whatever the representation)."""
     if status == "exact" and mn == 0:
         return "0", "0", "exact"
     if status != "absolute" and mn != 0:
@@ -303,18 +327,45 @@ def render(est: Estimate, digits: int) -> tuple[str, str, str]:
             allowed = _floor_log10(abs(mn) * rd, 2 * rn * md) + 1  # floor(log10(|mid| / (2 rad))) + 1
             digits = max(1, min(digits, allowed))
         n, k = _significant(mn, md, digits)
-        text = _fixed(n, k) if -6 <= k + len(str(abs(n))) - 1 < digits else _scientific(n, k)
-    else:
-        k = -digits
-        n = _scaled_round(mn, md, k)
-        text = _fixed(n, k)
-        status = "absolute" if status != "exact" or mn != 0 else status
-    # |printed - mid| = |n 10**k - mn/md|, over the common denominator; then + rad.
+        return *_relative_text_and_bound(n, k, mn, md, rn, rd, digits), status
+    k = -digits
+    n = _scaled_round(mn, md, k)
+    status = "absolute" if status != "exact" or mn != 0 else status
+    return _fixed(n, k), _bound(n, k, mn, md, rn, rd), status
+
+
+def render_if_unique(mn: Any, md: Any, rn: Any, rd: Any, digits: int) -> tuple[str, str] | None:
+    """(value, error_bound) of a ``relative`` ball whose every point rounds to the same
+    ``digits``-digit decimal and whose radius certifies all of them; None otherwise.
+
+    Exactly what :func:`unique_parts` and :func:`render_parts` give together in that case,
+    in one pass: the rounding of the ball's two ends is the rounding of its midpoint
+    (rounding is monotone), so it is not done a third time.
+    """
+    if mn == 0 or rn == 0:
+        return None
+    c, w = mn * rd, rn * md  # mid and radius over the common denominator md rd
+    lo, hi, den = c - w, c + w, md * rd
+    if lo <= 0 <= hi or abs(c) < 2 * w * _pow10(digits - 1):  # straddles zero, or fewer digits allowed
+        return None
+    n, k = _significant(lo, den, digits)
+    if (n, k) != _significant(hi, den, digits):
+        return None
+    return _relative_text_and_bound(n, k, mn, md, rn, rd, digits)
+
+
+def _relative_text_and_bound(n: Any, k: int, mn: Any, md: Any, rn: Any, rd: Any, digits: int) -> tuple[str, str]:
+    text = _fixed(n, k) if -6 <= k + len(str(abs(n))) - 1 < digits else _scientific(n, k)
+    return text, _bound(n, k, mn, md, rn, rd)
+
+
+def _bound(n: Any, k: int, mn: Any, md: Any, rn: Any, rd: Any) -> str:
+    """|printed - mid| + rad, rounded up: |n 10**k - mn/md| over the common denominator, plus rn/rd."""
     if k >= 0:
         diff, dd = abs(n * _pow10(k) * md - mn), md
     else:
         diff, dd = abs(n * md - mn * _pow10(-k)), md * _pow10(-k)
-    return text, _round_up(diff * rd + rn * dd, dd * rd), status
+    return _round_up(diff * rd + rn * dd, dd * rd)
 
 
 def _plain(d: Decimal, digits: int) -> str:
@@ -344,4 +395,4 @@ def _scientific(n: Any, k: int) -> str:
 
 
 __all__ = ["STATUSES", "Estimate", "exact", "floor_log10", "from_arb", "from_mpmath", "radius_of", "render",
-           "round_significant", "round_up", "rounds_uniquely", "to_arb"]
+           "parts", "render_if_unique", "render_parts", "round_significant", "round_up", "rounds_uniquely", "to_arb", "unique_parts"]

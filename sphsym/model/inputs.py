@@ -187,14 +187,17 @@ def text(x: Fraction) -> str:
     if x.denominator == 1:
         return str(x.numerator)
     d = x.denominator
-    while d % 2 == 0:
-        d //= 2
+    twos = (d & -d).bit_length() - 1
+    d >>= twos
+    fives = 0
     while d % 5 == 0:
         d //= 5
-    if d == 1:
-        with localcontext() as context:
-            context.prec = len(str(x.denominator)) * 4 + len(str(x.numerator)) + 10
-            return format(Decimal(x.numerator) / Decimal(x.denominator), "f")
+        fives += 1
+    if d == 1:  # x = n / (2^a 5^b): exactly max(a, b) decimals, the last one nonzero (x is reduced)
+        places = max(twos, fives)
+        scaled = abs(x.numerator) * (10**places // x.denominator)
+        whole, frac = divmod(scaled, 10**places)
+        return f"{'-' if x < 0 else ''}{whole}.{frac:0{places}d}"
     return f"{x.numerator}/{x.denominator}"
 
 

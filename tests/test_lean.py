@@ -1,0 +1,104 @@
+"""The lean certified path (sphsym.api.lean) prints exactly what the general path prints.
+
+value() takes the lean path for dv_x, dv_z of a family in omega; with the lean plan
+switched off the same call goes through the engine's Point, the method registry, the
+precision loop and Fractions.  Both must give the same value, bound, status and method
+for every convention, profile, gamma, digits and omega (near the roots and 1 +- tiny
+included), and the batch form must give what value() gives, entry by entry.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sphsym
+from sphsym.api import lean, values
+from sphsym.evaluation.estimate import render, render_if_unique, render_parts, rounds_uniquely
+from tests.strategies import omegas
+
+CONVENTIONS = ("paper", "consistent", "chain-volume-full", "reciprocal-volume-ratio")
+PROFILES = ("monaghan-lattanzio", "wendland-c2")
+
+
+def _general(monkeypatch: pytest.MonkeyPatch, *args, **kwargs) -> sphsym.Result:
+    """The same call with the lean plan off (and the parsed-request memo bypassed)."""
+    with monkeypatch.context() as m:
+        m.setattr(values.lean, "plan", lambda *a, **k: None)
+        m.setattr(values, "_cached_request", values._cached_request.__wrapped__)
+        return sphsym.value(*args, **kwargs)
+
+
+def _fields(r: sphsym.Result) -> tuple:
+    return r.value, r.error_bound, r.bound, r.method, r.rigorous, r.omega, r.gamma, r.convention
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=st.sampled_from(("dvx", "dvz")), omega=omegas(), convention=st.sampled_from(CONVENTIONS),
+       profile=st.sampled_from(PROFILES), digits=st.integers(1, 60),
+       gamma=st.sampled_from((None, "2", "1.4", Fraction(7, 5), "1.000001")))
+def test_lean_prints_what_the_general_path_prints(monkeypatch, name, omega, convention, profile, digits, gamma):
+    kwargs = dict(digits=digits, convention=convention, profile=profile, gamma=gamma)
+    fast = sphsym.value(name, omega, **kwargs)
+    slow = _general(monkeypatch, name, omega, **kwargs)
+    assert _fields(fast) == _fields(slow)
+    assert fast.estimate == slow.estimate  # the same exact midpoint and radius
+
+
+@pytest.mark.parametrize("digits", [15, 50, 1000])
+def test_lean_at_high_precision(monkeypatch, digits):
+    for w in ("2", "0.5", "1e-9", "1e9"):
+        assert _fields(sphsym.value("dvz", w, digits=digits)) == _fields(_general(monkeypatch, "dvz", w, digits=digits))
+
+
+def test_the_lean_path_is_taken_and_the_estimate_is_made_only_when_read():
+    r = sphsym.value("dvz", "2", digits=20)
+    assert not isinstance(r.source, sphsym.Estimate)  # the lean path left a maker, not Fractions
+    est = r.estimate
+    assert isinstance(est.mid, Fraction) and r.estimate is est  # made once
+    assert rounds_uniquely(est, 20) and render(est, 20)[:2] == (r.value, r.error_bound)
+
+
+def test_a_ball_that_does_not_round_uniquely_gives_none_and_render_parts_agrees():
+    # 0.125 +- 1e-9 at 2 digits straddles 0.12 | 0.13; 0.125001 does not.
+    assert render_if_unique(125, 1000, 1, 10**9, 2) is None
+    got = render_if_unique(125001, 1000000, 1, 10**9, 2)
+    assert got == render_parts(125001, 1000000, 1, 10**9, "relative", 2)[:2]
+    assert render_if_unique(0, 1, 1, 10**9, 3) is None  # zero inside
+    assert render_if_unique(1, 1, 1, 10, 5) is None  # the radius certifies fewer than 5 digits
+
+
+@given(n=st.integers(-10**40, 10**40).filter(bool), d=st.integers(1, 10**30), rn=st.integers(0, 10**6),
+       rd=st.integers(1, 10**45), digits=st.integers(1, 30))
+def test_render_if_unique_is_render_parts_when_it_answers(n, d, rn, rd, digits):
+    got = render_if_unique(n, d, rn, rd, digits)
+    if got is not None:
+        assert got == render_parts(n, d, rn, rd, "relative", digits)[:2]
+
+
+def test_no_plan_where_the_general_path_must_run():
+    s = sphsym.make_setting()
+    assert lean.plan("dvz", (2, 2), s, "closed-arb") is None  # another method
+    assert lean.plan("Sxx", None, s, "auto") is None  # not an integral quantity
+    assert lean.plan("dvz", (2, 2), s, "auto") is not None
+
+
+@settings(max_examples=15, deadline=None)
+@given(ws=st.lists(omegas(), min_size=1, max_size=12), convention=st.sampled_from(CONVENTIONS),
+       digits=st.integers(1, 60), name=st.sampled_from(("dvx", "dvz", "Szz")))
+def test_the_batch_gives_what_value_gives(ws, convention, digits, name):
+    batch = sphsym.values(name, ws, digits=digits, convention=convention)
+    assert [_fields(r) for r in batch] == [_fields(sphsym.value(name, w, digits=digits, convention=convention))
+                                           for w in ws]
+
+
+def test_the_batch_refuses_a_bad_omega_before_any_work():
+    from sphsym.errors import InputError
+
+    with pytest.raises(InputError, match="omega"):
+        sphsym.values("dvz", ["2", "-1"], digits=10)
+    with pytest.raises(InputError, match="drop them"):
+        sphsym.values("dvz", ["2"], digits=10, path="direct")
