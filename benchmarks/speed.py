@@ -523,9 +523,10 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
 def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int = 3) -> dict:
     """CPU time of sphsym's compiled gradient against benchmarks/hand_kernel.py on the same offsets
     (both compiled before timing; best of ``repeats``)."""
+    from sphsym.benchmarks import hand_kernel
+
     from sphsym.api.compiled_kernel import gradients
     from sphsym.api.particles import kernel
-    from sphsym.benchmarks import hand_kernel
 
     ker = kernel(omega, "chain-volume-full")
     rng = np.random.default_rng(1)
