@@ -511,46 +511,64 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       tp["ours_per_s"] >= 2e7, detail))
     _say(progress, "kernel gradients against a hand-written numba loop")
     hand = against_hand_written(n=200_000 if quick else 2_000_000)
+    worst = hand["worst"]
     out.append(Target("compiled kernel", "sphsym.kernel_gradient within 1.5x of a hand-written numba loop of the "
-                      "same kernel (benchmarks/hand_kernel.py)",
-                      f"{hand['ratio']:.2f}x the hand-written loop's time ({hand['ours_per_s']:.3g} against "
-                      f"{hand['hand_per_s']:.3g} offsets/s, all three components)", hand["ratio"] <= 1.5,
-                      f"cubic spline, paper ellipsoid omega = 2, chain-volume-full, {hand['n']} offsets; max relative "
-                      f"difference {hand['max_rel_diff']:.1e}; the numpy path: {hand['numpy_per_s']:.3g}/s"))
+                      "same kernel (benchmarks/hand_kernel.py), for every profile and convention",
+                      f"{hand['ratio']:.2f}x the hand-written loop's time (worst: {worst['profile']}, "
+                      f"{worst['convention']}; {worst['ours_per_s']:.3g} against {worst['hand_per_s']:.3g} offsets/s, "
+                      "all three components)", hand["ratio"] <= 1.5,
+                      "; ".join(f"{c['profile']} {c['convention']}: {c['ratio']:.2f}x ({c['ours_per_s']:.3g}/s; numpy "
+                                f"path {c['numpy_per_s']:.3g}/s; max relative difference {c['max_rel_diff']:.1e})"
+                                for c in hand["cases"])
+                      + f"; paper ellipsoid omega = 2, {hand['n']} offsets. No hand-written loop for the other "
+                      "conventions; against the numpy path: "
+                      + ", ".join(f"{o['convention']} {o['ours_per_s']:.3g}/s vs {o['numpy_per_s']:.3g}/s"
+                                  for o in hand["others"])))
     return out
 
 
+#: The (profile, convention) pairs timed against a hand-written loop: the hand loops exist for
+#: chain-volume-full (benchmarks/hand_kernel.py), as an ASPH code writes it.
+HAND_CASES = (("monaghan-lattanzio", "chain-volume-full"), ("wendland-c2", "chain-volume-full"))
+#: Conventions timed against the numpy path only (no hand-written loop of theirs).
+OTHER_CONVENTIONS = ("consistent", "chain-angular-full", "chain-volume-ratio")
+
+
 def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int = 3) -> dict:
-    """CPU time of sphsym's compiled gradient against benchmarks/hand_kernel.py on the same offsets
-    (both compiled before timing; best of ``repeats``)."""
+    """CPU time of sphsym's compiled gradient against benchmarks/hand_kernel.py on the same offsets,
+    per profile (both compiled before timing; best of ``repeats``), and against the numpy path
+    for the other conventions."""
     from sphsym.benchmarks import hand_kernel
 
     from sphsym.api.compiled_kernel import gradients
-    from sphsym.api.particles import kernel
+    from sphsym.api.particles import best_cpu, kernel
 
-    ker = kernel(omega, "chain-volume-full")
     rng = np.random.default_rng(1)
-    d = rng.uniform(-2.2 * ker.reach, 2.2 * ker.reach, size=(n, 3))
     w = float(Fraction(omega))
-    gradients(ker.setting, d[:8], 1.0)
-    hand_kernel.gradients(d[:8], w, 1.0)
-
-    def cpu(fn) -> float:
-        best = float("inf")
-        for _ in range(repeats):
-            t = time.process_time()
-            fn()
-            best = min(best, time.process_time() - t)
-        return best
-
-    ours = cpu(lambda: gradients(ker.setting, d, 1.0))
-    hand = cpu(lambda: hand_kernel.gradients(d, w, 1.0))
-    numpy_path = cpu(lambda: [ker.setting and _numpy_component(ker, d, k) for k in range(3)])
-    a, b = gradients(ker.setting, d, 1.0), hand_kernel.gradients(d, w, 1.0)
-    ok = np.isfinite(a) & np.isfinite(b)
-    diff = float(np.max(np.abs(a[ok] - b[ok])) / max(np.max(np.abs(b[ok])), 1e-300))
-    return {"n": n, "ours_per_s": n / ours, "hand_per_s": n / hand, "numpy_per_s": n / numpy_path,
-            "ratio": ours / hand, "max_rel_diff": diff}
+    cases = []
+    for profile, conv in HAND_CASES:
+        ker = kernel(omega, conv, profile)
+        d = rng.uniform(-2.2 * ker.reach, 2.2 * ker.reach, size=(n, 3))
+        gradients(ker.setting, d[:8], 1.0)
+        hand_kernel.gradients(d[:8], w, 1.0, profile)
+        ours = best_cpu(lambda: gradients(ker.setting, d, 1.0), repeats)
+        hand = best_cpu(lambda: hand_kernel.gradients(d, w, 1.0, profile), repeats)
+        numpy_path = best_cpu(lambda: [_numpy_component(ker, d, k) for k in range(3)], repeats)
+        a, b = gradients(ker.setting, d, 1.0), hand_kernel.gradients(d, w, 1.0, profile)
+        ok = np.isfinite(a) & np.isfinite(b)
+        diff = float(np.max(np.abs(a[ok] - b[ok])) / max(np.max(np.abs(b[ok])), 1e-300))
+        cases.append({"profile": profile, "convention": conv, "ours_per_s": n / ours, "hand_per_s": n / hand,
+                      "numpy_per_s": n / numpy_path, "ratio": ours / hand, "max_rel_diff": diff})
+    others = []
+    for conv in OTHER_CONVENTIONS:
+        ker = kernel(omega, conv)
+        d = rng.uniform(-2.2 * ker.reach, 2.2 * ker.reach, size=(n, 3))
+        gradients(ker.setting, d[:8], 1.0)
+        ours = best_cpu(lambda: gradients(ker.setting, d, 1.0), repeats)
+        numpy_path = best_cpu(lambda: [_numpy_component(ker, d, k) for k in range(3)], repeats)
+        others.append({"convention": conv, "ours_per_s": n / ours, "numpy_per_s": n / numpy_path})
+    worst = max(cases, key=lambda c: c["ratio"])
+    return {"n": n, "cases": cases, "others": others, "ratio": worst["ratio"], "worst": worst}
 
 
 def _numpy_component(ker, d: np.ndarray, k: int) -> np.ndarray:

@@ -69,6 +69,6 @@ def test_only_sympys_printer_writes_the_source():
 
     src = _source(kernel("2", "consistent").setting)
     names = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", src))
-    allowed = {"def", "for", "in", "range", "if", "elif", "else", "math", "sqrt", "pi", "d", "shape", "out", "i",
+    allowed = {"def", "for", "in", "range", "if", "elif", "else", "not", "continue", "math", "sqrt", "pi", "d", "shape", "out", "i",
                "x", "y", "z", "h0", "h_value", "qq", "_grad_all", "exp", "e"}
     assert names - allowed <= {n for n in names if re.fullmatch(r"t[0-9]+", n)}, names - allowed

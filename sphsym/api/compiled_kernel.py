@@ -33,8 +33,8 @@ from sphsym.model.symbols import X, h0, q
 
 
 class _Printer(PythonCodePrinter):
-    """math.* calls and float literals; integer powers as repeated products (numba's pow of
-    a float by a small int is slower than the product, and exact to the same rounding)."""
+    """math.* calls and float literals; integer and half-integer powers as products and one
+    square root (numba's pow is several times slower than the product it replaces)."""
 
     def _print_Pow(self, expr, rational=False):
         base, e = expr.args
@@ -46,6 +46,10 @@ class _Printer(PythonCodePrinter):
             return f"math.sqrt({self._print(base)})"
         if e == -sp.Rational(1, 2):
             return f"(1.0/math.sqrt({self._print(base)}))"
+        if e.is_Rational and e.q == 2 and abs(e.p) <= 9:  # b**(n/2): b**((n-1)/2) sqrt(b), no pow call (LLVM
+            b = self.parenthesize(base, 100)             # shares the sqrt with the one CSE already made)
+            prod = "*".join([b] * ((abs(int(e.p)) - 1) // 2) + [f"math.sqrt({self._print(base)})"])
+            return f"({prod})" if e > 0 else f"(1.0/({prod}))"
         return super()._print_Pow(expr, rational=rational)
 
     def _print_Symbol(self, expr):
@@ -71,27 +75,56 @@ def _source(setting: Setting) -> str:
     x, y, z = X
     lines = ["def _grad_all(d, h_value, out):",
              "    for i in range(d.shape[0]):",
-             "        x = d[i, 0]", "        y = d[i, 1]", "        z = d[i, 2]", "        h0 = h_value",
-             f"        qq = {printer.doprint(_argument(shape))}"]
+             "        x = d[i, 0]", "        y = d[i, 1]", "        z = d[i, 2]", "        h0 = h_value"]
     # The profile's argument r/h is the loop's qq, computed once: it is replaced by a symbol
     # before the pieces are substituted, so f(q) and f'(q) are polynomials in qq.
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
     argument = rr / h_cartesian(shape)
     qq = sp.Symbol("qq", nonnegative=True)
     grads = [gradient(shape, conv, k, profile).xreplace({argument: qq}) for k in range(3)]
-    keyword = "if"
-    for poly, upper in profile.pieces:
-        comps = [g.replace(f, sp.Lambda(q, poly)).doit() for g in grads]
-        subs, reduced = sp.cse(comps, symbols=sp.numbered_symbols("t"))
-        lines.append(f"        {keyword} qq < {float(upper)!r}:")
-        for sym, expr in subs:
-            lines.append(f"            {sym} = {printer.doprint(expr)}")
-        for k, expr in enumerate(reduced):
-            lines.append(f"            out[i, {k}] = {printer.doprint(expr)}")
-        keyword = "elif"
-    lines += ["        else:", "            out[i, 0] = 0.0", "            out[i, 1] = 0.0", "            out[i, 2] = 0.0"]
+    pieces = [[g.replace(f, sp.Lambda(q, poly)).doit() for g in grads] for poly, _ in profile.pieces]
+    # One CSE over qq and every piece's three components: what they share (|d|, the square
+    # root of the shape's quadratic form) is computed once, before the branch, as a hand-written
+    # loop has it; what one piece alone uses stays in its branch.
+    subs, reduced = sp.cse([_argument(shape), *(c for comps in pieces for c in comps)],
+                           symbols=sp.numbered_symbols("t"))
+    owners = _owners(subs, reduced)
+    placed = {"qq": [], "shared": [], **{j: [] for j in range(len(pieces))}}
+    for sym, expr in subs:
+        users = owners[sym]
+        where = "qq" if "qq" in users else ("shared" if len(users) > 1 else next(iter(users)))
+        placed[where].append(f"{printer.doprint(expr)}")
+        placed[where][-1] = f"{sym} = {placed[where][-1]}"
+    lines += [f"        {line}" for line in placed["qq"]]
+    lines += [f"        qq = {printer.doprint(reduced[0])}",
+              # "not <" sends a NaN qq (the offset 0, where r/h is 0/0) to zero, as the numpy path does:
+              # the gradient of an even kernel at its own centre.
+              f"        if not qq < {float(profile.support)!r}:",
+              "            out[i, 0] = 0.0", "            out[i, 1] = 0.0", "            out[i, 2] = 0.0",
+              "            continue"]
+    lines += [f"        {line}" for line in placed["shared"]]
+    for j, (_, upper) in enumerate(profile.pieces):
+        last = j == len(pieces) - 1
+        lines.append("        else:" if last else f"        {'if' if j == 0 else 'elif'} qq < {float(upper)!r}:")
+        lines += [f"            {line}" for line in placed[j]]
+        for k in range(3):
+            lines.append(f"            out[i, {k}] = {printer.doprint(reduced[1 + 3 * j + k])}")
     del x, y, z
     return "\n".join(lines) + "\n"
+
+
+def _owners(subs: list[tuple[sp.Symbol, sp.Expr]], reduced: list[sp.Expr]) -> dict[sp.Symbol, set]:
+    """For each CSE temporary, who needs it, directly or through another temporary: "qq"
+    (the argument, reduced[0]) or the index of a piece (reduced[1 + 3 j + k])."""
+    owners: dict[sp.Symbol, set] = {sym: set() for sym, _ in subs}
+    for i, expr in enumerate(reduced):
+        who = "qq" if i == 0 else (i - 1) // 3
+        for sym in expr.free_symbols & owners.keys():
+            owners[sym].add(who)
+    for sym, expr in reversed(subs):  # temporaries come in dependency order: pass needs backwards
+        for dep in expr.free_symbols & owners.keys():
+            owners[dep] |= owners[sym]
+    return owners
 
 
 def _argument(shape) -> sp.Expr:

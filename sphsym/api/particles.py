@@ -395,6 +395,17 @@ def kernel_gradient(*, profile: object = None, shape: object = "paper-ellipsoid"
 
 # --- Speed -----------------------------------------------------------------------------
 
+def best_cpu(fn: Callable[[], object], repeats: int = 3) -> float:
+    """The least CPU time (this process) of ``repeats`` calls of ``fn``: CPU, not wall, so a
+    loaded machine does not inflate it; the least, because noise only ever adds."""
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t)
+    return best
+
+
 def throughput(*, n: int = 2_000_000, omega: str = "2", conv: str = "consistent", h: float = 4.0,
                repeats: int = 3) -> dict:
     """Kernel-gradient evaluations per CPU second (one component), ours against the obvious
@@ -410,17 +421,9 @@ def throughput(*, n: int = 2_000_000, omega: str = "2", conv: str = "consistent"
     whole = gradient(shape, ker.convention, 2, profile).replace(f, sp.Lambda(q, pw)).doit()
     baseline = sp.lambdify((*X, h0), whole, "numpy")
 
-    def cpu(fn) -> float:
-        best = float("inf")
-        for _ in range(repeats):
-            t = time.process_time()
-            fn()
-            best = min(best, time.process_time() - t)
-        return best
-
-    ours = cpu(lambda: ker.grad(d, 2, h))
+    ours = best_cpu(lambda: ker.grad(d, 2, h), repeats)
     with np.errstate(all="ignore"):
-        base = cpu(lambda: baseline(d[:, 0], d[:, 1], d[:, 2], h))
+        base = best_cpu(lambda: baseline(d[:, 0], d[:, 1], d[:, 2], h), repeats)
         a, b = ker.grad(d, 2, h), np.nan_to_num(np.asarray(baseline(d[:, 0], d[:, 1], d[:, 2], h), dtype=float))
     agree = float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
     return {"evaluations": n, "ours_per_s": n / ours, "baseline_per_s": n / base, "max_rel_diff": agree,

@@ -45,13 +45,24 @@ class KernelProfile:
             lower = upper
         return sp.nsimplify(sp.simplify(total))
 
+    @cached_property
+    def _moments(self) -> dict[tuple[str, int], sp.Rational]:
+        """Moments already integrated: a cold check asks for the same few hundreds of times."""
+        return {}
+
     def moment(self, n: int) -> sp.Rational:
         """m_n = integral of q**n f(q) dq over the support."""
-        return self._integrate(lambda p: q**n * p)
+        key = ("m", n)
+        if key not in self._moments:
+            self._moments[key] = self._integrate(lambda p: q**n * p)
+        return self._moments[key]
 
     def derivative_moment(self, n: int) -> sp.Rational:
         """m'_n = integral of q**n f'(q) dq (integrated piece by piece, no parts)."""
-        return self._integrate(lambda p: q**n * sp.diff(p, q))
+        key = ("dm", n)
+        if key not in self._moments:
+            self._moments[key] = self._integrate(lambda p: q**n * sp.diff(p, q))
+        return self._moments[key]
 
     @cached_property
     def normalisation(self) -> sp.Expr:
