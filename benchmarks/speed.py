@@ -518,7 +518,8 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       f"{worst['convention']}; {worst['ours_per_s']:.3g} against {worst['hand_per_s']:.3g} offsets/s, "
                       "all three components)", hand["ratio"] <= 1.5,
                       "; ".join(f"{c['profile']} {c['convention']}: {c['ratio']:.2f}x ({c['ours_per_s']:.3g}/s; numpy "
-                                f"path {c['numpy_per_s']:.3g}/s; max relative difference {c['max_rel_diff']:.1e})"
+                                f"path {c['numpy_per_s']:.3g}/s; fused sum of d^l dW/dx^k {c['fused_per_s']:.3g}/s; "
+                                f"max relative difference {c['max_rel_diff']:.1e})"
                                 for c in hand["cases"])
                       + f"; paper ellipsoid omega = 2, {hand['n']} offsets. No hand-written loop for the other "
                       "conventions; against the numpy path: "
@@ -540,7 +541,7 @@ def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int =
     for the other conventions."""
     from sphsym.benchmarks import hand_kernel
 
-    from sphsym.api.compiled_kernel import gradients
+    from sphsym.api.compiled_kernel import gradients, moment_sums
     from sphsym.api.particles import best_cpu, kernel
 
     rng = np.random.default_rng(1)
@@ -550,6 +551,7 @@ def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int =
         ker = kernel(omega, conv, profile)
         d = rng.uniform(-2.2 * ker.reach, 2.2 * ker.reach, size=(n, 3))
         gradients(ker.setting, d[:8], 1.0)
+        moment_sums(ker.setting, d[:8], 1.0)
         hand_kernel.gradients(d[:8], w, 1.0, profile)
         ours = best_cpu(lambda: gradients(ker.setting, d, 1.0), repeats)
         hand = best_cpu(lambda: hand_kernel.gradients(d, w, 1.0, profile), repeats)
@@ -557,8 +559,10 @@ def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int =
         a, b = gradients(ker.setting, d, 1.0), hand_kernel.gradients(d, w, 1.0, profile)
         ok = np.isfinite(a) & np.isfinite(b)
         diff = float(np.max(np.abs(a[ok] - b[ok])) / max(np.max(np.abs(b[ok])), 1e-300))
+        fused = best_cpu(lambda: moment_sums(ker.setting, d, 1.0), repeats)
         cases.append({"profile": profile, "convention": conv, "ours_per_s": n / ours, "hand_per_s": n / hand,
-                      "numpy_per_s": n / numpy_path, "ratio": ours / hand, "max_rel_diff": diff})
+                      "numpy_per_s": n / numpy_path, "ratio": ours / hand, "max_rel_diff": diff,
+                      "fused_per_s": n / fused})
     others = []
     for conv in OTHER_CONVENTIONS:
         ker = kernel(omega, conv)

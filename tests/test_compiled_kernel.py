@@ -72,3 +72,18 @@ def test_only_sympys_printer_writes_the_source():
     allowed = {"def", "for", "in", "range", "if", "elif", "else", "not", "continue", "math", "sqrt", "pi", "d", "shape", "out", "i",
                "x", "y", "z", "h0", "h_value", "qq", "_grad_all", "exp", "e"}
     assert names - allowed <= {n for n in names if re.fullmatch(r"t[0-9]+", n)}, names - allowed
+
+
+@pytest.mark.parametrize("conv", CHAIN)
+@pytest.mark.parametrize("profile", ["monaghan-lattanzio", "wendland-c2"])
+def test_the_fused_moment_sum_is_the_sum_of_the_gradients(conv, profile):
+    from sphsym.api.compiled_kernel import gradients, moment_sums
+
+    ker = kernel("2", conv, profile)
+    d = np.random.default_rng(5).uniform(-2.5, 2.5, size=(20_000, 3))
+    d[0] = 0.0  # the particle itself adds nothing
+    m = moment_sums(ker.setting, d, 1.3)
+    g = gradients(ker.setting, d, 1.3)
+    expect = np.einsum("il,ik->lk", d, np.nan_to_num(g))
+    assert np.allclose(m, expect, rtol=1e-12, atol=1e-12 * np.abs(expect).max())
+    assert abs(expect[2, 2]) > 0  # not a comparison of zeros

@@ -66,14 +66,19 @@ class _Printer(PythonCodePrinter):
         return repr(float(expr))
 
 
-def _source(setting: Setting) -> str:
+def _source(setting: Setting, mode: str = "each") -> str:
+    """The loop's source.  ``mode="each"``: ``_grad_all(d, h0, out)`` writes grad W of every
+    offset into out (N, 3).  ``mode="sum"``: ``_moment_sums(d, h0, out)`` adds
+    sum_i d_i^l dW/dx^k(d_i) into out[l, k] (3, 3) in the same pass, with no (N, 3) array."""
     from sphsym.derivation.cartesian import gradient, h_cartesian
 
     profile, shape, conv = setting.profile, setting.shape_object, setting.convention
     f = sp.Function("f")
     printer = _Printer({"fully_qualified_modules": True})
     x, y, z = X
-    lines = ["def _grad_all(d, h_value, out):",
+    each = mode == "each"
+    lines = ["def _grad_all(d, h_value, out):" if each else "def _moment_sums(d, h_value, out):",
+             *([] if each else [f"    s{a}{b} = 0.0" for a in range(3) for b in range(3)]),
              "    for i in range(d.shape[0]):",
              "        x = d[i, 0]", "        y = d[i, 1]", "        z = d[i, 2]", "        h0 = h_value"]
     # The profile's argument r/h is the loop's qq, computed once: it is replaced by a symbol
@@ -100,7 +105,8 @@ def _source(setting: Setting) -> str:
               # "not <" sends a NaN qq (the offset 0, where r/h is 0/0) to zero, as the numpy path does:
               # the gradient of an even kernel at its own centre.
               f"        if not qq < {float(profile.support)!r}:",
-              "            out[i, 0] = 0.0", "            out[i, 1] = 0.0", "            out[i, 2] = 0.0",
+              *(["            out[i, 0] = 0.0", "            out[i, 1] = 0.0", "            out[i, 2] = 0.0"]
+                if each else []),
               "            continue"]
     lines += [f"        {line}" for line in placed["shared"]]
     for j, (_, upper) in enumerate(profile.pieces):
@@ -108,7 +114,12 @@ def _source(setting: Setting) -> str:
         lines.append("        else:" if last else f"        {'if' if j == 0 else 'elif'} qq < {float(upper)!r}:")
         lines += [f"            {line}" for line in placed[j]]
         for k in range(3):
-            lines.append(f"            out[i, {k}] = {printer.doprint(reduced[1 + 3 * j + k])}")
+            target = f"out[i, {k}]" if each else f"g{k}"
+            lines.append(f"            {target} = {printer.doprint(reduced[1 + 3 * j + k])}")
+        if not each:
+            lines += [f"            s{a}{b} += {'xyz'[a]} * g{b}" for a in range(3) for b in range(3)]
+    if not each:
+        lines += [f"    out[{a}, {b}] += s{a}{b}" for a in range(3) for b in range(3)]
     del x, y, z
     return "\n".join(lines) + "\n"
 
@@ -148,15 +159,16 @@ def _numba():
 
 
 @lru_cache(maxsize=32)
-def compiled_loop(setting: Setting) -> Callable[[np.ndarray, float, np.ndarray], None] | None:
-    """The compiled loop ``loop(d, h0, out)`` of a setting (None without numba)."""
+def compiled_loop(setting: Setting, mode: str = "each") -> Callable[[np.ndarray, float, np.ndarray], None] | None:
+    """The compiled loop ``loop(d, h0, out)`` of a setting (None without numba); ``mode`` as
+    :func:`_source` has it."""
     numba = _numba()
     if numba is None:
         return None
     namespace: dict = {"math": math}
-    exec(compile(_source(setting), f"<sphsym kernel gradient: {setting.profile.name}>", "exec"), namespace)  # noqa: S102 - SymPy's printer wrote it
+    exec(compile(_source(setting, mode), f"<sphsym kernel gradient: {setting.profile.name}>", "exec"), namespace)  # noqa: S102 - SymPy's printer wrote it
     # error_model="numpy": r = 0 gives nan (as the numpy path does), never an exception in the loop.
-    return numba.njit(nogil=True, error_model="numpy")(namespace["_grad_all"])
+    return numba.njit(nogil=True, error_model="numpy")(namespace["_grad_all" if mode == "each" else "_moment_sums"])
 
 
 def gradients(setting: Setting, d: np.ndarray, h: float) -> np.ndarray | None:
@@ -170,4 +182,15 @@ def gradients(setting: Setting, d: np.ndarray, h: float) -> np.ndarray | None:
     return out
 
 
-__all__ = ["compiled_loop", "gradients"]
+def moment_sums(setting: Setting, d: np.ndarray, h: float) -> np.ndarray | None:
+    """M[l, k] = sum_i d_i^l dW/dx^k(d_i) over the offsets ``d`` (N, 3) in one fused pass (no
+    (N, 3) gradient array), or None without numba.  Offsets at r = 0 add nothing."""
+    loop = compiled_loop(setting, "sum")
+    if loop is None:
+        return None
+    out = np.zeros((3, 3))
+    loop(np.ascontiguousarray(d, dtype=np.float64), float(h), out)
+    return out
+
+
+__all__ = ["compiled_loop", "gradients", "moment_sums"]

@@ -200,6 +200,12 @@ def neighbours(pts: np.ndarray, centre: np.ndarray, radius: float, *, tree: cKDT
 def momentum_sum(d: np.ndarray, ker: Kernel, axis: str, h: float) -> float:
     """(gamma - 1) sum_j d^k dW/dx^k(d_j) with C^k = 1, u_i = 0, unit volume per particle."""
     k = AXIS_INDEX[axis]
+    if len(d) >= COMPILED_FROM:  # the fused loop: sum d^k dW/dx^k in one pass, no gradient array
+        from sphsym.api.compiled_kernel import moment_sums
+
+        m = moment_sums(ker.setting, d, h)
+        if m is not None:
+            return float(float(ker.setting.gamma - 1) * m[k, k])
     return float(float(ker.setting.gamma - 1) * np.sum(d[:, k] * ker.grad(d, k, h)))
 
 
