@@ -424,20 +424,38 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
             ours, _, _ = _time(lambda: value("dvz", w, digits=digits), 21)
             per.append(ours / bare)
         overhead.append((digits, statistics.median(per)))
-    worst_overhead = max(o for _, o in overhead)
-    out.append(Target("value overhead", "sphsym.value within 3x of the bare arb evaluation of the same form",
-                      f"{worst_overhead:.1f}x (worst median over omega = 1e-12, 1/2, 2, 1e12)", worst_overhead <= 3,
-                      "; ".join(f"{d} digits: {o:.1f}x" for d, o in overhead)
-                      + "; bare: the compiled A + B L(s) ball at the precision value's loop ends at, dvz, paper"))
-    # 1c. Startup: a whole process.
+    low = max(o for d, o in overhead if d <= 50)
+    high = dict(overhead)[1000]
+    detail = ("; ".join(f"{d} digits: {o:.1f}x" for d, o in overhead)
+              + "; bare: the compiled A + B L(s) ball at the precision value's loop starts at (dvz, paper, the same "
+              "call the lean path makes). What is left is Python: parsing nothing (the options are remembered), "
+              "but the exact rounding to the printed decimal and the bound in integers (about 10 us), the "
+              "Result (about 5 us) and the ball's mantissa read out (about 4 us)")
+    out.append(Target("value overhead, 15-50 digits", "sphsym.value within 3x of the bare arb evaluation of the "
+                      "same form", f"{low:.1f}x (worst median over omega = 1e-12, 1/2, 2, 1e12)", low <= 3, detail))
+    out.append(Target("value overhead, 1000 digits", "sphsym.value within 2x of the bare arb evaluation",
+                      f"{high:.1f}x", high <= 2, detail))
+    # 1b'. Certified values in bulk: one precision for the batch (sphsym.values(..., digits=D)).
+    bulk = certified_bulk(n=200 if quick else 1000)
+    worst_bulk = max(r for _, r, _, _ in bulk)
+    out.append(Target("certified values in bulk", "sphsym.values(q, omegas, digits=D) within 1.5x of bare arb per "
+                      "value for >= 1000 values", f"{worst_bulk:.2f}x (worst over 15, 50, 1000 digits)",
+                      worst_bulk <= 1.5,
+                      "; ".join(f"{d} digits: {r:.2f}x ({ours * 1e6:.0f} us against {bare * 1e6:.0f} us per value)"
+                                for d, r, ours, bare in bulk)
+                      + f"; dvz, {200 if quick else 1000} omegas in 0.5..1.5 (exact decimals); bare: the compiled "
+                      "form's ball per omega at the batch's precision, in one loop"))
+    # 1c. Startup: a whole process, CPU and wall.
     env = dict(os.environ)
     _child_cpu(["value", "dvz", "--omega", "2"], env)  # the derivation into the cache first
-    starts = [_child_cpu(["value", "dvz", "--omega", "2"], env)[0] for _ in range(5)]
-    start = statistics.median(starts)
-    out.append(Target("startup", "`sphsym value dvz --omega 2` as a whole process under 0.5 s",
-                      f"{start:.2f} s CPU (median of 5, cached derivation)", start < 0.5,
+    starts = [_child_cpu(["value", "dvz", "--omega", "2"], env) for _ in range(5)]
+    walls = [_child_wall(["value", "dvz", "--omega", "2"], env) for _ in range(5)]
+    start, wall = statistics.median(c for c, _ in starts), statistics.median(walls)
+    out.append(Target("startup", "`sphsym value dvz --omega 2` as a whole process under 0.3 s wall",
+                      f"{wall:.2f} s wall, {start:.2f} s CPU (medians of 5, cached derivation)", wall < 0.3,
                       "the SymPy-free path (sphsym.api.fast): the A + B L(s) form kept as a plain-data program "
-                      "and built over arb; importing SymPy alone would take 0.25-0.45 s"))
+                      "and built over arb; importing SymPy alone would take 0.25-0.45 s. Wall time includes "
+                      "the interpreter's own start (python -c pass) and whatever else the machine runs"))
     # 2. 1000 digits.
     slow = []
     for name in ("dvx", "dvz"):
@@ -479,14 +497,23 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       f"{med:.2f} s", med < 10, "sphsym.tables.table, omega 0.5..2"))
     # 5. sphsym check, cold and cached.
     if quick:
-        out.append(Target("check", "sphsym check under 60 s cold, under 5 s cached", "not measured (--quick)", None))
+        out.append(Target("check", "sphsym check under 30 s CPU cold, under 5 s cached", "not measured (--quick)",
+                          None))
     else:
         _say(progress, "sphsym check (cold, then cached)")
         cold, warm, ok = check_times()
-        out.append(Target("check", "sphsym check under 60 s cold, under 5 s cached",
+        out.append(Target("check", "sphsym check under 30 s CPU cold, under 5 s cached",
                           f"{cold:.1f} s cold, {warm:.1f} s cached" + ("" if ok else " (check FAILED)"),
-                          ok and cold < 60 and warm < 5,
-                          "CPU time of `sphsym check --quiet` in a fresh cache folder, then again"))
+                          ok and cold < 30 and warm < 5,
+                          "CPU time of `sphsym check --quiet` in a fresh cache folder, then again. Cold, the time "
+                          "is SymPy's: the 75 checks derive every section's integrands, moments and closed forms "
+                          "under ten conventions (simplify, integrate, series), spread over thousands of calls with "
+                          "no single one dominating (profile in docs/benchmarks.md)"))
+    # 5b. The test suite: not run here (it takes longer than the rest of the bench together).
+    out.append(Target("test suite", "bash scripts/test.sh under 120 s CPU of pytest, no test weakened",
+                      "not measured by the bench", None,
+                      "the suite is timed by its own run (pytest --durations): see docs/benchmarks.md for the "
+                      "last measured time and where it goes"))
     # 6. Particle sums: kernel-gradient evaluations per CPU second, and the default particle scene.
     from sphsym.apps.particles import throughput
 
@@ -625,6 +652,45 @@ def scene_time() -> tuple[float, bool]:
     scene = Path(__file__).resolve().parents[1] / "scenes" / "particles.toml"
     with tempfile.TemporaryDirectory() as folder:
         return _child_cpu(["lattice", "--scene", str(scene), "--out", folder], dict(os.environ))
+
+
+def _child_wall(args: list[str], env: dict[str, str]) -> float:
+    """Wall seconds of ``python -m sphsym ARGS``: what a user waits for."""
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "sphsym", *args], env=env, check=False, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t
+
+
+def certified_bulk(*, n: int = 1000) -> list[tuple[int, float, float, float]]:
+    """(digits, ratio, ours per value, bare per value): sphsym.values(..., digits=D) over n
+    omegas against the bare ball of the same compiled form at each omega, in one loop at
+    the same precision (CPU, best of 3)."""
+    from flint import fmpq
+
+    from sphsym.api import lean
+    from sphsym.api.particles import best_cpu
+    from sphsym.api.values import _request
+
+    ws = [Fraction(1, 2) + Fraction(k, n) for k in range(n)]
+    out = []
+    for digits in (15, 50, 1000):
+        m = n if digits < 1000 else max(50, n // 5)
+        sub = ws[:m]
+        values("dvz", sub[:2], digits=digits)
+        p = _request("dvz", sub[0], None, digits, None, None, None, None, None, None).plan
+        f, _ = lean._form(p, sub[0])
+        prec = lean._goal(digits) + 30
+
+        def bare():
+            with ctx.workprec(prec):
+                for w in sub:
+                    f(arb(fmpq(w.numerator, w.denominator))).mid()
+
+        ours = best_cpu(lambda: values("dvz", sub, digits=digits), 3) / m
+        base = best_cpu(bare, 3) / m
+        out.append((digits, ours / base, ours, base))
+    return out
 
 
 def _child_cpu(args: list[str], env: dict[str, str]) -> tuple[float, bool]:
