@@ -28,7 +28,7 @@ def _general(monkeypatch: pytest.MonkeyPatch, *args, **kwargs) -> sphsym.Result:
     """The same call with the lean plan off (and the parsed-request memo bypassed)."""
     with monkeypatch.context() as m:
         m.setattr(values.lean, "plan", lambda *a, **k: None)
-        m.setattr(values, "_cached_request", values._cached_request.__wrapped__)
+        m.setattr(values, "_PREPARED", {})
         return sphsym.value(*args, **kwargs)
 
 
@@ -102,3 +102,29 @@ def test_the_batch_refuses_a_bad_omega_before_any_work():
         sphsym.values("dvz", ["2", "-1"], digits=10)
     with pytest.raises(InputError, match="drop them"):
         sphsym.values("dvz", ["2"], digits=10, path="direct")
+
+
+@given(a=st.integers(1, 10**40), rn=st.integers(1, 10**8), den=st.integers(1, 10**45), sign=st.sampled_from((1, -1)),
+       digits=st.integers(1, 30))
+def test_the_common_denominator_renderer_is_render_parts(a, rn, den, sign, digits):
+    """The lean path's own rounding (one denominator) answers only what render_parts prints, and
+    declines only a ball that is not unique, certifies fewer digits, or carries at its lower end."""
+    from sphsym.evaluation.estimate import _floor_log10, _round_half_even, unique_parts
+
+    got = render_if_unique(sign * a, den, rn, den, digits)
+    if got is not None:
+        assert got == render_parts(sign * a, den, rn, den, "relative", digits)[:2]
+        return
+    if a - rn <= 0 or a < 2 * rn * 10 ** (digits - 1) or not unique_parts(sign * a, den, rn, den, "relative", digits):
+        return
+    k = _floor_log10(a - rn, den) - digits + 1
+    n = _round_half_even((a - rn) * 10**-k, den) if k < 0 else _round_half_even(a - rn, den * 10**k)
+    assert n >= 10**digits  # the one case left: rounding the lower end carried into a new digit
+
+
+@pytest.mark.parametrize("name, omega, digits", [("dvz", "2", 1), ("dvz", "2", 2), ("dvx", "0.5", 1)])
+def test_a_rounding_that_carries_into_a_new_digit_is_taken_as_the_general_path_takes_it(monkeypatch, name, omega,
+                                                                                       digits):
+    # 0.968... at 1 digit is "1": the one-pass renderer declines the carry; the ball is unique all the same
+    fast, slow = sphsym.value(name, omega, digits=digits), _general(monkeypatch, name, omega, digits=digits)
+    assert _fields(fast) == _fields(slow) and fast.estimate == slow.estimate

@@ -55,6 +55,7 @@ class Plan:
     elementary_form: Any
     scale: Fraction  # gamma - 1
     scale_parts: tuple[int, int]  # gamma - 1 as (p, q)
+    scale_fmpz: tuple[Any, Any]  # the same as fmpz, for long mantissas
 
 
 #: Plans by (quantity name, setting); None where the lean path does not apply.
@@ -95,7 +96,8 @@ def _build(axis: tuple[int, int], setting: Any) -> Plan | None:
                 hypergeometric=compiled(cf.expr, (cf.param,), "arb"), hypergeometric_method="closed form (2F1), arb",
                 pole=ef is not None and ef.pole, closed_form=cf, elementary_form=ef,
                 scale=setting.gamma - 1,
-                scale_parts=((setting.gamma - 1).numerator, (setting.gamma - 1).denominator))
+                scale_parts=((setting.gamma - 1).numerator, (setting.gamma - 1).denominator),
+                scale_fmpz=(fmpz((setting.gamma - 1).numerator), fmpz((setting.gamma - 1).denominator)))
 
 
 def _form(p: Plan, omega: Fraction) -> tuple[Any, str]:
@@ -125,30 +127,29 @@ class Ball(NamedTuple):
 
 
 def _scaled(ball: Any, p: Plan, method: str) -> Ball:
-    """The ball times gamma - 1, exactly (mid man 2^exp p/q, radius likewise)."""
-    mn, md = _scale(*ball.mid().man_exp(), p.scale_parts)
-    rn, rd = _scale(*ball.rad().mid().man_exp(), p.scale_parts)
-    if max(md.bit_length(), rd.bit_length(), mn.bit_length()) >= SMALL_BITS:  # one kind for all four:
-        mn, md, rn, rd = fmpz(mn), fmpz(md), fmpz(rn), fmpz(rd)  # mixing converts on every operation
-    return Ball((mn, md, rn, rd), method)
+    """The ball times gamma - 1, exactly: mid = man 2^e p/q and radius = rman 2^re p/q over one
+    denominator q 2^-min(e, re), so rounding works on three integers."""
+    man, exp = ball.mid().man_exp()
+    rman, rexp = ball.rad().mid().man_exp()
+    exp, rexp = int(exp), int(rexp)
+    low = min(exp, rexp)
+    if man.bit_length() < SMALL_BITS and abs(low) < SMALL_BITS:  # short: Python ints, each operation cheaper
+        man, rman = int(man), int(rman)
+        num, den = p.scale_parts
+    else:  # long: all fmpz (mixing the two kinds converts on every operation)
+        num, den = p.scale_fmpz
+    mn, rn = (man << (exp - low)) * num, (rman << (rexp - low)) * num
+    if low >= 0:
+        mn, rn = mn << low, rn << low
+    else:
+        den = den << -low
+    return Ball((mn, den, rn, den), method)
 
 
 def _fraction(num: Any, den: Any) -> Fraction:
     """num/den (den > 0) as a Fraction, reduced by one gcd (FLINT's for long integers)."""
     g = num.gcd(den) if isinstance(num, fmpz) else math.gcd(num, den)
     return _coprime(int(num // g), int(den // g))
-
-
-def _scale(man: Any, exp: Any, scale: tuple[int, int]) -> tuple[Any, Any]:
-    """man 2^exp p/q as (numerator, denominator), not reduced: Python ints while short (a long
-    mantissa stays an fmpz: converting 3000 bits to a Python int and back costs 20 us)."""
-    exp = int(exp)
-    if man.bit_length() < SMALL_BITS and abs(exp) < SMALL_BITS:
-        man = int(man)
-    num, den = man * scale[0], scale[1]
-    if exp >= 0:
-        return num << exp, den
-    return num, den << -exp
 
 
 def estimate(p: Plan, omega: Fraction, digits: int) -> Ball | None:

@@ -8,6 +8,7 @@ evaluator as a :class:`~sphsym.api.quantities.Request`.
 from __future__ import annotations
 
 from dataclasses import replace
+from fractions import Fraction
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -19,7 +20,7 @@ from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quant
 from sphsym.api.result import Result, result_of
 from sphsym.errors import InputError, SphsymError, Unsupported
 from sphsym.evaluation.double import closed_form_double
-from sphsym.evaluation.estimate import Estimate, render_if_unique, rounds_uniquely
+from sphsym.evaluation.estimate import Estimate, render_if_unique, rounds_uniquely, unique_parts
 from sphsym.evaluation.methods import method as lookup_method
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
@@ -95,6 +96,7 @@ class Prepared(NamedTuple):
     plan: lean.Plan | None  # the lean path's plan, None where the general path runs
     labels: tuple[str, str, str]  # omega, gamma and convention as the Result prints them
     remember: bool  # whether the command line's fast path keeps this quantity's form
+    omega: Fraction | None  # the request's omega (read on every call)
 
 
 def prepare(q: Quantity, req: Request) -> Prepared:
@@ -102,7 +104,7 @@ def prepare(q: Quantity, req: Request) -> Prepared:
               q.name[5:] if not q.uses_convention else req.convention.name)
     remember = (q.axis is not None and req.method == "auto" and req.setting.profile is default_profile()
                 and req.setting.shape == "paper-ellipsoid")
-    return Prepared(q, req, lean.plan(q.name, q.axis, req.setting, req.method), labels, remember)
+    return Prepared(q, req, lean.plan(q.name, q.axis, req.setting, req.method), labels, remember, req.omega)
 
 
 @lru_cache(maxsize=256, typed=True)
@@ -122,11 +124,10 @@ def _with_omega(t: Prepared, omega: object) -> Prepared:
     w = inputs.positive(omega, "omega")
     r = t.request
     return Prepared(t.quantity, Request(r.setting, (("omega", w),), r.digits, r.method), t.plan,
-                    (inputs.text(w), *t.labels[1:]), t.remember)
+                    (inputs.text(w), *t.labels[1:]), t.remember, w)
 
 
-@lru_cache(maxsize=4096, typed=True)
-def _cached_request(*options: object) -> Prepared:
+def _parse(*options: object) -> Prepared:
     name, omega, *rest = options
     try:
         t = _template(name, *rest)
@@ -138,21 +139,28 @@ def _cached_request(*options: object) -> Prepared:
                             method=options[5], profile=options[6], shape=options[7], setting=options[8]))
 
 
+#: Prepared calls by their options and the types of the numeric ones (1, 1.0 and True hash
+#: alike but are not accepted alike); bounded, cleared when full.
+_PREPARED: dict[tuple, Prepared] = {}
+
+
 def _request(name: object, omega: object, gamma: object, digits: object, convention: object, method: object,
              profile: object, shape: object, setting: object, parameters: dict | None) -> Prepared:
     """:func:`request` and :func:`prepare`, remembered for options that hash (a repeated call
-    parses nothing).
-
-    ``typed=True`` keeps 1, 1.0 and True apart (they hash alike but are not accepted alike);
-    an unhashable option (a dict of parameters, a list) is parsed each time."""
-    options = (name, omega, gamma, digits, convention, method, profile, shape, setting)
+    parses nothing); an unhashable option (a dict of parameters, a list) is parsed each time."""
     if parameters is None:
+        key = (name, omega, gamma, digits, convention, method, profile, shape, setting, type(omega), type(gamma),
+               type(digits))
         try:
-            hash(options)
+            return _PREPARED[key]
+        except KeyError:
+            if len(_PREPARED) >= 4096:
+                _PREPARED.clear()
+            _PREPARED[key] = prepared = _parse(name, omega, gamma, digits, convention, method, profile,
+                                                        shape, setting)
+            return prepared
         except TypeError:
             pass
-        else:
-            return _cached_request(*options)
     return prepare(*request(name, omega, gamma=gamma, digits=digits, convention=convention,  # type: ignore[arg-type]
                             method=method, profile=profile, shape=shape, setting=setting,  # type: ignore[arg-type]
                             parameters=parameters))
@@ -223,18 +231,18 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     >>> value("dvx", "2", digits=12, profile="wendland-c2").value
     '-2.21231127511'
     """
-    q, req, p, labels, remember = _request(quantity_name, omega, gamma, digits, convention, method, profile, shape,
-                                           setting, parameters)
+    q, req, p, labels, remember, w = _request(quantity_name, omega, gamma, digits, convention, method, profile,
+                                              shape, setting, parameters)
     est: Estimate | lean.Ball | None = None
     rendered = None
     if p is not None:  # the lean path; None from it (a ball too wide) hands the request to the general one
         for guard in ROUNDING_GUARDS:
-            est = lean.estimate(p, req.omega, req.digits + guard)
+            est = lean.estimate(p, w, req.digits + guard)
             if est is None:
                 break
             rendered = render_if_unique(*est.parts, req.digits)
-            if rendered is not None:
-                break
+            if rendered is not None or unique_parts(*est.parts, "relative", req.digits):
+                break  # (the second test: a carry into a new digit, which the one-pass renderer leaves)
     if est is None:
         for guard in ROUNDING_GUARDS:
             est = q.evaluate(replace(req, digits=req.digits + guard))
@@ -265,8 +273,8 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
     if not items:
         return []
     options = dict(digits=digits, gamma=gamma, convention=convention, profile=profile, shape=shape, setting=setting)
-    q, req, p, labels, remember = _request(quantity_name, items[0], gamma, digits, convention, None, profile, shape,
-                                           setting, None)
+    q, req, p, labels, remember, _ = _request(quantity_name, items[0], gamma, digits, convention, None, profile,
+                                              shape, setting, None)
     if p is None:
         return [value(quantity_name, w, **options) for w in items]
     ws = [inputs.positive(w, "omega") for w in items]  # every omega checked before any work
@@ -279,7 +287,8 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
                 general.append(i)
                 continue
             rendered = render_if_unique(*ball.parts, req.digits)
-            if rendered is None and guard != ROUNDING_GUARDS[-1]:
+            if rendered is None and guard != ROUNDING_GUARDS[-1] and not unique_parts(*ball.parts, "relative",
+                                                                                       req.digits):
                 again.append(i)
                 continue
             out[i] = result_of(q.name, inputs.text(ws[i]), *labels[1:], req.digits, ball, rendered=rendered)

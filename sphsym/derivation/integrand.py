@@ -38,6 +38,39 @@ def axis_index(k: int | str) -> int:
     return k
 
 
+#: Derived forms by (Integrand, method, arguments): a cold check builds the same Integrand
+#: in several sections (the sphere, the paper's ellipsoid under every convention) and asks for
+#: the same gradients and moments; SymPy's work is done once per process.
+_DERIVED: dict[tuple, sp.Expr] = {}
+
+
+def _memoised(method):
+    """Cache a derivation step by (instance, arguments); an unhashable shape is not cached."""
+
+    def wrapper(self, *args):
+        try:
+            key = (self, method.__name__, args)
+            return _DERIVED[key]
+        except TypeError:
+            return method(self, *args)
+        except KeyError:
+            pass
+        out = method(self, *args)
+        if len(_DERIVED) >= 4096:  # a long session of many shapes: start again rather than grow
+            _DERIVED.clear()
+        _DERIVED[key] = out
+        return out
+
+    wrapper.__name__, wrapper.__qualname__, wrapper.__doc__ = method.__name__, method.__qualname__, method.__doc__
+    wrapper.__wrapped__ = method
+    return wrapper
+
+
+def clear() -> None:
+    """Forget every derived form (tests that swap a profile's pieces in place call this)."""
+    _DERIVED.clear()
+
+
 @dataclass(frozen=True)
 class Integrand:
     """The symbolic chain of Eqs. 9-11 for one shape, profile and convention."""
@@ -75,6 +108,7 @@ class Integrand:
             )
         return 1 / dtheta, 1 / dphi
 
+    @_memoised
     def gradient(self, k: int | str) -> sp.Expr:
         """dw/dx^k as a function of (r, theta, phi), with f left abstract (Eq. 9)."""
         k = axis_index(k)
@@ -89,6 +123,7 @@ class Integrand:
         return grad.subs(n_sym, self._normalisation)
 
     # -- Eq. 11 ----------------------------------------------------------------
+    @_memoised
     def angular(self, k: int | str, l: int | str | None) -> sp.Expr:
         """A_kl(theta, phi): the radial integral of r^2 x^l dw/dx^k done exactly.
 
@@ -128,6 +163,7 @@ class Integrand:
         return sp.simplify(self.angular(k, l))
 
     # -- phi reduced, then u = cos(theta) -------------------------------------------
+    @_memoised
     def reduced(self, k: int | str, l: int | str) -> sp.Expr:
         """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta."""
         if not self.shape.is_axisymmetric:
@@ -136,6 +172,7 @@ class Integrand:
         reduced = sp.integrate(a, (phi, 0, 2 * sp.pi))
         return sp.simplify(sp.sin(theta) * reduced)
 
+    @_memoised
     def in_u(self, k: int | str, l: int | str) -> sp.Expr:
         """g(theta)/sin(theta) in u = cos(theta): result = int_{-1}^{1} (this) du."""
         # expand_trig first: cos(2 theta) and the like are not matched by the substitution below,

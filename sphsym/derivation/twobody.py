@@ -13,7 +13,7 @@ The coefficient K of
 * ``delta-xhat`` / ``true-xhat``: d x_hat^n / d x_hat^k = delta (the paper's line 5, the x_hat as free variables)
   or the true tangential projection delta_nk - x_hat^n x_hat^k.
 
-Variant names: ``direction-ratio-delta-xhat`` (the printed 56/15), ``direction-ratio-true-xhat`` (Eq. 9's own definition),
+Variant names: ``direction-ratio-delta-xhat`` (the printed coefficient), ``direction-ratio-true-xhat`` (Eq. 9's own definition),
 ``direction-full-delta-xhat``, ``direction-full-true-xhat``, ``position-ratio``, ``position-full``.
 """
 

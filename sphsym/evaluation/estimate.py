@@ -344,14 +344,44 @@ def render_if_unique(mn: Any, md: Any, rn: Any, rd: Any, digits: int) -> tuple[s
     """
     if mn == 0 or rn == 0:
         return None
-    c, w = mn * rd, rn * md  # mid and radius over the common denominator md rd
-    lo, hi, den = c - w, c + w, md * rd
-    if lo <= 0 <= hi or abs(c) < 2 * w * _pow10(digits - 1):  # straddles zero, or fewer digits allowed
+    if md != rd:  # bring both over the common denominator md rd
+        mn, rn, md = mn * rd, rn * md, md * rd
+    return _render_common(mn, rn, md, digits)
+
+
+def _render_common(mn: Any, rn: Any, den: Any, digits: int) -> tuple[str, str] | None:
+    """:func:`render_if_unique` for mid = mn/den, radius = rn/den (rn > 0, mn != 0), in as few
+    integer operations as it takes: the lean path's balls come this way, and at 15 digits
+    every Python-level operation saved is a few percent of the arb evaluation.
+
+    On magnitudes (half-even rounding is odd-symmetric): the ball's ends a - rn and a + rn
+    are rounded at the scale k of the lower end; if they give one n below 10**digits, the
+    midpoint (between them) gives that n at that k too, which is what render_parts prints.
+    A carry into a new leading digit, or ends that round apart, answer None.
+    """
+    a = mn if mn > 0 else -mn
+    lower = a - rn
+    if lower <= 0 or a < 2 * rn * _pow10(digits - 1):  # straddles zero, or fewer digits certified
         return None
-    n, k = _significant(lo, den, digits)
-    if (n, k) != _significant(hi, den, digits):
+    k = _floor_log10(lower, den) - digits + 1
+    if k >= 0:
+        scale_den, scale_num = den * _pow10(k), 1
+    else:
+        scale_den, scale_num = den, _pow10(-k)
+    n = _round_half_even(lower * scale_num, scale_den)
+    if n >= _pow10(digits) or n != _round_half_even((a + rn) * scale_num, scale_den):
         return None
-    return _relative_text_and_bound(n, k, mn, md, rn, rd, digits)
+    # |printed - mid| + rad over the denominator den 10**-k (k < 0) or den (k >= 0).
+    if k >= 0:
+        diff = abs(n * _pow10(k) * den - a) + rn
+        bound = _round_up(diff, den)
+    else:
+        diff = abs(n * den - a * scale_num) + rn * scale_num
+        bound = _round_up(diff, den * scale_num)
+    body = str(n)  # once: at 1000 digits the decimal conversion is a tenth of the arb evaluation
+    text = _fixed_body("" if mn > 0 else "-", body, k) if -6 <= k + len(body) - 1 < digits else \
+        _scientific(n if mn > 0 else -n, k)
+    return text, bound
 
 
 def _relative_text_and_bound(n: Any, k: int, mn: Any, md: Any, rn: Any, rd: Any, digits: int) -> tuple[str, str]:
@@ -378,7 +408,11 @@ def _plain(d: Decimal, digits: int) -> str:
 
 def _fixed(n: Any, k: int) -> str:
     """n 10**k in fixed notation, as Python's Decimal formats it with "f" (trailing zeros kept)."""
-    sign, body = ("-" if n < 0 else ""), str(abs(n))
+    return _fixed_body("-" if n < 0 else "", str(abs(n)), k)
+
+
+def _fixed_body(sign: str, body: str, k: int) -> str:
+    """:func:`_fixed` given the sign and the digits of |n| (so they are made once)."""
     if k >= 0:
         return sign + (body + "0" * k if body != "0" else "0")
     if len(body) <= -k:
