@@ -566,10 +566,9 @@ def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int =
     """CPU time of sphsym's compiled gradient against benchmarks/hand_kernel.py on the same offsets,
     per profile (both compiled before timing; best of ``repeats``), and against the numpy path
     for the other conventions."""
-    from sphsym.benchmarks import hand_kernel
-
     from sphsym.api.compiled_kernel import gradients, moment_sums
     from sphsym.api.particles import best_cpu, kernel
+    from sphsym.benchmarks import hand_kernel
 
     rng = np.random.default_rng(1)
     w = float(Fraction(omega))
