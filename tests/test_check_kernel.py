@@ -46,7 +46,14 @@ def test_a_rotated_tensor_has_the_rotation_of_the_diagonal_F(tmp_path):
     fxx = Fraction(sphsym.value("dvx", "2", digits=20, convention="chain-angular-ratio").estimate.mid) * Fraction(3, 2)
     fzz = Fraction(sphsym.value("dvz", "2", digits=20, convention="chain-angular-ratio").estimate.mid) * Fraction(3, 2)
     s, c = 0.5, math.sqrt(3) / 2
-    _, rows = _check(ROOT / "scenes" / "kernel-rotated-tensor.toml", tmp_path)
+    # The shipped scene, asking only for the convention this test reads (a scene computes only
+    # what it asks for; check.sh writes the shipped scene's every row).
+    text = (ROOT / "scenes" / "kernel-rotated-tensor.toml").read_text()
+    shipped = 'conventions = ["chain-angular-ratio", "consistent", "chain-volume-full"]'
+    assert shipped in text
+    scene = tmp_path / "kernel-rotated-tensor.toml"
+    scene.write_text(text.replace(shipped, 'conventions = ["chain-angular-ratio"]'))
+    _, rows = _check(scene, tmp_path)
     got = {k[2]: float(r["value"]) for k, r in rows.items() if k[0] == "chain-angular-ratio" and k[1] == "first"}
     assert got["xz"] == pytest.approx(got["zx"], rel=1e-7)
     assert abs(got["xz"]) == pytest.approx(s * c * float(fzz - fxx), rel=1e-7)
