@@ -93,6 +93,25 @@ def test_a_small_scene_runs_and_writes_everything(tmp_path):
     assert summary["convergence"][0]["convention"] == "chain-angular-full"
 
 
+def test_the_scene_is_taken_as_run_takes_it_positional_or_by_flag(tmp_path, capsys):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[particles]\nlattice = ["sc"]\nconventions = ["consistent"]\nh_ratios = [1, 2]\n'
+                     'sigmas = [0.05]\nrealisations = 2\nnoise_h = 1.5\n')
+    by_flag, positional = tmp_path / "flag", tmp_path / "positional"
+    by_flag.mkdir()
+    positional.mkdir()
+    assert main(["lattice", "--scene", str(scene), "--out", str(by_flag)]) == 0
+    assert main(["lattice", str(scene), "--out", str(positional)]) == 0
+    for name in ("lattice-convergence.csv", "lattice-noise.csv"):  # the rows (the header names the command)
+        rows = [[ln for ln in (f / name).read_text().splitlines() if not ln.startswith("#")] for f in (by_flag, positional)]
+        assert rows[0] == rows[1] and len(rows[0]) > 2, name
+    a, b = (json.loads((f / "lattice.json").read_text()) for f in (by_flag, positional))
+    assert a["convergence"] == b["convergence"] and a["noise"] == b["noise"]
+    capsys.readouterr()
+    assert main(["lattice", str(scene), "--scene", str(scene), "--out", str(positional)]) == 2
+    assert "give the scene once" in capsys.readouterr().err
+
+
 def test_shipped_scene_parses():
     ns = argparse.Namespace(scene=str(ROOT / "scenes" / "particles.toml"))
     _scene(ns)

@@ -137,6 +137,8 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
 
     la = sub.add_parser("lattice", help="the continuum results tested by SPH sums over particle lattices")
+    la.add_argument("scene_file", nargs="?", metavar="SCENE.toml",
+                    help="a particle scene (TOML), as `run SCENE` takes one; the same as --scene")
     la.add_argument("--scene", metavar="FILE.toml", help="read the options below from a particle scene (TOML)")
     la.add_argument("--lattice", default="sc,bcc,fcc,glass", help="comma-separated: sc, bcc, fcc, glass")
     la.add_argument("--convention", default="chain", help="comma-separated chain-rule conventions, or 'chain' for all "
@@ -472,6 +474,10 @@ def _lattice(args: argparse.Namespace) -> int:
     from sphsym.apps.figures import lattice_convergence, lattice_noise
     from sphsym.apps.lattices import LATTICES
 
+    if args.scene_file is not None:
+        if args.scene is not None:
+            raise inputs.InputError("give the scene once: lattice SCENE.toml or lattice --scene SCENE.toml")
+        args.scene = args.scene_file
     if args.scene:
         _scene(args)
     out = folder(args.out, "--out")
