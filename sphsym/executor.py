@@ -19,7 +19,7 @@ import os
 import signal
 import sys
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor  # ProcessPoolExecutor (multiprocessing, 30 ms) only in pool()
 from typing import Any
 
 _PR_SET_PDEATHSIG = 1
@@ -100,6 +100,8 @@ def pool(workers: int) -> Executor:
     address = scheduler()
     if address is not None:
         return DaskExecutor(address)
+    from concurrent.futures import ProcessPoolExecutor
+
     return ProcessPoolExecutor(workers, initializer=_die_with_parent, initargs=(os.getpid(),))
 
 

@@ -219,10 +219,46 @@ def source_hash(parts: Iterable[str] = ENGINE_SOURCES, root: Path | None = None)
     return _source_hash(tuple(parts), root or PACKAGE)
 
 
+def _normal(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+@lru_cache(maxsize=1)
+def _library_versions(names: tuple[str, ...]) -> dict[str, str]:
+    """The installed versions of ``names`` ("absent" where not installed), read from the
+    distributions' ``NAME-VERSION.dist-info`` folder names: one listdir per sys.path entry,
+    where importlib.metadata costs 40-50 ms of every command's start.  A name installed
+    some other way (an .egg-info) is asked of importlib.metadata."""
+    wanted = {_normal(n): n for n in names}
+    found: dict[str, str] = {}
+    other = False
+    for entry in sys.path:
+        try:
+            listing = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for item in listing:
+            if item.endswith(".dist-info"):
+                name, _, version = item[: -len(".dist-info")].partition("-")
+                key = _normal(name)
+                if key in wanted and wanted[key] not in found:
+                    found[wanted[key]] = version
+            elif item.endswith(".egg-info"):
+                other = True
+    missing = [n for n in names if n not in found]
+    if missing and other:
+        from importlib.metadata import PackageNotFoundError, version as metadata_version
+
+        for n in missing:
+            try:
+                found[n] = metadata_version(n)
+            except PackageNotFoundError:
+                pass
+    return {n: found.get(n, "absent") for n in names}
+
+
 @lru_cache(maxsize=8)
 def _source_hash(parts: tuple[str, ...], root: Path) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
     h = hashlib.sha256()
     for part in parts:
         where = root / part
@@ -232,11 +268,8 @@ def _source_hash(parts: tuple[str, ...], root: Path) -> str:
             h.update(str(path.relative_to(root)).encode() + b"\0")
             h.update(path.read_bytes())
     h.update(sys.version.encode())
-    for lib in ("sympy", "mpmath", "numpy", "scipy", "python-flint", "gmpy2"):
-        try:
-            h.update(f"{lib}={version(lib)}".encode())
-        except PackageNotFoundError:
-            h.update(f"{lib}=absent".encode())
+    for lib, version in _library_versions(("sympy", "mpmath", "numpy", "scipy", "python-flint", "gmpy2")).items():
+        h.update(f"{lib}={version}".encode())
     return h.hexdigest()
 
 
