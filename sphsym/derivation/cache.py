@@ -247,7 +247,8 @@ def _library_versions(names: tuple[str, ...]) -> dict[str, str]:
                 other = True
     missing = [n for n in names if n not in found]
     if missing and other:
-        from importlib.metadata import PackageNotFoundError, version as metadata_version
+        from importlib.metadata import PackageNotFoundError
+        from importlib.metadata import version as metadata_version
 
         for n in missing:
             try:
