@@ -32,3 +32,20 @@ def test_cache_can_be_disabled(monkeypatch):
     cache.cached("demo", (), lambda: calls.append(1))
     cache.cached("demo", (), lambda: calls.append(1))
     assert len(calls) == 2
+
+
+def test_the_cache_key_reads_the_versions_importlib_metadata_reads():
+    """The key's library versions come from the dist-info folder names (no importlib.metadata at
+    start-up); they must be the versions importlib.metadata reports."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from sphsym.derivation.cache import _library_versions
+
+    names = ("sympy", "mpmath", "numpy", "scipy", "python-flint", "gmpy2", "surely-not-installed-sphsym")
+    got = _library_versions(names)
+    for name in names:
+        try:
+            expected = version(name)
+        except PackageNotFoundError:
+            expected = "absent"
+        assert got[name] == expected, name
