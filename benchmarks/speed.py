@@ -445,17 +445,20 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                                 for d, r, ours, bare in bulk)
                       + f"; dvz, {200 if quick else 1000} omegas in 0.5..1.5 (exact decimals); bare: the compiled "
                       "form's ball per omega at the batch's precision, in one loop"))
-    # 1c. Startup: a whole process, CPU and wall.
-    env = dict(os.environ)
+    # 1c. Startup: a whole process, CPU and wall, with bytecode as an installed package has it
+    #     (this machine sets PYTHONDONTWRITEBYTECODE, which recompiles every module at every start).
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     _child_cpu(["value", "dvz", "--omega", "2"], env)  # the derivation into the cache first
     starts = [_child_cpu(["value", "dvz", "--omega", "2"], env) for _ in range(5)]
     walls = [_child_wall(["value", "dvz", "--omega", "2"], env) for _ in range(5)]
     start, wall = statistics.median(c for c, _ in starts), statistics.median(walls)
+    interpreter = statistics.median(_interpreter_wall(env) for _ in range(5))
     out.append(Target("startup", "`sphsym value dvz --omega 2` as a whole process under 0.3 s wall",
                       f"{wall:.2f} s wall, {start:.2f} s CPU (medians of 5, cached derivation)", wall < 0.3,
                       "the SymPy-free path (sphsym.api.fast): the A + B L(s) form kept as a plain-data program "
                       "and built over arb; importing SymPy alone would take 0.25-0.45 s. Wall time includes "
-                      "the interpreter's own start (python -c pass) and whatever else the machine runs"))
+                      f"the interpreter's own start ({interpreter:.2f} s for python -c pass, median of 5) and "
+                      "whatever else the machine runs; bytecode written and read as an installed package's"))
     # 2. 1000 digits.
     slow = []
     for name in ("dvx", "dvz"):
@@ -566,9 +569,10 @@ def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int =
     """CPU time of sphsym's compiled gradient against benchmarks/hand_kernel.py on the same offsets,
     per profile (both compiled before timing; best of ``repeats``), and against the numpy path
     for the other conventions."""
+    from sphsym.benchmarks import hand_kernel
+
     from sphsym.api.compiled_kernel import gradients, moment_sums
     from sphsym.api.particles import best_cpu, kernel
-    from sphsym.benchmarks import hand_kernel
 
     rng = np.random.default_rng(1)
     w = float(Fraction(omega))
@@ -651,6 +655,13 @@ def scene_time() -> tuple[float, bool]:
     scene = Path(__file__).resolve().parents[1] / "scenes" / "particles.toml"
     with tempfile.TemporaryDirectory() as folder:
         return _child_cpu(["lattice", "--scene", str(scene), "--out", folder], dict(os.environ))
+
+
+def _interpreter_wall(env: dict[str, str]) -> float:
+    """Wall seconds of ``python -c pass``: the part of a command's start that is not sphsym's."""
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "pass"], env=env, check=False)
+    return time.perf_counter() - t
 
 
 def _child_wall(args: list[str], env: dict[str, str]) -> float:
