@@ -9,6 +9,7 @@ here even if it imports lazily to dodge a cycle at run time.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -122,9 +123,19 @@ def test_no_import_cycle():
             visit(node)
 
 
+#: An edit of sys.path: a method that changes it, an assignment to it or to a slice of it.
+_SYS_PATH_EDIT = re.compile(r"sys\.path\s*(\.\s*(insert|append|extend|remove|pop|clear)\b|\[[^\]]*\]\s*=[^=]|"
+                            r"[+\-]?=[^=])")
+
+
 def test_no_sys_path_edits():
+    """No module changes sys.path (reading it, as the cache key's version lookup does, is no edit)."""
+    for edit in ("sys.path.insert(0, 'x')", "sys.path.append(p)", "sys.path = []", "sys.path += ['x']",
+                 "sys.path[:0] = ['x']"):
+        assert _SYS_PATH_EDIT.search(edit), edit
+    assert not _SYS_PATH_EDIT.search("for entry in sys.path:") and not _SYS_PATH_EDIT.search("sys.path == x")
     offenders = [str(p.relative_to(ROOT)) for p in ROOT.joinpath("sphsym").rglob("*.py")
-                 if "sys.path" in p.read_text(encoding="utf-8")]
+                 if _SYS_PATH_EDIT.search(p.read_text(encoding="utf-8"))]
     assert not offenders
 
 
