@@ -49,3 +49,18 @@ def test_the_cache_key_reads_the_versions_importlib_metadata_reads():
         except PackageNotFoundError:
             expected = "absent"
         assert got[name] == expected, name
+
+
+def test_the_first_distribution_on_the_path_gives_the_version(tmp_path, monkeypatch):
+    """sys.path order decides (the first is the one imported); an unescaped name still parses."""
+    from sphsym.derivation import cache as c
+
+    (tmp_path / "python-flint-9.9.1.dist-info").mkdir()  # unescaped, as an old installer writes it
+    (tmp_path / "mpmath-7.0.dist-info").mkdir()
+    monkeypatch.setattr("sys.path", [str(tmp_path), *__import__("sys").path])
+    c._library_versions.cache_clear()
+    try:
+        got = c._library_versions(("python-flint", "mpmath", "sympy"))
+    finally:
+        c._library_versions.cache_clear()
+    assert got["python-flint"] == "9.9.1" and got["mpmath"] == "7.0" and got["sympy"] not in ("absent", "9.9.1")

@@ -25,11 +25,17 @@ PROFILES = ("monaghan-lattanzio", "wendland-c2")
 
 
 def _general(monkeypatch: pytest.MonkeyPatch, *args, **kwargs) -> sphsym.Result:
-    """The same call with the lean plan off (and the parsed-request memo bypassed)."""
+    """The same call with the lean plan off: every memo of parsed calls is emptied before and
+    after, so no request prepared with a plan is found (the test below checks that it is not)."""
     with monkeypatch.context() as m:
+        values.clear()
         m.setattr(values.lean, "plan", lambda *a, **k: None)
-        m.setattr(values, "_PREPARED", {})
-        return sphsym.value(*args, **kwargs)
+        try:
+            result = sphsym.value(*args, **kwargs)
+        finally:
+            values.clear()
+    assert isinstance(result.source, sphsym.Estimate), "the general path was not taken"
+    return result
 
 
 def _fields(r: sphsym.Result) -> tuple:

@@ -78,6 +78,8 @@ def plan(name: str, axis: tuple[int, int] | None, setting: Any, method: str) -> 
         return PLANS[key]
     except KeyError:
         pass
+    if len(PLANS) >= 1024:  # a sweep over many settings (gamma is part of the key): start again
+        PLANS.clear()
     PLANS[key] = built = _build(axis, setting)
     return built
 

@@ -144,6 +144,14 @@ def _parse(*options: object) -> Prepared:
 _PREPARED: dict[tuple, Prepared] = {}
 
 
+def clear() -> None:
+    """Forget every parsed call and every lean plan (a test that swaps derivations, or a
+    profile's pieces, calls this; the next call parses and plans again)."""
+    _PREPARED.clear()
+    _template.cache_clear()
+    lean.clear()
+
+
 def _request(name: object, omega: object, gamma: object, digits: object, convention: object, method: object,
              profile: object, shape: object, setting: object, parameters: dict | None) -> Prepared:
     """:func:`request` and :func:`prepare`, remembered for options that hash (a repeated call
@@ -391,4 +399,4 @@ def _omega_array(omega: object) -> np.ndarray:
     return w
 
 
-__all__ = ["request", "setting_for", "value", "values"]
+__all__ = ["certified_values", "clear", "request", "setting_for", "value", "values"]

@@ -140,17 +140,21 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
     batches = [(omegas[i:i + size], q, c, g if QUANTITIES[q].uses_gamma else None, digits, setting)
                for q in quantities for c in names for i in range(0, len(omegas), size)]
     done: dict[tuple[str, str, str], list[str]] = {}
+    made = 0  # rows made (a repeated omega is a row of its own, though one entry of done)
     # A live bar on a terminal only: a table's progress is not worth CI log lines.
     with Progress(cells, "table cells", show=sys.stderr.isatty() if progress is None else progress) as bar:
         if parallel:
             with pool(n) as executor:
                 for batch_rows in executor.map(_rows, batches):
                     done.update(((r[0], r[1], r[2]), r) for r in batch_rows)
-                    bar.step(len(done))
+                    made += len(batch_rows)
+                    bar.step(made)
         else:
             for batch in batches:
-                done.update(((r[0], r[1], r[2]), r) for r in _rows(batch))
-                bar.step(len(done))
+                batch_rows = _rows(batch)
+                done.update(((r[0], r[1], r[2]), r) for r in batch_rows)
+                made += len(batch_rows)
+                bar.step(made)
     rows = [done[(w, q, c)] for w in omegas for q in quantities for c in names]
     return _render(rows, fmt, _metadata(rows, names, g, digits, command, quantities, setting))
 

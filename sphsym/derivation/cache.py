@@ -219,6 +219,11 @@ def source_hash(parts: Iterable[str] = ENGINE_SOURCES, root: Path | None = None)
     return _source_hash(tuple(parts), root or PACKAGE)
 
 
+#: NAME-VERSION of a distribution's metadata folder: the version starts at the first dash
+#: followed by a digit (``python_flint-0.9.0``, and an unescaped ``python-flint-0.9.0``).
+_DISTRIBUTION = re.compile(r"(.+?)-(\d[^-]*)")
+
+
 def _normal(name: str) -> str:
     return re.sub(r"[-_.]+", "-", name).lower()
 
@@ -226,36 +231,34 @@ def _normal(name: str) -> str:
 @lru_cache(maxsize=1)
 def _library_versions(names: tuple[str, ...]) -> dict[str, str]:
     """The installed versions of ``names`` ("absent" where not installed), read from the
-    distributions' ``NAME-VERSION.dist-info`` folder names: one listdir per sys.path entry,
-    where importlib.metadata costs 40-50 ms of every command's start.  A name installed
-    some other way (an .egg-info) is asked of importlib.metadata."""
+    distributions' ``NAME-VERSION.dist-info`` folder names in sys.path order (the first one
+    found is the one imported): one listdir per sys.path entry, where importlib.metadata
+    costs 40-50 ms of every command's start.  A name first found as an .egg-info (its folder
+    name does not always carry the version) is asked of importlib.metadata."""
     wanted = {_normal(n): n for n in names}
-    found: dict[str, str] = {}
-    other = False
+    found: dict[str, str | None] = {}
     for entry in sys.path:
         try:
             listing = os.listdir(entry or ".")
         except OSError:
             continue
         for item in listing:
-            if item.endswith(".dist-info"):
-                name, _, version = item[: -len(".dist-info")].partition("-")
-                key = _normal(name)
-                if key in wanted and wanted[key] not in found:
-                    found[wanted[key]] = version
-            elif item.endswith(".egg-info"):
-                other = True
-    missing = [n for n in names if n not in found]
-    if missing and other:
+            suffix = ".dist-info" if item.endswith(".dist-info") else ".egg-info" if item.endswith(".egg-info") else ""
+            parts = _DISTRIBUTION.match(item[: -len(suffix)]) if suffix else None
+            name = wanted.get(_normal(parts.group(1))) if parts else None
+            if name is not None and name not in found:
+                found[name] = parts.group(2) if suffix == ".dist-info" else None
+    asked = [n for n, v in found.items() if v is None]
+    if asked:
         from importlib.metadata import PackageNotFoundError
         from importlib.metadata import version as metadata_version
 
-        for n in missing:
+        for n in asked:
             try:
                 found[n] = metadata_version(n)
             except PackageNotFoundError:
-                pass
-    return {n: found.get(n, "absent") for n in names}
+                found[n] = "absent"
+    return {n: found.get(n) or "absent" for n in names}
 
 
 @lru_cache(maxsize=8)
