@@ -308,10 +308,10 @@ def _moment_matrix(shape, conv, grid) -> dict[tuple[int, int], float] | None:
     """M_kl = int x^l dw/dx^k d^3x = int sin(theta) A_kl; None where the convention is
     undefined for the shape (the reciprocal Jacobian of a phi-dependent h).  The
     reciprocal reading is singular off the diagonal, so only M_kk is formed there."""
-    if conv.jacobian == "reciprocal" and shape.h.has(phi):
+    if not conv.is_vector_field and shape.h.has(phi):
         return None  # the engine raises ConventionError for axis z, after a slow symmetry test
     integ = Integrand(shape, conv)
-    pairs = _PAIRS if conv.jacobian == "chain" else _PAIRS[:3]
+    pairs = _PAIRS if conv.is_vector_field else _PAIRS[:3]
     try:
         return {(k, l): _sphere_integral(integ.angular(k, l), grid) for k, l in pairs}
     except ConventionError:

@@ -77,7 +77,7 @@ def verdict(point: Point, components: str = AXES) -> Verdict:
     Under the reciprocal Jacobian only the diagonal F^kk exist (its 'gradient' is no vector
     field): the verdict is then made on those, and the zeroth order is not applicable."""
     idx = {a: i for i, a in enumerate(AXES)}
-    diagonal_only = point.setting.convention.jacobian == "reciprocal"
+    diagonal_only = not point.setting.convention.is_vector_field
     zeroth = {} if diagonal_only else {a: point.gradient_integral(idx[a]) for a in components}
     pairs = [(a, b) for a in components for b in components if a == b or not diagonal_only]
     return Verdict(point.normalisation(), zeroth, {a + b: point.first(idx[a], idx[b]) for a, b in pairs})

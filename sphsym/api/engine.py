@@ -117,9 +117,12 @@ class Point:
         from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
         from sphsym.model.symbols import phi, u
 
-        if self.setting.convention.normalisation == "angular":
+        conv = self.setting.convention
+        if conv.normalised_per_direction:
             return Estimate(Fraction(1), Fraction(0), "exact: kappa m_2 = 1/(4 pi) in every direction", True, "exact")
-        ratio = (self.shape.h.subs(h0, 1)) ** 3 / (4 * sp.pi)
+        # (1/4 pi) oint h^3 / cube dOmega: (h/h_0)^3 under volume; under det the quadrature checks the
+        # closed form of <h^3> (N = 1 exactly when it is right).
+        ratio = (self.shape.h**3 / conv.normalisation_cube(self.shape)).subs(h0, 1) / (4 * sp.pi)
         values = self._symbols()
         if not self.axisymmetric:
             return product_rule_2d(ratio.subs(values), self.digits - GUARD_DIGITS)
@@ -136,11 +139,11 @@ class Point:
         from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
 
         conv, profile = self.setting.convention, self.setting.profile
-        if conv.jacobian == "reciprocal" and l != k:
+        if not conv.is_vector_field and l != k:
             raise NotApplicable("not applicable: the reciprocal Jacobian (the printed Eqs. 20-21) gives the diagonal "
                                 "F^kk only; its 'gradient' is not a vector field (use a chain convention)")
         if not self.axisymmetric:
-            if conv.jacobian == "reciprocal":
+            if not conv.is_vector_field:
                 raise NotApplicable("not applicable: the reciprocal Jacobian needs an axisymmetric shape (use a chain "
                                     "convention)")
             if self.method != "auto":
@@ -162,7 +165,7 @@ class Point:
         if self.method not in ("auto", "quad-arb"):
             raise Unsupported(f"method {self.method} needs a family in omega; for this shape use auto or quad-arb")
         integrand = d.integrand.subs(self._symbols())
-        if conv.jacobian == "reciprocal" and _pole_at_equator(integrand):
+        if not conv.is_vector_field and _pole_at_equator(integrand):
             raise NotApplicable("not applicable: the reciprocal Jacobian's 1/cos(theta) makes the integrand of this "
                                 "shape (not even in theta -> pi - theta) diverge at theta = pi/2; no finite value")
         return quad_arb(integrand, omega, Fraction(1), self.digits)

@@ -44,8 +44,8 @@ from sphsym.model.shape import h0, paper_ellipsoid
 from sphsym.model.symbols import X, phi, theta
 
 GAMMA = 5 / 3
-APPLICABLE = tuple(c for c in ALL if c.jacobian == "chain")
-NOT_APPLICABLE = tuple(c for c in ALL if c.jacobian != "chain")
+APPLICABLE = tuple(c for c in ALL if c.is_vector_field)
+NOT_APPLICABLE = tuple(c for c in ALL if not c.is_vector_field)
 H_RATIOS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 16.0)
 AXES = {"x": 0, "z": 2}
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
@@ -113,7 +113,7 @@ def _largest_h(shape) -> float:
 
 
 def _chain_only(c: Convention) -> Convention:
-    if c.jacobian != "chain":
+    if not c.is_vector_field:
         raise InputError(f"{c.name}: the reciprocal-Jacobian gradient is not a vector field (singular on a plane); "
                          f"accepted: {', '.join(x.code for x in APPLICABLE)}")
     return c

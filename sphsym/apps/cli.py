@@ -564,7 +564,7 @@ def _table(args: argparse.Namespace) -> int:
     if args.convention.strip() == "chain":
         from sphsym.model.conventions import ALL
 
-        args.convention = ",".join(c.name for c in ALL if c.jacobian == "chain")
+        args.convention = ",".join(c.name for c in ALL if c.is_vector_field)
     setting, _ = _setting(args)
     from sphsym.api import cost
 

@@ -464,7 +464,7 @@ def plan(scene: Scene) -> list[str]:
         lines.append("phi integral: " + ("done symbolically (h does not depend on phi), then a 1-D integral in "
                                          "u = cos(theta)" if axisym else "kept: a 2-D product rule (h depends on phi)"))
         for conv in scene.conventions:
-            if conv.jacobian == "reciprocal" and not axisym:
+            if not conv.is_vector_field and not axisym:
                 lines.append(f"  {conv.name}: not applicable (the reciprocal Jacobian needs an axisymmetric shape)")
                 continue
             guarded = scene.digits + GUARD_DIGITS
@@ -557,7 +557,7 @@ def _particle_rows(scene: Scene, continuum_rows: list[dict]) -> list[dict]:
     rows = []
     for point in scene.grid:
         for conv in scene.conventions:
-            if conv.jacobian != "chain":
+            if not conv.is_vector_field:
                 continue  # the reciprocal Jacobian's gradient is no vector field: no particle sum
             setting, values = scene.setting(conv, point)
             sums = setting_sums(setting, values, components=scene.components, lattices=spec.lattices,

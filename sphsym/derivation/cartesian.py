@@ -23,6 +23,11 @@ from sphsym.model.symbols import X
 
 def h_cartesian(shape: Shape) -> sp.Expr:
     """h(theta, phi) rewritten in x, y, z (theta, phi from atan2, kept symbolic via x_hat)."""
+    return to_cartesian(shape.h)
+
+
+def to_cartesian(expr: sp.Expr) -> sp.Expr:
+    """A function of (theta, phi) rewritten in x, y, z."""
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
     # Substitute the trigonometric functions of theta and phi by Cartesian ratios.
     rho = sp.sqrt(X[0] ** 2 + X[1] ** 2)
@@ -30,7 +35,7 @@ def h_cartesian(shape: Shape) -> sp.Expr:
         sp.cos(theta): X[2] / rr, sp.sin(theta): rho / rr,
         sp.cos(phi): X[0] / rho, sp.sin(phi): X[1] / rho,
     }
-    h = sp.expand_trig(shape.h).subs(subs)
+    h = sp.expand_trig(expr).subs(subs)
     if h.has(theta) or h.has(phi):
         h = h.subs({theta: sp.acos(X[2] / rr), phi: sp.atan2(X[1], X[0])})
     return h
@@ -42,8 +47,8 @@ def gradient(shape: Shape, conv: Convention, k: int, profile: KernelProfile | No
     h = h_cartesian(shape)
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
     kappa = (profile or monaghan_lattanzio()).normalisation
-    norm = kappa / (h**3 if conv.normalisation == "angular" else h0**3)
-    if conv.gradient == "ratio":
+    norm = kappa / to_cartesian(conv.normalisation_cube(shape))
+    if not conv.differentiates_normalisation:
         n = sp.Symbol("N")
         return sp.diff(n * f(rr / h), X[k]).subs(n, norm)
     return sp.diff(norm * f(rr / h), X[k])

@@ -20,7 +20,7 @@ import sympy as sp
 from sphsym.errors import InputError, Unsupported
 from sphsym.model.conventions import Convention, ConventionError
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
-from sphsym.model.shape import AXES, UNIT, Shape, h0, phi, theta
+from sphsym.model.shape import AXES, UNIT, Shape, phi, theta
 from sphsym.model.symbols import q as _q
 from sphsym.model.symbols import r, u
 
@@ -82,10 +82,7 @@ class Integrand:
     # -- Eq. 9 -----------------------------------------------------------------
     @cached_property
     def _normalisation(self) -> sp.Expr:
-        kappa = self.profile.normalisation
-        if self.convention.normalisation == "angular":
-            return kappa / self.shape.h**3
-        return kappa / h0**3
+        return self.profile.normalisation / self.convention.normalisation_cube(self.shape)
 
     def inverse_jacobian(self, k: int) -> tuple[sp.Expr, sp.Expr | None]:
         """(r dtheta/dx^k, r dphi/dx^k) under the convention; None where a term drops.
@@ -96,7 +93,7 @@ class Integrand:
         """
         dtheta = sp.diff(UNIT[k], theta)
         dphi = sp.diff(UNIT[k], phi)
-        if self.convention.jacobian == "chain":
+        if self.convention.is_vector_field:
             return dtheta, dphi / sp.sin(theta) ** 2
         if self.shape.is_axisymmetric:
             return 1 / dtheta, None
@@ -114,7 +111,7 @@ class Integrand:
         k = axis_index(k)
         h = self.shape.h
         n_sym = sp.Symbol("N")
-        norm = self._normalisation if self.convention.gradient == "full" else n_sym
+        norm = self._normalisation if self.convention.differentiates_normalisation else n_sym
         w = norm * _f(r / h)
         jt, jp = self.inverse_jacobian(k)
         grad = sp.diff(w, r) * UNIT[k] + sp.diff(w, theta) * jt / r

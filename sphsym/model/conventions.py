@@ -3,7 +3,12 @@
 * ``jacobian``: ``chain`` uses the chain rule, d(theta)/dx^k = (d x_hat^k / d theta) / r;
   ``reciprocal`` is the step of Eqs. 20-21, d(theta)/d x_hat^k = 1 / (d x_hat^k / d theta).
 * ``normalisation``: ``angular`` is the paper's 1/(pi h^3) with h = h(theta, phi);
-  ``volume`` is 1/(pi h_0^3) (det H, as adaptive-SPH codes normalise).
+  ``volume`` is 1/(pi h_0^3), the reference length cubed: det H only for shapes that keep
+  h_0^3 = abc (the paper's ellipsoid does, a triaxial chi = (1, 1, 2) does not);
+  ``det`` is 1/(pi <h^3>) with <h^3> = (1/4 pi) oint h^3 dOmega, the volume of the kernel's
+  support over that of the unit ball (h_0^3 / det G for h = h_0/|G x_hat|), so that
+  W = det G f(|G x|/h_0)/(pi h_0^3): the normalisation of adaptive-SPH codes (Spheral's
+  ASPH, SPHinXsys), and N = 1 for every shape.
 * ``gradient``: ``ratio`` differentiates w through r/h only (Eq. 9); ``full``
   differentiates the normalisation too.
 """
@@ -17,12 +22,24 @@ from typing import Literal
 from sphsym.errors import InputError
 
 Jacobian = Literal["chain", "reciprocal"]
-Normalisation = Literal["angular", "volume"]
+Normalisation = Literal["angular", "volume", "det"]
 Gradient = Literal["ratio", "full"]
 
 JACOBIANS: tuple[str, ...] = ("chain", "reciprocal")
-NORMALISATIONS: tuple[str, ...] = ("angular", "volume")
+NORMALISATIONS: tuple[str, ...] = ("angular", "volume", "det")
 GRADIENTS: tuple[str, ...] = ("ratio", "full")
+
+
+#: Each switch's value in words (headers of exported kernels, the report's convention table).
+MEANINGS: dict[str, str] = {
+    "chain": "the chain rule's d(theta)/dx^k = (d x_hat^k/d theta)/r",
+    "reciprocal": "the printed step d(theta)/d x_hat^k = 1/(d x_hat^k/d theta) (Eqs. 20-21)",
+    "angular": "1/(pi h^3) with h = h(theta, phi) (the paper's)",
+    "volume": "1/(pi h_0^3), the reference length cubed (det H only where h_0^3 = abc)",
+    "det": "1/(pi <h^3>), <h^3> = (1/4 pi) oint h^3 dOmega: det G f(|G x|) for an ellipsoid or tensor G",
+    "ratio": "w differentiated through r/h only (Eq. 9)",
+    "full": "w differentiated in full, its normalisation too",
+}
 
 
 class ConventionError(InputError):
@@ -55,6 +72,38 @@ class Convention:
     def code(self) -> str:
         """The explicit spelling, e.g. ``chain-angular-ratio``."""
         return f"{self.jacobian}-{self.normalisation}-{self.gradient}"
+
+    @property
+    def is_vector_field(self) -> bool:
+        """The gradient is a vector field (a particle sum, F^kl off the diagonal, int grad W exist)
+        only under the chain rule; the reciprocal Jacobian is singular on a plane and gives the
+        diagonal F^kk alone."""
+        return self.jacobian == "chain"
+
+    @property
+    def differentiates_normalisation(self) -> bool:
+        """``full``: the normalisation's direction dependence is differentiated too."""
+        return self.gradient == "full"
+
+    @property
+    def normalised_per_direction(self) -> bool:
+        """``angular``: the radial integral is 1/(4 pi) along every ray, so N = 1 exactly."""
+        return self.normalisation == "angular"
+
+    def normalisation_cube(self, shape) -> object:
+        """The cube that W's constant kappa is divided by, for ``shape`` (a SymPy expression):
+        h^3 (angular), h_0^3 (volume) or <h^3> (det, :attr:`Shape.mean_cube`)."""
+        if self.normalisation == "angular":
+            return shape.h ** 3
+        if self.normalisation == "volume":
+            return shape.reference_cube
+        return shape.mean_cube
+
+    def describe(self) -> str:
+        """The convention in words, one clause per switch."""
+        return "; ".join(f"{what} {value}: {MEANINGS[value]}" for what, value in
+                         (("jacobian", self.jacobian), ("normalisation", self.normalisation),
+                          ("gradient", self.gradient)))
 
 
 PRESETS: dict[str, Convention] = {

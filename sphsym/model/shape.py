@@ -40,6 +40,9 @@ class Shape:
     name: str
     h: sp.Expr
     params: dict[sp.Symbol, str] = field(default_factory=dict, compare=False, hash=False)
+    #: <h^3> = (1/4 pi) oint h^3 dOmega where the construction knows it (an ellipsoid: the product
+    #: of its semi-axes; a tensor: h_0^3 / det G); a function of h, so not part of equality.
+    volume_cube: sp.Expr | None = field(default=None, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         allowed = {theta, phi, h0, *self.params}
@@ -54,7 +57,23 @@ class Shape:
     def substitute(self, values: dict[sp.Symbol, sp.Expr]) -> Shape:
         """The same shape with some parameters given values."""
         params = {s: d for s, d in self.params.items() if s not in values}
-        return Shape(self.name, self.h.subs(values), params)
+        cube = None if self.volume_cube is None else self.volume_cube.subs(values)
+        return Shape(self.name, self.h.subs(values), params, cube)
+
+    @property
+    def reference_cube(self) -> sp.Expr:
+        """h_0^3: the volume normalisation's cube (det H only where the shape keeps h_0^3 = abc)."""
+        return h0**3
+
+    @property
+    def mean_cube(self) -> sp.Expr:
+        """<h^3> = (1/4 pi) oint h^3 dOmega, exact: the det normalisation's cube (N = 1 for every shape).
+
+        Known by construction for the sphere, ellipsoids and tensors; otherwise integrated by
+        SymPy when h^3 is a polynomial in cos/sin of theta and phi (an egg h_0 (1 + a cos theta)),
+        and refused, with what is accepted, for any other shape (no general integral is attempted:
+        SymPy's integrator has no time bound)."""
+        return self.volume_cube if self.volume_cube is not None else _mean_cube(self.h, self.name)
 
     @property
     def is_axisymmetric(self) -> bool:
@@ -81,8 +100,22 @@ class Shape:
         return True
 
 
+@lru_cache(maxsize=64)
+def _mean_cube(h: sp.Expr, name: str) -> sp.Expr:
+    trig = (sp.cos(theta), sp.sin(theta), sp.cos(phi), sp.sin(phi))
+    cube = sp.expand(h**3)
+    poly = cube.as_poly(*trig) if cube.free_symbols & {theta, phi} else None
+    if cube.free_symbols & {theta, phi} and (poly is None or any(c.has(theta, phi) for c in poly.coeffs())):
+        raise ShapeError(f"the det normalisation needs <h^3> = (1/4 pi) oint h^3 dOmega of shape {name!r} in closed "
+                         "form; accepted: the sphere, ellipsoids and tensors (presets, [shape] tensor) and shapes whose "
+                         "h^3 is a polynomial in cos and sin of theta and phi; or use the angular or volume "
+                         "normalisation")
+    total = sp.integrate(sp.integrate(cube * sp.sin(theta), (theta, 0, sp.pi)), (phi, 0, 2 * sp.pi))
+    return sp.simplify(total / (4 * sp.pi))
+
+
 def sphere() -> Shape:
-    return Shape("sphere", h0)
+    return Shape("sphere", h0, {}, h0**3)
 
 
 def ellipsoid_from_axes(name: str, axes: tuple[sp.Expr, sp.Expr, sp.Expr],
@@ -94,7 +127,7 @@ def ellipsoid_from_axes(name: str, axes: tuple[sp.Expr, sp.Expr, sp.Expr],
     x' = R^T x_hat the direction in the ellipsoid's own frame; solving for r gives h.
     """
     frozen = None if rotation is None else sp.ImmutableMatrix(rotation)
-    return Shape(name, _surface(tuple(axes), frozen), params or {})
+    return Shape(name, _surface(tuple(axes), frozen), params or {}, sp.Mul(*axes))
 
 
 @lru_cache(maxsize=64)
@@ -183,7 +216,7 @@ def from_tensor(matrix: sp.Matrix, name: str = "tensor") -> Shape:
                              "a symmetric positive-definite 3 x 3 matrix")
     xhat = sp.Matrix(UNIT)
     quad = sp.trigsimp(sp.expand((xhat.T * (g.T * g) * xhat)[0, 0]))
-    return Shape(name, h0 / sp.sqrt(quad))
+    return Shape(name, h0 / sp.sqrt(quad), {}, h0**3 / sp.Abs(g.det()))
 
 
 def _degrees(x: sp.Expr) -> sp.Expr:
