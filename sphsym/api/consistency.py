@@ -4,7 +4,7 @@ A kernel W with gradient dW/dx^k (the convention's) is
 
 * *normalised* when N = int W d^3x = 1;
 * *zeroth-order consistent* when int dW/dx^k d^3x = 0 for every k;
-* *first-order consistent* when F^kl = int x^l dW/dx^k d^3x = -delta_kl, which is what
+* *first-order consistent* when F^kl = int x^k dW/dx^l d^3x = -delta_kl, which is what
   makes the SPH momentum equation exact for a linear pressure field (Eq. 5, 11).
 
 When F != -I the defect is named: the divergence theorem gives F = -N I for the full
@@ -80,7 +80,8 @@ def verdict(point: Point, components: str = AXES) -> Verdict:
     diagonal_only = not point.setting.convention.is_vector_field
     zeroth = {} if diagonal_only else {a: point.gradient_integral(idx[a]) for a in components}
     pairs = [(a, b) for a in components for b in components if a == b or not diagonal_only]
-    return Verdict(point.normalisation(), zeroth, {a + b: point.first(idx[a], idx[b]) for a, b in pairs})
+    # F^kl = int x^k dW/dx^l, component "kl": Point.first takes (gradient axis, position axis).
+    return Verdict(point.normalisation(), zeroth, {a + b: point.first(idx[b], idx[a]) for a, b in pairs})
 
 
 def summary_row(v: Verdict) -> dict[str, str]:

@@ -144,8 +144,8 @@ _ENTRIES = (
              None, needs_omega=True),
     *(Quantity(f"zeroth.{a}", f"int dW/dx^{a} d^3x: 0 for a zeroth-order consistent gradient", _zeroth(k), "zeroth", a)
       for k, a in enumerate(_AXES)),
-    *(Quantity(f"first.{a}{b}", f"F^{a}{b} = int x^{b} dW/dx^{a} d^3x: -delta for a first-order consistent gradient",
-               _first(k, l), "first", f"{a}{b}") for k, a in enumerate(_AXES) for l, b in enumerate(_AXES)),
+    *(Quantity(f"first.{a}{b}", f"F^{a}{b} = int x^{a} dW/dx^{b} d^3x: -delta for a first-order consistent gradient",
+               _first(l, k), "first", f"{a}{b}") for k, a in enumerate(_AXES) for l, b in enumerate(_AXES)),
     *(Quantity(f"eq32.{v}", f"Eq. 32 coefficient K of (gamma-1) u G_k/h_0^2 under the reading {v}", _pair_term(v),
                "eq32", v, needs_omega=False, uses_convention=False, per_point=False) for v in VARIANTS),
 )

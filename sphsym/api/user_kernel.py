@@ -27,8 +27,13 @@ from scipy.spatial import cKDTree
 from sphsym.api.lattices import points
 from sphsym.api.particles import centre_for, neighbours
 from sphsym.errors import InputError
+from sphsym.model import inputs
 
 AXES = "xyz"
+
+
+class UserCodeError(InputError):
+    """The user's kernel function raised or returned something that is not a kernel (exit 2)."""
 
 
 @dataclass(frozen=True)
@@ -40,8 +45,18 @@ class UserKernel:
     w: Callable[[np.ndarray, float], np.ndarray] | None
     reach: float
 
+    def _call(self, function: Callable, what: str, d: np.ndarray, h0: float) -> np.ndarray:
+        """The user's function on a copy of d: its exception (SystemExit too) is the input's fault, named."""
+        try:
+            return np.asarray(function(d.copy(), h0), dtype=float)
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - the user's code: any failure is reported, not ours
+            raise UserCodeError(f"{self.name}: {what}(d, h0) raised {type(exc).__name__}: "
+                                f"{inputs.short_input(str(exc))} (called with d of shape {d.shape}, h0 = {h0:g}); "
+                                "accepted: a function of offsets d (N, 3) and h0 returning (N, 3)"
+                                + (" " if what == "grad_w" else " (N,)")) from None
+
     def gradient(self, d: np.ndarray, h0: float) -> np.ndarray:
-        g = np.asarray(self.grad_w(d, h0), dtype=float)
+        g = self._call(self.grad_w, "grad_w", d, h0)
         if g.shape != d.shape:
             raise InputError(f"{self.name}: grad_w returned shape {g.shape} for {d.shape} offsets; accepted: (N, 3)")
         if not np.all(np.isfinite(g)):
@@ -50,7 +65,7 @@ class UserKernel:
         return g
 
     def value(self, d: np.ndarray, h0: float) -> np.ndarray:
-        v = np.asarray(self.w(d, h0), dtype=float)  # type: ignore[misc]
+        v = self._call(self.w, "w", d, h0)  # type: ignore[arg-type]
         if v.shape != (len(d),) or not np.all(np.isfinite(v)):
             raise InputError(f"{self.name}: w returned shape {v.shape} or a non-finite value; accepted: (N,) finite")
         return v
@@ -75,31 +90,35 @@ def lattice_moments(kernel: UserKernel, *, lattices: tuple[str, ...], ratios: tu
             for k, a in enumerate(AXES):
                 entry[f"zeroth.{a}"] = float(np.sum(g[:, k]))
                 for l, b in enumerate(AXES):
-                    entry[f"first.{a}{b}"] = float(np.sum(d[:, l] * g[:, k]))
+                    entry[f"first.{a}{b}"] = float(np.sum(d[:, k] * g[:, l]))  # F^kl = sum d^k dW/dx^l
             rows.append(entry)
     return rows
 
 
-def continuum_moments(kernel: UserKernel, *, n_r: int = 256, n_u: int = 64, n_phi: int = 64) -> dict[str, tuple]:
-    """(value, estimated error) of N (when w is given), int grad W and F^kl at h0 = 1, by a product rule."""
+def continuum_moments(kernel: UserKernel, *, h0: float = 1.0, n_r: int = 256, n_u: int = 64,
+                      n_phi: int = 64) -> dict[str, tuple]:
+    """(value, estimated error) of N (when w is given), int grad W and F^kl = int x^k dW/dx^l at
+    kernel scale ``h0`` (the moments of a correct kernel do not depend on it), by a product rule."""
+    extent = kernel.reach * h0
+
     def rule(nr: int, nu: int, nphi: int) -> dict[str, float]:
         gr, wr = np.polynomial.legendre.leggauss(nr)
         gu, wu = np.polynomial.legendre.leggauss(nu)
-        r = 0.5 * kernel.reach * (gr + 1)
-        wr = 0.5 * kernel.reach * wr
+        r = 0.5 * extent * (gr + 1)
+        wr = 0.5 * extent * wr
         ph = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
         R, U, P = np.meshgrid(r, gu, ph, indexing="ij")
         weight = (np.einsum("i,j->ij", wr, wu)[:, :, None] * (2 * np.pi / nphi) * R**2).reshape(-1)
         s = np.sqrt(1 - U**2)
         d = np.stack([R * s * np.cos(P), R * s * np.sin(P), R * U], axis=-1).reshape(-1, 3)
-        g = kernel.gradient(d, 1.0)
+        g = kernel.gradient(d, h0)
         out = {}
         if kernel.w is not None:
-            out["normalisation"] = float(np.sum(weight * kernel.value(d, 1.0)))
+            out["normalisation"] = float(np.sum(weight * kernel.value(d, h0)))
         for k, a in enumerate(AXES):
             out[f"zeroth.{a}"] = float(np.sum(weight * g[:, k]))
             for l, b in enumerate(AXES):
-                out[f"first.{a}{b}"] = float(np.sum(weight * d[:, l] * g[:, k]))
+                out[f"first.{a}{b}"] = float(np.sum(weight * d[:, k] * g[:, l]))
         return out
 
     fine, coarse = rule(n_r, n_u, n_phi), rule(n_r // 2, n_u // 2, n_phi // 2)
@@ -112,4 +131,4 @@ def first_order_digits(entry: dict) -> float:
     return float("inf") if worst == 0 else float(-np.log10(worst))
 
 
-__all__ = ["UserKernel", "continuum_moments", "first_order_digits", "lattice_moments"]
+__all__ = ["UserCodeError", "UserKernel", "continuum_moments", "first_order_digits", "lattice_moments"]

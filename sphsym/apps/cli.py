@@ -121,9 +121,10 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     _scheduler_option(rn)
 
     ck = sub.add_parser("check-kernel", help="does the kernel work? normalisation, int grad W and F^kl of a scene's "
-                        "kernel, with the verdict")
+                        "kernel, with the verdict; exit 0 when it works, 1 when it does not, 2 for bad input")
     ck.add_argument("scene", help="the scene file (its profile, shape, conventions, grid and digits)")
-    ck.add_argument("--out", default="-", help="CSV file for the moments (default - : after the summary, on stdout)")
+    ck.add_argument("--out", default="-", help="CSV file for the moments, and its figure FILE.png beside it (both "
+                    "checked before the work); default - : the verdict table only")
     ck.add_argument("--allow-code", action="store_true", help="let a scene's [kernel] python = \"MODULE:FUNCTION\" "
                     "run: importing the user's module runs its code")
 
@@ -274,29 +275,38 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _check_kernel(args: argparse.Namespace) -> int:
+    """The verdict of every point and convention of the scene (or of the user's code): the table on
+    stdout, each defect with its measured value, bound and tolerance on stderr; exit 0 when every
+    kernel works, 1 when one does not (for CI), 2 for bad input."""
     from sphsym.apps import scenes
 
     scene = scenes.load(args.scene)
-    target = output(args.out, "--out")
+    figure = Path(args.out).with_suffix(".png") if args.out != "-" else None
+    # Both files checked before the work (and not the same file: --out x.png).
+    target, _ = outputs((args.out, "--out"), (None if figure is None else str(figure), "--out's figure"))
     if scene.user_kernel is not None:
         return _check_user_kernel(args, scene, target)
-    summary, rows = scenes.kernel_check(scene)
-    print(scenes.summary_text(summary))
-    if args.out != "-" and rows:  # the consistency figure beside the table
+    checked = scenes.kernel_check(scene)
+    print(scenes.summary_text(scenes.verdict_summary(checked)))
+    for line in scenes.defect_lines(checked):
+        print(f"sphsym: {line}", file=sys.stderr)
+    if figure is not None:  # the consistency figure beside the table
         from sphsym.apps.figures import consistency_figure
 
-        consistency_figure(rows, f"{scene.name}: distance from $F=-I$, $N=1$, $\\int\\nabla W=0$",
-                           Path(args.out).with_suffix(".png"))
-    target.write(scenes.kernel_check_csv(scene, rows, " ".join(["sphsym", *_without_out(args.argv)]), summary))
-    return 0
+        consistency_figure(scenes.verdict_rows(checked),
+                           f"{scene.name}: distance from $F=-I$, $N=1$, $\\int\\nabla W=0$", figure)
+        target.write(scenes.kernel_check_csv(scene, checked, " ".join(["sphsym", *_without_out(args.argv)])))
+        print(f"wrote {args.out} and {figure}", file=sys.stderr)
+    return max(v.exit_status for _, _, v in checked)
 
 
 def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
-    """The user's kernel code through the particle sums and the quadrature: imported only with
-    --allow-code, from the file beside the scene (no search path), and said so on stderr."""
+    """The user's kernel code through the same verdict: imported only with --allow-code, from the
+    file the scene names beside it (no search path), and said so on stderr."""
     import importlib.util
 
-    from sphsym.api.user_kernel import UserKernel, continuum_moments, first_order_digits, lattice_moments
+    from sphsym.api.user_kernel import UserKernel
+    from sphsym.api.verdict import check_user_kernel
     from sphsym.apps import scenes
 
     code = scene.user_kernel
@@ -308,9 +318,9 @@ def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
     module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
     try:
         spec.loader.exec_module(module)  # type: ignore[union-attr]
-    except Exception as exc:  # noqa: BLE001 - the user's code: its failure is reported, not ours
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 - the user's code: its failure is reported, not ours
         raise inputs.InputError(f"user kernel module {code.module} failed to import: {type(exc).__name__}: "
-                                f"{str(exc)[:120]}") from None
+                                f"{inputs.short_input(str(exc))}") from None
     functions = []
     for name in (code.grad, code.w):
         if name is None:
@@ -321,14 +331,25 @@ def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
         functions.append(getattr(module, name))
     kernel = UserKernel(Path(code.module).stem, functions[0], functions[1], code.reach)
     spec_p = scene.particles or scenes.Particles(("fcc",), (2.0, 4.0, 8.0))
-    rows = lattice_moments(kernel, lattices=spec_p.lattices, ratios=spec_p.h_ratios, offset=spec_p.offset)
-    continuum = continuum_moments(kernel)
-    print(scenes.summary_text([{"lattice": r["lattice"], "h0_dx": format(r["h0_dx"], "g"),
-                                "N": format(r["normalisation"], ".10f") if "normalisation" in r else "-",
-                                "max |sum grad W|": format(max(abs(r[f"zeroth.{a}"]) for a in "xyz"), ".2e"),
-                                "F = -I to digits": format(first_order_digits(r), ".1f")} for r in rows]))
-    target.write(scenes.user_kernel_csv(scene, rows, continuum, " ".join(["sphsym", *_without_out(args.argv)])))
-    return 0
+    verdict = check_user_kernel(kernel, lattices=spec_p.lattices, ratios=spec_p.h_ratios, offset=spec_p.offset)
+    print(scenes.summary_text([{"lattice": r.lattice, "h0_dx": format(r.h0_dx, "g"),
+                                "N": format(r.normalisation, ".10f") if r.normalisation is not None else "-",
+                                "max |sum grad W|": format(max(abs(x) for x in r.zeroth), ".2e"),
+                                "F = -I to digits": format(_digits(r.error), ".1f"),
+                                "corrected": format(_digits(r.corrected_error), ".1f")} for r in verdict.lattices]))
+    print(f"verdict: {verdict.summary}")
+    for line in scenes.defect_lines([({}, kernel.name, verdict)]):
+        print(f"sphsym: {line}", file=sys.stderr)
+    if args.out != "-":
+        target.write(scenes.user_kernel_csv(scene, verdict, " ".join(["sphsym", *_without_out(args.argv)])))
+    return verdict.exit_status
+
+
+def _digits(error: float) -> float:
+    """-log10 of an error: how many digits of the target a sum gives."""
+    import math
+
+    return float("inf") if error == 0 else -math.log10(error)
 
 
 def _conservation(args: argparse.Namespace) -> int:

@@ -42,6 +42,7 @@ import sympy as sp
 from sphsym.api.engine import NotApplicable, Point
 from sphsym.api.fast import GUARD_DIGITS
 from sphsym.api.quantities import BY_FAMILY, QUANTITIES, Quantity
+from sphsym.api.verdict import KernelVerdict
 from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation.quadrature import PRODUCT_GRIDS
 from sphsym.model import inputs
@@ -97,16 +98,20 @@ def _user_code(path: str, given: object, base: Path) -> UserCode | None:
         if ref is None:
             refs.append(None)
             continue
-        if not isinstance(ref, str) or not re.fullmatch(rf"{_NAME}:{_NAME}", ref):
-            raise InputError(f"scene {path}: kernel.{key} = {inputs.short_input(ref)}; accepted: \"MODULE:FUNCTION\", "
-                             "MODULE.py a file beside the scene")
+        dotted, slashed = rf"{_NAME}(?:\.{_NAME})*", rf"(?:{_NAME}/)*{_NAME}\.py"
+        if not isinstance(ref, str) or not re.fullmatch(rf"(?:{dotted}|{slashed}):{_NAME}", ref):
+            raise InputError(f"scene {path}: kernel.{key} = {inputs.short_input(ref)}; accepted: \"MODULE:FUNCTION\" "
+                             "with MODULE a file MODULE.py beside the scene, a package path such as userk.asph, or "
+                             "userk/asph.py (below the scene's folder)")
         refs.append(ref.split(":"))
     modules = {r[0] for r in refs if r is not None}
     if len(modules) != 1:
         raise InputError(f"scene {path}: kernel.python and kernel.w must name functions of one module")
-    module = base / f"{modules.pop()}.py"
+    name = modules.pop()
+    module = base.joinpath(*(name[:-3].split("/") if name.endswith(".py") else name.split("."))).with_suffix(".py")
     if not module.is_file():
-        raise InputError(f"scene {path}: kernel module {module} does not exist (it must be beside the scene)")
+        raise InputError(f"scene {path}: kernel module {module} does not exist (it must be beside the scene or in a "
+                         "folder below it)")
     reach = given.get("reach", 2)
     if isinstance(reach, bool) or not isinstance(reach, (int, float)) or not 0 < reach <= 64:
         raise InputError(f"scene {path}: kernel.reach must be a number in (0, 64] (|d|/h0 beyond which W = 0)")
@@ -344,12 +349,12 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
                          "tensor = [[G11, G12, G13], [G21, G22, G23], [G31, G32, G33]]")
     if tensor is not None:
         if not (isinstance(tensor, list) and len(tensor) == 3 and all(isinstance(r, list) and len(r) == 3 for r in tensor)
-                and all(isinstance(e, (str, int)) and not isinstance(e, bool) for r in tensor for e in r)):
+                and all(isinstance(e, (str, int, float)) and not isinstance(e, bool) for r in tensor for e in r)):
             raise InputError(f"scene {path}: shape.tensor must be 3 rows of 3 entries, each a number or a string "
                              "such as \"sqrt(2)\" or \"1/2\"")
         if shape.get("parameters"):
             raise InputError(f"scene {path}: shape.tensor takes no parameters (give its entries as numbers)")
-        tensor = tuple(tuple(str(e) for e in r) for r in tensor)
+        tensor = tuple(tuple(_number_text(e, f"shape.tensor entry {e!r}", path) for e in r) for r in tensor)
     if preset is not None and preset not in PRESETS:
         raise InputError(f"scene {path}: unknown shape preset {preset!r}; accepted: {', '.join(PRESETS)}")
     params = shape.get("parameters", {})
@@ -362,8 +367,9 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
     count = 1
     for name, given in params.items():
         values = given if isinstance(given, list) else [given]
-        if not values or not all(isinstance(v, (str, int)) and not isinstance(v, bool) for v in values):
-            raise InputError(f"scene {path}: parameter {name} must be a decimal string, an integer or a list of them")
+        if not values or not all(isinstance(v, (str, int, float)) and not isinstance(v, bool) for v in values):
+            raise InputError(f"scene {path}: parameter {name} must be a decimal string, a number or a list of them")
+        values = [_number_text(v, f"parameter {name}", path) for v in values]
         count *= len(values)
         if count > MAX_GRID:  # counted before anything is parsed or built
             raise InputError(f"scene {path}: the parameter grid has at least {count} points; accepted: at most "
@@ -397,6 +403,16 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
     if tensor is not None:
         scene.tensor_shape  # parse and check G now (symmetric, positive definite), before any work
     return scene
+
+
+def _number_text(value: object, what: str, path: str) -> str:
+    """A TOML number or string as the text read exactly: a float is its shortest repr (0.5 -> "0.5",
+    the decimal the user typed), never its binary expansion; nan and inf are refused."""
+    if isinstance(value, float):
+        if value != value or value in (float("inf"), float("-inf")):
+            raise InputError(f"scene {path}: {what} = {value}; accepted: a finite number")
+        return repr(value)
+    return str(value)
 
 
 def _check_positive(path: str, scene: Scene) -> None:
@@ -672,32 +688,60 @@ def _point_rows(task: tuple[Scene, int]) -> list[dict]:
     return sorted(rows, key=lambda r: order[r["quantity"]])  # stable: quantity, then convention, component
 
 
-def kernel_check(scene: Scene) -> tuple[list[dict], list[dict]]:
-    """(summary rows, moment rows) of ``sphsym check-kernel``: the API's verdict per point and
-    convention, and N, int grad W, F^kl rendered for the table."""
-    from sphsym.api.consistency import summary_row, verdict
-    from sphsym.evaluation.estimate import render
+def kernel_check(scene: Scene) -> list[tuple[dict[str, str], str, KernelVerdict]]:
+    """(point, convention name, verdict) for every grid point and convention of the scene:
+    :func:`sphsym.api.verdict.check_setting` decides, this only iterates the scene."""
+    from sphsym.api.verdict import check_setting
 
-    summary, rows = [], []
+    spec = scene.particles
+    options = {} if spec is None else {"lattices": spec.lattices, "ratios": spec.h_ratios, "offset": spec.offset}
+    out = []
     for point in scene.grid:
         for conv in scene.conventions:
             setting, values = scene.setting(conv, point)
-            where = {k: inputs.text(v) for k, v in point.items()}
-            try:
-                v = verdict(Point(setting, values, scene.digits), "".join(scene.components))
-            except (Unsupported, NotCertified) as exc:
-                summary.append({**where, "convention": conv.name, "N": "", "normalised": "", "zeroth_order": "",
-                                "first_order": "", "defect": str(exc).split(";")[0][:80]})
-                continue
-            n_text = render(v.normalisation, scene.digits)[0]
-            summary.append({**where, "convention": conv.name, "N": n_text, **summary_row(v)})
-            moments = [("normalisation", "", v.normalisation), *(("zeroth", c, e) for c, e in v.zeroth.items()),
-                       *(("first", c, e) for c, e in v.first.items())]
-            for family, comp, est in moments:
-                text, bound, _ = render(est, scene.digits)
-                rows.append({**where, "convention": conv.name, "component": comp, "quantity": family, "value": text,
-                             "error_bound": bound, "method": est.method, "rigorous": est.rigorous})
-    return summary, rows
+            out.append(({k: inputs.text(v) for k, v in point.items()}, conv.name,
+                        check_setting(setting, values, digits=scene.digits, components="".join(scene.components),
+                                      **options)))
+    return out
+
+
+def verdict_rows(checked: list[tuple[dict[str, str], str, KernelVerdict]]) -> list[dict]:
+    """One row per moment of every verdict (the CSV body and the consistency figure's input)."""
+    rows = []
+    for where, conv, v in checked:
+        for key, (text, bound, method, rigorous) in v.continuum.items():
+            quantity, _, comp = key.partition(".")
+            rows.append({**where, "convention": conv, "component": comp, "quantity": quantity, "value": text,
+                         "error_bound": bound, "method": method, "rigorous": rigorous})
+    return rows
+
+
+def verdict_summary(checked: list[tuple[dict[str, str], str, KernelVerdict]]) -> list[dict]:
+    """The verdicts as table rows: N, the verdict in words, and the fix."""
+    rows = []
+    for where, conv, v in checked:
+        n = v.continuum.get("normalisation", ("-",))[0]
+        fix = ("renormalise by 1/N" if v.renormalise else "correction matrix L" if v.correction else "") if not v.ok else ""
+        rows.append({**where, "convention": conv, "N": n, "verdict": v.summary, "fix": fix or "-"})
+    return rows
+
+
+def defect_lines(checked: list[tuple[dict[str, str], str, KernelVerdict]]) -> list[str]:
+    """Each defect and note with its measured value, bound and tolerance (after the table)."""
+    lines = []
+    for where, conv, v in checked:
+        at = " ".join(f"{k}={x}" for k, x in where.items())
+        for d in (*v.defects, *v.notes):
+            kind = "note" if d in v.notes else "defect"
+            lines.append(f"{conv}{' ' + at if at else ''}: {kind} {d.name}: {d.measured} (bound {d.bound}, tolerance "
+                         f"{d.tolerance}; {d.where}) {d.detail}")
+        if v.correction is not None:
+            lines.append(f"{conv}{' ' + at if at else ''}: correction L = -(F^T)^-1 = "
+                         + "[" + "; ".join(" ".join(f"{x:.6g}" for x in row) for row in v.correction) + "]")
+        for r in v.lattices if v.correction is not None else ():  # the fix shown where it is needed
+            lines.append(f"{conv}{' ' + at if at else ''}: {r.lattice} h0/dx={r.h0_dx:g}: max |F+I| = {r.error:.2e}, "
+                         f"corrected {r.corrected_error:.2e} ({r.neighbours} neighbours)")
+    return lines
 
 
 def summary_text(summary: list[dict]) -> str:
@@ -706,42 +750,49 @@ def summary_text(summary: list[dict]) -> str:
         return ""
     cols = list(summary[0])
     widths = {c: max(len(c), *(len(str(r[c])) for r in summary)) for c in cols}
-    lines = ["  ".join(c.ljust(widths[c]) for c in cols), "  ".join("-" * widths[c] for c in cols)]
-    lines += ["  ".join(str(r[c]).ljust(widths[c]) for c in cols) for r in summary]
+    lines = ["  ".join(c.ljust(widths[c]) for c in cols).rstrip(), "  ".join("-" * widths[c] for c in cols)]
+    lines += ["  ".join(str(r[c]).ljust(widths[c]) for c in cols).rstrip() for r in summary]
     return "\n".join(lines)
 
 
-def kernel_check_csv(scene: Scene, rows: list[dict], command: str, summary: list[dict] | None = None) -> str:
+#: The stated convention of every moment column (docs/kernels.md, the CSV header, JSON).
+MOMENT_CONVENTION = "F^kl = int x^k dW/dx^l d^3x (component kl: position k, gradient l); zeroth.k = int dW/dx^k d^3x"
+
+
+def kernel_check_csv(scene: Scene, checked: list, command: str) -> str:
     from sphsym.apps.tables import commented_csv
 
     meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
             "profile": scene.profile.name, "shape": scene.shape_text, "digits": str(scene.digits),
-            "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl"}
-    for r in summary or ():
-        where = " ".join(f"{k}={r[k]}" for k in scene.grid[0])
-        meta[f"verdict {where} {r['convention']}".replace("  ", " ")] = (
-            f"N {r['N'] or '-'}; normalised {r['normalised'] or '-'}; zeroth order {r['zeroth_order'] or '-'}; "
-            f"first order {r['first_order'] or '-'}; defect {r['defect']}")
+            "moments": MOMENT_CONVENTION, "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl"}
+    for where, conv, v in checked:
+        at = " ".join(f"{k}={x}" for k, x in where.items())
+        meta[f"verdict {at} {conv}".replace("  ", " ")] = v.summary
+    rows = verdict_rows(checked)
     header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous"]
     return commented_csv(meta, header, [[r[k] for k in header] for r in rows])
 
 
-def user_kernel_csv(scene: Scene, rows: list[dict], continuum: dict, command: str) -> str:
-    """The user kernel's sums (one row per lattice, h0/dx and moment) and its quadrature."""
+def user_kernel_csv(scene: Scene, v: KernelVerdict, command: str) -> str:
+    """The user kernel's quadratures (one row per moment and scale) and its lattice sums."""
     from sphsym.apps.tables import commented_csv
 
     meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
-            "user code": scene.user_kernel.describe(), "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl",
-            "quadrature": "double-precision product rule at h0 = 1, error estimated by halving the grids"}
+            "user code": scene.user_kernel.describe(), "moments": MOMENT_CONVENTION,
+            "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl", "verdict": v.summary,
+            "quadrature": "double-precision product rule, error estimated by halving the grids"}
     out = []
-    for r in rows:
-        for key, v in r.items():
-            if "." in key or key == "normalisation":
-                quantity, _, comp = key.partition(".")
-                out.append([r["lattice"], format(r["h0_dx"], "g"), quantity, comp, repr(v), "", "particle sum"])
-    for key, (v, err) in continuum.items():
-        quantity, _, comp = key.partition(".")
-        out.append(["continuum", "", quantity, comp, repr(v), format(err, ".2E"), "quadrature, double (estimate)"])
+    for key, (text, bound, method, _) in v.continuum.items():
+        quantity, _, comp = key.split(" ")[0].partition(".")
+        out.append(["continuum", "", quantity, comp, text, bound, method])
+    for r in v.lattices:
+        if r.normalisation is not None:
+            out.append([r.lattice, format(r.h0_dx, "g"), "normalisation", "", repr(r.normalisation), "", "particle sum"])
+        for k, a in enumerate("xyz"):
+            out.append([r.lattice, format(r.h0_dx, "g"), "zeroth", a, repr(r.zeroth[k]), "", "particle sum"])
+        for k, a in enumerate("xyz"):
+            for l, b in enumerate("xyz"):
+                out.append([r.lattice, format(r.h0_dx, "g"), "first", a + b, repr(r.first[k][l]), "", "particle sum"])
     return commented_csv(meta, ["lattice", "h0_dx", "quantity", "component", "value", "error_bound", "method"], out)
 
 
