@@ -11,7 +11,7 @@ enclosures far out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
@@ -19,14 +19,14 @@ from flint import ctx
 
 from sphsym.api.quantities import integral, integral_names
 from sphsym.derivation.limits import Limit, limits_of
-from sphsym.errors import NotCertified, Unsupported
+from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import ball_at
 from sphsym.evaluation.estimate import Estimate, render, to_arb
 from sphsym.evaluation.precision import certify
 from sphsym.model import inputs
-from sphsym.model.conventions import Convention, parse
-from sphsym.model.setting import Setting, make_setting, profile_of
+from sphsym.model.conventions import Convention
+from sphsym.model.setting import Setting, make_setting
 from sphsym.model.symbols import omega
 
 SCAN = (-6.0, 6.0, 1201)  # log10 omega range and points of the scan
@@ -60,20 +60,29 @@ def _sign(d, x: Fraction, *, cap: int = 1 << 15) -> int:
     return 1 if ball > 0 else -1
 
 
-def roots(name: str, conv: str | Convention = "paper", digits: int = 30, *, profile: object = None,
+def _setting_of(conv: str | Convention | None, profile: object, setting: Setting | None) -> Setting:
+    """The one Setting of a call: ``setting`` as it is, or one built from the loose arguments (both
+    at once refused: the setting's convention is the one used, never a default beside it)."""
+    if setting is not None:
+        if conv is not None or profile is not None:
+            raise InputError("give setting= or conv/profile, not both (the setting carries its convention and profile)")
+        return setting
+    return make_setting(profile=profile, convention="paper" if conv is None else conv)
+
+
+def roots(name: str, conv: str | Convention | None = None, digits: int = 30, *, profile: object = None,
           setting: Setting | None = None) -> list[Root]:
     """Certified sign changes in omega of ``name`` for 1e-6 <= omega <= 1e6 (gamma - 1 > 0 does not move them).
 
-    ``conv`` is a name (``paper``, ``consistent``, ``J-N-G``) or a Convention; ``profile`` or
-    ``setting`` name the kernel (its shape must be a family in omega).
+    ``conv`` is a name (``paper``, the default, ``consistent``, ``J-N-G``) or a Convention and
+    ``profile`` a profile; or ``setting`` names the whole kernel (its shape a family in omega).
+    Each root is labelled with the setting's convention.
     """
     if name not in integral_names():
         raise Unsupported(f"roots are found for {', '.join(integral_names())}, not {name}")
-    conv = parse(conv)
     digits = inputs.digits_value(digits)
-    base = setting if setting is not None else make_setting(profile=profile, convention=conv)
-    if profile is not None:
-        base = replace(base, profile=profile_of(profile))
+    base = _setting_of(conv, profile, setting)
+    conv = base.convention
     d = integral(name, conv, base)
     if d.closed_form is None:
         raise Unsupported(f"{name} under {conv.name} has no closed form; roots need one")
@@ -102,9 +111,12 @@ def roots(name: str, conv: str | Convention = "paper", digits: int = 30, *, prof
     return found
 
 
-def limits(name: str, conv: str | Convention = "paper") -> tuple[Limit, Limit]:
-    """Limits of ``name`` as omega -> 0 and omega -> oo, with the leading term of a divergence."""
-    d = integral(name, parse(conv))
+def limits(name: str, conv: str | Convention | None = None, *, setting: Setting | None = None) -> tuple[Limit, Limit]:
+    """Limits of ``name`` as omega -> 0 and omega -> oo, with the leading term of a divergence,
+    under ``conv`` (default ``paper``) or the ``setting``'s convention and profile."""
+    base = _setting_of(conv, None, setting)
+    conv = base.convention
+    d = integral(name, conv, base)
     if d.closed_form is None:
         raise Unsupported(f"{name} under {conv.name} has no closed form; limits need one")
     return limits_of(d)

@@ -37,6 +37,7 @@ from sphsym.api.values import value
 from sphsym.derivation.cartesian import gradient, h_cartesian
 from sphsym.errors import InputError, SphsymError
 from sphsym.executor import distributed, pool
+from sphsym.model import inputs
 from sphsym.model.conventions import ALL, Convention, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.setting import Setting, profile_of
@@ -132,6 +133,10 @@ def kernel_for(setting: Setting, values: dict[str, Fraction] | None = None) -> K
     """The kernel of any setting at a point of its shape's parameters (a family: its omega)."""
     _chain_only(setting.convention)
     values = dict(values or {})
+    missing = sorted(set(setting.parameters) - set(values))
+    if missing:
+        raise InputError(f"shape {setting.shape_name} needs {', '.join(missing)}; give "
+                         + ", ".join(f"{m}=VALUE" for m in missing))
     if isinstance(setting.shape, str):
         w = values["omega"]
         return kernel(str(sp.Rational(w.numerator, w.denominator)), setting.convention, setting.profile)
@@ -378,12 +383,14 @@ def kernel_gradient(*, profile: object = None, shape: object = "paper-ellipsoid"
     True
     """
     from sphsym.api.compiled_kernel import gradients
-    from sphsym.model.setting import make_setting
+    from sphsym.model.setting import FAMILIES, make_setting, shape_of
 
+    if isinstance(shape, str) and shape not in FAMILIES:  # a preset: its parameters build the fixed shape
+        shape, parameters = shape_of(shape, parameters), None
     setting = make_setting(profile=profile, shape=shape, convention=convention)
-    values = {k: Fraction(str(v)) for k, v in (parameters or {}).items()}
+    values = {k: inputs.exact(str(v), f"parameter {k}") for k, v in (parameters or {}).items()}
     if omega is not None:
-        values["omega"] = Fraction(str(omega))
+        values["omega"] = inputs.positive(omega, "omega")
     ker = kernel_for(setting, values)
     h = float(h0)
 

@@ -17,8 +17,10 @@ from typing import Any
 from sphsym.evaluation.estimate import Estimate, render, render_parts
 
 #: The keys of ``sphsym value --json``, in order.
-JSON_KEYS = ("quantity", "omega", "gamma", "convention", "digits", "value", "error_bound", "method", "bound",
-             "rigorous")
+JSON_KEYS = ("quantity", "omega", "gamma", "convention", "profile", "digits", "value", "error_bound", "method",
+             "bound", "rigorous")
+#: The profile of a Result that does not name one (the paper's Eq. 8 cubic spline).
+PAPER_PROFILE = "monaghan-lattanzio"
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,8 @@ class Result:
     method: str
     bound: str = "relative"
     rigorous: bool = True
+    #: The kernel profile the value is of (``sphsym.PROFILES``).
+    profile: str = PAPER_PROFILE
     #: The Estimate, or a function making it on first read (:attr:`estimate`): the lean path
     #: (:mod:`sphsym.api.lean`) renders from integers, and most callers never look at the
     #: exact Fractions behind the printed digits.
@@ -110,7 +114,7 @@ class Result:
 
 
 def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: int, est: Estimate | Any, *,
-              rendered: tuple[str, str] | None = None) -> Result:
+              rendered: tuple[str, str] | None = None, profile: str = PAPER_PROFILE) -> Result:
     """``est`` rendered to ``digits`` digits as the Result a user gets (the one place a Result is made).
 
     ``est`` is an Estimate, or a :class:`sphsym.api.lean.Ball` (integer parts, its Estimate
@@ -128,7 +132,7 @@ def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: in
     result = object.__new__(Result)
     result.__dict__.update(quantity=quantity, omega=omega, gamma=gamma, convention=convention, digits=digits,
                            value=text, error_bound=bound, method=est.method, bound=status, rigorous=est.rigorous,
-                           source=source, correctly_rounded=True if rendered else None)
+                           source=source, correctly_rounded=True if rendered else None, profile=profile)
     return result
 
 

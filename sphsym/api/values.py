@@ -258,7 +258,7 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
                 break
     if remember and not fast.remembered(q.name, req.convention):
         fast.remember(q.name, req.convention, integral(q.name, req.convention))  # for the command line's next start
-    return result_of(q.name, *labels, req.digits, est, rendered=rendered)
+    return result_of(q.name, *labels, req.digits, est, rendered=rendered, profile=req.setting.profile.name)
 
 
 def certified_values(quantity_name: str, omegas: object, *, digits: object = 30, gamma: object = None,
@@ -299,7 +299,8 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
                                                                                        req.digits):
                 again.append(i)
                 continue
-            out[i] = result_of(q.name, inputs.text(ws[i]), *labels[1:], req.digits, ball, rendered=rendered)
+            out[i] = result_of(q.name, inputs.text(ws[i]), *labels[1:], req.digits, ball, rendered=rendered,
+                               profile=req.setting.profile.name)
         todo = again
     for i in general:
         out[i] = value(quantity_name, ws[i], **options)

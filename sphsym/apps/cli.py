@@ -9,6 +9,7 @@ work and written as :mod:`sphsym.apps.outputs` describes.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import re
@@ -17,7 +18,7 @@ import traceback
 from fractions import Fraction
 from pathlib import Path
 
-from sphsym.api.result import JSON_KEYS
+from sphsym.api.result import JSON_KEYS, PAPER_PROFILE
 from sphsym.apps.outputs import folder, output, outputs
 from sphsym.errors import SphsymError
 from sphsym.model import inputs
@@ -221,10 +222,18 @@ def _setting(args: argparse.Namespace, quantity: str | None = None):
         from sphsym.apps import scenes
 
         scene = scenes.load(args.scene)
+        if scene.user_kernel is not None:
+            raise inputs.InputError(f"scene {args.scene} names user code ([kernel]); {args.command} evaluates "
+                                    f"built-in kernels only; check user code with sphsym check-kernel {args.scene} "
+                                    "--allow-code")
+        if len(scene.grid) > 1:
+            raise inputs.InputError(f"scene {args.scene} has a grid of {len(scene.grid)} points; {args.command} takes "
+                                    f"one point (give the parameters as single values), or run the grid with sphsym "
+                                    f"run {args.scene}")
         conv = scene.conventions[0]
         setting, point = scene.setting(conv, scene.grid[0])
         if args.profile:
-            setting = scenes.replace(setting, profile=profile_of(args.profile))
+            setting = dataclasses.replace(setting, profile=profile_of(args.profile))
         if "omega" in setting.parameters and getattr(args, "omega", None) is not None:
             point = {k: v for k, v in point.items() if k != "omega"}
         return setting, point
@@ -681,7 +690,8 @@ def _value(args: argparse.Namespace) -> int:
         print(json.dumps({k: d[k] for k in JSON_KEYS}))
     else:
         bound = "<=" if result.rigorous else "~ (the method's own estimate, not a bound)"
-        print(f"{result.quantity}(omega={result.omega}, gamma={result.gamma}, {result.convention}) = "
+        kernel = "" if result.profile == PAPER_PROFILE else f", {result.profile}"
+        print(f"{result.quantity}(omega={result.omega}, gamma={result.gamma}, {result.convention}{kernel}) = "
               f"{result.value}  (|error| {bound} {result.error_bound}; {result.method})")
     return 0
 
@@ -689,23 +699,27 @@ def _value(args: argparse.Namespace) -> int:
 def _roots(args: argparse.Namespace) -> int:
     from sphsym.api.analysis import roots
     from sphsym.model.conventions import parse
+    from sphsym.model.setting import make_setting
 
     setting, _ = _setting(args)
-    conv = parse(args.convention or (setting.convention if setting is not None else "paper"))
+    if setting is None:
+        setting = make_setting(convention=args.convention or "paper")
+    elif args.convention:
+        setting = setting.with_convention(parse(args.convention))
     digits = inputs.digits_value(args.digits)
     from sphsym.api import cost
 
     cost.within(cost.roots_seconds(digits), _budget(args), f"the roots of dvx and dvz at {digits} digits",
                 "ask for fewer digits")
-    out = {name: roots(name, conv, digits, setting=setting) for name in ("dvx", "dvz")}
+    out = {name: roots(name, digits=digits, setting=setting) for name in ("dvx", "dvz")}
     if args.json:
         print(json.dumps({name: [r.as_dict() for r in rs] for name, rs in out.items()}))
         return 0
     for name, rs in out.items():
         if not rs:
-            print(f"{name} ({conv.name}): no sign change for 1e-6 <= omega <= 1e6")
+            print(f"{name} ({setting.convention.name}): no sign change for 1e-6 <= omega <= 1e6")
         for root in rs:
-            print(f"{name} ({conv.name}): omega = {root.value}  (|error| <= {root.error_bound}; {root.method})")
+            print(f"{name} ({setting.convention.name}): omega = {root.value}  (|error| <= {root.error_bound}; {root.method})")
     return 0
 
 

@@ -110,9 +110,10 @@ def profile_of(profile: object):
                      "KernelProfile (sphsym.model.profile.from_pieces)")
 
 
-def shape_of(shape: object):
-    """A family name of :data:`FAMILIES`, or a Shape as it is."""
-    from sphsym.model.shape import Shape
+def shape_of(shape: object, parameters: dict | None = None):
+    """A family name of :data:`FAMILIES`, a shape preset of ``sphsym.SHAPES`` (its parameters in
+    ``parameters``, exact), or a Shape as it is."""
+    from sphsym.model.shape import PRESETS, Shape
 
     if shape is None:
         return DEFAULT_SHAPE
@@ -120,9 +121,18 @@ def shape_of(shape: object):
         return shape
     if isinstance(shape, str) and shape in FAMILIES:
         return shape
+    if isinstance(shape, str) and shape in PRESETS:
+        import sympy as sp
+
+        preset, given = PRESETS[shape], dict(parameters or {})
+        if set(given) != set(preset.parameters):
+            raise InputError(f"shape preset {shape} takes parameters {', '.join(preset.parameters) or 'none'}; given "
+                             f"{', '.join(sorted(given)) or 'none'}")
+        exact = {k: inputs.exact(str(v), f"parameter {k}") for k, v in given.items()}
+        return preset.build({k: sp.Rational(v.numerator, v.denominator) for k, v in exact.items()})
     raise InputError(f"unknown shape {inputs.short_input(shape)}; accepted: {', '.join(FAMILIES)} (a family in "
-                     "omega), a Shape (sphsym.model.shape), or a scene file (--scene) for presets, expressions "
-                     "and tensors")
+                     "omega), a preset of sphsym.SHAPES, a Shape (sphsym.model.shape), or a scene file (--scene) "
+                     "for expressions and tensors")
 
 
 def make_setting(*, profile: object = None, shape: object = None, convention: str | Convention | None = None,
