@@ -23,7 +23,8 @@ _FACE = {
     "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
     "Setting": "sphsym.model.setting", "make_setting": "sphsym.model.setting", "PROFILES": "sphsym.model.profile",
     "SHAPES": "sphsym.model.shape", "run_scene": "sphsym.apps.notebook", "SceneResult": "sphsym.apps.notebook",
-    "kernel_gradient": "sphsym.api.particles",
+    "kernel_gradient": "sphsym.api.particles", "check_kernel": "sphsym.api.verdict",
+    "KernelVerdict": "sphsym.api.verdict", "UserKernel": "sphsym.api.user_kernel",
 }
 
 
@@ -39,5 +40,6 @@ def __dir__() -> list[str]:
 
 
 __all__ = ["METHODS", "PRESETS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
-           "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported", "__version__", "kernel_gradient",
-           "limits", "make_setting", "roots", "run_scene", "value", "values"]
+           "KernelVerdict", "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported",
+           "UserKernel", "__version__", "check_kernel", "kernel_gradient", "limits", "make_setting", "roots",
+           "run_scene", "value", "values"]

@@ -151,7 +151,7 @@ class Point:
             from sphsym.derivation.integrand import Integrand
 
             angular = Integrand(self.shape, conv, profile).angular(k, l).subs({**self._symbols(), h0: 1})
-            if sp.simplify(angular) == 0:
+            if _vanishes(angular):
                 return _exact_zero()
             return product_rule_2d(angular, self.digits - GUARD_DIGITS)
         d = derive(k, l, conv, self._derive_shape(), profile)
@@ -236,6 +236,28 @@ def _pole_at_equator(integrand: sp.Expr) -> bool:
         except (ZeroDivisionError, ValueError, TypeError):
             return True
     return not mpmath.isfinite(nearer) or nearer > 1e10 * max(near, 1)
+
+
+def _vanishes(expr: sp.Expr) -> bool:
+    """True when ``expr`` (in theta, phi) is identically zero.  A value far from zero at one of a
+    few fixed points, evaluated at 60 digits, proves it is not (nothing of the size of the terms
+    cancels to 1e-40 by accident at 60 digits); only when every point is near zero does
+    sp.simplify decide (it took minutes on a general tensor's A_kl, which is never zero)."""
+    import mpmath
+
+    from sphsym.model.symbols import phi
+
+    if expr == 0:
+        return True
+    f = sp.lambdify((theta, phi), expr, "mpmath")
+    with mpmath.workdps(60):
+        for t, p in (("0.7316", "1.2093"), ("2.1178", "4.4021"), ("1.3307", "5.8163")):
+            try:
+                if abs(f(mpmath.mpf(t), mpmath.mpf(p))) > mpmath.mpf(10) ** -40:
+                    return False
+            except (ZeroDivisionError, ValueError, TypeError):
+                break
+    return sp.simplify(expr) == 0
 
 
 def _odd_in_u(integrand: sp.Expr) -> bool:

@@ -358,7 +358,7 @@ def _digits(error: float) -> float:
     """-log10 of an error: how many digits of the target a sum gives."""
     import math
 
-    return float("inf") if error == 0 else -math.log10(error)
+    return float("inf") if error == 0 else max(0.0, -math.log10(error))
 
 
 def _conservation(args: argparse.Namespace) -> int:
