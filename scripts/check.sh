@@ -25,7 +25,9 @@ done
 # The particle-lattice study (its figures and summary go into the report).
 mkdir -p reports/kernels
 for scene in kernel-paper-ellipsoid kernel-triaxial kernel-rotated-tensor kernel-egg; do
-  .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv"
+  # Exit 1 is a verdict (these scenes show kernels that fail on purpose), not an error of the run.
+  status=0; .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv" || status=$?
+  [ "$status" -le 1 ] || exit "$status"
 done
 .venv/bin/sphsym conservation --out reports/conservation.csv
 .venv/bin/sphsym lattice --scene scenes/particles.toml --out reports

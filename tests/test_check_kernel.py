@@ -15,11 +15,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _check(scene: Path, tmp_path: Path) -> tuple[str, dict]:
+def _check(scene: Path, tmp_path: Path, status: int = 1) -> tuple[str, dict]:
+    """check-kernel's table and CSV rows; ``status`` 1 when a convention of the scene fails (every
+    shipped scene has one), 0 when all work."""
     out = tmp_path / f"{scene.stem}.csv"
     done = subprocess.run([sys.executable, "-m", "sphsym", "check-kernel", str(scene), "--out", str(out)],
                           capture_output=True, text=True, timeout=900)
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == status, done.stderr
     rows = list(csv.DictReader(io.StringIO("".join(ln for ln in out.read_text().splitlines(True)
                                                      if not ln.startswith("#")))))
     return done.stdout, {(r["convention"], r["quantity"], r["component"]): r for r in rows}
@@ -29,9 +31,10 @@ def test_a_volume_defect_is_named_as_normalisation_not_gradient(tmp_path):
     """chi = (1, 1, 2) under chain-volume-full: N = 2 and F = -2 I (the divergence theorem), a
     normalisation defect; chain-angular-ratio's defect is the gradient's; consistent works."""
     summary, rows = _check(ROOT / "scenes" / "kernel-triaxial.toml", tmp_path)
-    lines = {ln.split()[3]: ln.split() for ln in summary.splitlines()[2:]}
-    assert lines["chain-volume-full"][-1] == "normalisation" and lines["chain-volume-full"][5] == "no"
-    assert lines["chain-angular-ratio"][-1] == "gradient" and lines["consistent"][-1] == "none"
+    lines = {ln.split()[3]: ln for ln in summary.splitlines()[2:]}
+    assert "fails: normalisation " in lines["chain-volume-full"] and "renormalise by 1/N" in lines["chain-volume-full"]
+    assert "fails: gradient, first-order consistency" in lines["chain-angular-ratio"]
+    assert "works" in lines["consistent"]
     assert Fraction(rows[("chain-volume-full", "normalisation", "")]["value"]) == 2
     for c in ("xx", "yy", "zz"):
         assert Fraction(rows[("chain-volume-full", "first", c)]["value"]) == -2
@@ -49,11 +52,11 @@ def test_a_rotated_tensor_has_the_rotation_of_the_diagonal_F(tmp_path):
     # The shipped scene, asking only for the convention this test reads (a scene computes only
     # what it asks for; check.sh writes the shipped scene's every row).
     text = (ROOT / "scenes" / "kernel-rotated-tensor.toml").read_text()
-    shipped = 'conventions = ["chain-angular-ratio", "consistent", "chain-volume-full"]'
+    shipped = 'conventions = ["chain-angular-ratio", "consistent", "chain-volume-full", "chain-det-full"]'
     assert shipped in text
     scene = tmp_path / "kernel-rotated-tensor.toml"
     scene.write_text(text.replace(shipped, 'conventions = ["chain-angular-ratio"]'))
-    _, rows = _check(scene, tmp_path)
+    _, rows = _check(scene, tmp_path, status=1)
     got = {k[2]: float(r["value"]) for k, r in rows.items() if k[0] == "chain-angular-ratio" and k[1] == "first"}
     assert got["xz"] == pytest.approx(got["zx"], rel=1e-7)
     assert abs(got["xz"]) == pytest.approx(s * c * float(fzz - fxx), rel=1e-7)

@@ -139,7 +139,7 @@ def test_conventions_are_defined_once_before_use_with_one_name_each():
 
     table = _section(README, "Conventions")
     rows = {m[0]: m[1] for m in re.findall(r"^\| `([\w-]+)` \| (?:`([\w-]+)`)? ?\|", table, flags=re.M)}
-    assert set(rows) == {c.code for c in ALL}  # the eight JACOBIAN-NORMALISATION-GRADIENT codes
+    assert set(rows) == {c.code for c in ALL}  # every JACOBIAN-NORMALISATION-GRADIENT code
     assert {alias: code for code, alias in rows.items() if alias} == {k: v.code for k, v in PRESETS.items()}
     start = README.index("\n## Conventions\n")
     assert start < README.index("`consistent`") and start < README.index("chain-angular-ratio")

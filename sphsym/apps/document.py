@@ -397,10 +397,7 @@ def _verdicts(path: Path) -> list[tuple[str, str, dict[str, str]]]:
             continue
         head, _, body = line[len("# verdict "):].partition(": ")
         *point, convention = head.split(" ")
-        fields = {}
-        for part in body.split(";"):
-            words = part.strip().split(" ")
-            fields[" ".join(words[:-1])] = words[-1]
+        fields = dict(part.strip().partition(" ")[::2] for part in body.split(";"))  # "N 2.0; verdict ...; fix ..."
         out.append((" ".join(point), convention, fields))
     return out
 
@@ -427,17 +424,20 @@ def _kernels(reports: Path) -> list[str]:
     out = [r"\section{Does the kernel work?}",
            r"A kernel is \emph{normalised} when $N=\int W\,d^3x=1$, \emph{zeroth-order consistent} when "
            r"$\int \nabla W\,d^3x=0$, and \emph{first-order consistent} when "
-           r"$F^{kl}=\int x^l\,\partial_k W\,d^3x=-\delta_{kl}$: then the SPH momentum equation is exact for a "
-           r"linear pressure. When $F\neq -I$ the defect is named: the divergence theorem gives $F=-N I$ for the full "
-           r"gradient of any kernel, so $F=-NI$ with $N\neq 1$ is a \emph{normalisation} defect, anything else a "
-           r"\emph{gradient} defect. The shipped kernel scenes, as \texttt{sphsym check-kernel} writes them "
-           r"(\texttt{reports/kernels/}):",
-           r"{\small\begin{longtable}{lllllll}\toprule",
-           r"scene & point & convention & $N$ & zeroth order & first order & defect\\\midrule\endhead"]
+           r"$F^{kl}=\int x^k\,\partial_l W\,d^3x=-\delta_{kl}$: then the SPH momentum equation is exact for a "
+           r"linear pressure. The divergence theorem gives $F=-N I$ for the full gradient of any kernel, so $F=-NI$ "
+           r"with $N\neq 1$ is a \emph{normalisation} defect (the fix: divide by $N$), $\int\nabla W\neq 0$ or "
+           r"$F\neq -NI$ a \emph{gradient} defect (the fix for $F\neq -I$: the correction matrix "
+           r"$L=-(F^{T})^{-1}$). The normalisation \texttt{volume} is $1/(\pi h_0^3)$, det $H$ only where the shape "
+           r"keeps $h_0^3=abc$; \texttt{det} is $1/(\pi\langle h^3\rangle)$ with "
+           r"$\langle h^3\rangle=\frac{1}{4\pi}\oint h^3\,d\Omega$, $\det G\,f(|Gx|)$ for an ellipsoid or a tensor, "
+           r"normalised for every shape. The verdicts of the shipped kernel scenes (\texttt{sphsym check-kernel}, "
+           r"\texttt{reports/kernels/}; docs/kernels.md):",
+           r"{\small\begin{longtable}{lp{3.2cm}llp{4.2cm}l}\toprule",
+           r"scene & point & convention & $N$ & verdict & fix\\\midrule\endhead"]
     for path in files:
         for point, convention, f in _verdicts(path):
-            cells = (path.stem, point or "--", convention, f.get("N", ""), f.get("zeroth order", ""),
-                     f.get("first order", ""), f.get("defect", ""))
+            cells = (path.stem, point or "--", convention, f.get("N", ""), f.get("verdict", ""), f.get("fix", ""))
             out.append(" & ".join(tex(x) for x in cells) + r"\\")
     out += [r"\bottomrule\end{longtable}}"]
     for path in files:

@@ -765,9 +765,10 @@ def kernel_check_csv(scene: Scene, checked: list, command: str) -> str:
     meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
             "profile": scene.profile.name, "shape": scene.shape_text, "digits": str(scene.digits),
             "moments": MOMENT_CONVENTION, "consistent kernel": "normalisation 1, zeroth 0, first -delta_kl"}
-    for where, conv, v in checked:
-        at = " ".join(f"{k}={x}" for k, x in where.items())
-        meta[f"verdict {at} {conv}".replace("  ", " ")] = v.summary
+    for row in verdict_summary(checked):  # read back by the report's kernel section
+        at = " ".join(f"{k}={row[k]}" for k in scene.grid[0])
+        meta[f"verdict {at} {row['convention']}".replace("  ", " ")] = (f"N {row['N']}; verdict {row['verdict']}; "
+                                                                         f"fix {row['fix']}")
     rows = verdict_rows(checked)
     header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous"]
     return commented_csv(meta, header, [[r[k] for k in header] for r in rows])
