@@ -87,7 +87,7 @@ def _source(setting: Setting, mode: str = "each") -> str:
     argument = rr / h_cartesian(shape)
     qq = sp.Symbol("qq", nonnegative=True)
     grads = [gradient(shape, conv, k, profile).xreplace({argument: qq}) for k in range(3)]
-    pieces = [[g.replace(f, sp.Lambda(q, poly)).doit() for g in grads] for poly, _ in profile.pieces]
+    pieces = [[with_profile(g, f, poly, dpoly) for g in grads] for poly, dpoly, _ in profile.evaluation_pieces]
     # One CSE over qq and every piece's three components: what they share (|d|, the square
     # root of the shape's quadratic form) is computed once, before the branch, as a hand-written
     # loop has it; what one piece alone uses stays in its branch.
@@ -122,6 +122,25 @@ def _source(setting: Setting, mode: str = "each") -> str:
         lines += [f"    out[{a}, {b}] += s{a}{b}" for a in range(3) for b in range(3)]
     del x, y, z
     return "\n".join(lines) + "\n"
+
+
+def with_profile(expr: sp.Expr, f: sp.Function, piece: sp.Expr, derivative: sp.Expr) -> sp.Expr:
+    """``expr`` with f and f' replaced by one piece of the profile and its derivative, both in the
+    forms of :attr:`KernelProfile.evaluation_pieces` (no cancellation near a piece's end).  No
+    ``doit``: it would evaluate the unevaluated shifted variables and expand them again."""
+    def replace_subs(e: sp.Subs) -> sp.Expr:
+        inner = e.expr
+        if isinstance(inner, sp.Derivative) and inner.expr.func == f and inner.derivative_count == 1:
+            return derivative.subs(q, e.point[0])
+        return e
+
+    expr = expr.replace(lambda e: isinstance(e, sp.Subs), replace_subs)
+    expr = expr.replace(lambda e: isinstance(e, sp.Derivative) and e.expr.func == f and e.derivative_count == 1,
+                        lambda e: derivative.subs(q, e.variables[0]))
+    out = expr.replace(f, sp.Lambda(q, piece))
+    if out.has(sp.Derivative, sp.Subs):
+        raise ValueError(f"a derivative of f of order > 1 is left in {out}")
+    return out
 
 
 def _owners(subs: list[tuple[sp.Symbol, sp.Expr]], reduced: list[sp.Expr]) -> dict[sp.Symbol, set]:

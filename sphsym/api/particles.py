@@ -153,8 +153,10 @@ def _compiled(setting: Setting, k: int):
     profile, shape, conv = setting.profile, setting.shape_object, setting.convention
     grad = gradient(shape, conv, k, profile)
     f = sp.Function("f")
-    pieces = [sp.lambdify((*X, h0), grad.replace(f, sp.Lambda(q, poly)).doit(), "numpy", cse=True)
-              for poly, _ in profile.pieces]
+    from sphsym.api.compiled_kernel import with_profile
+
+    pieces = [sp.lambdify((*X, h0), with_profile(grad, f, poly, dpoly), "numpy", cse=True)
+              for poly, dpoly, _ in profile.evaluation_pieces]
     bounds = [float(upper) for _, upper in profile.pieces]
     hfun = sp.lambdify((*X, h0), h_cartesian(shape), "numpy", cse=True)
 

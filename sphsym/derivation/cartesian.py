@@ -59,7 +59,7 @@ def _compiled(shape: Shape, conv: Convention, k: int, profile: KernelProfile):
     f = sp.Function("f")
     grad = gradient(shape, conv, k, profile)
     pieces = []
-    for poly, _ in profile.pieces:
+    for poly, _ in profile.pieces:  # the independent route keeps the expanded pieces
         g = grad.replace(f, sp.Lambda(q, poly)).doit()
         pieces.append(sp.lambdify((*X, h0), g, "numpy"))
     hfun = sp.lambdify((*X, h0), h_cartesian(shape), "numpy")

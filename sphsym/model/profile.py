@@ -65,6 +65,21 @@ class KernelProfile:
         return self._moments[key]
 
     @cached_property
+    def evaluation_pieces(self) -> tuple[tuple[sp.Expr, sp.Expr, sp.Rational], ...]:
+        """(f, f', upper end) of each piece in the form numbers are computed from
+        (:func:`stable_form`): (1 - q/2)^k is evaluated as a power of (2 - q), exact near the
+        support's edge, never as the expanded polynomial whose terms cancel there (Wendland C4 gave
+        +1.5e-14 at q = 1.999 where f' is -1.1e-15).  The symbolic work keeps :attr:`pieces`."""
+        out, lower = [], sp.Integer(0)
+        for p, end in self.pieces:
+            if p.is_polynomial(q):
+                out.append((stable_form(p, lower, end), stable_form(sp.diff(p, q), lower, end), end))
+            else:
+                out.append((p, sp.diff(p, q), end))
+            lower = end
+        return tuple(out)
+
+    @cached_property
     def normalisation(self) -> sp.Expr:
         """kappa with w = kappa f(r/h) / h**3 normalised for a sphere: 1/(4 pi m_2)."""
         return sp.simplify(1 / (4 * sp.pi * self.moment(2)))
@@ -81,6 +96,40 @@ class KernelProfile:
 
 
 @lru_cache(maxsize=1)  # one instance, so its derived moments (cached properties) are computed once
+@lru_cache(maxsize=256)
+def stable_form(poly: sp.Expr, lower: sp.Rational, upper: sp.Rational) -> sp.Expr:
+    """``poly`` on [lower, upper] as its constant times its irreducible factors, each in Horner form
+    in the variable (q, upper - q or q - lower) where its terms cancel least: the smallest largest,
+    over 257 points, of sum |c_k t^k| / |sum c_k t^k| (the relative condition of evaluating it).
+    The shifted variable is kept unevaluated, so no printer distributes a coefficient over it:
+    the Wendland functions are then a power of (2 - q) times a well-conditioned factor, the quintic
+    spline's middle piece (an irreducible quartic) a Horner form in 2 - q."""
+    import numpy as np
+
+    poly = sp.expand(poly)
+    if poly.is_number:
+        return poly
+    coeff, factors = sp.factor_list(poly, q)
+    grid = np.linspace(float(lower), float(upper), 257)
+    t = sp.Symbol("t")
+    result = sp.sympify(coeff)
+    for factor, multiplicity in factors:
+        candidates = []
+        for origin, sign in ((None, 1), (upper, -1), (lower, 1)):  # t = q, upper - q, q - lower
+            in_t = sp.Poly(factor.subs(q, t) if origin is None else sp.expand(factor.subs(q, origin + sign * t)), t)
+            cs = [float(c) for c in in_t.all_coeffs()[::-1]]
+            x = grid if origin is None else sign * (grid - float(origin))
+            terms = np.array([c * x**k for k, c in enumerate(cs)])
+            with np.errstate(all="ignore"):
+                cond = np.abs(terms).sum(0) / np.abs(terms.sum(0))
+            cond = np.where(np.isfinite(cond), cond, 1.0)  # at a zero of the factor: a power of t there
+            candidates.append((float(cond.max()), len(candidates), in_t, origin, sign))
+        _, _, in_t, origin, sign = min(candidates)
+        variable = q if origin is None else sp.UnevaluatedExpr(sign * (q - origin))
+        result *= sp.horner(in_t.as_expr(), wrt=t).subs(t, variable) ** multiplicity
+    return result
+
+
 def monaghan_lattanzio() -> KernelProfile:
     """The cubic B-spline of Monaghan & Lattanzio (1985), the paper's Eq. 8."""
     return KernelProfile(
