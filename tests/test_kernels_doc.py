@@ -1,0 +1,55 @@
+"""docs/kernels.md: every command in its ```sh blocks runs as written, from the repository's top
+folder, with the exit status and the words the page promises; its Python block runs."""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGE = (ROOT / "docs" / "kernels.md").read_text(encoding="utf-8")
+#: What the page says each command gives: exit status and the words of its verdict.
+PROMISED = {
+    "examples/asph/asph.toml": (0, ["verdict: works"]),
+    "examples/asph/asph-no-det.toml": (1, ["verdict: fails: normalisation", "1/N = 0.5"]),
+    "examples/asph/asph-one-g.toml": (1, ["verdict: fails: gradient, first-order consistency", "correction L"]),
+    "scenes/kernel-triaxial.toml": (1, ["fails: normalisation", "fails: gradient, first-order consistency"]),
+}
+
+
+def _blocks(kind: str) -> list[str]:
+    return re.findall(rf"```{kind}\n(.*?)```", PAGE, flags=re.S)
+
+
+COMMANDS = [line for block in _blocks("sh") for line in block.splitlines() if line.strip()]
+
+
+def test_every_command_is_promised_something():
+    assert COMMANDS and all(any(k in c for k in PROMISED) for c in COMMANDS), COMMANDS
+    assert all(c.startswith(".venv/bin/sphsym ") for c in COMMANDS)
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_command_runs_as_written(command):
+    words = shlex.split(command)
+    # .venv/bin/sphsym is this interpreter's console script: run the same entry point with it.
+    done = subprocess.run([sys.executable, "-m", "sphsym", *words[1:]], capture_output=True, text=True, cwd=ROOT,
+                          timeout=900, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    status, promised = next(v for k, v in PROMISED.items() if k in command)
+    assert done.returncode == status, (done.stdout, done.stderr)
+    for text in promised:
+        assert text in done.stdout + done.stderr, text
+    assert "Traceback" not in done.stderr
+
+
+def test_python_block_runs():
+    (block,) = _blocks("python")
+    done = subprocess.run([sys.executable, "-c", block], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["works", "0"]
