@@ -350,9 +350,9 @@ def _ezcorr(w: str) -> float:
         return float("nan")
 
 
-def kernel_gradient(*, profile: object = None, shape: object = "paper-ellipsoid", convention: str = "consistent",
+def kernel_gradient(*, profile: object = None, shape: object = None, convention: str | None = None,
                     omega: str | Fraction | None = None, parameters: dict | None = None,
-                    h0: float = 1.0) -> Callable[[np.ndarray], np.ndarray]:
+                    h0: float = 1.0, setting: Setting | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """The gradient of one kernel as a compiled callable: offsets d (N, 3) -> grad W (N, 3).
 
     Parameters
@@ -369,6 +369,8 @@ def kernel_gradient(*, profile: object = None, shape: object = "paper-ellipsoid"
         The shape's parameter values.
     h0 : float
         The smoothing length's scale.
+    setting : Setting, optional
+        Profile, shape and convention at once (:func:`sphsym.make_setting`); not with them.
 
     Returns
     -------
@@ -387,9 +389,14 @@ def kernel_gradient(*, profile: object = None, shape: object = "paper-ellipsoid"
     from sphsym.api.compiled_kernel import gradients
     from sphsym.model.setting import FAMILIES, make_setting, shape_of
 
-    if isinstance(shape, str) and shape not in FAMILIES:  # a preset: its parameters build the fixed shape
-        shape, parameters = shape_of(shape, parameters), None
-    setting = make_setting(profile=profile, shape=shape, convention=convention)
+    if setting is not None:
+        if profile is not None or shape is not None or convention is not None:
+            raise InputError("give setting= or profile/shape/convention, not both (the setting carries them)")
+    else:
+        shape = "paper-ellipsoid" if shape is None else shape
+        if isinstance(shape, str) and shape not in FAMILIES:  # a preset: its parameters build the fixed shape
+            shape, parameters = shape_of(shape, parameters), None
+        setting = make_setting(profile=profile, shape=shape, convention=convention or "consistent")
     values = {k: inputs.exact(str(v), f"parameter {k}") for k, v in (parameters or {}).items()}
     if omega is not None:
         values["omega"] = inputs.positive(omega, "omega")

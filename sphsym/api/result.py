@@ -54,6 +54,8 @@ class Result:
     rigorous: bool = True
     #: The kernel profile the value is of (``sphsym.PROFILES``).
     profile: str = PAPER_PROFILE
+    #: The Setting the value is of (None from the command line's SymPy-free path: the paper's kernel).
+    setting: Any = field(default=None, repr=False, compare=False)
     #: The Estimate, or a function making it on first read (:attr:`estimate`): the lean path
     #: (:mod:`sphsym.api.lean`) renders from integers, and most callers never look at the
     #: exact Fractions behind the printed digits.
@@ -72,7 +74,8 @@ class Result:
         return source
 
     def as_dict(self) -> dict:
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("source", "correctly_rounded")}
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if f.name not in ("source", "correctly_rounded", "setting")}
 
     def __float__(self) -> float:
         return float(self.value)
@@ -114,7 +117,7 @@ class Result:
 
 
 def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: int, est: Estimate | Any, *,
-              rendered: tuple[str, str] | None = None, profile: str = PAPER_PROFILE) -> Result:
+              rendered: tuple[str, str] | None = None, setting: Any = None) -> Result:
     """``est`` rendered to ``digits`` digits as the Result a user gets (the one place a Result is made).
 
     ``est`` is an Estimate, or a :class:`sphsym.api.lean.Ball` (integer parts, its Estimate
@@ -132,7 +135,8 @@ def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: in
     result = object.__new__(Result)
     result.__dict__.update(quantity=quantity, omega=omega, gamma=gamma, convention=convention, digits=digits,
                            value=text, error_bound=bound, method=est.method, bound=status, rigorous=est.rigorous,
-                           source=source, correctly_rounded=True if rendered else None, profile=profile)
+                           source=source, correctly_rounded=True if rendered else None,
+                           profile=PAPER_PROFILE if setting is None else setting.profile.name, setting=setting)
     return result
 
 

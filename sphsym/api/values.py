@@ -258,7 +258,7 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
                 break
     if remember and not fast.remembered(q.name, req.convention):
         fast.remember(q.name, req.convention, integral(q.name, req.convention))  # for the command line's next start
-    return result_of(q.name, *labels, req.digits, est, rendered=rendered, profile=req.setting.profile.name)
+    return result_of(q.name, *labels, req.digits, est, rendered=rendered, setting=req.setting)
 
 
 def certified_values(quantity_name: str, omegas: object, *, digits: object = 30, gamma: object = None,
@@ -300,7 +300,7 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
                 again.append(i)
                 continue
             out[i] = result_of(q.name, inputs.text(ws[i]), *labels[1:], req.digits, ball, rendered=rendered,
-                               profile=req.setting.profile.name)
+                               setting=req.setting)
         todo = again
     for i in general:
         out[i] = value(quantity_name, ws[i], **options)
@@ -315,7 +315,7 @@ PATHS = ("pieces", "direct")
 
 def values(quantity_name: str, omega: object, *, gamma: object = None,
            convention: str | Convention | None = None, path: str = "pieces", extended: bool = True,
-           profile: object = None, digits: int | None = None) -> Estimate | list[Result]:
+           profile: object = None, digits: int | None = None, setting: Setting | None = None) -> Estimate | list[Result]:
     """dvx or dvz at every omega of an array, in double precision; with ``digits``, certified.
 
     ``digits=D``: a list of certified Results, one per omega, each what :func:`value` gives
@@ -346,7 +346,14 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
         if path != "pieces" or not extended:
             raise InputError("path and extended choose a double-precision path; drop them with digits")
         return certified_values(quantity_name, omega, digits=digits, gamma=gamma, convention=convention,
-                                profile=profile)
+                                profile=profile, setting=setting)
+    if setting is not None:  # the setting's parts, never a default beside them
+        if convention is not None or profile is not None or gamma is not None:
+            raise InputError("give setting= or convention/profile/gamma, not both (the setting carries them)")
+        if setting.shape != "paper-ellipsoid":
+            raise Unsupported(f"the double-precision path is the closed form in omega of the paper's family; shape "
+                              f"{setting.shape_name} takes sphsym.value or values(..., digits=D)")
+        convention, profile, gamma = setting.convention, setting.profile, setting.gamma
     q = quantity(quantity_name)
     if not q.vectorised:
         vectorised = [n for n, e in QUANTITIES.items() if e.vectorised]
