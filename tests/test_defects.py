@@ -100,6 +100,12 @@ def test_roots_under_every_convention(conv):
             lo, hi = root.estimate.mid - root.estimate.radius, root.estimate.mid + root.estimate.radius
             with mpmath.workdps(60):
                 assert f(to_mpf(lo)) * f(to_mpf(hi)) < 0
+        # Between (and without) roots, mpmath sees one sign per interval: as many sign changes on a
+        # fine log grid of 1e-6..1e6 as roots found (an empty list is a claim, tested too).
+        with mpmath.workdps(40):
+            grid = [mpmath.mpf(10) ** (mpmath.mpf(e) / 50) for e in range(-300, 301)]
+            signs = [mpmath.sign(f(w)) for w in grid]
+        assert sum(a * b < 0 for a, b in zip(signs, signs[1:])) == len(found), (name, conv.code)
 
 
 def test_reciprocal_volume_roots_exist():

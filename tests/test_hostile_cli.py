@@ -135,12 +135,12 @@ def test_long_or_huge_inputs_are_refused_at_once(omega, capsys):
     assert "omega" in _one_line(capsys)
 
 
-@pytest.mark.parametrize("omega, expected", [("1e4000", "-2.6666"), ("1e-4000", "3.1415")])
+@pytest.mark.parametrize("omega, expected", [("1e4000", "-2.6667"), ("1e-4000", "3.1416E+6000")])
 def test_the_edges_of_the_accepted_range_compute(omega, expected):
     """|exponent| = 4000 is accepted (the README's range); dvx tends to -8/3 and to
-    (3 pi (gamma-1)/2) omega^(-3/2) there (independent: the asymptotes of the printed Eq. 20)."""
-    r = value("dvx", omega, digits=5)
-    assert r.value.startswith(expected[:5]) or r.value.replace(".", "").startswith(expected.replace(".", "")[:4])
+    (3 pi (gamma-1)/2) omega^(-3/2) = pi 10^6000 there (independent: the asymptotes of the printed
+    Eq. 20; 5 digits, correctly rounded)."""
+    assert value("dvx", omega, digits=5).value == expected
 
 
 def test_non_ascii_digits_are_refused(capsys):

@@ -27,8 +27,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sphsym.api.lattices import points
+from sphsym.model.setting import DEFAULT_GAMMA
 
-GAMMA = 5 / 3
+GAMMA = float(DEFAULT_GAMMA)
 C = np.array([0.1, 0.2, 0.3])
 STEP = 1e-6
 

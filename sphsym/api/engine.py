@@ -30,9 +30,9 @@ from functools import lru_cache
 
 import sympy as sp
 
-from sphsym.api.fast import GUARD_DIGITS
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.precision import GUARD_DIGITS
 from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting
 from sphsym.model.shape import h0, sphere, theta

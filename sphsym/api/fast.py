@@ -32,17 +32,11 @@ from flint import ctx
 from sphsym.api.result import Result, result_of
 from sphsym.derivation.cache import store, stored
 from sphsym.evaluation.estimate import to_arb
-from sphsym.evaluation.precision import certified_form
+from sphsym.evaluation.precision import GUARD_DIGITS, certified_form
 from sphsym.evaluation.program import Node, ProgramError, build, build_integrand, disagreement
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
-
-#: Defaults of ``value`` (imported by :mod:`sphsym.api.values`: defined once, here).
-DEFAULT_GAMMA = Fraction(5, 3)
-DEFAULT_CONVENTION = "paper"
-#: Guard digits an integral quantity is evaluated with (``quantities._integral``).
-GUARD_DIGITS = 2
-
+from sphsym.model.setting import DEFAULT_CONVENTION, DEFAULT_GAMMA
 
 #: The cache namespace of programs and the layout of an entry (part of its key, so an entry
 #: written in another layout is a miss, never misread).

@@ -33,9 +33,8 @@ from typing import Any, NamedTuple
 
 from flint import arb, ctx, fmpq, fmpz
 
-from sphsym.api.fast import GUARD_DIGITS
 from sphsym.evaluation.estimate import SMALL_BITS, Estimate, _coprime
-from sphsym.evaluation.precision import bits
+from sphsym.evaluation.precision import GUARD_DIGITS, bits
 
 
 @dataclass(frozen=True)

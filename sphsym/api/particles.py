@@ -40,11 +40,10 @@ from sphsym.executor import distributed, pool
 from sphsym.model import inputs
 from sphsym.model.conventions import ALL, Convention, parse
 from sphsym.model.profile import monaghan_lattanzio, q
-from sphsym.model.setting import Setting, profile_of
+from sphsym.model.setting import DEFAULT_GAMMA, Setting, profile_of
 from sphsym.model.shape import h0, paper_ellipsoid
 from sphsym.model.symbols import X, phi, theta
 
-GAMMA = 5 / 3
 APPLICABLE = tuple(c for c in ALL if c.is_vector_field)
 NOT_APPLICABLE = tuple(c for c in ALL if not c.is_vector_field)
 H_RATIOS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 16.0)
@@ -126,7 +125,7 @@ def kernel(omega: str, conv: str | Convention, profile: object = None) -> Kernel
     shape = paper_ellipsoid(sp.Rational(omega))
     w = float(sp.Rational(omega))
     # The ellipsoid's largest semi-axis is h_0 max(omega, omega^(-1/2)) (Eqs. 14-15).
-    return Kernel(Setting(profile_of(profile), shape, c, Fraction(5, 3)), omega, max(w, w**-0.5))
+    return Kernel(Setting(profile_of(profile), shape, c, DEFAULT_GAMMA), omega, max(w, w**-0.5))
 
 
 def kernel_for(setting: Setting, values: dict[str, Fraction] | None = None) -> Kernel:

@@ -15,7 +15,6 @@ from typing import NamedTuple
 import numpy as np
 
 from sphsym.api import fast, lean
-from sphsym.api.fast import DEFAULT_CONVENTION, DEFAULT_GAMMA
 from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quantity
 from sphsym.api.result import Result, result_of
 from sphsym.errors import InputError, SphsymError, Unsupported
@@ -25,7 +24,7 @@ from sphsym.evaluation.methods import method as lookup_method
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.profile import monaghan_lattanzio as default_profile
-from sphsym.model.setting import Setting, make_setting, profile_of, shape_of
+from sphsym.model.setting import DEFAULT_CONVENTION, DEFAULT_GAMMA, Setting, make_setting, profile_of, shape_of
 
 
 def _convention(q: Quantity, convention: str | Convention | None) -> Convention | None:

@@ -39,8 +39,8 @@ def _names(full: bool) -> tuple[dict, dict]:
     SymPy's import (0.3 s), which only --help needs (commands check their names themselves)."""
     if not full:
         return {"QUANTITY": None}, {"METHOD": None}
+    from sphsym.api import METHODS
     from sphsym.api.quantities import QUANTITIES
-    from sphsym.evaluation.methods import METHODS
 
     return QUANTITIES, METHODS
 
@@ -651,7 +651,7 @@ def _refuse_unused(args: argparse.Namespace) -> None:
 
 
 def _cache(args: argparse.Namespace) -> int:
-    from sphsym.derivation import cache
+    from sphsym.api import cache
 
     if args.action == "path":
         print(cache.cache_dir() or "disabled (SPHSYM_CACHE_DIR=off)")

@@ -23,17 +23,16 @@ from pathlib import Path
 
 import sympy as sp
 
+from sphsym.api import METHODS, coefficient
 from sphsym.api.analysis import limits, roots
 from sphsym.api.checks import Check
 from sphsym.api.quantities import QUANTITIES
 from sphsym.api.values import value
 from sphsym.apps.figures import Figure
 from sphsym.apps.outputs import output
-from sphsym.derivation.twobody import coefficient
 from sphsym.derivations.section3 import ROOT_X as PRINTED_ROOT_X
 from sphsym.derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
 from sphsym.errors import InputError, SphsymError
-from sphsym.evaluation.methods import METHODS
 from sphsym.model.conventions import ALL, parse
 from sphsym.version import __version__
 

@@ -22,13 +22,14 @@ from sphsym.api.values import value, values
 from sphsym.apps.outputs import write_binary
 from sphsym.errors import SphsymError
 from sphsym.model.conventions import parse
+from sphsym.model.setting import DEFAULT_GAMMA
 from sphsym.model.symbols import omega as omega_symbol
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure as MplFigure
 
 #: The paper's Fig. 1 and 2 setting.
-GAMMA = sp.Rational(5, 3)
+GAMMA = sp.Rational(DEFAULT_GAMMA.numerator, DEFAULT_GAMMA.denominator)  # the paper's, as Figs. 1-2 use it
 READINGS = (("paper", "paper (as printed)", "-"), ("chain-angular-ratio", "chain rule, r/h-only gradient", "--"),
             ("consistent", "exact calculus (consistent)", ":"))
 

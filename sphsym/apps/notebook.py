@@ -16,10 +16,10 @@ from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sphsym.api import Estimate
 from sphsym.api.result import html_number, html_table
 from sphsym.apps import scenes
 from sphsym.errors import InputError
-from sphsym.evaluation.estimate import Estimate
 
 if TYPE_CHECKING:
     import pandas

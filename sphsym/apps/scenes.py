@@ -39,12 +39,11 @@ from pathlib import Path
 
 import sympy as sp
 
-from sphsym.api.engine import NotApplicable, Point
-from sphsym.api.fast import GUARD_DIGITS
+from sphsym.api import PRODUCT_GRIDS
+from sphsym.api.engine import GUARD_DIGITS, NotApplicable, Point
 from sphsym.api.quantities import BY_FAMILY, QUANTITIES, Quantity
 from sphsym.api.verdict import KernelVerdict
 from sphsym.errors import InputError, NotCertified, Unsupported
-from sphsym.evaluation.quadrature import PRODUCT_GRIDS
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
@@ -419,7 +418,7 @@ def _check_positive(path: str, scene: Scene) -> None:
     """h(theta, phi) > 0 and finite in every direction at every grid point (h0 = 1), proved by
     interval arithmetic (:func:`~sphsym.evaluation.positivity.prove_positive`): a kernel with
     h <= 0 somewhere is no kernel, and a sampled check misses zeros between its samples."""
-    from sphsym.evaluation.positivity import prove_positive
+    from sphsym.api import prove_positive
     from sphsym.model.shape import h0
 
     h = scene.symbolic_shape.h.subs(h0, 1)
@@ -608,8 +607,7 @@ def _description(family: str) -> str:
 def _pair_rows(scene: Scene) -> list[dict]:
     """Eq. 32's coefficient for the scene's profile under every reading (the registry's eq32.*
     entries), each calculus reading cross-checked by the Cartesian quadrature of int dw/dz."""
-    from sphsym.derivation.twobody import cartesian_check
-    from sphsym.evaluation.estimate import render
+    from sphsym.api import cartesian_check, render
 
     rows = []
     setting = scene.setting(scene.conventions[0], scene.grid[0])[0]
@@ -650,7 +648,7 @@ def _consistent_value(family: str, comp: str | None, g1: Fraction) -> Fraction |
 def _point_rows(task: tuple[Scene, int]) -> list[dict]:
     """Every row of one grid point: for each convention one engine Point (each integral once),
     then each requested (quantity, component) from the registry."""
-    from sphsym.evaluation.estimate import render
+    from sphsym.api import render
 
     scene, index = task
     point = scene.grid[index]

@@ -28,11 +28,11 @@ from fractions import Fraction
 
 import mpmath
 
+from sphsym.api import round_significant, round_up, rounds_uniquely
 from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.result import Result
 from sphsym.api.values import certified_values, value
 from sphsym.errors import SphsymError
-from sphsym.evaluation.estimate import round_significant, round_up, rounds_uniquely
 from sphsym.executor import distributed, pool
 from sphsym.model import inputs
 from sphsym.model.conventions import parse

@@ -16,6 +16,10 @@ from typing import Any
 from sphsym.errors import NotCertified
 from sphsym.evaluation.estimate import Estimate, from_arb, radius_of
 
+#: Guard digits every integral is evaluated with beyond what its caller prints (the engine, the lean
+#: and fast plans, scenes): ratios of integrals combine balls exactly, so nothing adds its own.
+GUARD_DIGITS = 2
+
 
 def bits(digits: int) -> int:
     """Working bits for ``digits`` decimal digits, with ten guard bits."""

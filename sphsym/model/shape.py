@@ -13,6 +13,7 @@ from functools import lru_cache
 import sympy as sp
 
 from sphsym.errors import InputError
+from sphsym.model.conventions import ConventionError
 from sphsym.model.symbols import h0, omega, phi, theta
 
 #: The radial unit vector in the paper's spherical coordinates (Eq. 4).
@@ -106,7 +107,7 @@ def _mean_cube(h: sp.Expr, name: str) -> sp.Expr:
     cube = sp.expand(h**3)
     poly = cube.as_poly(*trig) if cube.free_symbols & {theta, phi} else None
     if cube.free_symbols & {theta, phi} and (poly is None or any(c.has(theta, phi) for c in poly.coeffs())):
-        raise ShapeError(f"the det normalisation needs <h^3> = (1/4 pi) oint h^3 dOmega of shape {name!r} in closed "
+        raise ConventionError(f"the det normalisation needs <h^3> = (1/4 pi) oint h^3 dOmega of shape {name!r} in closed "
                          "form; accepted: the sphere, ellipsoids and tensors (presets, [shape] tensor) and shapes whose "
                          "h^3 is a polynomial in cos and sin of theta and phi; or use the angular or volume "
                          "normalisation")
