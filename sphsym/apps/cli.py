@@ -133,6 +133,17 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     cs.add_argument("--seed", default="0", help="seed of the tensor field (default 0)")
     cs.add_argument("--out", default="-", help="CSV file (default - : standard output)")
 
+    ek = sub.add_parser("export-kernel", help="w and grad w of a kernel as C, Fortran or numba source, with its verdict")
+    ek.add_argument("scene", nargs="?", help="a scene file (its profile, shape and first convention; one grid point)")
+    ek.add_argument("--profile", help="kernel profile (default monaghan-lattanzio)")
+    ek.add_argument("--shape", help="sphere or paper-ellipsoid (with --omega); tensors and rotations by a scene")
+    ek.add_argument("--omega", help="axis ratio of paper-ellipsoid (exact decimal)")
+    ek.add_argument("--tensor", action="store_true", help="the ASPH form W = det G kappa f(|G d|), G per call")
+    ek.add_argument("--convention", help="a chain-rule convention (default consistent)")
+    ek.add_argument("--lang", required=True, choices=["c", "fortran", "numba"], help="c, fortran or numba")
+    ek.add_argument("--out", required=True, help="the source file to write, or - for standard output")
+    ek.add_argument("--with-test", action="store_true", help="append a main/program printing w, grad w at offsets")
+
     pf = sub.add_parser("profiles", help="which results depend on the kernel profile, computed for every profile")
     pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
 
@@ -707,6 +718,40 @@ def _check(args: argparse.Namespace) -> int:
     return 1 if problems else 0
 
 
+def _export_kernel(args: argparse.Namespace) -> int:
+    """Parse the setting, check the output, then write what sphsym.api.export generates."""
+    from sphsym.api.export import export_kernel
+    from sphsym.model.setting import make_setting
+
+    if args.tensor and args.shape:
+        raise inputs.InputError("--tensor and --shape exclude each other; give one (--tensor: G per call)")
+    target = output(args.out, "--out")
+    values: dict = {} if args.omega is None else {"omega": inputs.positive(args.omega, "--omega")}
+    name = None
+    if args.scene:
+        from sphsym.apps import scenes
+
+        scene = scenes.load(args.scene)
+        if len(scene.grid) != 1:
+            raise inputs.InputError(f"scene {args.scene} has {len(scene.grid)} grid points; export-kernel takes one")
+        setting, values = scene.setting(scene.conventions[0], scene.grid[0])
+        setting = setting.with_convention(args.convention) if args.convention else setting
+        if args.profile:
+            setting = scenes.replace(setting, profile=make_setting(profile=args.profile).profile)
+        name = scene.name
+    else:
+        if args.shape not in (None, "sphere", "paper-ellipsoid"):
+            raise inputs.InputError(f"--shape {inputs.short_input(args.shape)}: accepted sphere, paper-ellipsoid; "
+                                    "a tensor or rotated shape comes from a scene file")
+        from sphsym.model.shape import sphere
+
+        setting = make_setting(profile=args.profile, shape=sphere() if args.shape == "sphere" else None,
+                               convention=args.convention or "consistent")
+    target.write(export_kernel(setting, args.lang, tensor=args.tensor, values=values, scene=name,
+                               with_test=args.with_test))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     # A terminal that cannot encode a character (PYTHONIOENCODING=ascii, LANG=C) gets an escape, not a crash.
     for stream in (sys.stdout, sys.stderr):
@@ -733,7 +778,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
                 "lattice": _lattice, "run": _run, "profiles": _profiles,
-                "check-kernel": _check_kernel, "conservation": _conservation}[args.command](args)
+                "check-kernel": _check_kernel, "conservation": _conservation,
+                "export-kernel": _export_kernel}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status

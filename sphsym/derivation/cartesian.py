@@ -36,13 +36,24 @@ def h_cartesian(shape: Shape) -> sp.Expr:
     return h
 
 
+def _normalisation(shape: Shape, conv: Convention, profile: KernelProfile | None) -> sp.Expr:
+    """The convention's N: kappa/h(x_hat)^3 (angular) or kappa/h_0^3 (volume)."""
+    kappa = (profile or monaghan_lattanzio()).normalisation
+    return kappa / (h_cartesian(shape) ** 3 if conv.normalisation == "angular" else h0**3)
+
+
+def value(shape: Shape, conv: Convention, profile: KernelProfile | None = None) -> sp.Expr:
+    """w = N f(|x| / h(x_hat)) in x, y, z with f abstract: the kernel whose gradient :func:`gradient` takes."""
+    rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
+    return _normalisation(shape, conv, profile) * sp.Function("f")(rr / h_cartesian(shape))
+
+
 def gradient(shape: Shape, conv: Convention, k: int, profile: KernelProfile | None = None) -> sp.Expr:
     """dw/dx^k in x, y, z with the profile's piece polynomials kept abstract as f."""
     f = sp.Function("f")
     h = h_cartesian(shape)
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
-    kappa = (profile or monaghan_lattanzio()).normalisation
-    norm = kappa / (h**3 if conv.normalisation == "angular" else h0**3)
+    norm = _normalisation(shape, conv, profile)
     if conv.gradient == "ratio":
         n = sp.Symbol("N")
         return sp.diff(n * f(rr / h), X[k]).subs(n, norm)
