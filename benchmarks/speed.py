@@ -555,7 +555,56 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                       "conventions; against the numpy path: "
                       + ", ".join(f"{o['convention']} {o['ours_per_s']:.3g}/s vs {o['numpy_per_s']:.3g}/s"
                                   for o in hand["others"])))
+    _say(progress, "the exported C kernel against the hand-written numba loop")
+    exported = exported_against_hand_written(n=200_000 if quick else 2_000_000)
+    if exported is not None:
+        out.append(Target("exported C kernel", "sphsym export-kernel's C (cc -O2, through ctypes on a numpy array) "
+                          "within 1.2x of the hand-written numba loop", f"{exported['ratio']:.2f}x the hand-written "
+                          "loop's time (worst of the cubic spline and Wendland C2)", exported["ratio"] <= 1.2,
+                          "; ".join(f"{c['profile']}: {c['ratio']:.2f}x ({c['ours_per_s']:.3g} against "
+                                    f"{c['hand_per_s']:.3g} offsets/s)" for c in exported["cases"])
+                          + f"; chain-volume-full, paper ellipsoid omega = 2, {exported['n']} offsets, "
+                          "sphsym_grad_w_array"))
     return out
+
+
+def exported_against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int = 3) -> dict | None:
+    """CPU time of the exported C (sphsym_grad_w_array through ctypes) against
+    benchmarks/hand_kernel.py on the same offsets; None without a C compiler."""
+    import ctypes
+    import shutil
+
+    from sphsym.benchmarks import hand_kernel
+
+    from sphsym.api.export import export_kernel
+    from sphsym.api.particles import best_cpu, kernel
+    from sphsym.model.setting import make_setting
+
+    if shutil.which("cc") is None:
+        return None
+    rng, cases = np.random.default_rng(1), []
+    pointer = ctypes.POINTER(ctypes.c_double)
+    with tempfile.TemporaryDirectory() as tmp:
+        for profile, conv in HAND_CASES:
+            source = Path(tmp) / f"{profile}.c"
+            source.write_text(export_kernel(make_setting(profile=profile, convention=conv), "c", values={"omega": omega}))
+            subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(source.with_suffix(".so")), str(source), "-lm"],
+                           check=True)
+            lib = ctypes.CDLL(str(source.with_suffix(".so")))
+            lib.sphsym_grad_w_array.argtypes = [ctypes.c_long, pointer, ctypes.c_double, pointer]
+            reach = kernel(omega, conv, profile).reach
+            d = np.ascontiguousarray(rng.uniform(-2.2 * reach, 2.2 * reach, size=(n, 3)))
+            out = np.empty((n, 3))
+
+            def ours(d=d, out=out, lib=lib) -> None:
+                lib.sphsym_grad_w_array(len(d), d.ctypes.data_as(pointer), 1.0, out.ctypes.data_as(pointer))
+
+            hand_kernel.gradients(d[:8], float(Fraction(omega)), 1.0, profile)
+            mine = best_cpu(ours, repeats)
+            hand = best_cpu(lambda d=d, profile=profile: hand_kernel.gradients(d, float(Fraction(omega)), 1.0, profile),
+                            repeats)
+            cases.append({"profile": profile, "ratio": mine / hand, "ours_per_s": n / mine, "hand_per_s": n / hand})
+    return {"n": n, "cases": cases, "ratio": max(c["ratio"] for c in cases)}
 
 
 #: The (profile, convention) pairs timed against a hand-written loop: the hand loops exist for

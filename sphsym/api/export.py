@@ -85,7 +85,28 @@ class Routine:
     outputs: tuple[tuple[sp.Expr, ...], ...]
 
 
-def _edge_form(expr: sp.Expr) -> sp.Expr:
+def _best_horner(poly: sp.Expr, interval: tuple[sp.Rational, sp.Rational]) -> sp.Expr:
+    """Horner's form in q - a, b - q or q, whichever cancels least on [a, b]: the largest over
+    the interval of sum |c_k| |v|^k / |p| (exact, on 33 points), so that a B-spline's inner piece
+    is summed from terms of its own size, not from the expanded polynomial's large ones."""
+    a, b = interval
+    best, best_cost = None, None
+    for variable, back in ((q, q), (q - a, q + a), (b - q, b - q)):
+        v = sp.Symbol("v")
+        shifted = sp.Poly(sp.expand(poly.subs(q, back.subs(q, v) if variable != q else v)), v)
+        cost = sp.Integer(0)
+        for i in range(33):
+            point = a + (b - a) * sp.Rational(i, 32)
+            at = variable.subs(q, point)
+            value_ = shifted.eval(at)
+            size = sum(abs(c) * abs(at) ** k for (k,), c in shifted.terms())
+            cost = max(cost, size / abs(value_) if value_ != 0 else sp.oo)
+        if best_cost is None or cost < best_cost:
+            best, best_cost = sp.horner(shifted.as_expr(), v).subs(v, variable), cost
+    return best
+
+
+def _edge_form(expr: sp.Expr, interval: tuple[sp.Rational, sp.Rational] = (sp.Integer(0), sp.Integer(1))) -> sp.Expr:
     """A piece written to keep relative accuracy where it is small: a polynomial factored over
     the rationals, each linear factor as (1 + (a/b) q) and the rest in Horner form; exp(A) - c
     with c = exp(B) as exp(B) expm1(A - B), A - B factored."""
@@ -98,7 +119,8 @@ def _edge_form(expr: sp.Expr) -> sp.Expr:
             if a is not None and b != 0:
                 out *= b**power * sp.Pow(1 + (a / b) * q, power, evaluate=False)
             else:
-                out *= sp.Pow(sp.horner(factor, q), power) if power > 1 else sp.horner(factor, q)
+                base = _best_horner(factor, interval)
+                out *= sp.Pow(base, power, evaluate=False) if power > 1 else base
         return out
     if expr.is_Add:
         terms = [t for t in expr.args if t.has(q)]
@@ -111,10 +133,11 @@ def _edge_form(expr: sp.Expr) -> sp.Expr:
 
 def _with_pieces(expr: sp.Expr, profile: KernelProfile) -> list[sp.Expr]:
     """``expr`` in F(qq) and Fp(qq) (F' of the profile) with each piece substituted in edge form."""
-    out = []
-    for poly, _ in profile.pieces:
-        f_edge, fp_edge = _edge_form(poly), _edge_form(sp.diff(poly, q))
+    out, lower = [], sp.Integer(0)
+    for poly, upper in profile.pieces:
+        f_edge, fp_edge = _edge_form(poly, (lower, upper)), _edge_form(sp.diff(poly, q), (lower, upper))
         out.append(expr.replace(_F, sp.Lambda(q, f_edge)).replace(_FP, sp.Lambda(q, fp_edge)))
+        lower = upper
     return out
 
 
@@ -127,6 +150,26 @@ def _abstract(expr: sp.Expr, argument: sp.Expr) -> sp.Expr:
     return expr.xreplace({argument: _QQ, 1 / argument: 1 / _QQ})
 
 
+def _tidy(expr: sp.Expr) -> sp.Expr:
+    """One fraction with rationalised radicals when that is shorter (exact): the Cartesian route
+    writes an ellipsoid's gradient through r and the direction, which cancels a few digits; for
+    an ellipsoid this gives kappa f'(q) (G^2 d)^k / (h0^4 |G d|), as a careful author writes it."""
+    f, fp = _F(_QQ), _FP(_QQ)
+    out = sp.Integer(0)
+    for term, one, zero in ((f, f, fp), (fp, fp, f)):  # w and grad w are linear in F and F': A F + B F'
+        part = expr.xreplace({one: 1, zero: 0})
+        out += (_shorter(part) if part != 0 else part) * term
+    return out
+
+
+def _shorter(expr: sp.Expr) -> sp.Expr:
+    """radsimp(together(expr)) when it is shorter (an exact rewriting; skipped for large expressions)."""
+    if sp.count_ops(expr) > 400:
+        return expr
+    tidier = sp.radsimp(sp.together(expr))
+    return tidier if sp.count_ops(tidier) < sp.count_ops(expr) else expr
+
+
 def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
     """w(d, h0) and grad w(d, h0) of a setting whose shape has no free parameter left."""
     shape, conv, profile = setting.shape_object, setting.convention, setting.profile
@@ -134,10 +177,10 @@ def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
     from sphsym.derivation.cartesian import h_cartesian
 
     argument = rr / h_cartesian(shape)
-    w = _abstract(value(shape, conv, profile), argument)
-    grads = [_abstract(gradient(shape, conv, k, profile), argument) for k in range(3)]
+    w = _tidy(_abstract(value(shape, conv, profile), argument))
+    grads = [_tidy(_abstract(gradient(shape, conv, k, profile), argument)) for k in range(3)]
     uppers = tuple(float(u) for _, u in profile.pieces)
-    q_expr = _argument(shape)
+    q_expr = _shorter(_argument(shape))
     return (Routine("sphsym_w", False, q_expr, uppers, tuple((p,) for p in _with_pieces(w, profile))),
             Routine("sphsym_grad_w", False, q_expr, uppers,
                     tuple(zip(*(_with_pieces(g, profile) for g in grads)))))
@@ -354,6 +397,12 @@ def _c_file(lows: list[Lowered], constants: _Constants, p: CPrinter) -> str:
     lines += [f"static const double sphsym_{s} = {_double(v)};" for s, v in constants.values.items()]
     for low in lows:
         lines += ["", *_c_routine(low, p)]
+    grad = next(low.routine for low in lows if low.routine.name.startswith("sphsym_grad"))
+    second, each = ("const double *G", "G + 6 * i") if grad.tensor else ("double h0", "h0")
+    lines += ["", f"/* grad w of n offsets d[3 i .. 3 i + 2] into out[3 i ..]{' (G[6 i ..] per offset)' if grad.tensor else ''} */",
+              f"void {grad.name}_array(long n, const double *d, {second}, double *out)", "{",
+              "    for (long i = 0; i < n; ++i) {", f"        {grad.name}(d + 3 * i, {each}, out + 3 * i);", "    }",
+              "}"]
     return "\n".join(lines) + "\n"
 
 
@@ -602,7 +651,7 @@ def export_kernel(setting: Setting, lang: str, *, tensor: bool = False, values: 
     values = {k: Fraction(str(v)) for k, v in (values or {}).items()}
     if tensor:
         routines = tensor_routines(setting.profile)
-        described = [f"shape: tensor form, W = det G kappa f(|G d|) with G the symmetric inverse smoothing tensor "
+        described = ["shape: tensor form, W = det G kappa f(|G d|) with G the symmetric inverse smoothing tensor "
                      "(G[6] = xx xy xz yy yz zz)", f"convention: {_convention_words(None)}"]
         verdict_setting = replace(setting, shape=_sphere(), convention=Convention("chain", "volume", "full"))
         verdict_lines = _verdict_lines(verdict_setting)

@@ -1,0 +1,366 @@
+"""sphsym.export_kernel: the generated C, Fortran and numba agree with an independent reference.
+
+The reference is mpmath at 30 digits, evaluated at the very doubles the compiled code gets:
+for a fixed shape SymPy's Cartesian gradient (:mod:`sphsym.derivation.cartesian`) with the
+profile's pieces as the profile stores them (expanded: harmless at 30 digits), for the tensor
+form the ASPH formula det G kappa f'(|G d|) G^T G d / |G d| written here from the brief.  The
+compiled code must agree to 4 ulp of |grad W| per component wherever |grad W| is at least
+1e-3 of its largest value over the sample (below that the support's edge, where f' -> 0,
+makes any q rounding a large relative change; the absolute error there is still tiny).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import re
+import shutil
+import subprocess
+import sys
+from fractions import Fraction
+from functools import cache
+from pathlib import Path
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from sphsym.api import export
+from sphsym.api.export import export_kernel
+from sphsym.api.particles import APPLICABLE
+from sphsym.derivation.cartesian import gradient, h_cartesian
+from sphsym.errors import InputError
+from sphsym.model.profile import PROFILES, q
+from sphsym.model.setting import make_setting
+from sphsym.model.shape import from_tensor, pythagorean_rotation
+from sphsym.model.symbols import X, h0
+
+N_OFFSETS = 2000
+ULP = 2.0**-52
+TOLERANCE = 4 * ULP
+#: A rotated, triaxial tensor shape with exact entries: R diag(1, 3/2, 2/3) R^T.
+_R = pythagorean_rotation()
+ROTATED = from_tensor(_R * sp.diag(1, sp.Rational(3, 2), sp.Rational(2, 3)) * _R.T, "rotated-tensor")
+SHAPES = {"sphere": ("sphere", None), "paper-ellipsoid-2": ("paper-ellipsoid", {"omega": 2}),
+          "rotated-tensor": (ROTATED, None)}
+CONVENTIONS = [c.code for c in APPLICABLE]
+G_TEST = np.array([1.25, 0.125, -0.25, 0.875, 0.0625, 1.5])
+
+
+@pytest.fixture(autouse=True)
+def _no_verdict(monkeypatch, request):
+    """The accuracy cases need the code, not the verdict (its own test computes it)."""
+    if "verdict" not in request.node.name:
+        monkeypatch.setattr(export, "_verdict_lines", lambda setting, values=None: ["verdict: not computed"])
+
+
+def _setting(profile: str, shape: str, conv: str):
+    obj, values = SHAPES[shape]
+    if isinstance(obj, str) and obj == "sphere":
+        from sphsym.model.shape import sphere
+
+        obj = sphere()
+    return make_setting(profile=profile, shape=obj, convention=conv), values or {}
+
+
+def _build_c(src: str, tmp: Path, name: str = "k") -> ctypes.CDLL:
+    path = tmp / f"{name}.c"
+    path.write_text(src)
+    subprocess.run(["cc", "-O2", "-std=c99", "-Wall", "-Werror", "-shared", "-fPIC", "-o", str(tmp / f"{name}.so"),
+                    str(path), "-lm"], check=True)
+    return _typed(ctypes.CDLL(str(tmp / f"{name}.so")))
+
+
+def _typed(lib: ctypes.CDLL) -> ctypes.CDLL:
+    p = ctypes.POINTER(ctypes.c_double)
+    for name, second in (("sphsym_w", ctypes.c_double), ("sphsym_grad_w", ctypes.c_double),
+                         ("sphsym_w_tensor", p), ("sphsym_grad_w_tensor", p)):
+        fn = getattr(lib, name, None)
+        if fn is None:
+            continue
+        fn.argtypes = [p, second] + ([p] if "grad" in name else [])
+        fn.restype = None if "grad" in name else ctypes.c_double
+    return lib
+
+
+def _call(lib: ctypes.CDLL, d: np.ndarray, second, tensor: bool) -> tuple[np.ndarray, np.ndarray]:
+    p = ctypes.POINTER(ctypes.c_double)
+    grad = lib.sphsym_grad_w_tensor if tensor else lib.sphsym_grad_w
+    w_fn = lib.sphsym_w_tensor if tensor else lib.sphsym_w
+    arg = second.ctypes.data_as(p) if tensor else float(second)
+    out, w, g = np.empty((len(d), 3)), np.empty(len(d)), np.empty(3)
+    for i in range(len(d)):
+        row = np.ascontiguousarray(d[i])
+        grad(row.ctypes.data_as(p), arg, g.ctypes.data_as(p))
+        out[i] = g
+        w[i] = w_fn(row.ctypes.data_as(p), arg)
+    return w, out
+
+
+@cache
+def _reference_pieces(profile: str, shape: str, conv: str):
+    setting, values = _setting(profile, shape, conv)
+    from sphsym.api.particles import kernel_for
+
+    fixed = kernel_for(setting, {k: Fraction(v) for k, v in values.items()}).setting
+    f = sp.Function("f")
+    grads = [gradient(fixed.shape_object, fixed.convention, k, fixed.profile) for k in range(3)]
+    pieces = [sp.lambdify((*X, h0), [g.replace(f, sp.Lambda(q, poly)).doit() for g in grads], "mpmath", cse=True)
+              for poly, _ in fixed.profile.pieces]
+    argument = sp.lambdify((*X, h0), sp.sqrt(sum(c**2 for c in X)) / h_cartesian(fixed.shape_object), "mpmath")
+    return pieces, argument, [sp.Rational(u) for _, u in fixed.profile.pieces]
+
+
+def _reference_fixed(profile: str, shape: str, conv: str, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """grad W at d and its change when d is scaled by 1 + 2^-52 (q by one ulp), both at 30 digits."""
+    pieces, argument, uppers = _reference_pieces(profile, shape, conv)
+    out, change = np.zeros((len(d), 3)), np.zeros((len(d), 3))
+    with mpmath.workdps(30):
+        for i, row in enumerate(d):
+            values = []
+            for scale in (1, 1 + mpmath.mpf(2) ** -52):
+                x = [mpmath.mpf(float(c)) * scale for c in row]
+                qq = argument(*x, 1)
+                j = next((j for j, u in enumerate(uppers) if qq < u), None)
+                values.append([mpmath.mpf(0)] * 3 if j is None else list(pieces[j](*x, 1)))
+            out[i] = [float(c) for c in values[0]]
+            change[i] = [float(abs(b - a)) for a, b in zip(*values)]
+    return out, change
+
+
+def _reference_tensor(profile: str, d: np.ndarray, gvec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """As :func:`_reference_fixed`, from the ASPH formula."""
+    prof = PROFILES[profile]()
+    derivatives = [sp.lambdify(q, sp.diff(poly, q), "mpmath") for poly, _ in prof.pieces]
+    uppers = [sp.Rational(u) for _, u in prof.pieces]
+    out, change = np.zeros((len(d), 3)), np.zeros((len(d), 3))
+    with mpmath.workdps(30):
+        kappa = mpmath.mpf(sp.N(prof.normalisation, 35))
+        xx, xy, xz, yy, yz, zz = (mpmath.mpf(float(c)) for c in gvec)
+        g = mpmath.matrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        det = mpmath.det(g)
+        for i, row in enumerate(d):
+            values = []
+            for scale in (1, 1 + mpmath.mpf(2) ** -52):
+                u = g * mpmath.matrix([mpmath.mpf(float(c)) * scale for c in row])
+                s = mpmath.sqrt(sum(c**2 for c in u))
+                j = next((j for j, v in enumerate(uppers) if s < v), None)
+                ok = j is not None and s > 0
+                values.append(list(g.T * u * (det * kappa * derivatives[j](s) / s)) if ok else [mpmath.mpf(0)] * 3)
+            out[i] = [float(c) for c in values[0]]
+            change[i] = [float(abs(b - a)) for a, b in zip(*values)]
+    return out, change
+
+
+def _matrix(g: np.ndarray) -> np.ndarray:
+    return np.array([[g[0], g[1], g[2]], [g[1], g[3], g[4]], [g[2], g[4], g[5]]])
+
+
+def _offsets(reach: float, seed: int) -> np.ndarray:
+    """Directions uniform on the sphere, |d| uniform in [0, 1.05 reach]: the centre, the bulk,
+    the pieces' joins and the support's edge all sampled."""
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(N_OFFSETS, 3))
+    return v / np.linalg.norm(v, axis=1)[:, None] * rng.uniform(0, 1.05 * reach, size=(N_OFFSETS, 1))
+
+
+def _assert_close(got: np.ndarray, reference: tuple[np.ndarray, np.ndarray], what: str) -> None:
+    """Per component: |got - exact| <= 4 ulp of |grad W| + 4 times the change of grad W under
+    one ulp of q (what the rounding of q = |G d| costs any double code: near the support's edge
+    f' is ill-conditioned in q).  Offsets where |grad W| < 1e-3 of its largest value are not
+    scored in ulp (the brief's 'not tiny'); outside the support the code must give exactly 0."""
+    ref, change = reference
+    norm = np.linalg.norm(ref, axis=1)
+    big = norm >= 1e-3 * norm.max()
+    assert big.sum() > 100, f"{what}: too few offsets inside the support"
+    err = np.abs(got - ref)[big]
+    allowed = TOLERANCE * norm[big, None] + 4 * change[big]
+    ratio = (err / allowed).max(axis=1)
+    worst = int(ratio.argmax())
+    plain = err.max(axis=1) / norm[big]
+    assert ratio[worst] <= 1, (f"{what}: error {plain[worst] / ULP:.1f} ulp of |grad W| where q's ulp costs "
+                               f"{change[big][worst].max() / norm[big][worst] / ULP:.1f} ulp")
+    outside = norm == 0
+    assert np.all(got[outside] == 0.0), f"{what}: nonzero gradient outside the support"
+
+
+@pytest.mark.parametrize("conv", CONVENTIONS)
+@pytest.mark.parametrize("shape", list(SHAPES))
+@pytest.mark.parametrize("profile", list(PROFILES))
+def test_c_fixed_shape_agrees_with_reference(profile: str, shape: str, conv: str, tmp_path: Path) -> None:
+    setting, values = _setting(profile, shape, conv)
+    lib = _build_c(export_kernel(setting, "c", values=values), tmp_path)
+    from sphsym.api.particles import kernel_for
+
+    reach = kernel_for(setting, {k: Fraction(v) for k, v in values.items()}).reach
+    d = _offsets(reach, seed=sum(map(ord, profile + shape + conv)))
+    _, got = _call(lib, d, 1.0, tensor=False)
+    _assert_close(got, _reference_fixed(profile, shape, conv, d), f"{profile} {shape} {conv}")
+
+
+@pytest.mark.parametrize("profile", list(PROFILES))
+def test_c_tensor_form_agrees_with_reference(profile: str, tmp_path: Path) -> None:
+    setting = make_setting(profile=profile)
+    lib = _build_c(export_kernel(setting, "c", tensor=True), tmp_path)
+    reach = float(setting.profile.support) / float(np.linalg.eigvalsh(_matrix(G_TEST)).min())
+    d = _offsets(reach, seed=7)
+    _, got = _call(lib, d, G_TEST, tensor=True)
+    _assert_close(got, _reference_tensor(profile, d, G_TEST), f"{profile} tensor")
+
+
+# --- Fortran, numba, the harness ---------------------------------------------------------------
+
+GFORTRAN = shutil.which("gfortran")
+CASES = [("wendland-c2", "paper-ellipsoid-2", "chain-volume-full", False),
+         ("quintic-spline", "sphere", "chain-angular-full", False),
+         ("gaussian-truncated", "rotated-tensor", "chain-angular-ratio", False),
+         ("monaghan-lattanzio", "sphere", "chain-det-full", True),
+         ("wendland-c6", "sphere", "chain-det-full", True)]
+
+
+def _export(profile: str, shape: str, conv: str, tensor: bool, lang: str, **kw) -> str:
+    if tensor:
+        return export_kernel(make_setting(profile=profile), lang, tensor=True, **kw)
+    setting, values = _setting(profile, shape, conv)
+    return export_kernel(setting, lang, values=values, **kw)
+
+
+def _sample(profile: str, shape: str, conv: str, tensor: bool) -> np.ndarray:
+    return _offsets(2.2 * float(PROFILES[profile]().support), seed=11)[:500]
+
+
+@pytest.mark.skipif(GFORTRAN is None, reason="gfortran is not installed (apt-get install gfortran)")
+@pytest.mark.parametrize("profile, shape, conv, tensor", CASES)
+def test_fortran_agrees_with_c(profile: str, shape: str, conv: str, tensor: bool, tmp_path: Path) -> None:
+    """The Fortran module, bound to C (bind(C)), gives what the C gives to 2 ulp of |grad W|."""
+    c = _build_c(_export(profile, shape, conv, tensor, "c"), tmp_path, "kc")
+    src = tmp_path / "k.f90"
+    src.write_text(_export(profile, shape, conv, tensor, "fortran"))
+    subprocess.run([GFORTRAN, "-O2", "-std=f2008", "-Wall", "-Werror", "-shared", "-fPIC", "-J", str(tmp_path),
+                    "-o", str(tmp_path / "kf.so"), str(src)], check=True)
+    f = _typed(ctypes.CDLL(str(tmp_path / "kf.so")))
+    d = _sample(profile, shape, conv, tensor)
+    second = G_TEST if tensor else 1.0
+    (wc, gc), (wf, gf) = _call(c, d, second, tensor), _call(f, d, second, tensor)
+    scale = np.linalg.norm(gc, axis=1).max()
+    assert np.max(np.abs(gc - gf)) <= 2 * ULP * scale
+    assert np.max(np.abs(wc - wf)) <= 2 * ULP * np.abs(wc).max()
+    assert np.count_nonzero(gc) > 100
+
+
+@pytest.mark.skipif(GFORTRAN is None, reason="gfortran is not installed (apt-get install gfortran)")
+def test_fortran_harness_program_runs(tmp_path: Path) -> None:
+    src = tmp_path / "k.f90"
+    src.write_text(_export("wendland-c2", "sphere", "chain-volume-full", False, "fortran", with_test=True))
+    subprocess.run([GFORTRAN, "-O2", "-J", str(tmp_path), "-o", str(tmp_path / "kt"), str(src)], check=True)
+    lines = subprocess.run([str(tmp_path / "kt")], capture_output=True, text=True, check=True).stdout.split("\n")
+    c_src = tmp_path / "k.c"
+    c_src.write_text(_export("wendland-c2", "sphere", "chain-volume-full", False, "c", with_test=True))
+    subprocess.run(["cc", "-O2", "-DSPHSYM_TEST_MAIN", "-o", str(tmp_path / "ct"), str(c_src), "-lm"], check=True)
+    c_lines = subprocess.run([str(tmp_path / "ct")], capture_output=True, text=True, check=True).stdout.split("\n")
+    f_values = np.array([[float(v) for v in line.split()] for line in lines if line.strip()])
+    c_values = np.array([[float(v) for v in line.split()] for line in c_lines if line.strip()])
+    assert f_values.shape == c_values.shape == (len(export.OFFSETS), 4)
+    assert np.allclose(f_values, c_values, rtol=1e-15, atol=1e-17)
+
+
+def test_c_harness_prints_the_reference(tmp_path: Path) -> None:
+    """The generated main prints w and grad w at export.OFFSETS: grad w as the reference has it."""
+    src = tmp_path / "k.c"
+    src.write_text(_export("monaghan-lattanzio", "paper-ellipsoid-2", "consistent", False, "c", with_test=True))
+    subprocess.run(["cc", "-O2", "-std=c99", "-DSPHSYM_TEST_MAIN", "-o", str(tmp_path / "kt"), str(src), "-lm"],
+                   check=True)
+    out = subprocess.run([str(tmp_path / "kt")], capture_output=True, text=True, check=True).stdout
+    got = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    ref, _ = _reference_fixed("monaghan-lattanzio", "paper-ellipsoid-2", "chain-angular-full",
+                              np.array(export.OFFSETS))
+    assert np.allclose(got[:, 1:], ref, rtol=1e-14, atol=1e-16)
+
+
+def _bare_python() -> list[str]:
+    """This interpreter with no site (no .pth, so no editable sphsym) and only numpy's and numba's folders."""
+    import numba
+
+    roots = sorted({str(Path(m.__file__).resolve().parents[1]) for m in (np, numba)})
+    return [sys.executable, "-I", "-S", "-c",
+            f"import sys; sys.path[:0] = {roots!r}; import importlib.util; "
+            "assert importlib.util.find_spec('sphsym') is None, 'sphsym importable'; "
+            "sys.argv = [sys.argv[1]]; exec(compile(open(sys.argv[0]).read(), sys.argv[0], 'exec'))"]
+
+
+@pytest.mark.parametrize("profile, shape, conv, tensor", [CASES[0], CASES[3]])
+def test_numba_module_runs_without_sphsym(profile: str, shape: str, conv: str, tensor: bool, tmp_path: Path) -> None:
+    """The numba source imports only numpy and numba; run where sphsym cannot be imported, its
+    __main__ prints what the C harness prints."""
+    py = tmp_path / "kernel.py"
+    py.write_text(_export(profile, shape, conv, tensor, "numba", with_test=True))
+    run = subprocess.run([*_bare_python(), str(py)], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path, env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
+    assert run.returncode == 0, run.stderr[-2000:]
+    got = np.array([[float(v) for v in line.split()] for line in run.stdout.splitlines()])
+    c_src = tmp_path / "k.c"
+    c_src.write_text(_export(profile, shape, conv, tensor, "c", with_test=True))
+    subprocess.run(["cc", "-O2", "-DSPHSYM_TEST_MAIN", "-o", str(tmp_path / "ct"), str(c_src), "-lm"], check=True)
+    c_out = subprocess.run([str(tmp_path / "ct")], capture_output=True, text=True, check=True).stdout
+    want = np.array([[float(v) for v in line.split()] for line in c_out.splitlines()])
+    assert np.allclose(got, want, rtol=4e-16 * 4, atol=1e-300)
+    imports = {line.split()[1] for line in py.read_text().splitlines() if line.startswith(("import ", "from "))}
+    assert imports <= {"math", "numba", "numpy"}
+
+
+# --- the file itself -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("lang", export.LANGUAGES)
+@pytest.mark.parametrize("tensor", [False, True])
+def test_same_setting_same_bytes_and_body_hash(lang: str, tensor: bool) -> None:
+    import hashlib
+
+    a = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, with_test=True)
+    b = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, with_test=True)
+    assert a == b
+    header, body = a.split("\n\n", 1)
+    digest = hashlib.sha256(body.encode()).hexdigest()
+    assert f"sha256 of the body below: {digest}" in header
+    assert "pow(" not in body and "**" not in body  # products and sqrt, never a power call
+
+
+def test_header_names_the_setting_and_the_verdict() -> None:
+    """(Runs the real verdict.)  The header holds profile, shape, convention in words, version, commit, verdict."""
+    setting, values = _setting("wendland-c2", "paper-ellipsoid-2", "chain-angular-ratio")
+    text = export_kernel(setting, "c", values=values, scene="a */ scene\nwith newline é")
+    header = text.split("*/\n", 1)[0]
+    for part in ("wendland-c2", "paper-ellipsoid at omega = 2", "chain-angular-ratio", "gradient through r/h only",
+                 "sphsym 0.1.0", "commit", "verdict:", "sha256"):
+        assert part in header, part
+    assert "first order no" in header and "defect gradient" in header  # the ratio reading is not consistent
+    assert header.count("*/") == 0 and "\\x2a\\x2f" in header and "\\x0a" in header
+    assert "scene" not in text.split("*/\n", 1)[1]
+    tensor = export_kernel(setting, "c", tensor=True)
+    assert "chain-det-full" in tensor and "first order yes" in tensor
+
+
+def test_normalisation_printed_to_round_trip() -> None:
+    text = _export("monaghan-lattanzio", "sphere", "chain-volume-full", False, "c")
+    constants = dict(re.findall(r"static const double (sphsym_k\d+) = ([-+0-9.e]+);", text))
+    assert constants, "no named constant"
+    values = [float(v) for v in constants.values()]
+    with mpmath.workdps(40):  # the cubic spline's constants are rationals over pi: each the double nearest
+        for v in values:
+            exact = mpmath.mpf(Fraction(v * np.pi).limit_denominator(4096).numerator) / \
+                Fraction(v * np.pi).limit_denominator(4096).denominator / mpmath.pi
+            assert abs(mpmath.mpf(v) - exact) <= np.spacing(abs(v)) / 2
+    for v, text_value in zip(values, constants.values()):
+        assert len(text_value.split("e")[0].replace("-", "").replace(".", "")) == 17
+        assert float(text_value) == v
+
+
+def test_refusals() -> None:
+    setting, values = _setting("monaghan-lattanzio", "paper-ellipsoid-2", "paper")
+    with pytest.raises(InputError, match="accepted: chain-angular-ratio"):
+        export_kernel(setting, "c", values=values)
+    with pytest.raises(InputError, match="needs omega"):
+        export_kernel(make_setting(convention="consistent"), "c")
+    with pytest.raises(InputError, match="accepted: c, fortran, numba"):
+        export_kernel(make_setting(convention="consistent"), "rust", values={"omega": 2})
+
