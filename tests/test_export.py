@@ -5,7 +5,7 @@ for a fixed shape SymPy's Cartesian gradient (:mod:`sphsym.derivation.cartesian`
 profile's pieces as the profile stores them (expanded: harmless at 30 digits), for the tensor
 form the ASPH formula det G kappa f'(|G d|) G^T G d / |G d| written here from the brief.  The
 compiled code must agree to 4 ulp of |grad W| per component wherever |grad W| is at least
-1e-3 of its largest value over the sample (below that the support's edge, where f' -> 0,
+1e-3 of its 90th percentile over the sample (below that the support's edge, where f' -> 0,
 makes any q rounding a large relative change; the absolute error there is still tiny).
 """
 
@@ -37,6 +37,8 @@ from sphsym.model.shape import from_tensor, pythagorean_rotation
 from sphsym.model.symbols import X, h0
 
 N_OFFSETS = 2000
+#: The rotated shape's 30-digit reference costs ~4 ms an offset (its gradient is 10x longer): fewer offsets.
+N_ROTATED = 500
 ULP = 2.0**-52
 TOLERANCE = 4 * ULP
 #: A rotated, triaxial tensor shape with exact entries: R diag(1, 3/2, 2/3) R^T.
@@ -172,7 +174,8 @@ def _assert_close(got: np.ndarray, reference: tuple[np.ndarray, np.ndarray], wha
     scored in ulp (the brief's 'not tiny'); outside the support the code must give exactly 0."""
     ref, change = reference
     norm = np.linalg.norm(ref, axis=1)
-    big = norm >= 1e-3 * norm.max()
+    # "not tiny": against the 90th percentile, not the largest (kappa/h(d_hat)^3 has a 1/r gradient at d = 0)
+    big = norm >= 1e-3 * np.percentile(norm[norm > 0], 90)
     assert big.sum() > 100, f"{what}: too few offsets inside the support"
     err = np.abs(got - ref)[big]
     allowed = TOLERANCE * norm[big, None] + 4 * change[big]
@@ -194,7 +197,7 @@ def test_c_fixed_shape_agrees_with_reference(profile: str, shape: str, conv: str
     from sphsym.api.particles import kernel_for
 
     reach = kernel_for(setting, {k: Fraction(v) for k, v in values.items()}).reach
-    d = _offsets(reach, seed=sum(map(ord, profile + shape + conv)))
+    d = _offsets(reach, seed=sum(map(ord, profile + shape + conv)))[:N_ROTATED if shape == "rotated-tensor" else None]
     _, got = _call(lib, d, 1.0, tensor=False)
     _assert_close(got, _reference_fixed(profile, shape, conv, d), f"{profile} {shape} {conv}")
 
@@ -364,3 +367,33 @@ def test_refusals() -> None:
     with pytest.raises(InputError, match="accepted: c, fortran, numba"):
         export_kernel(make_setting(convention="consistent"), "rust", values={"omega": 2})
 
+
+
+# --- the command -----------------------------------------------------------------------------------
+
+def test_cli_writes_a_file_that_compiles(tmp_path: Path) -> None:
+    from sphsym.apps.cli import main
+
+    out = tmp_path / "k.c"
+    assert main(["export-kernel", "--profile", "wendland-c2", "--tensor", "--lang", "c", "--out", str(out)]) == 0
+    lib = _build_c(out.read_text(), tmp_path, "cli")
+    w, g = _call(lib, np.array([[0.3, 0.2, 0.1]]), G_TEST, tensor=True)
+    assert w[0] > 0 and np.all(np.isfinite(g))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--convention", "paper", "--shape", "paper-ellipsoid", "--omega", "2"], "accepted: chain-angular-ratio"),
+    (["--shape", "paper-ellipsoid"], "needs omega"),
+    (["--shape", "egg"], "accepted sphere, paper-ellipsoid"),
+    (["--shape", "sphere", "--tensor"], "exclude each other"),
+    (["--shape", "sphere", "--profile", "nope"], "unknown profile"),
+    (["--shape", "paper-ellipsoid", "--omega", "-1"], "not positive"),
+])
+def test_cli_refuses_bad_input_in_one_line(argv: list[str], message: str, tmp_path: Path, capsys) -> None:
+    from sphsym.apps.cli import main
+
+    out = tmp_path / "k.c"
+    assert main(["export-kernel", *argv, "--lang", "c", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not out.exists()

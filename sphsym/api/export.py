@@ -30,6 +30,7 @@ sphsym version and commit, the verdict and the SHA-256 of the body that follows 
 from __future__ import annotations
 
 import hashlib
+import random
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -48,7 +49,8 @@ from sphsym.errors import InputError
 from sphsym.model.conventions import Convention
 from sphsym.model.profile import KernelProfile
 from sphsym.model.setting import Setting
-from sphsym.model.symbols import X, h0, q
+from sphsym.model.shape import UNIT, Shape
+from sphsym.model.symbols import X, h0, phi, q, theta
 from sphsym.version import __version__, source_commit
 
 LANGUAGES = ("c", "fortran", "numba")
@@ -166,13 +168,55 @@ def _shorter(expr: sp.Expr) -> sp.Expr:
     """radsimp(together(expr)) when it is shorter (an exact rewriting; skipped for large expressions)."""
     if sp.count_ops(expr) > 400:
         return expr
-    tidier = sp.radsimp(sp.together(expr))
-    return tidier if sp.count_ops(tidier) < sp.count_ops(expr) else expr
+    together = sp.together(expr)
+    merged = sp.cancel(sp.powsimp(sp.powdenest(together, force=True), force=True))
+    candidates = [c for c in (sp.radsimp(together), sp.factor(sp.cancel(together)), merged) if _same(c, expr)]
+    return min([*candidates, expr], key=sp.count_ops)
+
+
+def _same(a: sp.Expr, b: sp.Expr) -> bool:
+    """a = b at 12 random real points to 40 digits: ``force=True`` merges radicals as if their
+    bases were >= 0 (they are: |x|^2, quadratic forms, h > 0), and this refutes the rare case not."""
+    rng = random.Random(3)
+    symbols = sorted(a.free_symbols | b.free_symbols, key=str)
+    for _ in range(12):
+        point = {s: sp.Float(rng.uniform(0.2, 1.1) if s.name in ("h0", "qq", "h_0") else rng.uniform(-1, 1), 50)
+                 for s in symbols}
+        x, y = sp.N(a.xreplace(point), 45), sp.N(b.xreplace(point), 45)
+        if not (x.is_number and y.is_number) or abs(x - y) > sp.Float(10) ** -35 * (1 + abs(y)):
+            return False
+    return True
+
+
+def _as_quadratic_form(shape: Shape) -> Shape:
+    """The same shape spelled h0 / sqrt(x_hat^T M x_hat), unexpanded, when it is an ellipsoid.
+
+    M is read exactly from (h0/h)^2 at six directions and the identity checked at 24 random
+    directions to 50 digits (a refutation test: a shape that fails keeps its own spelling).
+    The trigsimp'd spelling of a rotated tensor turns, in x, y, z, into ratios of rho = |(x, y)|
+    that cancel tens of ulp; this one gives (G^2 d)^k / |G d| after :func:`_shorter`."""
+    if shape.params or not shape.h.has(theta) and not shape.h.has(phi):
+        return shape
+    quad = (h0 / shape.h) ** 2
+    at = {name: sp.nsimplify(quad.subs({theta: t, phi: p})) for name, (t, p) in {
+        "xx": (sp.pi / 2, 0), "yy": (sp.pi / 2, sp.pi / 2), "zz": (0, 0),
+        "xy": (sp.pi / 2, sp.pi / 4), "xz": (sp.pi / 4, 0), "yz": (sp.pi / 4, sp.pi / 2)}.items()}
+    m = sp.Matrix([[at["xx"], at["xy"] - (at["xx"] + at["yy"]) / 2, at["xz"] - (at["xx"] + at["zz"]) / 2],
+                   [0, at["yy"], at["yz"] - (at["yy"] + at["zz"]) / 2], [0, 0, at["zz"]]])
+    m = sp.Matrix(3, 3, lambda i, j: m[min(i, j), max(i, j)])
+    xhat = sp.Matrix(UNIT)
+    form = sum(m[i, j] * xhat[i] * xhat[j] for i in range(3) for j in range(3))
+    rng = random.Random(5)
+    for _ in range(24):
+        point = {theta: sp.Float(rng.uniform(0.01, 3.13), 60), phi: sp.Float(rng.uniform(0, 6.28), 60), h0: 1}
+        if abs(sp.N(quad.subs(point) - form.subs(point), 50)) > sp.Float(10) ** -40:
+            return shape
+    return Shape(shape.name, h0 / sp.sqrt(form))
 
 
 def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
     """w(d, h0) and grad w(d, h0) of a setting whose shape has no free parameter left."""
-    shape, conv, profile = setting.shape_object, setting.convention, setting.profile
+    shape, conv, profile = _as_quadratic_form(setting.shape_object), setting.convention, setting.profile
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
     from sphsym.derivation.cartesian import h_cartesian
 
@@ -631,7 +675,7 @@ def _fixed_setting(setting: Setting, values: dict[str, Fraction]) -> Setting:
     missing = [p for p in setting.parameters if p not in values]
     if missing:
         raise InputError(f"shape {setting.shape_name} needs {', '.join(missing)} to be exported; give "
-                         f"{' and '.join(missing)} (e.g. omega = 2)")
+                         f"{' and '.join(missing)} (--omega W, or a scene with one grid point)")
     return kernel_for(setting, values).setting
 
 
