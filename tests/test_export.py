@@ -170,7 +170,7 @@ def _offsets(reach: float, seed: int) -> np.ndarray:
 def _assert_close(got: np.ndarray, reference: tuple[np.ndarray, np.ndarray], what: str) -> None:
     """Per component: |got - exact| <= 4 ulp of |grad W| + 4 times the change of grad W under
     one ulp of q (what the rounding of q = |G d| costs any double code: near the support's edge
-    f' is ill-conditioned in q).  Offsets where |grad W| < 1e-3 of its largest value are not
+    f' is ill-conditioned in q).  Offsets where |grad W| < 1e-3 of its 90th percentile are not
     scored in ulp (the brief's 'not tiny'); outside the support the code must give exactly 0."""
     ref, change = reference
     norm = np.linalg.norm(ref, axis=1)
