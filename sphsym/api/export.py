@@ -190,7 +190,7 @@ def _as_quadratic_form(shape: Shape) -> Shape:
         point = {theta: sp.Float(rng.uniform(0.01, 3.13), 60), phi: sp.Float(rng.uniform(0, 6.28), 60), h0: 1}
         if abs(sp.N(quad.subs(point) - form.subs(point), 50)) > sp.Float(10) ** -40:
             return shape
-    return Shape(shape.name, h0 / sp.sqrt(form))
+    return Shape(shape.name, h0 / sp.sqrt(form), {}, shape.volume_cube)  # the same surface: the same <h^3>
 
 
 def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
