@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import mpmath
 import sympy as sp
@@ -14,7 +15,103 @@ from sphsym.model.symbols import gamma
 
 s, c = sp.sin(theta), sp.cos(theta)
 
-__all__ = ["Line", "c", "chain_steps", "gamma", "h0", "omega", "phi", "s", "stage_equal", "theta"]
+__all__ = ["XHAT", "Bracket", "Line", "Notation", "Parens", "Power", "angular_integral", "c", "chain_steps", "evaluated",
+           "gamma", "h0", "integral", "omega", "phi", "power", "s", "stage_equal", "theta", "unevaluated"]
+
+
+class Notation(sp.Symbol):
+    """A symbol of the paper's notation that no SymPy name spells for the printer (the angle
+    brackets of Eq. 1, the volume element, an evaluated derivative): its LaTeX is given once.
+    It is used only in the typeset forms of the printed equations, never in a computation."""
+
+    _latex_of: ClassVar[dict[str, str]] = {}
+
+    def __new__(cls, name: str, latex: str | None = None, **assumptions):
+        obj = super().__new__(cls, name, **assumptions)
+        if latex is not None:
+            cls._latex_of[name] = latex
+        return obj
+
+    def _latex(self, printer) -> str:
+        return self._latex_of.get(self.name, self.name)
+
+
+#: x-hat^k, x-hat^l ... of Eq. 9 (the unit vector r/|r|), printed by SymPy as \hat{x}^{k}.
+XHAT = {k: sp.Symbol(f"xhat^{k}", real=True) for k in "klmnpqrxz"}
+
+
+class Bracket(sp.Function):
+    """Square brackets the paper sets around a factor (Eqs. 20-21: ``- [-h_0 ...] x 1/cos``); SymPy
+    would print ``- - h_0``.  Typeset only; :func:`evaluated` removes it."""
+
+    nargs = 1
+
+    def _latex(self, printer) -> str:
+        return r"\left[" + printer._print(self.args[0]) + r"\right]"
+
+    def _sympystr(self, printer) -> str:
+        return "[" + printer._print(self.args[0]) + "]"
+
+
+class Parens(Bracket):
+    """Round brackets kept where the paper has them (Eq. 21's ``1/(-sin theta)``)."""
+
+    def _latex(self, printer) -> str:
+        return r"\left(" + printer._print(self.args[0]) + r"\right)"
+
+    def _sympystr(self, printer) -> str:
+        return "(" + printer._print(self.args[0]) + ")"
+
+
+class Power(sp.Function):
+    """``base**exponent`` set as the paper sets it, ``(...)^{-1/2}`` and ``1/(...)^{3/2}``, where
+    SymPy would print ``1/sqrt(...)`` or fold the exponent.  Typeset only; :func:`evaluated`
+    makes it a ``Pow``."""
+
+    nargs = 2
+
+    def _latex(self, printer) -> str:
+        base, exponent = self.args
+        return r"\left(" + printer._print(base) + r"\right)^{" + printer._print(exponent) + "}"
+
+    def _sympystr(self, printer) -> str:
+        base, exponent = self.args
+        return "(" + printer._print(base) + ")**(" + printer._print(exponent) + ")"
+
+
+def power(base: sp.Expr, exponent: sp.Rational) -> sp.Expr:
+    """``base**exponent`` as printed (:class:`Power`)."""
+    return Power(base, exponent)
+
+
+def unevaluated(build) -> sp.Basic:
+    """``build()`` with SymPy's automatic simplification off, so a printed line keeps its terms
+    and their order as the paper sets them (print with ``order="none"``)."""
+    with sp.evaluate(False):
+        return build()
+
+
+def evaluated(expr: sp.Basic) -> sp.Basic:
+    """An :func:`unevaluated` form rebuilt with evaluation on: the plain expression it denotes
+    (every Integral and Derivative left as it is)."""
+    if isinstance(expr, sp.UnevaluatedExpr | Bracket):
+        return evaluated(expr.args[0])
+    if isinstance(expr, Power):
+        return sp.Pow(*(evaluated(a) for a in expr.args))
+    if not expr.args or isinstance(expr, sp.Symbol):
+        return expr
+    return expr.func(*(evaluated(a) for a in expr.args))
+
+
+def integral(body: sp.Basic, *limits: tuple) -> sp.Integral:
+    """An integral of an unevaluated body (built with evaluation on: off, SymPy writes a factor 1)."""
+    with sp.evaluate(True):
+        return sp.Integral(body, *limits)
+
+
+def angular_integral(body: sp.Basic) -> sp.Integral:
+    """The angular integral of Eqs. 11 and 19-23: dtheta outside, dphi inside."""
+    return integral(body, (phi, 0, 2 * sp.pi), (theta, 0, sp.pi))
 
 
 @dataclass(frozen=True)
@@ -25,6 +122,9 @@ class Line:
     integrand: sp.Expr
     stage: str
     note: str = ""
+    #: The line as the paper sets it (:func:`unevaluated`, integral signs and prefactor included),
+    #: for typesetting; a test checks that its integrand is ``integrand``.
+    shown: sp.Basic | None = None
 
 
 def _phi_integrated_equal(a: sp.Expr, b: sp.Expr, samples: int = 4) -> bool:

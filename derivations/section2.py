@@ -9,7 +9,7 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from sphsym.api.checks import Check
+from sphsym.api.checks import Check, say
 from sphsym.api.values import value
 from sphsym.derivation import cartesian
 from sphsym.derivation.integrand import Integrand, r
@@ -31,7 +31,7 @@ from sphsym.model.shape import (
     triaxial,
 )
 
-from ._helpers import gamma, omega
+from ._helpers import XHAT, Notation, angular_integral, gamma, integral, omega, unevaluated
 
 # --- The paper, as printed ---------------------------------------------------------
 #: Eq. 8: w = 1/(pi h^3) f(r/h), with the Monaghan & Lattanzio pieces.
@@ -48,6 +48,57 @@ PRINTED = {
     "eq11.radial": EQ11_RADIAL,
     "claim.spherical": SPHERICAL_RESULT,
 }
+
+
+# --- The paper's Eqs. 1-7, 9, 11 and 12 as it sets them (typeset only: no check computes with these) ---
+_t, _vk, _p, _rho, _u, _w, _h = sp.symbols("t v^k p rho u w h")
+_xk, _xl = sp.symbols("x^k x^l")
+_xpk = Notation("x'^k", r"{x'}^{k}")
+_Ck, _Cl, _rho0, _u0 = sp.symbols("C^k C^l rho_0 u_0")
+_U = sp.UnevaluatedExpr
+_VOLUME, _VOLUME_PRIME = Notation("oint d^3x", r"\oint d^{3}x\,"), Notation("oint d^3x'", r"\oint d^{3}x'\,")
+_R_OVER_H = Notation("(r/h)", r"(r/h)")
+#: Eqs. 1 and 3 write a quantity at x'^k or x^k as a subscript.
+#: (TeX reads x'^{k} as a double superscript: the primed coordinate is set as {x'}^{k}.)
+_PRIMED = {"x'^{k}": "{x'}^{k}", "x^{k}": "x^{k}"}
+_AT = {(name, at): Notation(f"{name}({at})", rf"{latex}_{{{shown}}}") for name, latex in
+       (("f", "f"), ("p", "p"), ("rho", r"\rho")) for at, shown in _PRIMED.items()}
+_KERNEL = Notation("w(x'^k - x^k)", r"w_{{x'}^{k} - x^{k}}")
+
+
+def _at_origin(f: sp.Symbol, x: sp.Symbol) -> sp.Basic:
+    """The derivative of ``f`` by ``x`` at the origin, as Eqs. 6, 7 and 12 write it: df/dx|_0."""
+    return sp.Subs(sp.Derivative(f, x), x, 0)
+
+
+def _eq11_bracket(k: str, l: str) -> sp.Basic:
+    return XHAT[k] * XHAT[l] - sp.Derivative(_h, XHAT[k]) * _U(XHAT[l] / _h)
+
+
+#: Eqs. 1-7, 9, 11 and 12 as the paper sets them, for typesetting (joined to PRINTED below).
+SHOWN = {
+    "eq1": unevaluated(lambda: sp.Eq(Notation("<f>", r"\langle f_{x^{k}} \rangle"),
+                                     _VOLUME_PRIME * _AT["f", "x'^{k}"] * _KERNEL)),
+    "eq2": unevaluated(lambda: sp.Eq(sp.Derivative(_vk, _t), -_U(1 / _rho) * sp.Derivative(_p, _xk))),
+    "eq3": unevaluated(lambda: sp.Eq(sp.Derivative(_vk, _t), _VOLUME_PRIME * (
+        _AT["p", "x'^{k}"] / _AT["rho", "x'^{k}"] + _U(_AT["p", "x^{k}"] / _AT["rho", "x^{k}"] ** 2)
+        * _AT["rho", "x'^{k}"]) * sp.Derivative(_KERNEL, _xpk))),
+    "eq4": unevaluated(lambda: sp.Eq(_VOLUME, integral(r**2 * sp.sin(theta), (phi, 0, 2 * sp.pi), (theta, 0, sp.pi),
+                                                        (r, 0, sp.oo)))),
+    "eq5": unevaluated(lambda: sp.Eq(sp.Derivative(_vk, _t), -(gamma - 1) * (
+        sp.Derivative(_u, _xk) + _U(_u / _rho) * sp.Derivative(_rho, _xk)))),
+    "eq6": unevaluated(lambda: sp.Tuple(sp.Eq(_rho, _rho0 + _at_origin(_rho, _xl) * _xl),
+                                        sp.Eq(_u, _u0 + _at_origin(_u, _xl) * _xl))),
+    "eq7": unevaluated(lambda: sp.Eq(sp.Derivative(_vk, _t), (gamma - 1) * (
+        _at_origin(_u, _xl) + _U(_u0 / _rho0) * _at_origin(_rho, _xl)) * _VOLUME * _xl * sp.Derivative(_w, _xk))),
+    "eq9": unevaluated(lambda: sp.Eq(sp.Derivative(_w, _xk), (XHAT["k"] / _h - _U(1 / _h**2) * sp.Derivative(
+        _h, XHAT["k"])) * sp.Derivative(_w, _R_OVER_H))),
+    "eq11": unevaluated(lambda: sp.Eq(sp.Derivative(_vk, _t), -_U(3 * (gamma - 1) * _Cl / (4 * sp.pi)) * angular_integral(
+        sp.sin(theta) * _eq11_bracket("k", "l")))),
+    "eq12": unevaluated(lambda: sp.Eq(_Cl, _at_origin(_u, _xl) + _U(_u0 / _rho0) * _at_origin(_rho, _xl))),
+    "claim.spherical": unevaluated(lambda: sp.Eq(sp.Derivative(_vk, _t), -(gamma - 1) * _Ck)),
+}
+PRINTED.update(SHOWN)
 
 
 def printed_eq9(h: sp.Expr, dh_dxhat: sp.Expr, k: int, dw_dq: sp.Expr) -> sp.Expr:
@@ -101,10 +152,10 @@ def check_eq8():
         numeric = abs(total - 1) < mpmath.mpf(10) ** -25
     ok = sym and numeric and pieces_ok
     return [Check(
-        id="eq8", equation="Eq. 8", paper="w = f(r/h)/(pi h^3), f the M&L cubic spline",
-        derived={"all": f"kappa = 1/(4 pi m2) = {derived}"},
+        id="eq8", equation="Eq. 8", paper="w = f(r/h)/(π h³), f the M&L cubic spline",
+        derived={"all": f"kappa = 1/(4 π m2) = {derived}"},
         step_ok=ok, exact_ok=ok,
-        evidence=(f"SymPy: 1/(4 pi int q^2 f dq) = {derived}; mpmath: 4 pi int q^2 w d q = "
+        evidence=(f"SymPy: 1/(4 π int q² f dq) = {derived}; mpmath: 4 π int q² w d q = "
                   f"{mpmath.nstr(total, 25)} for h = 1; profile continuous: {profile.is_continuous()}"),
         crosscheck=sym == numeric,
     )]
@@ -141,13 +192,13 @@ def check_eq9():
                            f"vs full gradient {'equal' if d.equal else 'different'}")
     out.append(Check(
         id="eq9", equation="Eq. 9",
-        paper="dw/dx^k = (x_hat^k/h - (1/h^2) dh/dx_hat^k) dw/d(r/h)",
+        paper="∂w/∂xᵏ = (x̂ᵏ/h - (1/h²) ∂h/∂x̂ᵏ) ∂w/∂(r/h)",
         derived={"paper": "equal to the gradient through r/h (Cartesian and spherical)",
-                 "consistent": "adds f(r/h) d(1/(pi h^3))/dx^k = -3 f/(pi h^4) dh/dx^k"},
+                 "consistent": "adds f(r/h) d(1/(π h³))/dxᵏ = -3 f/(π h⁴) ∂h/∂xᵏ"},
         # Eq. 8's w is N(h) f(r/h): its derivative is the full gradient, as printed and exactly.
         step_ok=not differs_full, exact_ok=not differs_full,
-        evidence=("Eq. 9 differentiates only r/h; with h = h(theta, phi) the normalisation "
-                  "1/(pi h^3) depends on direction too and its derivative is dropped. " + "; ".join(details)),
+        evidence=("Eq. 9 differentiates only r/h; with h = h(θ, φ) the normalisation "
+                  "1/(π h³) depends on direction too and its derivative is dropped. " + "; ".join(details)),
         crosscheck=ok_ratio,
     ))
     return out
@@ -169,7 +220,7 @@ def check_eq10():
             ok &= (cmp.equal == expect) and (even == expect)
             rows.append(f"{shape.name} ({name}): h even {even}, dw/dz odd {cmp.equal}")
     return [Check(
-        id="eq10", equation="Eq. 10", paper="dw/dx^k is odd if h(x) = h(-x)",
+        id="eq10", equation="Eq. 10", paper="∂w/∂xᵏ is odd if h(x) = h(-x)",
         derived={"paper": "odd for even h", "consistent": "odd for even h"},
         step_ok=ok, exact_ok=ok,
         evidence="; ".join(rows), crosscheck=True,
@@ -213,7 +264,7 @@ def check_eq11():
     independence, independent_numerically = _profile_independence()
     checks = [Check(
         id="eq11.radial", equation="Eq. 11, radial integral",
-        paper="int_0^oo dr r^3 dw/d(r/h) = -3h/(4 pi)",
+        paper="int_0^∞ dr r³ ∂w/∂(r/h) = -3h/(4 π)",
         derived={"all": f"kappa m'_3 h = {radial} h"},
         step_ok=rad_ok, exact_ok=rad_ok,
         evidence=f"SymPy moment {radial}; mpmath quadrature {mpmath.nstr(num, 20)}. Not specific to the spline: "
@@ -235,14 +286,14 @@ def check_eq11():
     vz = value("dvz", "1/2", convention="consistent", digits=20)
     checks.append(Check(
         id="eq11", equation="Eq. 11",
-        paper="dv^k/dt = -3(gamma-1)C^l/(4 pi) int int sin(theta) (x^k x^l - dh/dx^k x^l/h)",
+        paper="dvᵏ/dt = -3(γ−1)Cˡ/(4 π) int int sin(θ) (xᵏ xˡ - ∂h/∂xᵏ xˡ/h)",
         derived={"paper": "the same (gradient through r/h only)",
-                 "consistent": "-3(gamma-1)C^l/(4 pi) int int sin(theta) x^k x^l = -(gamma-1) C^k for every shape"},
+                 "consistent": "-3(γ−1)Cˡ/(4 π) int int sin(θ) xᵏ xˡ = -(γ−1) Cᵏ for every shape"},
         # Step: Eq. 9 as printed substituted; exact: the full gradient of Eq. 8's kernel.
         step_ok=ratio_ok, exact_ok=not consistent_differs,
         evidence=("Follows from Eq. 9 as printed; inherits its dropped derivative. With the full gradient "
-                  "the dh/dx_hat term is cancelled pointwise by the derivative "
-                  "of 1/(pi h^3): integral of x^l dw/dx^k = -delta_kl int w = -delta_kl. "
+                  "the ∂h/∂x̂ term is cancelled pointwise by the derivative "
+                  "of 1/(π h³): integral of xˡ ∂w/∂xᵏ = -δₖₗ int w = -δₖₗ. "
                   f"Ellipsoid, consistent: dvx(2) = {vx.value} +/- {vx.error_bound}, "
                   f"dvz(1/2) = {vz.value} +/- {vz.error_bound}. " + "; ".join(rows)),
         crosscheck=ratio_ok,
@@ -261,11 +312,11 @@ def check_spherical_and_iff():
         rows.append(conv.code)
     checks = [Check(
         id="claim.spherical", equation="text after Eq. 11",
-        paper="spherical kernel: dv^k/dt = -(gamma-1) C^k",
-        derived={c: "-(gamma-1) C^k" for c in PRESETS},
+        paper="spherical kernel: dvᵏ/dt = -(γ−1) Cᵏ",
+        derived={c: "-(γ−1) Cᵏ" for c in PRESETS},
         step_ok=ok, exact_ok=ok,
         evidence="SymPy double integral equals -1 for k = x, z under " + ", ".join(rows)
-                 + "; the paper ellipsoid at omega = 1 is checked numerically in claim.omega1",
+                 + "; the paper ellipsoid at ω = 1 is checked numerically in claim.omega1",
         crosscheck=True,
     )]
     checks.append(_check_iff())
@@ -293,7 +344,7 @@ def _iff_shapes():
     ]
 
 
-def _sphere_integral(expr: sp.Expr, grid) -> float:
+def _sphereintegral(expr: sp.Expr, grid) -> float:
     """int over the unit sphere of expr(theta, phi) (h_0 = 1, eps = IFF_EPS)."""
     import numpy as np
 
@@ -313,7 +364,7 @@ def _moment_matrix(shape, conv, grid) -> dict[tuple[int, int], float] | None:
     integ = Integrand(shape, conv)
     pairs = _PAIRS if conv.jacobian == "chain" else _PAIRS[:3]
     try:
-        return {(k, l): _sphere_integral(integ.angular(k, l), grid) for k, l in pairs}
+        return {(k, l): _sphereintegral(integ.angular(k, l), grid) for k, l in pairs}
     except ConventionError:
         return None
 
@@ -345,7 +396,7 @@ def _check_iff() -> Check:
             if conv.code == "chain-angular-ratio":  # independent: the ln h identity above
                 for (k, l), v in m.items():
                     delta = int(k == l)
-                    rhs = -delta + 3 / (4 * float(sp.pi)) * _sphere_integral(
+                    rhs = -delta + 3 / (4 * float(sp.pi)) * _sphereintegral(
                         sp.log(shape.h) * (3 * UNIT[k] * UNIT[l] - delta), grid)
                     identity_ok &= abs(v - rhs) < 1e-9
     # Exact for every eps: SymPy integrates the P4 shape's printed Eq. 11 to -1.
@@ -357,21 +408,21 @@ def _check_iff() -> Check:
     printed, full = hits["chain-angular-ratio"], hits[PRESETS["consistent"].code]
     return Check(
         id="claim.iff", equation="text after Eq. 11",
-        paper="Eq. 11 satisfies the momentum equation if and only if dh/dx^k = 0",
-        derived={conv: "-(gamma-1)C^k for " + (", ".join(found) or "none of the non-spherical shapes")
+        paper="Eq. 11 satisfies the momentum equation if and only if ∂h/∂xᵏ = 0",
+        derived={conv: "-(γ−1)Cᵏ for " + (", ".join(found) or "none of the non-spherical shapes")
                  for conv, found in hits.items()} | {name: ", ".join(hits[c.code]) or "none"
                                                      for name, c in PRESETS.items()},
         # 'Only if' holds when no shape with dh/dx^k != 0 gives -(gamma-1)C^k.
         step_ok=not printed, exact_ok=not full,
-        evidence=(f"Counterexamples to 'only if' (dh/dx^k != 0, M_kl = -delta_kl to 1e-10): Eq. 11 as printed "
+        evidence=(f"Counterexamples to 'only if' (∂h/∂xᵏ ≠ 0, M_kl = -δₖₗ to 1e-10): Eq. 11 as printed "
                   f"(chain-angular-ratio): {', '.join(printed) or 'none'}; consistent: {', '.join(full) or 'none'}. "
-                  f"h = h0 exp(eps P4(cos theta)), eps = {IFF_EPS}, is even, axisymmetric and not an ellipsoid, and "
+                  f"h = h0 exp(eps P4(cos θ)), eps = {IFF_EPS}, is even, axisymmetric and not an ellipsoid, and "
                   f"Eq. 11 as printed gives M_xx, M_zz = {exact_p4[0]}, {exact_p4[1]} for every eps (SymPy): "
-                  "int (dh/dx_hat^k) x_hat^l/h dOmega = int ln h (3 x_hat^k x_hat^l - delta_kl) dOmega vanishes "
+                  "int (∂h/∂x̂ᵏ) x̂ˡ/h dΩ = int ln h (3 x̂ᵏ x̂ˡ - δₖₗ) dΩ vanishes "
                   "whenever ln h has no l = 2 harmonic (checked against the quadrature for every shape: "
-                  f"{identity_ok}). Ellipsoids have one, so the r/h-only gradient misses -(gamma-1)C^k for them; "
+                  f"{identity_ok}). Ellipsoids have one, so the r/h-only gradient misses -(γ−1)Cᵏ for them; "
                   "the full gradient gives it for every normalised shape (divergence theorem). "
-                  "Product-grid quadrature (96 Gauss-Legendre u x 64 phi) of the engine's A_kl: " + "; ".join(rows)),
+                  "Product-grid quadrature (96 Gauss-Legendre u x 64 φ) of the engine's A_kl: " + "; ".join(rows)),
         crosscheck=identity_ok and all(sp.simplify(v + 1) == 0 for v in exact_p4) == ("exp-P4" in printed),
     )
 
@@ -384,29 +435,29 @@ def _definition(id_: str, eq: str, paper: str, why: str) -> Check:
 def check_eq1_7():
     """Eqs. 1-7: definitions and premises, and the steps that can be checked."""
     out = [
-        _definition("eq1", "Eq. 1", "<f> = int d^3x' f w", "The SPH smoothing, a definition."),
-        _definition("eq2", "Eq. 2", "dv/dt = -(1/rho) dp/dx", "The momentum equation, a premise."),
+        _definition("eq1", "Eq. 1", "<f> = int d³x' f w", "The SPH smoothing, a definition."),
+        _definition("eq2", "Eq. 2", "dv/dt = -(1/ρ) dp/dx", "The momentum equation, a premise."),
         _definition("eq3", "Eq. 3", "SPH momentum equation",
-                    "Takes p/rho^2 outside the smoothing integral: an approximation of standard SPH, not an "
+                    "Takes p/ρ² outside the smoothing integral: an approximation of standard SPH, not an "
                     "identity; its last line (integration by parts) holds for any compact w."),
     ]
     rr, th, ph = sp.symbols("r theta phi", positive=True)
     cart = sp.Matrix([rr * sp.sin(th) * sp.cos(ph), rr * sp.sin(th) * sp.sin(ph), rr * sp.cos(th)])
     jac = sp.simplify(cart.jacobian([rr, th, ph]).det())
     ok4 = sp.simplify(jac - rr**2 * sp.sin(th)) == 0
-    out.append(Check(id="eq4", equation="Eq. 4", paper="d^3x = r^2 sin(theta) dr dtheta dphi",
-                     derived={"all": str(jac)}, step_ok=ok4, exact_ok=ok4,
-                     evidence="Jacobian determinant of (r, theta, phi) -> x by SymPy."))
+    out.append(Check(id="eq4", equation="Eq. 4", paper="d³x = r² sin(θ) dr dtheta dphi",
+                     derived={"all": say(jac)}, step_ok=ok4, exact_ok=ok4,
+                     evidence="Jacobian determinant of (r, θ, φ) -> x by SymPy."))
     x = sp.Symbol("x")
     u, rho = sp.Function("u")(x), sp.Function("rho")(x)
     lhs = -sp.diff((gamma - 1) * u * rho, x) / rho
     rhs = -(gamma - 1) * (sp.diff(u, x) + u / rho * sp.diff(rho, x))
     cmp5 = equal(sp.simplify(lhs - rhs), sp.Integer(0), symbolic=True, samples=1)
     ok5 = sp.simplify(lhs - rhs) == 0
-    out.append(Check(id="eq5", equation="Eq. 5", paper="dv/dt = -(gamma-1)(du/dx + (u/rho) drho/dx)",
-                     derived={"all": "p = (gamma-1) u rho in Eq. 2"}, step_ok=ok5, exact_ok=ok5,
+    out.append(Check(id="eq5", equation="Eq. 5", paper="dv/dt = -(γ−1)(du/dx + (u/ρ) drho/dx)",
+                     derived={"all": "p = (γ−1) u ρ in Eq. 2"}, step_ok=ok5, exact_ok=ok5,
                      evidence="SymPy: difference simplifies to 0. " + cmp5.describe()))
-    out.append(_definition("eq6", "Eq. 6", "rho, u linear about the origin", "The linear-expansion premise."))
+    out.append(_definition("eq6", "Eq. 6", "ρ, u linear about the origin", "The linear-expansion premise."))
     # Eq. 7: the constant terms drop when int dw/dx^k = 0 (even h, Eq. 10).
     shape = paper_ellipsoid(sp.Rational(1, 2))
     zeroth = []
@@ -417,12 +468,12 @@ def check_eq1_7():
             zeroth.append(mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi]))
     ok7 = all(abs(z) < 1e-15 for z in zeroth)
     out.append(Check(id="eq7", equation="Eq. 7",
-                     paper="(gamma-1)(du/dx^l + (u/rho) drho/dx^l) int x^l dw/dx^k (odd terms dropped)",
-                     derived={"all": f"int dw/dz d^3x = {mpmath.nstr(zeroth[0], 3)}, {mpmath.nstr(zeroth[1], 3)}"},
+                     paper="(γ−1)(du/dxˡ + (u/ρ) drho/dxˡ) int xˡ ∂w/∂xᵏ (odd terms dropped)",
+                     derived={"all": f"int dw/dz d³x = {mpmath.nstr(zeroth[0], 3)}, {mpmath.nstr(zeroth[1], 3)}"},
                      step_ok=ok7, exact_ok=ok7,
-                     evidence="The constant 2u_0 multiplies int dw/dx^k, zero for the even ellipsoid (engine "
+                     evidence="The constant 2u_0 multiplies int ∂w/∂xᵏ, zero for the even ellipsoid (engine "
                               "integrand, mpmath) under both gradients; the rest is Eq. 6 substituted."))
-    out.append(_definition("eq12", "Eq. 12", "C^l = du/dx^l + (u/rho) drho/dx^l", "A definition."))
+    out.append(_definition("eq12", "Eq. 12", "Cˡ = du/dxˡ + (u/ρ) drho/dxˡ", "A definition."))
     return out
 
 

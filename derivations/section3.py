@@ -10,14 +10,14 @@ import mpmath
 import sympy as sp
 
 from sphsym.api.analysis import limits, roots
-from sphsym.api.checks import Check
+from sphsym.api.checks import Check, joined, say
 from sphsym.api.values import value
 from sphsym.derivation.integrand import Integrand
 from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.shape import UNIT, h0, paper_ellipsoid, phi, theta
 
-from ._helpers import Line, c, chain_steps, gamma, omega, s, stage_equal
+from ._helpers import XHAT, Bracket, Line, Parens, angular_integral, c, chain_steps, gamma, integral, omega, power, s, stage_equal, unevaluated
 
 # --- The paper, as printed ---------------------------------------------------------
 x, y, z = sp.symbols("x y z", real=True)
@@ -34,27 +34,74 @@ EQ18 = -h0 * s * c * (omega - 1 / omega**2) / D ** sp.Rational(3, 2)
 
 P_X = -3 * (gamma - 1) / (4 * sp.pi)  # C_x = 1
 P_Z = -3 * (gamma - 1) / (4 * sp.pi)  # C_z = 1
+# The lines as the paper sets them (evaluation off: every factor and term where the page has it),
+# for typesetting; tests/test_printed_forms.py checks each against the transcription it shows.
+C_X, C_Z = sp.symbols("C_x C_z")
+_U = sp.UnevaluatedExpr
+
+
+def _prefactor(C: sp.Symbol, denominator: sp.Expr) -> sp.Expr:
+    return -_U(3 * (gamma - 1) * C / denominator)
+
+
+def _theta(body: sp.Expr) -> sp.Integral:
+    return integral(body, (theta, 0, sp.pi))
+
+
+def _dh_dtheta() -> sp.Expr:
+    """Eq. 18 as printed: -h_0 sin cos (omega - 1/omega^2) / D^(3/2)."""
+    return -_U(h0 * s * c * (omega - 1 / omega**2) / power(D, sp.Rational(3, 2)))
+
+
+def _shown_eq20() -> dict[str, sp.Expr]:
+    pi4 = 4 * sp.pi
+    reciprocal = _U(1 / (c * sp.cos(phi)))  # the printed d(theta)/dx_hat^x
+    factor = _U(sp.cos(phi) / power(D, sp.Rational(-1, 2)))
+    line1 = angular_integral(s * (s**2 * sp.cos(phi) ** 2 - sp.Mul(Bracket(_dh_dtheta()), reciprocal)))
+    restored = angular_integral(s * (s**2 * sp.cos(phi) ** 2 - sp.Mul(Bracket(_dh_dtheta()), reciprocal,
+                                                             _U(s * sp.cos(phi) / (h0 * power(D, sp.Rational(-1, 2)))))))
+    line2 = angular_integral(s**3 * (sp.cos(phi) ** 2 + sp.Mul(c * (omega - 1 / omega**2) / power(D, sp.Rational(3, 2)),
+                                                     reciprocal, factor)))
+    line3 = angular_integral(s**3 * Bracket(sp.cos(phi) ** 2 + (omega - 1 / omega**2) / D))
+    line4 = _theta(s**3 * Bracket(sp.pi + 2 * sp.pi * _U((omega - 1 / omega**2) / D)))
+    line5 = _theta(s**3 * Bracket(1 + 2 * (omega**3 - 1) / (omega**3 * s**2 + c**2)))
+    out = {"line1": line1, "line1-restored": restored, "line2": line2, "line3": line3, "line4": line4}
+    return {**{k: _prefactor(C_X, pi4) * v for k, v in out.items()}, "line5": _prefactor(C_X, 4) * line5}
+
+
+def _shown_eq21() -> dict[str, sp.Expr]:
+    line1 = _prefactor(C_Z, 4 * sp.pi) * angular_integral(s * (c**2 - sp.Mul(Bracket(sp.Mul(_dh_dtheta(), _U(1 / Parens(-s)))),
+                                                                   _U(c / (h0 * power(D, sp.Rational(-1, 2)))))))
+    line3 = _prefactor(C_Z, 2) * _theta(s * c**2 * (1 - (omega - 1 / omega**2) / D))
+    line4 = _prefactor(C_Z, 2) * _theta(s * c**2 * (1 - (omega**3 - 1) / (omega**3 * s**2 + c**2)))
+    return {"line1": line1, "line2": line1, "line3": line3, "line4": line4}
+
+
+_SHOWN20, _SHOWN21 = unevaluated(_shown_eq20), unevaluated(_shown_eq21)
 EQ20 = [
     Line("line1", P_X * s * (s**2 * sp.cos(phi) ** 2 - (EQ18) * 1 / (c * sp.cos(phi))), "theta-phi",
-         "as transcribed, the factor x_hat^x / h of Eq. 19 is absent"),
+         "as transcribed, the factor x̂ˣ/h of Eq. 19 is absent", _SHOWN20["line1"]),
     # Both forms are kept: the transcription of line 1 lacks the factor x_hat^x/h (its line has
     # no closing brace and no '=', and line 2 contains the factor), and with it restored line 1
     # is where the reciprocal d(theta)/dx_hat = 1/(cos(theta) cos(phi)) is first printed.
     Line("line1-restored", P_X * s * (s**2 * sp.cos(phi) ** 2 - (EQ18) * 1 / (c * sp.cos(phi))
                                       * s * sp.cos(phi) / (h0 * D ** sp.Rational(-1, 2))), "theta-phi",
-         "line 1 with the factor x_hat^x / h = sin(theta) cos(phi) / h of Eq. 19 restored"),
+         "line 1 with the factor x̂ˣ/h = sin θ cos φ/h of Eq. 19 restored", _SHOWN20["line1-restored"]),
     Line("line2", P_X * s**3 * (sp.cos(phi) ** 2 + c * (omega - 1 / omega**2) / D ** sp.Rational(3, 2)
-                                * 1 / (c * sp.cos(phi)) * sp.cos(phi) / D ** sp.Rational(-1, 2)), "theta-phi"),
-    Line("line3", P_X * s**3 * (sp.cos(phi) ** 2 + (omega - 1 / omega**2) / D), "theta-phi"),
-    Line("line4", P_X * s**3 * (sp.pi + 2 * sp.pi * (omega - 1 / omega**2) / D), "theta"),
-    Line("line5", -3 * (gamma - 1) / 4 * s**3 * (1 + 2 * (omega**3 - 1) / (omega**3 * s**2 + c**2)), "theta"),
+                                * 1 / (c * sp.cos(phi)) * sp.cos(phi) / D ** sp.Rational(-1, 2)), "theta-phi",
+         shown=_SHOWN20["line2"]),
+    Line("line3", P_X * s**3 * (sp.cos(phi) ** 2 + (omega - 1 / omega**2) / D), "theta-phi", shown=_SHOWN20["line3"]),
+    Line("line4", P_X * s**3 * (sp.pi + 2 * sp.pi * (omega - 1 / omega**2) / D), "theta", shown=_SHOWN20["line4"]),
+    Line("line5", -3 * (gamma - 1) / 4 * s**3 * (1 + 2 * (omega**3 - 1) / (omega**3 * s**2 + c**2)), "theta",
+         shown=_SHOWN20["line5"]),
 ]
 _EQ21_L1 = P_Z * s * (c**2 - (EQ18 * 1 / (-s)) * c / (h0 * D ** sp.Rational(-1, 2)))
 EQ21 = [
-    Line("line1", _EQ21_L1, "theta-phi"),
-    Line("line2", _EQ21_L1, "theta-phi", "printed twice"),
-    Line("line3", -3 * (gamma - 1) / 2 * s * c**2 * (1 - (omega - 1 / omega**2) / D), "theta"),
-    Line("line4", -3 * (gamma - 1) / 2 * s * c**2 * (1 - (omega**3 - 1) / (omega**3 * s**2 + c**2)), "theta"),
+    Line("line1", _EQ21_L1, "theta-phi", shown=_SHOWN21["line1"]),
+    Line("line2", _EQ21_L1, "theta-phi", "printed twice", _SHOWN21["line2"]),
+    Line("line3", -3 * (gamma - 1) / 2 * s * c**2 * (1 - (omega - 1 / omega**2) / D), "theta", shown=_SHOWN21["line3"]),
+    Line("line4", -3 * (gamma - 1) / 2 * s * c**2 * (1 - (omega**3 - 1) / (omega**3 * s**2 + c**2)), "theta",
+         shown=_SHOWN21["line4"]),
 ]
 #: Text after Eq. 21 (gamma = 5/3, C = 1).
 ROOT_X = "0.86"
@@ -67,9 +114,12 @@ PRINTED = {
     "eq13": sp.Eq(EQ13 + 1, 1), "eq14": sp.Eq(chi_x * chi_y * chi_z, 1),
     "eq15": sp.Eq(sp.Symbol("chi"), EQ15_CHI), "eq16": sp.Eq(h0**2, EQ16),
     "eq17": sp.Eq(sp.Symbol("h"), EQ17), "eq18": sp.Eq(sp.Symbol(r"\frac{dh}{d\theta}"), EQ18),
-    **{f"eq20.{line.label}": line.integrand for line in EQ20},
-    **{f"eq21.{line.label}": line.integrand for line in EQ21},
-    "eq20": EQ20[-1].integrand, "eq21": EQ21[-1].integrand,
+    **{f"eq20.{line.label}": line.shown for line in EQ20},
+    **{f"eq21.{line.label}": line.shown for line in EQ21},
+    "eq20": EQ20[-1].shown, "eq21": EQ21[-1].shown,
+    "eq19": unevaluated(lambda: sp.Eq(sp.Derivative(sp.Symbol("v^k"), sp.Symbol("t")), -sp.UnevaluatedExpr(
+        3 * (gamma - 1) * sp.Symbol("C^l") / (4 * sp.pi)) * angular_integral(s * (XHAT["k"] * XHAT["l"] - sp.Derivative(
+            sp.Symbol("h"), theta) * sp.Derivative(theta, XHAT["k"]) * sp.UnevaluatedExpr(XHAT["l"] / sp.Symbol("h")))))),
 }
 
 
@@ -95,8 +145,8 @@ def check_shape():
     axes = {hx: h0 / sp.sqrt(omega), hy: h0 / sp.sqrt(omega), hz: h0 * omega}
     surface = {x: shape.h * UNIT[0], y: shape.h * UNIT[1], z: shape.h * UNIT[2]}
     cmp13 = equal(EQ13.subs(axes).subs(surface), sp.Integer(0))
-    out.append(_simple("eq13", "Eq. 13", "x^2/h_x^2 + y^2/h_y^2 + z^2/h_z^2 = 1",
-                       "r = h(theta, phi) of the engine lies on it", cmp13.equal, cmp13.describe()))
+    out.append(_simple("eq13", "Eq. 13", "x²/h_x² + y²/h_y² + z²/h_z² = 1",
+                       "r = h(θ, φ) of the engine lies on it", cmp13.equal, cmp13.describe()))
     # Eq. 14: volume of the star-shaped kernel, int h^3/3 dOmega, against 4 pi h_0^3 / 3.
     rows, ok14 = [], True
     for w in ("0.5", "1.3", "3"):
@@ -105,21 +155,21 @@ def check_shape():
         with mpmath.workdps(30):
             vol = mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi])
             ok14 &= abs(vol - 4 * mpmath.pi / 3) < mpmath.mpf(10) ** -25
-        rows.append(f"omega={w}: V = {mpmath.nstr(vol, 20)}")
+        rows.append(f"ω={w}: V = {mpmath.nstr(vol, 20)}")
     prod = sp.simplify(EQ14.subs({chi_x: EQ15_CHI, chi_y: EQ15_CHI, chi_z: omega}))
-    out.append(_simple("eq14", "Eq. 14", "chi_x chi_y chi_z = 1 keeps the volume 4 pi h_0^3/3",
-                       "mpmath quadrature of int h^3/3 dOmega", ok14 and prod == 0,
+    out.append(_simple("eq14", "Eq. 14", "chi_x chi_y chi_z = 1 keeps the volume 4 π h₀³/3",
+                       "mpmath quadrature of int h³/3 dΩ", ok14 and prod == 0,
                        "; ".join(rows) + f"; chi_x chi_y chi_z - 1 with Eq. 15 = {prod}"))
     sol = sp.solve(sp.Eq(sp.Symbol("chi", positive=True) ** 2 * omega, 1), sp.Symbol("chi", positive=True))
     ok15 = len(sol) == 1 and sp.simplify(sol[0] - EQ15_CHI) == 0
-    out.append(_simple("eq15", "Eq. 15", "chi = 1/sqrt(omega)", f"solve chi^2 omega = 1: {sol}", ok15,
-                       "SymPy solve; Eq. 15 is the volume constraint with chi_z = omega"))
+    out.append(_simple("eq15", "Eq. 15", "χ = 1/√ω", say("solve χ² ω = 1: ", *sol), ok15,
+                       "SymPy solve; Eq. 15 is the volume constraint with chi_z = ω"))
     eq16 = sp.expand(h0**2 * (EQ13.subs(axes) + 1))
     cmp16 = equal(eq16, EQ16)
-    out.append(_simple("eq16", "Eq. 16", "h_0^2 = omega (x^2 + y^2) + z^2/omega^2",
-                       str(eq16), cmp16.equal, cmp16.describe()))
+    out.append(_simple("eq16", "Eq. 16", "h_0² = ω (x² + y²) + z²/ω²",
+                       say(eq16), cmp16.equal, cmp16.describe()))
     cmp17 = equal(shape.h, EQ17)
-    out.append(_simple("eq17", "Eq. 17", "h = h_0 (omega sin^2 + cos^2/omega^2)^(-1/2)", str(shape.h),
+    out.append(_simple("eq17", "Eq. 17", "h = h_0 (ω sin² + cos²/ω²)^(-1/2)", str(shape.h),
                        cmp17.equal, cmp17.describe()))
     cmp18 = equal(sp.diff(shape.h, theta), EQ18)
     out.append(_simple("eq18", "Eq. 18", str(EQ18), "d/dtheta of the derived h", cmp18.equal, cmp18.describe()))
@@ -161,8 +211,8 @@ def _chain(eq: str, lines: list[Line], k: int, quantity: str) -> list[Check]:
         if status == "neither":
             reason = "matches no reading of Eq. 19" + (" while a later line does" if resumes else "")
         elif not step_ok:
-            reason = ("matches Eq. 19 only with d(theta)/dx_hat^k = 1/(d x_hat^k/d theta); "
-                      "the chain rule gives r d(theta)/dx^k = d x_hat^k/d theta")
+            reason = ("matches Eq. 19 only with ∂θ/∂x̂ᵏ = 1/(∂x̂ᵏ/∂θ); "
+                      "the chain rule gives r ∂θ/∂xᵏ = ∂x̂ᵏ/∂θ")
         else:
             reason = "follows from the previous printed line"
         if not p["consistent"]:
@@ -189,7 +239,7 @@ def _chain(eq: str, lines: list[Line], k: int, quantity: str) -> list[Check]:
                 same = abs(q - mpmath.mpf(v.value)) < mpmath.mpf(10) ** -17 * max(1, abs(q))
             agree[conv] &= bool(same)
             if w == "2":
-                rows.append(f"{conv} omega={w}: {v.value} (printed end {mpmath.nstr(q, 12)})")
+                rows.append(f"{conv} ω={w}: {v.value} (printed end {mpmath.nstr(q, 12)})")
     checks.append(Check(
         id=eq, equation=f"Eq. {eq[2:]}", paper=str(lines[-1].integrand),
         derived={"paper": rows[0].split(": ", 1)[1], "consistent": rows[-1].split(": ", 1)[1]},
@@ -216,11 +266,11 @@ def check_eq19():
         rows.append(f"k={'xyz'[k]}: {a.describe()}")
     return [Check(
         id="eq19", equation="Eq. 19",
-        paper="-3(gamma-1)C^l/(4 pi) int int sin (x^k x^l - dh/dtheta dtheta/dx_hat^k x^l/h)",
-        derived={"paper": "Eq. 11 with dh/dx_hat^k = dh/dtheta dtheta/dx_hat^k (h independent of phi)",
-                 "consistent": "-3(gamma-1)C^l/(4 pi) int int sin x^k x^l"},
+        paper="-3(γ−1)Cˡ/(4 π) int int sin (xᵏ xˡ - ∂h/∂θ ∂θ/∂x̂ᵏ xˡ/h)",
+        derived={"paper": "Eq. 11 with ∂h/∂x̂ᵏ = ∂h/∂θ ∂θ/∂x̂ᵏ (h independent of φ)",
+                 "consistent": "-3(γ−1)Cˡ/(4 π) int int sin xᵏ xˡ"},
         step_ok=ok, exact_ok=not differs,
-        evidence="Eq. 19 with r d(theta)/dx^k from the chain rule equals the engine's Eq. 11: " + "; ".join(rows)
+        evidence="Eq. 19 with r ∂θ/∂xᵏ from the chain rule equals the engine's Eq. 11: " + "; ".join(rows)
                  + ". It inherits Eq. 11's dropped normalisation derivative.",
         crosscheck=ok,
     )]
@@ -258,7 +308,7 @@ def check_roots():
         derived = {n: ", ".join(r.value for r in rs) or "none" for n, rs in found.items()}
         out.append(Check(
             id=cid, equation="text after Eq. 21",
-            paper=f"{'dv_x' if q == 'dvx' else 'dv_z'}/dt changes sign at omega = {printed}",
+            paper=f"{'dv_x' if q == 'dvx' else 'dv_z'}/dt changes sign at ω = {printed}",
             derived=derived,
             step_ok=ok_paper,
             exact_ok=len(found["consistent"]) == 1 and _printed_number_matches(printed, found["consistent"][0].value),
@@ -283,7 +333,7 @@ def check_limits():
 
             def text(lim):
                 v = lim.value * g1
-                return f"{v}" + (f" ~ {sp.expand(lim.leading * g1)}" if lim.leading is not None else "")
+                return say(v, *((" ~ ", sp.expand(lim.leading * g1)) if lim.leading is not None else ()))
 
             def matches(lim):
                 if printed == "+oo":
@@ -300,10 +350,10 @@ def check_limits():
                 cross &= abs(float(far.value) / lead - 1) < 1e-5
             out.append(Check(
                 id=f"claim.limit_{q[-1]}_{'0' if where == '0' else 'inf'}", equation="text after Eq. 21",
-                paper=f"{q} -> {printed} as omega -> {'0' if where == '0' else 'oo'}",
+                paper=f"{q} → {printed.replace('oo', '∞')} as ω → {'0' if where == '0' else '∞'}",
                 derived={n: text(lim) for n, lim in got.items()},
                 step_ok=matches(got["paper"]), exact_ok=matches(got["consistent"]),
-                evidence=(f"SymPy limit of the elementary closed form (gamma = 5/3); arb at omega = {w}: "
+                evidence=(f"SymPy limit of the elementary closed form (γ = 5/3); arb at ω = {w}: "
                           f"{far.value} (+/- {far.error_bound})"),
                 crosscheck=bool(cross),
             ))
@@ -326,9 +376,9 @@ def check_omega1():
         a, b = mpmath.quad(f20, [0, mpmath.pi]), mpmath.quad(f21, [0, mpmath.pi])
         cross = abs(a + mpmath.mpf(2) / 3) < 1e-25 and abs(b + mpmath.mpf(2) / 3) < 1e-25
     return [Check(
-        id="claim.omega1", equation="Eqs. 20-21 at omega = 1",
-        paper="omega = 1 recovers dv^k/dt = -(gamma-1)C^k",
-        derived={"all": "-(gamma-1) for dvx and dvz, gamma = 5/3 and 7/5"},
+        id="claim.omega1", equation="Eqs. 20-21 at ω = 1",
+        paper="ω = 1 recovers dvᵏ/dt = -(γ−1)Cᵏ",
+        derived={"all": "-(γ−1) for dvx and dvz, γ = 5/3 and 7/5"},
         step_ok=ok, exact_ok=ok,
         evidence=f"arb closed form under {', '.join(rows)}; mpmath quadrature of the printed ends: {mpmath.nstr(a, 20)}, {mpmath.nstr(b, 20)}",
         crosscheck=bool(cross),
@@ -352,28 +402,28 @@ def check_not_integrable():
                 claim_true_where_meant &= not total.is_finite
             else:
                 others_integrable &= bool(total.is_finite)
-            rows.append(f"{eq}, omega -> {where}: limit integrand {limit}, integral {total}")
+            rows.append(say(f"{eq}, ω → ", where, ": limit integrand ", limit, ", integral ", total))
     exact_rows, claim_true_exactly = [], True
     for k in (0, 2):
         g = sp.simplify(Integrand(paper_ellipsoid(), parse("consistent")).reduced(k, k).subs(gamma, FIG1_GAMMA))
         for where in (0, sp.oo):
             total = sp.integrate(sp.limit(g, omega, where), (theta, 0, sp.pi))
             claim_true_exactly &= not total.is_finite
-            exact_rows.append(f"dv_{'xyz'[k]}, omega -> {where}: integral {total}")
+            exact_rows.append(say(f"dv_{'xyz'[k]}, ω → ", where, ": integral ", total))
     return [Check(
         id="claim.not_integrable", equation="text after Eq. 21",
-        paper="the integrands of the divergent limits (dv_x at omega = 0, dv_z at omega = oo) are not piecewise "
+        paper="the integrands of the divergent limits (dv_x at ω = 0, dv_z at ω = ∞) are not piecewise "
               "continuous, therefore not integrable",
-        derived={"paper": "; ".join(rows), "consistent": "; ".join(exact_rows)},
+        derived={"paper": joined("; ", rows), "consistent": joined("; ", exact_rows)},
         step_ok=claim_true_where_meant, exact_ok=claim_true_exactly,
-        evidence=("The sentence follows the four limits and explains the two infinite ones: the limit integrands of "
-                  "Eq. 20 at omega = 0 (1/cos^2 at theta = pi/2) and Eq. 21 at omega = oo (1/sin at the poles) are "
+        evidence=say("The sentence follows the four limits and explains the two infinite ones: the limit integrands of "
+                  "Eq. 20 at ω = 0 (1/cos² at θ = π/2) and Eq. 21 at ω = ∞ (1/sin at the poles) are "
                   "unbounded and their integrals diverge"
                   + (", as stated" if claim_true_where_meant else ", which SymPy does not confirm")
                   + "; the other two limits are continuous and integrate to the finite asymptotes -8/3"
                   + (" (as the paper says)" if others_integrable else "")
-                  + ". Under exact calculus the integrand does not depend on omega: " + "; ".join(exact_rows)
-                  + ". SymPy limit and integrate; the finite values agree with claim.limit_*."),
+                  + ". Under exact calculus the integrand does not depend on ω: ",
+                  joined("; ", exact_rows), ". SymPy limit and integrate; the finite values agree with claim.limit_*."),
     )]
 
 

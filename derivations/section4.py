@@ -8,7 +8,7 @@ import mpmath
 import sympy as sp
 
 from sphsym.api.analysis import roots
-from sphsym.api.checks import Check
+from sphsym.api.checks import Check, say
 from sphsym.api.values import value
 from sphsym.derivation.integrand import Integrand
 from sphsym.derivation.noise import derive as derive_noise
@@ -18,7 +18,7 @@ from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import parse
 from sphsym.model.shape import h0, paper_ellipsoid, theta
 
-from ._helpers import c, chain_steps, gamma, omega, s
+from ._helpers import XHAT, Notation, Power, angular_integral, c, chain_steps, gamma, omega, s, unevaluated
 
 # --- The paper, as printed ---------------------------------------------------------
 A = omega**3 * s**2 + c**2
@@ -58,6 +58,35 @@ PRINTED = {
     **{f"eq28.line{i}": e for i, e in enumerate(EQ28, 2)},
     **{f"eq29.line{i}": e for i, e in enumerate(EQ29, 2)},
 }
+
+_U = sp.UnevaluatedExpr
+_h, _Cl = sp.Symbol("h"), sp.Symbol("C^l")
+
+
+def _acceleration_at(where: str, latex: str) -> Notation:
+    return Notation(f"dv^k/dt|_{where}", rf"\left. \frac{{dv^{{k}}}}{{dt}} \right|_{{{latex}}}")
+
+
+def _eq19_bracket(k: str, l: str) -> sp.Expr:
+    """(x_hat^k x_hat^l - dh/dtheta dtheta/dx_hat^k x_hat^l/h), the bracket of Eqs. 19, 22 and 23."""
+    return XHAT[k] * XHAT[l] - sp.Derivative(_h, theta) * sp.Derivative(theta, XHAT[k]) * _U(XHAT[l] / _h)
+
+
+def _eq22(axis: str) -> sp.Expr:
+    return unevaluated(lambda: sp.Eq(sp.Symbol(f"S^{axis}{axis}"), _acceleration_at("1", r"\omega=1")
+                                     * Power(_acceleration_at("omega", r"\omega"), -1)))
+
+
+#: Eqs. 22-24 as the paper sets them (typeset only).
+PRINTED.update({
+    "eq22.Sxx": _eq22("x"), "eq22.Szz": _eq22("z"),
+    "eq23": unevaluated(lambda: sp.Eq(Notation("dv^k/dt_corr", r"\frac{dv^{k}}{dt}_{\mathrm{corr}}"), -_U(
+        3 * (gamma - 1) * _Cl * sp.Symbol("S^pq") * sp.Symbol("delta_kpqr") / (4 * sp.pi))
+        * angular_integral(sp.sin(theta) * _eq19_bracket("r", "l")))),
+    "eq24": sp.Eq(sp.Symbol("delta_kpqr"), sp.Piecewise(
+        (1, sp.And(*(sp.Eq(a, b) for a, b in zip(sp.symbols("k p q"), sp.symbols("p q r"), strict=True)))),
+        (0, True))),
+})
 
 EZCORR_INDEFINITE_AT = "1.36"
 
@@ -103,7 +132,7 @@ def _line_checks(eq: str, lines: list[sp.Expr], derived: sp.Expr, what: str,
     out = []
     for i, (expr, (step_ok, resumes), exact_ok) in enumerate(zip(lines, steps, exact_lines), 1):
         label = i + first - 1
-        against = f"against {what} at (omega, theta) = {points}: " + ", ".join(
+        against = f"against {what} at (ω, θ) = {', '.join(f'({w}, {t})' for w, t in points)}: " + ", ".join(
             f"{mpmath.nstr(_numeric(expr, w, t), 12)} vs {mpmath.nstr(_numeric(derived, w, t), 12)}"
             for w, t in points)
         if exact is not None:
@@ -139,7 +168,7 @@ def check_eq22_24():
             # Step: the printed ratio is dv|_1/dv|_omega of the printed Eqs. 20-21; exact: it is
             # the S of exact calculus (which is 1).
             step_ok=cross, exact_ok=abs(printed_ratio - mpmath.mpf(v["consistent"].value)) < 1e-13,
-            evidence=(f"arb closed form reciprocal against the printed ratio (4 pi/3)/int int by mpmath: "
+            evidence=(f"arb closed form reciprocal against the printed ratio (4 π/3)/int int by mpmath: "
                       f"{mpmath.nstr(printed_ratio, 16)}. Under consistent S = {v['consistent'].value} "
                       "(1 identically): the printed ratio inherits Eq. 19's error."),
             crosscheck=bool(cross),
@@ -153,19 +182,20 @@ def check_eq22_24():
         corrected[n] = abs(sv * dv - one) < Fraction(1, 10**15)
     out.append(Check(
         id="eq23", equation="Eq. 23", paper="dv_corr = S dv: the scaled acceleration",
-        derived={"paper": "-(gamma-1)C^k wherever S is finite", "consistent": "-(gamma-1)C^k (S = 1)"},
+        derived={"paper": "-(γ−1)Cᵏ wherever S is finite", "consistent": "-(γ−1)Cᵏ (S = 1)"},
         step_ok=corrected["paper"], exact_ok=corrected["consistent"],
-        evidence="By construction S dv|_omega = dv|_1 (arb at omega = 2, z, both readings: "
-                 f"{corrected}); undefined at the roots of dv (claim.S_singular).",
+        evidence="By construction S dv|_ω = dv|_1 (arb at ω = 2, z component: "
+                 + "; ".join(f"{n} {'holds' if ok else 'fails'}" for n, ok in corrected.items())
+                 + "); undefined at the roots of dv (claim.S_singular).",
     ))
     out.append(Check(
         id="eq24", equation="Eq. 24", paper="delta_kpqr = 1 if k = p = q = r else 0",
         derived={"all": "definition"}, step_ok=None, exact_ok=None,
-        evidence="A definition; it selects the diagonal S^kk.",
+        evidence="A definition; it selects the diagonal Sᵏᵏ.",
     ))
     paper_roots = {a: roots("dv" + a, parse("paper"), 20) for a in "xz"}
     out.append(Check(
-        id="claim.S_singular", equation="text after Eq. 24", paper="S^pq goes to infinity for a particular omega",
+        id="claim.S_singular", equation="text after Eq. 24", paper="S^pq goes to infinity for a particular ω",
         derived={"paper": f"at {paper_roots['x'][0].value[:14]} (x), {paper_roots['z'][0].value[:14]} (z)",
                  "consistent": "never: S = 1"},
         # S = dv|_1/dv|_omega is infinite exactly where dv|_omega has a root.
@@ -180,13 +210,13 @@ def check_eq22_24():
 def check_eq25_27():
     shape = paper_ellipsoid()
     volume_derived = -sp.pi * (gamma - 1) * shape.h**3 * sp.sin(theta) / h0**3
-    out = _line_checks("eq25", EQ25, volume_derived, "-pi (gamma-1) h^3 sin/h_0^3 (engine shape)")
+    out = _line_checks("eq25", EQ25, volume_derived, "-π (γ−1) h³ sin/h₀³ (engine shape)")
     # Also the radial/phi integral itself, symbolically.
     r = sp.Symbol("r", positive=True)
     hh = sp.Symbol("H", positive=True)
     inner = sp.integrate(sp.integrate(r**2, (r, 0, hh)) * 2 * sp.pi, (sp.Symbol("p"), 0, 1))
     ok_inner = sp.simplify(inner - 2 * sp.pi * hh**3 / 3) == 0
-    out[0].evidence += f"; int_0^h r^2 dr int dphi = {inner} ({'ok' if ok_inner else 'differs'})"
+    out[0].evidence = say(out[0].evidence, "; ∫₀ʰ r² dr ∫ dφ = ", inner, f" ({'ok' if ok_inner else 'differs'})")
     noise = derive_noise(parse("paper"))
     out += _line_checks("eq26", EQ26, noise.contribution, "I_z derived (engine Eq. 21 integrand / Eq. 25)",
                         exact=derive_noise(parse("consistent")).contribution)
@@ -205,14 +235,14 @@ def check_eq28_29():
     pts = (("0.5", "0"), ("2", "0"))
     out = _line_checks("eq28", EQ28, derived_corr, "|S_zz| E_z derived, compared in magnitude", pts,
                        first=2, magnitude=True, exact=ez_exact)
-    out += _line_checks("eq29", EQ29, ez, "E_z from the closed form of int I_z^2", pts, first=2, exact=ez_exact)
+    out += _line_checks("eq29", EQ29, ez, "E_z from the closed form of int I_z²", pts, first=2, exact=ez_exact)
     # Signs: lines 3-4 of Eq. 28 carry the sign of 1/int(...), that of S_zz.
     line4 = {w: _numeric(EQ28[-1], w) for w in ("0.5", "2")}
     szz = {n: {w: float(value("Szz", w, convention=n, digits=10).value) for w in line4} for n in ("paper", "consistent")}
     signs = {n: all((line4[w] > 0) == (szz[n][w] > 0) for w in line4) for n in szz}
     out.append(Check(
-        id="eq28.sign", equation="Eq. 28", paper="E_z,corr written with [int ...]^-1 (lines 3-4)",
-        derived={"paper": f"printed line 4 at omega = 0.5, 2: {mpmath.nstr(line4['0.5'], 10)}, "
+        id="eq28.sign", equation="Eq. 28", paper="E_z,corr written with [int ...]⁻¹ (lines 3-4)",
+        derived={"paper": f"printed line 4 at ω = 0.5, 2: {mpmath.nstr(line4['0.5'], 10)}, "
                           f"{mpmath.nstr(line4['2'], 10)}; S_zz: {szz['paper']['0.5']:.6g}, {szz['paper']['2']:.6g}",
                  "consistent": f"S_zz: {szz['consistent']['0.5']:.6g}, {szz['consistent']['2']:.6g}"},
         step_ok=signs["paper"], exact_ok=signs["consistent"],
@@ -238,7 +268,7 @@ def check_section4_claims():
     cons = value("Ezcorr", "1.36", convention="consistent", digits=10)
     out.append(Check(
         id="claim.Ezcorr_indefinite", equation="text after Eq. 29",
-        paper=f"E_z,omega,corr is indefinite at omega = {EZCORR_INDEFINITE_AT} where dv_z/dt = 0",
+        paper=f"E_z,ω,corr is indefinite at ω = {EZCORR_INDEFINITE_AT} where dv_z/dt = 0",
         derived={"paper": f"pole at {paper_root[:14]}: {near[4]:.4g} at root*(1+1e-4), {near[8]:.4g} at root*(1+1e-8)",
                  "consistent": f"finite: {cons.value} at 1.36"},
         # Step: the printed E_z,corr has a pole at the printed root; exact: S_zz = 1, no pole.
@@ -255,16 +285,16 @@ def check_section4_claims():
     # "Grows fast for omega < 1": decreasing on [0.5, 1] and at least 5x the spherical value at 0.5.
     grows = {n: v[0] > v[1] > v[2] and v[0] > 5 * v[2] for n, v in vals.items()}
     out.append(Check(
-        id="claim.Ez_grows", equation="text after Eq. 29", paper="E_z grows fast when omega is smaller than one",
+        id="claim.Ez_grows", equation="text after Eq. 29", paper="E_z grows fast when ω is smaller than one",
         derived={n: "E_z(0.5, 0.7, 1, 1.4, 2) = " + ", ".join(f"{x:.4g}" for x in v) for n, v in vals.items()},
         step_ok=grows["paper"], exact_ok=grows["consistent"],
-        evidence=f"closed form of int I_z^2 (SymPy) in arb; mpmath quadrature at omega = 0.5: {mpmath.nstr(q, 12)}",
+        evidence=f"closed form of int I_z² (SymPy) in arb; mpmath quadrature at ω = 0.5: {mpmath.nstr(q, 12)}",
         crosscheck=abs(q - vals["paper"][0]) < 1e-8,
     ))
     e1 = equal(noise_expression(parse("paper")).subs(omega, 1), sp.Integer(1))
     e1_exact = equal(noise_expression(parse("consistent")).subs(omega, 1), sp.Integer(1))
     out.append(Check(
-        id="claim.Ez_one", equation="Eqs. 28-29 at omega = 1", paper="E_z,1 = E_z,1,corr = 1 (relative to a sphere)",
+        id="claim.Ez_one", equation="Eqs. 28-29 at ω = 1", paper="E_z,1 = E_z,1,corr = 1 (relative to a sphere)",
         derived={"all": "1"}, step_ok=e1.equal, exact_ok=e1_exact.equal,
         evidence=e1.describe() + "; exact calculus (consistent): " + e1_exact.describe(),
     ))

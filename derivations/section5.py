@@ -6,7 +6,7 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from sphsym.api.checks import Check
+from sphsym.api.checks import Check, say
 from sphsym.derivation import cartesian
 from sphsym.derivation.integrand import Integrand
 from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
@@ -66,13 +66,13 @@ def check_eq30():
     cmp = equal(EQ30_FACTOR[0], EQ30_FACTOR[1])
     eq9_exact, residual = _eq9_is_exact()
     out = [Check(
-        id="eq30", equation="Eq. 30", paper="m(gamma-1)(u_i/rho_i + u_j/rho_j)(x_ij/(h_i r) - r dh/dx|_i/h_i^2) dw/d(r/h)",
-        derived={"paper": "prefactor " + cmp.describe(), "consistent": "adds -3 f dh/dx^k/(pi h^4) (Eq. 9)"},
+        id="eq30", equation="Eq. 30", paper="m(γ−1)(u_i/rho_i + u_j/rho_j)(x_ij/(h_i r) - r dh/dx|_i/h_i²) ∂w/∂(r/h)",
+        derived={"paper": "prefactor " + cmp.describe(), "consistent": "adds -3 f ∂h/∂xᵏ/(π h⁴) (Eq. 9)"},
         # Step: Eqs. 3 and 9 as printed give it; exact: only if Eq. 9 is the derivative of Eq. 8's w.
         step_ok=cmp.equal, exact_ok=cmp.equal and eq9_exact,
-        evidence="p = (gamma-1) u rho gives the prefactor; the gradient is Eq. 9's (its last factor inherits "
-                 f"the dropped normalisation derivative: d w/dz - Eq. 9 = {residual}). The text cites 'Eqs. 3 "
-                 "and 18' for it and calls it 'Eq. 22' after: Eq. 9 and Eq. 30 are meant.",
+        evidence=say("p = (γ−1) u ρ gives the prefactor; the gradient is Eq. 9's (its last factor inherits "
+                     "the dropped normalisation derivative: ∂w/∂z − Eq. 9 = ", residual, "). The text cites “Eqs. 3 "
+                     "and 18” for it and calls it “Eq. 22” after: Eq. 9 and Eq. 30 are meant."),
     )]
     xi = sp.symbols("x_i y_i z_i", real=True)
     xj = sp.symbols("x_j y_j z_j", real=True)
@@ -91,18 +91,18 @@ def check_eq30():
             id=cid, equation="text after Eq. 30" if not averaged else "Eq. 33",
             paper=("symmetric in i and j (momentum conserved) if h_i = h_j and dh/dx|_i = dh/dx|_j"
                    if not averaged else "averaging h and dh/dx conserves the momentum"),
-            derived={"paper": f"dv_ij + dv_ji factor = {residual}", "consistent": f"dv_ij + dv_ji factor = {exact_sum}"},
+            derived={"paper": say("dv_ij + dv_ji factor = ", residual), "consistent": say("dv_ij + dv_ji factor = ", exact_sum)},
             # Step: with Eq. 9's gradient as printed; exact: with the normalisation's derivative too.
             step_ok=antisym.equal, exact_ok=exact_sum == 0,
-            evidence=(f"{what}: x_ij/r is odd under i <-> j but r dh/dx^k is even, so the pair forces do not "
-                      f"cancel unless dh/dx^k = 0 ({antisym.describe()}). The paper's 'dv_ij = dv_ji' is "
+            evidence=(f"{what}: x_ij/r is odd under i ↔ j but r ∂h/∂xᵏ is even, so the pair forces do not "
+                      f"cancel unless ∂h/∂xᵏ = 0 ({antisym.describe()}). The paper's 'dv_ij = dv_ji' is "
                       f"the wrong condition: conservation needs dv_ij = -dv_ji."),
         ))
     return out
 
 
 def check_eq31_35():
-    out = [Check(id="eq31", equation="Eq. 31", paper="h = h_0 + dh/dx^l|_0 x^l", derived={"all": "definition"},
+    out = [Check(id="eq31", equation="Eq. 31", paper="h = h_0 + dh/dxˡ|_0 xˡ", derived={"all": "definition"},
                  step_ok=None, exact_ok=None,
                  evidence="The premise of Eq. 32; its readings are the Eq. 32 variants.")]
     from sphsym.model.profile import monaghan_lattanzio
@@ -115,7 +115,7 @@ def check_eq31_35():
                   for (p, hi), lo in zip(prof.pieces, (0, 1))) / mpmath.pi
         ok_num = abs(num - mpmath.mpf(-7) / (10 * mpmath.pi)) < 1e-25
     out.append(Check(
-        id="eq32.radial", equation="Eq. 32, third line", paper="int_0^oo dr r^2 dw/d(r/h) = -7/(10 pi)",
+        id="eq32.radial", equation="Eq. 32, third line", paper="int_0^∞ dr r² ∂w/∂(r/h) = -7/(10 π)",
         # A radial moment of the profile: no gradient reading enters, so the two verdicts agree.
         derived={"all": str(radial)}, step_ok=radial == EQ32_RADIAL, exact_ok=radial == EQ32_RADIAL,
         evidence=(f"kappa m'_2 = {radial} (SymPy); mpmath quadrature {mpmath.nstr(num, 20)}. Specific to the spline: "
@@ -147,12 +147,12 @@ def check_eq31_35():
     rows = [f"{v}: {coeffs[v].value}" + (f" (Cartesian {checks[v]:.6f})" if checks[v] is not None else
                                          " (isotropic sphere moments; no Cartesian counterpart)") for v in VARIANTS]
     out.append(Check(
-        id="eq32", equation="Eq. 32", paper=f"dv^k/dt = {EQ32_COEFFICIENT} (gamma-1) u (dh/dx_hat^k)/h_0^2",
+        id="eq32", equation="Eq. 32", paper=f"dvᵏ/dt = {EQ32_COEFFICIENT} (γ−1) u (∂h/∂x̂ᵏ)/h_0²",
         derived={"paper": f"{by_definition}", "consistent": f"{coeffs['position-full'].value}",
                  **{v: str(coeffs[v].value) for v in VARIANTS}},
         step_ok=paper_ok, exact_ok=exact_ok,
-        evidence=(f"Line 5 sets d x_hat^n/d x_hat^k = delta; with Eq. 9's own d/dx_hat^k = r d/dx^k it is "
-                  f"delta - x_hat^n x_hat^k and the coefficient is {by_definition} (direction-ratio-true-xhat), "
+        evidence=(f"Line 5 sets ∂x̂ⁿ/∂x̂ᵏ = delta; with Eq. 9's own ∂/∂x̂ᵏ = r ∂/∂xᵏ it is "
+                  f"delta - x̂ⁿ x̂ᵏ and the coefficient is {by_definition} (direction-ratio-true-xhat), "
                   f"not the printed {EQ32_COEFFICIENT}, which only the free-variable reading gives ({delta}, "
                   "direction-ratio-delta-xhat). Line 2 takes h out of the r-integral, valid only for an h that "
                   f"varies with direction alone; Eq. 31's h = h_0 + g.x gives {coeffs['position-ratio'].value} "
@@ -173,24 +173,24 @@ def check_eq31_35():
     step33 = sp.simplify(sp.diff(rr / Hs, xs[2]) - printed33) == 0
     eq9_exact, _ = _eq9_is_exact()
     out.append(Check(
-        id="eq33", equation="Eq. 33", paper="[x/(r (h_i+h_j)) - r (dh_i+dh_j)/(h_i+h_j)^2] dw/d[r/(h_i+h_j)]",
+        id="eq33", equation="Eq. 33", paper="[x/(r (h_i+h_j)) - r (dh_i+dh_j)/(h_i+h_j)²] dw/d[r/(h_i+h_j)]",
         derived={"all": "the Eq. 9 gradient of r/H with H = h_i + h_j"},
         # Step: the printed bracket is d(r/H)/dx^k (SymPy); exact: Eq. 9's gradient is not the
         # derivative of the kernel, here with H in place of h (as in eq30).
         step_ok=step33, exact_ok=step33 and eq9_exact,
-        evidence="d(r/H)/dx^k = x^k/(r H) - r dH/dx^k / H^2 with H = h_i + h_j, dH = dh_i + dh_j: as printed. "
+        evidence="d(r/H)/dxᵏ = xᵏ/(r H) - r dH/dxᵏ / H² with H = h_i + h_j, dH = dh_i + dh_j: as printed. "
                  "H is the sum, not the mean (h_i + h_j)/2, so the support is doubled unless f is rescaled; "
                  "under consistent the normalisation's derivative is missing as in Eq. 9.",
     ))
     for cid, eq, text in (("eq34", "Eq. 34", "S_ij^pq with h averaged (the subscripts i, j are lost in print)"),
-                          ("eq35", "Eq. 35", "dv_i = m(gamma-1)u delta_kpqr/rho sum_j S_ij^pq dw/dx^r_j")):
+                          ("eq35", "Eq. 35", "dv_i = m(γ−1)u delta_kpqr/ρ sum_j S_ij^pq dw/dx^r_j")):
         out.append(Check(id=cid, equation=eq, paper=text, derived={"all": "-"}, step_ok=None, exact_ok=None,
-                         evidence="The paper gives no result to check ('The expression is not analysed'); "
+                         evidence="The paper gives no result to check (“The expression is not analysed”); "
                                   "it is Eq. 22's scaling with h -> h_i + h_j."))
     out.append(Check(
         id="claim.varying_h_errors", equation="text after Eq. 32",
         paper="with constant pressure the acceleration is not zero if h varies over the kernel",
-        derived={"paper": f"{coeffs['direction-ratio-true-xhat'].value} (gamma-1)u G/h0^2",
+        derived={"paper": f"{coeffs['direction-ratio-true-xhat'].value} (γ−1)u G/h0²",
                  "consistent": "0 for every reading with the full gradient"},
         step_ok=coeffs["direction-ratio-true-xhat"].value != 0, exact_ok=coeffs["position-full"].value != 0,
         evidence="Nonzero only for the r/h-only gradient (Eq. 9); the exact gradient integrates to 0. "
@@ -227,8 +227,8 @@ def check_evenness_and_H():
                                + f", int z dw/dz = {mpmath.nstr(full[1], 15)}"},
         # The claim holds where an odd shape breaks the approximation: under Eq. 9 (step), not exactly.
         step_ok=abs(ratio[0]) > 1e-6, exact_ok=not ok_full,
-        evidence=("With Eq. 9's gradient an odd shape leaves a constant term (int dw/dx^k != 0). With the exact "
-                  "gradient int dw/dx^k = 0 and int x^l dw/dx^k = -delta_kl for any normalised kernel, even or "
+        evidence=("With Eq. 9's gradient an odd shape leaves a constant term (int ∂w/∂xᵏ ≠ 0). With the exact "
+                  "gradient int ∂w/∂xᵏ = 0 and int xˡ ∂w/∂xᵏ = -δₖₗ for any normalised kernel, even or "
                   f"not (divergence theorem); Cartesian quadrature for the egg: {cart:.10f}."),
         crosscheck=abs(cart - float(full[1])) < 1e-8,
     )]
@@ -244,8 +244,8 @@ def check_evenness_and_H():
         # Step: the paper's argument needs only evenness, which a rotated ellipsoid has;
         # exact: the rotated ellipsoid gives -delta_kl under the full gradient.
         step_ok=not rot.is_even(), exact_ok=not ok,
-        evidence="Any ellipsoid x^T H^-2 x = 1 with symmetric H is even, which is all the paper's argument uses; "
-                 "H is diagonal only in its own frame. Cartesian-gradient quadrature (consistent) gives -delta_kl.",
+        evidence="Any ellipsoid xᵀ H⁻² x = 1 with symmetric H is even, which is all the paper's argument uses; "
+                 "H is diagonal only in its own frame. Cartesian-gradient quadrature (consistent) gives -δₖₗ.",
         crosscheck=True,
     ))
     return out

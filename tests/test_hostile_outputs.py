@@ -314,37 +314,34 @@ def test_include_name_keeps_plain_names():
     assert include_name("fig-2a_v1.0.png") == "fig-2a_v1.0.png"
 
 
-@pytest.mark.parametrize("figure", ["a}b.png", "a%b.png"])
-def test_scene_section_with_a_markup_figure_name_is_refused(tmp_path, figure):
-    """The fragment sphsym run writes for a figure named ``a}b.png`` is refused in one line
+@pytest.mark.parametrize("table", ["a}b.csv", "a%b.csv"])
+def test_scene_table_with_a_markup_name_is_refused(tmp_path, table):
+    """A scene table named ``a}b.csv`` (its figure would be ``a}b.png``) is refused in one line
     (before: pdflatex stopped at "Extra }")."""
     from sphsym.apps import document
     from sphsym.errors import InputError
 
     (tmp_path / "scenes").mkdir()
-    (tmp_path / "scenes" / "s.tex").write_text("\\subsection*{Scene s}\n\\begin{center}\n"
-                                               f"\\includegraphics[width=0.95\\linewidth]{{{figure}}}\n\\end{{center}}\n")
+    (tmp_path / "scenes" / table).write_text("# scene: s\nomega,value\n1,2\n")
     with pytest.raises(InputError, match="cannot be included") as err:
         document._scenes(tmp_path)
     assert "\n" not in str(err.value)
 
 
-def test_scene_section_with_a_markup_file_name_is_refused(tmp_path):
-    from sphsym.apps import document
-    from sphsym.errors import InputError
-
-    (tmp_path / "scenes").mkdir()
-    (tmp_path / "scenes" / "a}b.tex").write_text("x\n")
-    with pytest.raises(InputError, match="cannot be included"):
-        document._scenes(tmp_path)
-
-
-def test_plain_scene_section_is_input(tmp_path):
+def test_no_scene_file_is_input(tmp_path):
+    """The report sets each scene from its table's header and its figure, and inputs no file it did
+    not write (issue 29: ``\\input{/etc/hostname}`` reached the PDF through a planted fragment)."""
     from sphsym.apps import document
 
     (tmp_path / "scenes").mkdir()
-    (tmp_path / "scenes" / "s.tex").write_text("\\includegraphics[width=0.95\\linewidth]{s-fig.png}\n")
-    assert r"\input{scenes/s.tex}" in document._scenes(tmp_path)
+    (tmp_path / "scenes" / "s.tex").write_text("\\input{/etc/hostname}\n")
+    (tmp_path / "scenes" / "s.csv").write_text("# command: sphsym run s.toml\n# quantity dv: the acceleration\n"
+                                               "omega,value\n1,2\n")
+    (tmp_path / "scenes" / "s.png").write_bytes(b"")
+    text = "\n".join(document._scenes(tmp_path))
+    assert "\\input" not in text and "hostname" not in text
+    assert "Scene s" in text and r"\includegraphics[width=0.95\textwidth]{scenes/s.png}" in text
+    assert "1 row of omega, value" in text and "s.tex" in text  # named in "What is where", not read
 
 
 # --- 17: numbers in ASCII digits only -------------------------------------------------------

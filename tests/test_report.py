@@ -102,3 +102,35 @@ def test_a_restored_line_is_not_called_printed(checks, capsys):
     assert "as printed, with the missing factor restored:" in capsys.readouterr().out
     assert main(["show", "eq20.line1-restored", "--latex"]) == 0
     assert "As printed, with the missing factor restored:" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(not HAVE_TEX, reason="no pdflatex/pdftotext here")
+def test_report_into_an_empty_folder_compiles(tmp_path, monkeypatch, capsys):
+    """Issue 29: with every optional input missing, the "Sections left out" block held BEL, TAB and
+    backspace bytes and pdflatex stopped ("Unicode character ^^G").  Small inputs: two hand-made
+    checks and no figures, so the test is about the document, not the ledger."""
+    import sympy as sp
+
+    from sphsym.api.checks import Check, say
+    from sphsym.apps import figures
+    from sphsym.ledger import run as ledger
+
+    omega = sp.Symbol("omega", positive=True)
+    made = [Check("eq15", "Eq. 15", "χ = 1/√ω", {"all": say("solve χ² ω = 1: ", 1 / sp.sqrt(omega))},
+                  "SymPy solve", True, True),
+            Check("claim.S_singular", "text after Eq. 24", "S^pq goes to infinity for a particular ω",
+                  {"paper": "at the roots", "consistent": "never"}, "dv|_ω = 0 at the roots of Eqs. 20-21", True, False)]
+    for c, section in zip(made, ("section3", "section4"), strict=True):
+        c.section = section
+    monkeypatch.setattr(ledger, "run", lambda **_: made)
+    monkeypatch.setattr(figures, "all_figures", lambda out: [])
+    out = tmp_path / "new"
+    out.mkdir()  # an empty folder: no lattice, scenes, kernels, conservation or bench inputs
+    assert main(["report", "--out", str(out)]) == 0, capsys.readouterr().err
+    tex = (out / "report.tex").read_text()
+    assert not [ch for ch in tex if ord(ch) < 32 and ch != "\n"], "a control character in report.tex"
+    pdf = subprocess.run(["pdftotext", str(out / "report.pdf"), "-"], capture_output=True, text=True, check=True).stdout
+    flat = " ".join(pdf.split())
+    assert "Sections left out" in flat and "sphsym lattice" in flat
+    assert "Eqs. 20–21" in flat  # the text as written, its range set with an en dash
+    assert "sqrt(" not in flat and "**" not in flat  # the derived form typeset from its SymPy object

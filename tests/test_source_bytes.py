@@ -19,6 +19,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("sphsym", "derivations", "benchmarks", "tests", "scripts")
 SUFFIXES = (".py", ".toml", ".sh", ".md")
+#: Where a string constant is the package's own text (tests hold control characters on purpose, as input).
+PACKAGE = ("sphsym", "derivations", "benchmarks")
 #: Escapes that put a control character other than a line break into a string: ``\a \b \f \v``,
 #: and ``\t`` followed by a letter (``"\texttt"``, ``"\theta"``: LaTeX meant, a TAB made).
 _CONTROL_ESCAPES = ("\a", "\b", "\f", "\v")
@@ -45,7 +47,7 @@ def test_no_control_character_in_a_source_line(path):
     assert not bad, f"{path.relative_to(ROOT)}: control characters at (line, chars) {bad[:5]}"
 
 
-@pytest.mark.parametrize("path", [p for p in _sources() if p.suffix == ".py"],
+@pytest.mark.parametrize("path", [p for p in _sources() if p.suffix == ".py" and p.relative_to(ROOT).parts[0] in PACKAGE],
                          ids=lambda p: p.relative_to(ROOT).as_posix())
 def test_no_string_constant_makes_a_control_character(path):
     """The escapes themselves: a string constant holding BEL, backspace, form feed, vertical tab, or a

@@ -40,6 +40,57 @@ def verdicts_from(step_ok: bool | None, exact_ok: bool | None, *, resumes: bool 
     return one(step_ok), one(exact_ok)
 
 
+class Prose(str):
+    """Text that holds mathematics as SymPy objects, for the record of a check.
+
+    Its value as a ``str`` is the plain form (``check.json``, the terminal, Markdown: SymPy's
+    ``str`` of each object), so every reader of a check's text works unchanged; ``parts``
+    keeps the objects themselves, so the report prints them with SymPy's LaTeX printer and
+    never re-reads mathematics out of a string.  Built by :func:`say` and :func:`joined`.
+    """
+
+    parts: tuple[object, ...]
+
+    def __new__(cls, *parts: object) -> Prose:
+        flat: list[object] = []
+        for part in parts:
+            if isinstance(part, Prose):
+                flat.extend(part.parts)
+            elif isinstance(part, str):
+                flat.append(part)
+            elif _is_sympy(part):
+                flat.append(part)
+            else:
+                flat.append(str(part))
+        obj = super().__new__(cls, "".join(p if isinstance(p, str) else str(p) for p in flat))
+        obj.parts = tuple(flat)
+        return obj
+
+    def __reduce__(self):  # pickled with its objects, not as the plain string
+        return (Prose, self.parts)
+
+
+def _is_sympy(x: object) -> bool:
+    import sympy as sp
+
+    return isinstance(x, sp.Basic | sp.MatrixBase)
+
+
+def say(*parts: object) -> Prose:
+    """Text and SymPy objects in reading order: ``say("limit ", expr, " as omega -> 0")``."""
+    return Prose(*parts)
+
+
+def joined(separator: str, items: object) -> Prose:
+    """``separator.join(items)`` keeping the SymPy objects of every item that is :class:`Prose`."""
+    parts: list[object] = []
+    for i, item in enumerate(items):  # type: ignore[arg-type]
+        if i:
+            parts.append(separator)
+        parts.append(item)
+    return Prose(*parts)
+
+
 def _as_bool(x: object) -> bool | None:
     """numpy and SymPy booleans become ``bool`` so a record pickles and compares plainly."""
     return None if x is None else bool(x)

@@ -29,6 +29,7 @@ from sphsym.api.quantities import QUANTITIES
 from sphsym.api.values import value
 from sphsym.apps.figures import Figure
 from sphsym.apps.outputs import output
+from sphsym.apps.typeset import PLAIN_NAME, include_name, math, tex, text
 from sphsym.derivation.twobody import coefficient
 from sphsym.derivations.section3 import ROOT_X as PRINTED_ROOT_X
 from sphsym.derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
@@ -48,39 +49,7 @@ _TO = {"0": "0", "oo": r"\infty"}
 #: (transcribed once, in derivations/section3.py).
 SUMMARY_OMEGAS = ("0.5", PRINTED_ROOT_X, "1", PRINTED_ROOT_Z, "2")
 SUMMARY_READINGS = ("paper", "chain-angular-ratio", "consistent")
-_ESCAPES = {"\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": r"\&", "#": r"\#",
-            "^": r"\^{}", "_": r"\_", "%": r"\%", "~": r"\~{}", "<": r"$<$", ">": r"$>$", "|": r"$|$",
-            "…": r"\ldots{}", "−": "-", "±": r"$\pm$", "≤": r"$\le$", "≥": r"$\ge$"}
-
-
-#: A file name LaTeX reads as it is (``\includegraphics``, ``\input``): no character TeX or
-#: graphicx gives a meaning (``{ } % # ^ ~ \`` and spaces), no path.
-_PLAIN_NAME = re.compile(r"[A-Za-z0-9._-]+")
-_INCLUDE_LINE = re.compile(r"\\includegraphics(\[[^\]\n]*\])?\{([^\n]*)\}\s*$")
-
-
-def tex(text: object) -> str:
-    """Plain text made safe for LaTeX (no math, no commands from the input).
-
-    Every character TeX gives a meaning (``\\ { } % $ & # _ ^ ~``) becomes its printed form,
-    so ``^^5c`` cannot form TeX's ``^^`` notation (each ``^`` is ``\\^{}``); a line break or
-    other control character becomes a space or ``?`` (a blank line would end the paragraph
-    inside a heading's argument); non-ASCII beyond the table becomes ``?``.
-    """
-    s = str(text).replace("+/-", "±").replace("<=", "≤").replace(">=", "≥")
-    # "--" would print as an en dash (a TeX ligature, even in typewriter type): a command's
-    # "--out" must read back from the PDF as two hyphens, so they are kept apart.
-    return "".join(_ESCAPES.get(ch, ch) if 32 <= ord(ch) < 127 or ch in _ESCAPES
-                   else " " if ch in "\t\n\r\f\v" else "?" for ch in s).replace("--", "-{}-").replace("-{}--", "-{}-{}-")
-
-
-def include_name(name: str, what: str = "figure") -> str:
-    """A file name for ``\\includegraphics`` or ``\\input``, as given, or InputError: only
-    ``[A-Za-z0-9._-]`` (``a}b.png`` would end the argument early, ``%`` comment out the rest)."""
-    if not _PLAIN_NAME.fullmatch(name) or name.startswith("."):
-        raise InputError(f"{what} {name!r} cannot be included in LaTeX; accepted: file names of letters A-Z a-z, "
-                         "digits, '.', '_' and '-' (not starting with '.')")
-    return name
+_PLAIN_NAME = PLAIN_NAME
 
 
 def _regular(path: Path) -> bool:
@@ -90,29 +59,6 @@ def _regular(path: Path) -> bool:
         return stat.S_ISREG(path.stat().st_mode)
     except OSError:
         return False
-
-
-def _checked_fragment(path: Path) -> str:
-    """A scene fragment's name for ``\\input``, after every ``\\includegraphics`` in it is checked
-    to name a plain file (a scene figure named ``a}b.png`` would stop pdflatex with "Extra }")."""
-    if not _regular(path):
-        raise InputError(f"scene section {path} is not a regular file; remove it, or write it with sphsym run")
-    for line in path.read_text(errors="replace").splitlines():
-        if r"\includegraphics" in line:
-            match = _INCLUDE_LINE.search(line)
-            include_name(match.group(2) if match else line.strip(), f"figure in {path.name}")
-    return include_name(path.name, "scene section")
-
-
-def prose(text: object) -> str:
-    """Check text with its SymPy expressions typeset (:mod:`sphsym.apps.prose`), the rest escaped."""
-    from sphsym.apps import prose as _prose
-
-    return _prose.latex(text, tex)
-
-
-def math(expr: sp.Basic) -> str:
-    return sp.latex(expr)
 
 
 @lru_cache(maxsize=1)  # derived_forms simplifies: once per process for the report and show
@@ -149,19 +95,22 @@ def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp
     back = r" {\small\hyperref[ledger-table]{(ledger)}}" if display == "dmath*" else ""
     out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}{back}}}\label{{{_label(c.id)}}}",
            rf"\noindent step: {_verdict(c.step)}; exact: {_verdict(c.exact)}.\par",
-           *([rf"\noindent\textit{{The paper states:}} {tex(c.paper)}\par"] if printed is None else [])]
+           *([rf"\noindent\textit{{The paper states:}} {text(c.paper)}\par"] if printed is None else [])]
+    # The report sets its displays a size smaller (breqn breaks at + and -, never inside a fraction
+    # or a \left( \right) pair: the printed Eq. 21 is otherwise wider than the page).
+    small, normal = (r"\begingroup\small", r"\endgroup") if display == "dmath*" else ("", "")
     if printed is not None:
-        out += [rf"\noindent\textit{{{printed_label(c)}:}}", rf"\begin{{{display}}}", math(printed),
-                rf"\end{{{display}}}"]
+        out += [rf"\noindent\textit{{{printed_label(c)}:}}", small, rf"\begin{{{display}}}", math(printed, as_built=True),
+                rf"\end{{{display}}}", normal]
     if derived:
         for reading, expr in derived.items():
-            out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", rf"\begin{{{display}}}", math(expr),
-                    rf"\end{{{display}}}"]
-    else:
+            out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", small, rf"\begin{{{display}}}",
+                    math(expr, long_fractions=True), rf"\end{{{display}}}", normal]
+    elif any(str(v) != "-" for v in c.derived.values()):  # a definition derives nothing
         out.append(r"\noindent\textit{Derived:} " + "; ".join(
-            rf"\textsf{{{tex(k)}}}: {prose(v)}" for k, v in c.derived.items()) + r"\par")
-    out += [rf"\noindent\textit{{Why:}} {prose(reason)}\par",
-            rf"{{\small\noindent\textit{{Evidence:}} {prose(c.evidence)}\par}}", ""]
+            rf"\textsf{{{tex(k)}}}: {text(v, display)}" for k, v in c.derived.items()) + r"\par")
+    out += [rf"\noindent\textit{{Why:}} {text(reason, display)}\par",
+            rf"{{\small\noindent\textit{{Evidence:}} {text(c.evidence, display)}\par}}", ""]
     return out
 
 
@@ -219,12 +168,15 @@ def _summary(checks: list[Check]) -> list[str]:
 
 
 def _figures(figures: list[Figure]) -> list[str]:
+    """The paper's figures redrawn.  Each caption's short form (what hyperref stores with the label in
+    the .aux) is the figure's name: a caption with mathematics in it read back differently on every
+    pass, and LaTeX asked for a rerun forever."""
     out = [r"\section{Figures}"]
     for f in figures:
         width = r"0.98\textwidth" if f.name in ("fig1", "fig-wide") else r"0.6\textwidth"
         name = include_name(f"{f.name}.pdf")
         out += [r"\begin{figure}[htbp]\centering", rf"\includegraphics[width={width}]{{{name}}}",
-                rf"\caption{{{tex(f.caption)}}}\label{{{f.name}}}", r"\end{figure}"]
+                rf"\caption[{tex(f.name)}]{{{text(f.caption, display='')}}}\label{{{f.name}}}", r"\end{figure}"]
     return out + [r"\clearpage"]
 
 
@@ -302,10 +254,10 @@ def _left_out(reports: Path) -> list[str]:
     missing = missing_sections(reports)
     if not missing:
         return []
-    return [r"\section*{Sections left out}", r"ddcontentsline{toc}{section}{Sections left out}",
+    return [r"\section*{Sections left out}", r"\addcontentsline{toc}{section}{Sections left out}",
             r"Their inputs are not in this report's folder; each is written by the command beside it "
-            r"(	exttt{bash scripts/check.sh} writes them all into 	exttt{reports/}).", r"egin{itemize}",
-            *(rf"\item {tex(title)}: 	exttt{{{tex(command)}}}" for title, command in missing), r"\end{itemize}"]
+            r"(\texttt{bash scripts/check.sh} writes them all into \texttt{reports/}).", r"\begin{itemize}",
+            *(rf"\item {tex(title)}: \texttt{{{tex(command)}}}" for title, command in missing), r"\end{itemize}"]
 
 
 def _particles(reports: Path) -> list[str]:
@@ -340,8 +292,6 @@ def _particles(reports: Path) -> list[str]:
 
 def _scenes(reports: Path) -> list[str]:
     """Profile dependence (``sphsym profiles``) and the shipped scenes' sections (``sphsym run``)."""
-    import csv
-
     out = []
     path = reports / "profile-dependence.csv"
     if path.is_file():
@@ -357,14 +307,67 @@ def _scenes(reports: Path) -> list[str]:
             out.append(" & ".join(tex(r[c]) for c in ("quantity", "component", "convention", "omega", "verdict",
                                                        "lowest", "highest")) + r"\\")
         out.append(r"\bottomrule\end{longtable}}")
-    fragments = sorted(f for f in (reports / "scenes").glob("*.tex") if not f.name.startswith(".")) \
+    tables = sorted(f for f in (reports / "scenes").glob("*.csv") if not f.name.startswith(".")) \
         if (reports / "scenes").is_dir() else []
-    if fragments:
+    if tables:
         out += [r"\section{Scenes}", r"The shipped scenes (\texttt{scenes/}) as \texttt{sphsym run SCENE -{}-out "
-                r"reports/scenes} writes them; each section is the scene's own LaTeX output.",
-                r"\graphicspath{{scenes/}}"]
-        out += [rf"\input{{scenes/{_checked_fragment(f)}}}" for f in fragments]
+                r"reports/scenes} writes them: each scene's figure here, its values in the files named below "
+                r"(the report quotes no file it did not write itself: a scene's own LaTeX section is not input)."]
+        for path in tables:
+            out += _scene(path)
+        out += [r"\subsection*{What is where}", r"{\small\begin{longtable}{lp{0.62\textwidth}}\toprule",
+                r"file (in \texttt{reports/scenes/}) & what it holds\\\midrule\endhead"]
+        for path in tables:
+            out += _scene_files(path)
+        out.append(r"\bottomrule\end{longtable}}")
     return [*out, r"\clearpage"] if out else []
+
+
+def _scene_header(path: Path) -> tuple[dict[str, str], list[str], int]:
+    """(the '# key: value' lines, the column names, the number of rows) of a scene's CSV."""
+    header: dict[str, str] = {}
+    lines = [ln for ln in path.read_text(encoding="utf-8", errors="replace").splitlines() if ln.strip()]
+    for line in lines:
+        if line.startswith("# ") and ": " in line:
+            key, _, value_ = line[2:].partition(": ")
+            header.setdefault(key, value_)
+    body = [ln for ln in lines if not ln.startswith("#")]
+    columns = next(csv.reader([body[0]])) if body else []
+    return header, columns, max(len(body) - 1, 0)
+
+
+def _scene(path: Path) -> list[str]:
+    """One scene: its name, what its quantities are (from its table's header) and its figure."""
+    if not _regular(path):
+        raise InputError(f"scene table {path} is not a regular file; remove it, or write it with sphsym run")
+    include_name(path.name, "scene table")
+    header, _, rows = _scene_header(path)
+    name = path.stem.removeprefix("scene-")
+    out = [rf"\subsection*{{Scene {tex(name)}}}",
+           rf"\texttt{{{tex(header.get('command', 'sphsym run'))}}}: profile {tex(header.get('profile', '?'))}, "
+           rf"shape {tex(header.get('shape', '?'))}, $\gamma = {tex(header.get('gamma', '?'))}$; {rows} values in "
+           rf"\texttt{{{tex(path.name)}}}."]
+    quantities = [(k.removeprefix("quantity "), v) for k, v in header.items() if k.startswith("quantity ")]
+    if quantities:
+        out += [r"\begin{itemize}", *(rf"\item \texttt{{{tex(k)}}}: {tex(v)}" for k, v in quantities), r"\end{itemize}"]
+    figure = path.with_suffix(".png")
+    if _regular(figure):
+        out += [r"\begin{figure}[htbp]\centering",
+                rf"\includegraphics[width=0.95\textwidth]{{scenes/{include_name(figure.name, 'scene figure')}}}",
+                rf"\caption{{Scene {tex(name)} (\texttt{{{tex(figure.name)}}}).}}\end{{figure}}"]
+    return out
+
+
+def _scene_files(path: Path) -> list[str]:
+    """The rows of "What is where" for one scene: its table, figure and LaTeX section."""
+    _, columns, rows = _scene_header(path)
+    out = [rf"\texttt{{{tex(path.name)}}} & the values: {rows} row{'' if rows == 1 else 's'} of {tex(', '.join(columns))}; the lines "
+           r"starting with \# name the command, profile, shape, $\gamma$ and each quantity\\"]
+    for suffix, what in ((".png", "the figure shown above"),
+                         (".tex", "the scene's own LaTeX section (table and figure), for a document of your own")):
+        if _regular(path.with_suffix(suffix)):
+            out.append(rf"\texttt{{{tex(path.with_suffix(suffix).name)}}} & {what}\\")
+    return out
 
 
 def _appendix() -> list[str]:
@@ -432,11 +435,11 @@ def _kernels(reports: Path) -> list[str]:
            r"gradient of any kernel, so $F=-NI$ with $N\neq 1$ is a \emph{normalisation} defect, anything else a "
            r"\emph{gradient} defect. The shipped kernel scenes, as \texttt{sphsym check-kernel} writes them "
            r"(\texttt{reports/kernels/}):",
-           r"{\small\begin{longtable}{lllllll}\toprule",
-           r"scene & point & convention & $N$ & zeroth order & first order & defect\\\midrule\endhead"]
+           r"{\footnotesize\setlength{\tabcolsep}{4pt}\begin{longtable}{lllllll}\toprule",
+           r"scene (kernel-) & point & convention & $N$ & zeroth order & first order & defect\\\midrule\endhead"]
     for path in files:
         for point, convention, f in _verdicts(path):
-            cells = (path.stem, point or "--", convention, f.get("N", ""), f.get("zeroth order", ""),
+            cells = (path.stem.removeprefix("kernel-"), point or "--", convention, f.get("N", ""), f.get("zeroth order", ""),
                      f.get("first order", ""), f.get("defect", ""))
             out.append(" & ".join(tex(x) for x in cells) + r"\\")
     out += [r"\bottomrule\end{longtable}}"]
@@ -544,20 +547,63 @@ def _abstract(checks: list[Check]) -> list[str]:
             r"\end{abstract}"]
 
 
-def _findings(checks: list[Check]) -> list[str]:
-    """The findings ranked: major (the paper's own step fails), minor (typos, not checkable)."""
-    def item(c: Check) -> str:
-        return (rf"\item \hyperref[{_label(c.id)}]{{\texttt{{{tex(c.id)}}}}} ({tex(c.equation)}): "
-                rf"step {tex(c.step.replace('-', ' '))}, exact {tex(c.exact.replace('-', ' '))}")
+#: Where a sentence ends: a full stop and a capital, not the abbreviations the ledger uses (Eq., Eqs., e.g.).
+_SENTENCE_END = re.compile(r"(?<!\bEq)(?<!\bEqs)(?<!\bFig)(?<!\bSect)(?<!\be\.g)(?<!\bi\.e)\.\s+(?=[A-Z])")
 
-    major = [c for c in checks if c.step == "does-not-follow"]
-    minor = [c for c in checks if c.step in ("typo", "not-checkable") or c.exact == "typo"]
-    out = [r"\section*{Findings, ranked}", r"\addcontentsline{toc}{section}{Findings, ranked}",
-           r"\textbf{Major} (the paper's own step does not follow; each links to its entry):",
-           r"\begin{enumerate}", *map(item, major), r"\end{enumerate}",
-           r"\textbf{Minor} (typos in the print or the transcription, and statements that cannot be checked):",
-           r"\begin{enumerate}", *map(item, minor), r"\end{enumerate}"]
+
+def _first_sentence(reason: str) -> str:
+    """The first sentence of a ledger reason, as written."""
+    head = _SENTENCE_END.split(reason, maxsplit=1)[0].rstrip()
+    return head if head.endswith(".") else head + "."
+
+
+def inherited(checks: list[Check]) -> dict[str, list[str]]:
+    """For each entry whose own step fails, the later entries of its section that only inherit
+    it (their step follows, their exact verdict does not), up to the section's next failing step:
+    how far the error carries, the measure the findings are ranked by."""
+    out: dict[str, list[str]] = {}
+    current: str | None = None
+    section = None
+    for c in checks:
+        if c.section != section:
+            section, current = c.section, None
+        if c.step == "does-not-follow":
+            current = c.id
+            out[current] = []
+        elif current is not None and c.step == "follows" and c.exact == "does-not-follow":
+            out[current].append(c.id)
     return out
+
+
+def _findings(checks: list[Check], reasons: dict[str, str]) -> list[str]:
+    """The findings ranked by consequence: the paper's own failing steps first, the one that the
+    most later lines inherit first, each in one sentence (the ledger's reason) with what it
+    carries to; then the typos.  Definitions and premises (not checkable) are not findings: they
+    are named once, after the list."""
+    carried = inherited(checks)
+    by_id = {c.id: c for c in checks}
+    major = sorted(carried, key=lambda i: (-len(carried[i]), checks.index(by_id[i])))
+    typos = [c for c in checks if "typo" in (c.step, c.exact)]
+    premises = [c for c in checks if c.step == "not-checkable" and c.exact == "not-checkable"]
+
+    def link(c: Check) -> str:
+        return rf"\hyperref[{_label(c.id)}]{{\texttt{{{tex(c.id)}}}}} ({tex(c.equation)})"
+
+    def item(c: Check) -> str:
+        n = len(carried.get(c.id, []))
+        reach = (f" It carries to {n} later {'entry' if n == 1 else 'entries'} of its section." if n else "")
+        return rf"\item {link(c)}: {text(_first_sentence(reasons.get(c.id, '') or c.evidence))}{tex(reach)}"
+
+    def listed(items: list[str]) -> list[str]:  # LaTeX refuses an empty list
+        return [r"\begin{enumerate}", *items, r"\end{enumerate}"] if items else [r"\noindent None.\par"]
+
+    return [r"\section*{Findings, ranked}", r"\addcontentsline{toc}{section}{Findings, ranked}",
+            r"\textbf{Steps of the paper that do not follow}, the one that most later lines inherit first "
+            r"(each links to its entry):", *listed([item(by_id[i]) for i in major]),
+            r"\textbf{Typos} (a line that matches no reading while the lines after it do):",
+            *listed([item(c) for c in typos]),
+            *([r"\noindent Not findings: the definitions and premises the paper states, which no computation can "
+               r"check (" + ", ".join(link(c) for c in premises) + ")."] if premises else [])]
 
 
 def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], reports: Path) -> str:
@@ -567,7 +613,9 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
     title = "The use of non-spherical kernels in SPH, checked equation by equation"
     lines = [r"\documentclass[10pt,a4paper]{article}", r"\usepackage[margin=2cm]{geometry}",
              r"\usepackage[T1]{fontenc}", r"\usepackage{lmodern}", r"\usepackage{amsmath,amssymb}", r"\usepackage{breqn}",
-             r"\usepackage{graphicx,booktabs,longtable}", r"\usepackage[hidelinks]{hyperref}",
+             r"\usepackage{graphicx,booktabs,longtable,xcolor}",
+             r"\usepackage[colorlinks=true,linkcolor=blue!60!black,urlcolor=blue!60!black,citecolor=blue!60!black]"
+             r"{hyperref}",
              rf"\hypersetup{{pdftitle={{{title}}}, pdfauthor={{sphsym {tex(__version__)}}}, "
              r"pdfsubject={Verification of M. Selhammar, The Use of Non-Spherical Kernels in Smooth Particle "
              r"Hydrodynamics}, pdfkeywords={SPH, anisotropic kernels, verification}}",
@@ -581,12 +629,12 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
              rf"\author{{generated by sphsym {tex(__version__)} (\texttt{{sphsym report}})}}",
              rf"\date{{{_date(epoch)}}}",
              r"\begin{document}", r"\maketitle", *_abstract(checks),
-             r"\noindent This report regenerates the derivation of " + CITATION + r" It derives the paper from its "
+             r"\noindent This report regenerates the derivation of Selhammar's paper~\cite{selhammar}. It derives it from its "
              r"premises with SymPy and sets each printed equation beside the one derived. Everything in it is "
              r"generated by the package; nothing is typed.",
              rf"\par\noindent{{\small Sources: commit \texttt{{{tex(commit[:12])}}} of {_date(epoch)}; "
              rf"{tex(_versions())}.}}",
-             r"\tableofcontents", *_summary(checks), *_findings(checks), r"\clearpage"]
+             r"\tableofcontents", *_summary(checks), *_findings(checks, reasons), r"\clearpage"]
     for section, title in SECTION_TITLES.items():
         lines.append(rf"\section{{{title}}}")
         for c in checks:
@@ -595,6 +643,8 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
         lines.append(r"\clearpage")
     lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_particles(reports), *_kernels(reports),
               *_scenes(reports), *_speed(reports), *_left_out(reports), *_appendix(),
+              r"\phantomsection\addcontentsline{toc}{section}{\refname}",
+              r"\begin{thebibliography}{1}", r"\bibitem{selhammar} " + CITATION, r"\end{thebibliography}",
               r"\end{document}", ""]
     return "\n".join(lines)
 
@@ -606,8 +656,20 @@ def _copy_inputs(source: Path, work: Path, suffixes: tuple[str, ...], skip: str 
             shutil.copyfile(item, work / item.name)
 
 
+#: pdflatex passes at most: the contents, then the page numbers they shift, then the labels.
+MAX_PASSES = 5
+_RERUN = re.compile(r"Rerun to get|Label\(s\) may have changed|Rerun LaTeX|longtable.*Rerun|may have changed\. Rerun")
+_OVERFULL = re.compile(r"^Overfull \\[hv]box .*$", re.M)
+
+
+def overfull_boxes(log: str) -> list[str]:
+    """The "Overfull \\hbox" (and vbox) lines of a pdflatex log: each is text past the margin."""
+    return _OVERFULL.findall(log)
+
+
 def compile_pdf(tex_path: Path) -> tuple[bool, str]:
-    """pdflatex (twice, for the contents and references) in a scratch folder; the PDF is then
+    """pdflatex, pass after pass until no "Rerun" warning is left (contents and references stable),
+    in a scratch folder; a log with an overfull box fails the build (0 is the rule).  The PDF is then
     written next to ``tex_path`` like every output (:mod:`sphsym.apps.outputs`: an
     unpredictable temporary name, through a link, a read-only report.pdf refused).
     Returns (done, message)."""
@@ -632,22 +694,35 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
         if kernels.is_dir():  # the kernel scenes' consistency figures (sphsym check-kernel --out)
             (Path(work) / "kernels").mkdir()
             _copy_inputs(kernels, Path(work) / "kernels", (".png",))
-        for _ in range(2):
-            # A fixed date makes the PDF (its dates and /ID) the same on every run.
-            env = {**os.environ, "SOURCE_DATE_EPOCH": str(source_stamp()[0]), "FORCE_SOURCE_DATE": "1"}
+        # A fixed date makes the PDF (its dates and /ID) the same on every run.
+        env = {**os.environ, "SOURCE_DATE_EPOCH": str(source_stamp()[0]), "FORCE_SOURCE_DATE": "1"}
+        before = None
+        for _ in range(MAX_PASSES):  # until the contents and references are stable
             done = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"], cwd=work,
                                   capture_output=True, text=True, check=False, env=env)
             if done.returncode:
                 tail = [ln for ln in done.stdout.splitlines() if ln.startswith("!")][:1]
                 return False, f"pdflatex failed: {tail[0] if tail else 'see report.log'}"
-        log = (Path(work) / "report.log").read_text(errors="replace")
-        overfull = log.count("Overfull \\hbox")
+            log = (Path(work) / "report.log").read_text(errors="replace")
+            # LaTeX asks for a rerun when a label moved, never when the contents did: the .toc
+            # written by this pass must also be the one this pass typeset.
+            after = tuple((Path(work) / f"report.{ext}").read_bytes() if (Path(work) / f"report.{ext}").is_file()
+                          else b"" for ext in ("aux", "toc"))
+            if after == before and not _RERUN.search(log):
+                break
+            before = after
+        else:
+            return False, f"report.pdf not written: the cross-references were still moving after {MAX_PASSES} pdflatex passes"
+        overfull = overfull_boxes(log)
+        if overfull:
+            return False, (f"report.pdf not written: {len(overfull)} overfull boxes (text past the margin), the first: "
+                           f"{overfull[0]}")
         with open(Path(work) / "report.pdf", "rb") as made:
             try:
                 pdf_out.write_with(lambda fh: shutil.copyfileobj(made, fh))
             except SphsymError as err:
                 return False, str(err)
-    return True, f"report.pdf written ({overfull} overfull lines)"
+    return True, "report.pdf written (no overfull box; contents and references stable)"
 
 
 __all__ = ["build", "compile_pdf", "entry", "forms", "include_name", "math", "tex"]

@@ -9,7 +9,6 @@ marked points by :func:`sphsym.value` (certified), the sign changes by
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -18,6 +17,7 @@ import numpy as np
 import sympy as sp
 
 from sphsym.api.analysis import limits, roots
+from sphsym.api.checks import joined, say
 from sphsym.api.values import value, values
 from sphsym.apps.outputs import write_binary
 from sphsym.errors import SphsymError
@@ -36,7 +36,7 @@ READINGS = (("paper", "paper (as printed)", "-"), ("chain-angular-ratio", "chain
 @dataclass(frozen=True)
 class Figure:
     name: str  # file stem: NAME.pdf and NAME.png
-    caption: str  # LaTeX-safe plain text
+    caption: str  # plain text, or Prose holding the SymPy objects it names (typeset by the report)
 
 
 def _save(fig, folder: Path, name: str) -> None:
@@ -143,10 +143,9 @@ def fig2(folder: Path) -> list[Figure]:
     return out
 
 
-def _plain(x: object) -> str:
-    """An expression for a caption (plain text): x^2 rather than Python's x**2, infinity for oo."""
-    text = sp.sstr(x) if isinstance(x, sp.Basic) else str(x)
-    return re.sub(r"\boo\b", "infinity", text.replace("**", "^"))
+def _where(where: str) -> sp.Basic:
+    """A limit's point ("0", "oo") as the SymPy number the caption prints."""
+    return sp.oo if where == "oo" else sp.Integer(0)
 
 
 def wide(folder: Path) -> Figure:
@@ -166,12 +165,12 @@ def wide(folder: Path) -> Figure:
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
                 ax.plot(lw[side], f(w[side]) * np.ones(side.sum()), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
-                rows.append(f"{name}, omega -> {_plain(lim.where)}: {_plain(lim.leading * (GAMMA - 1))}")
+                rows.append(say(f"{name}, ω → ", _where(lim.where), ": ", lim.leading * (GAMMA - 1)))
             else:
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
                 ax.plot(lw[side], np.full(side.sum(), float(lim.value) * g1), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
-                rows.append(f"{name}, omega -> {_plain(lim.where)}: {_plain(lim.value * (GAMMA - 1))}")
+                rows.append(say(f"{name}, ω → ", _where(lim.where), ": ", lim.value * (GAMMA - 1)))
         ax.set_yscale("symlog", linthresh=1.0)
         # Plain numbers near zero (-1, 0, 1, 10), powers of ten only beyond: "10^0" and "-10^0"
         # beside "0" were hard to read.
@@ -188,9 +187,9 @@ def wide(folder: Path) -> Figure:
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     _save(fig, folder, "fig-wide")
     plt.close(fig)
-    return Figure("fig-wide", "dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
-                  "line styles as in Fig. 1. Dash-dotted blue: the leading asymptotes of the printed equations, "
-                  "taken by SymPy from the elementary closed form: " + "; ".join(rows) + ".")
+    return Figure("fig-wide", say("dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
+                                  "line styles as in Fig. 1. Dash-dotted blue: the leading asymptotes of the printed "
+                                  "equations, taken by SymPy from the elementary closed form: ", joined("; ", rows), "."))
 
 
 def all_figures(folder: Path) -> list[Figure]:
