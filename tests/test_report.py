@@ -63,7 +63,7 @@ def test_pdf_compiles_and_reads_back(built, checks):
         pytest.skip("no pdflatex/pdftotext here (outside CI): run scripts/setup.sh as root to install them")
     folder, _, figures = built
     done, message = document.compile_pdf(folder / "report.tex")
-    assert done, message
+    assert done, message  # compile_pdf refuses a log with an overfull box or a pending rerun
     text = subprocess.run(["pdftotext", "-layout", str(folder / "report.pdf"), "-"], capture_output=True, text=True,
                           check=True).stdout
     flat = " ".join(text.split())
@@ -82,6 +82,43 @@ def test_pdf_compiles_and_reads_back(built, checks):
     for c in checks:  # the ledger table: the id, then its equation, step and exact
         assert c.id in rows, c.id
         assert c.step in rows[c.id] and c.exact in rows[c.id][-1:], (c.id, rows[c.id])
+    _assert_reads_as_mathematics(folder, text)
+
+
+#: What SymPy's string form, Python's reprs or an ASCII transcription leave in a PDF (issue 27).
+ASCII_MATH = ("_hat", "x_hat", "**", "sqrt(", "log(", "Derivative(", "{'", "('", "dx_{")
+
+
+def _assert_reads_as_mathematics(folder: Path, layout: str) -> None:
+    """Issue 27's done-when: no ASCII mathematics, the quoted text as written, a stable log, and a
+    table of contents whose page numbers are the pages."""
+    import re
+
+    plain = subprocess.run(["pdftotext", str(folder / "report.pdf"), "-"], capture_output=True, text=True,
+                           check=True).stdout
+    for token in ASCII_MATH:
+        assert token not in plain, (token, [ln for ln in plain.splitlines() if token in ln][:3])
+    assert not re.search(r"\boo\b", plain), [ln for ln in plain.splitlines() if re.search(r"\boo\b", ln)][:3]
+    flat = " ".join(plain.split())
+    singular = flat[flat.find("claim.S_singular — "):][:600]
+    assert "Eqs. 20–21" in singular and "Eqs. −1" not in flat
+    pages = layout.split("\f")
+    rest = pages[1].splitlines()
+    end = next(i for i, ln in enumerate(rest) if ln.strip() == "Summary")  # the first heading after the contents
+    contents = pages[0][pages[0].find("Contents"):] + "\n".join(rest[:end])
+    entries = re.findall(r"^\s*(?:[0-9]+|[A-Z])?\s*(\S.*?\S)\s{3,}([0-9]+)\s*$", contents, re.M)
+    assert len(entries) >= 12, entries
+    for title, page in entries:  # each heading is on the page the contents give
+        on_page = " ".join(pages[int(page) - 1].split())
+        assert " ".join(title.split()) in on_page, (title, page)
+
+
+def test_the_build_refuses_overfull_boxes_and_counts_them():
+    log = ("Overfull \\hbox (15.9pt too wide) in paragraph at lines 414--414\n[]\n"
+           "Underfull \\hbox (badness 10000)\nOverfull \\vbox (3pt too high) has occurred\n")
+    assert len(document.overfull_boxes(log)) == 2
+    assert document.overfull_boxes("Underfull \\hbox (badness 10000)\n") == []
+    assert document._RERUN.search("LaTeX Warning: Label(s) may have changed. Rerun to get cross-references right.")
 
 
 def test_show_prints_both_forms_and_verdicts(checks, capsys):
