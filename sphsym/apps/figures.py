@@ -124,8 +124,11 @@ def fig2(folder: Path) -> list[Figure]:
             x = float(np.log10(float(root.value)))
             ax.axvline(x, color="C3", lw=0.8, ls="--")
             ax.set_yscale("log")
-            ax.annotate(f"pole at $\\omega$ = {root.value[:10]}", (x, 1), textcoords="offset points",
-                        xytext=(-95, 40), fontsize=8, color="C3")
+            # The label sits beside the pole's line at mid height, on a white ground, clear of the curves
+            # (they rise to the pole at the top and run along the foot of the panel).
+            ax.annotate(f"pole at $\\omega$ = {root.value[:10]}", (x, 0.6), xycoords=("data", "axes fraction"),
+                        textcoords="offset points", xytext=(-5, 0), fontsize=8, color="C3", ha="right", va="bottom",
+                        bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.9})
         ax.set_xlabel(r"$\log_{10}\omega$")
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
@@ -180,7 +183,7 @@ def wide(folder: Path) -> Figure:
             lambda y, _: f"{y:g}" if abs(y) < 100 else rf"$\pm 10^{{{round(np.log10(abs(y)))}}}$".replace(
                 r"\pm ", "" if y > 0 else "-")))
         ax.set_xlabel(r"$\log_{10}\omega$ (axis ratio)")
-        ax.set_ylabel(label + r"  [$u\,C$; symlog]")
+        ax.set_ylabel(label + r" (in units of $u\,C$, symlog scale)")
         ax.set_title(f"{label} from $\\omega = 10^{{-6}}$ to $10^{{6}}$", fontsize=9)
     handles, labels = axes[1].get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=4)
@@ -269,14 +272,17 @@ def lattice_convergence(rows: list[dict], folder: Path) -> Figure:
         for i, conv in enumerate(conventions):
             for axis, marker in (("x", "o"), ("z", "s")):
                 sel = [r for r in rows if r["lattice"] == lat and r["convention"] == conv and r["axis"] == axis]
-                ax.loglog([r["h0_dx"] for r in sel], [max(r["error"], 1e-17) for r in sel], marker=marker, ms=3,
+                # Series that coincide (a constant normalisation has no derivative) stay visible: the
+                # earlier ones are drawn with larger hollow markers under the later ones.
+                ax.loglog([r["h0_dx"] for r in sel], [max(r["error"], 1e-17) for r in sel], marker=marker,
+                          ms=3 + 2.5 * (len(conventions) - 1 - i), mfc="none" if i % 2 == 0 else f"C{i}",
                           lw=1, color=f"C{i}", ls="-" if axis == "z" else ":",
                           label=f"{conv}, dv_{axis}" if lat == lattices[0] else None)
         ax.set_title(lat, fontsize=9)
         ax.set_xlabel(r"$h_0/\Delta x$")
     axes[0][0].set_ylabel(r"$|$sum $-$ continuum$|$")
-    fig.legend(fontsize=6, loc="lower center", ncol=4)
-    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    fig.legend(fontsize=8, loc="lower center", ncol=3, frameon=False)
+    fig.tight_layout(rect=(0, 0.24, 1, 1))
     _save(fig, folder, "lattice-convergence")
     plt.close(fig)
     omega = rows[0]["omega"]
