@@ -9,7 +9,7 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from sphsym.api.checks import Check, say
+from sphsym.api.checks import Check, joined, say
 from sphsym.api.values import value
 from sphsym.derivation import cartesian
 from sphsym.derivation.integrand import Integrand, r
@@ -153,10 +153,10 @@ def check_eq8():
     ok = sym and numeric and pieces_ok
     return [Check(
         id="eq8", equation="Eq. 8", paper="w = f(r/h)/(π h³), f the M&L cubic spline",
-        derived={"all": f"kappa = 1/(4 π m2) = {derived}"},
+        derived={"all": say("κ = 1/(4π m₂) = ", derived)},
         step_ok=ok, exact_ok=ok,
-        evidence=(f"SymPy: 1/(4 π int q² f dq) = {derived}; mpmath: 4 π int q² w d q = "
-                  f"{mpmath.nstr(total, 25)} for h = 1; profile continuous: {profile.is_continuous()}"),
+        evidence=say("SymPy: 1/(4π ∫ q² f dq) = ", derived, f"; mpmath: 4π ∫ q² w dq = {mpmath.nstr(total, 25)} "
+                     f"for h = 1; profile continuous: {'yes' if profile.is_continuous() else 'no'}"),
         crosscheck=sym == numeric,
     )]
 
@@ -245,10 +245,10 @@ def _profile_independence() -> tuple[str, bool]:
                 lower = int(upper)
             numeric = total * mpmath.mpf(sp.N(prof.normalisation, 40))
             agree = abs(numeric - mpmath.mpf(sp.N(value_, 40))) < mpmath.mpf(10) ** -25
-        rows.append(f"{name}: {value_}")
+        rows.append(say(f"{name}: ", value_))
         all_agree = all_agree and agree
-    return ("kappa m'_3 = " + "; ".join(rows) + f" (mpmath quadrature of each: {'agrees' if all_agree else 'DIFFERS'} "
-            "to 1e-25)"), all_agree
+    return say("κ m'₃ = ", joined("; ", rows), f" (mpmath quadrature of each: {'agrees' if all_agree else 'DIFFERS'} "
+               "to 1e-25)"), all_agree
 
 
 def check_eq11():
@@ -265,10 +265,10 @@ def check_eq11():
     checks = [Check(
         id="eq11.radial", equation="Eq. 11, radial integral",
         paper="int_0^∞ dr r³ ∂w/∂(r/h) = -3h/(4 π)",
-        derived={"all": f"kappa m'_3 h = {radial} h"},
+        derived={"all": say("κ m'₃ h = ", radial * sp.Symbol("h"))},
         step_ok=rad_ok, exact_ok=rad_ok,
-        evidence=f"SymPy moment {radial}; mpmath quadrature {mpmath.nstr(num, 20)}. Not specific to the spline: "
-                 + independence,
+        evidence=say("SymPy moment ", radial, f"; mpmath quadrature {mpmath.nstr(num, 20)}. Not specific to the "
+                     "spline: ", independence),
         crosscheck=rad_ok == rad_num and independent_numerically,
     )]
     rows, ratio_ok, consistent_differs = [], True, True

@@ -171,3 +171,25 @@ def test_report_into_an_empty_folder_compiles(tmp_path, monkeypatch, capsys):
     assert "Sections left out" in flat and "sphsym lattice" in flat
     assert "Eqs. 20–21" in flat  # the text as written, its range set with an en dash
     assert "sqrt(" not in flat and "**" not in flat  # the derived form typeset from its SymPy object
+
+
+def test_findings_are_ranked_by_how_far_each_error_carries():
+    """The failing step that more later lines inherit comes first; a definition is not a finding."""
+    from sphsym.api.checks import Check
+
+    def made(id_, step, exact, section="section3"):
+        c = Check(id_, id_, "p", {"all": "-"}, "e", {"follows": True, "does-not-follow": False, "-": None}[step],
+                  {"follows": True, "does-not-follow": False, "-": None}[exact])
+        c.section = section
+        return c
+
+    checks = [made("def", "-", "-", "section2"), made("a", "does-not-follow", "does-not-follow", "section2"),
+              made("a.after", "follows", "does-not-follow", "section2"),
+              made("b", "does-not-follow", "does-not-follow"), made("b.1", "follows", "does-not-follow"),
+              made("b.2", "follows", "does-not-follow"), made("ok", "follows", "follows")]
+    assert document.inherited(checks) == {"a": ["a.after"], "b": ["b.1", "b.2"]}
+    text = "\n".join(document._findings(checks, {"a": "First. Second.", "b": "Eq. 9 drops it. More."}))
+    assert text.index("{b}") < text.index("{a}")  # b carries to two entries, a to one
+    assert "Eq. 9 drops it." in text and "More." not in text and "Second." not in text
+    findings = text[:text.index("Not findings")]
+    assert "def" not in findings and "texttt{def}" in text  # named once, after the list
