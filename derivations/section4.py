@@ -18,7 +18,7 @@ from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import parse
 from sphsym.model.shape import h0, paper_ellipsoid, theta
 
-from ._helpers import XHAT, Notation, Power, angular_integral, c, chain_steps, gamma, omega, s, unevaluated
+from ._helpers import XHAT, Notation, Parens, Power, angular_integral, c, chain_steps, gamma, integral, omega, phi, s, unevaluated
 
 # --- The paper, as printed ---------------------------------------------------------
 A = omega**3 * s**2 + c**2
@@ -77,6 +77,28 @@ def _eq22(axis: str) -> sp.Expr:
                                      * Power(_acceleration_at("omega", r"\omega"), -1)))
 
 
+_C_K, _C_Z = sp.symbols("C^k C_z")
+
+
+def _shown_eq25_26() -> dict[str, sp.Expr]:
+    """Eqs. 25-26 as the paper sets them (evaluation off); a test checks each against EQ25/EQ26 with
+    the integrals done, C = 1 and h the ellipsoid's."""
+    r = sp.Symbol("r", positive=True)
+    volume = 3 * (gamma - 1) * _C_K / (2 * h0**3)
+    a = omega**3 * s**2 + c**2
+    bracket = 1 - (omega**3 - 1) / a
+    return {
+        "eq25.line1": -_U(volume) * integral(r**2 * s, (phi, 0, 2 * sp.pi), (r, 0, _h)),
+        "eq25.line2": -_U(sp.pi * (gamma - 1) * _h**3 * _C_K / h0**3) * s,
+        "eq25.line3": -_U(sp.pi * omega**3 * (gamma - 1) * _C_K * s / Power(a, sp.Rational(3, 2))),
+        "eq26.line1": _U(3 * (gamma - 1) * _C_Z / 2) * s * c**2 * Parens(bracket)
+        * _U(Power(a, sp.Rational(3, 2)) / (sp.pi * omega**3 * (gamma - 1) * _C_Z * s)),
+        "eq26.line2": _U(3 * c**2 * Power(a, sp.Rational(3, 2)) / (2 * sp.pi * omega**3)) * Parens(bracket),
+    }
+
+
+SHOWN = unevaluated(_shown_eq25_26)
+PRINTED.update(SHOWN)
 #: Eqs. 22-24 as the paper sets them (typeset only).
 PRINTED.update({
     "eq22.Sxx": _eq22("x"), "eq22.Szz": _eq22("z"),
@@ -103,11 +125,11 @@ def _numeric(expr: sp.Expr, w: str, t: str = "0.7") -> mpmath.mpf:
         e = e.subs(theta, sp.Rational(t))
     with mpmath.workdps(30):
         done = {}
-        for integral in e.atoms(sp.Integral):
-            (var, lo, hi), = integral.limits
-            f = compile_expr(integral.function, (var,), "mpmath")
+        for one in e.atoms(sp.Integral):
+            (var, lo, hi), = one.limits
+            f = compile_expr(one.function, (var,), "mpmath")
             a, b = (mpmath.mpf(sp.N(x, 40)) for x in (lo, hi))
-            done[integral] = sp.Float(mpmath.quad(f, [a, (a + b) / 2, b]), 35)
+            done[one] = sp.Float(mpmath.quad(f, [a, (a + b) / 2, b]), 35)
         return mpmath.mpf(sp.N(e.xreplace(done), 30))
 
 

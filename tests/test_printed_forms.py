@@ -41,6 +41,18 @@ def test_each_typeset_line_is_the_transcription_it_shows(eq, line):
     assert cmp.equal, (eq, line.label, cmp.describe())
 
 
+@pytest.mark.parametrize("entry", ["eq25.line1", "eq25.line2", "eq25.line3", "eq26.line1", "eq26.line2"])
+def test_eqs_25_26_as_typeset_are_the_transcriptions(entry):
+    """Eqs. 25-26 as set (integral signs, C^k, h) are the checked lines once the integrals are done,
+    C = 1 and h the paper's ellipsoid."""
+    from sphsym.model.shape import paper_ellipsoid
+
+    shown = evaluated(section4.SHOWN[entry]).doit().subs({section4._C_K: 1, section4._C_Z: 1})
+    shown = shown.subs(section4._h, paper_ellipsoid().h)
+    line = (section4.EQ25 + section4.EQ26)[list(section4.SHOWN).index(entry)]
+    assert equal(shown, line, symbolic=False, samples=6).equal, entry
+
+
 def test_the_test_can_fail():
     """A typeset line compared with the next one's transcription differs (line 1 lacks a factor)."""
     first, second = section3.EQ20[0], section3.EQ20[2]
@@ -66,7 +78,7 @@ def test_no_printed_form_typesets_to_ascii():
     for entry, form in PRINTED.items():
         latex = math(form, as_built=True)
         assert not ASCII.search(latex), (entry, latex)
-        if entry.startswith(("eq20", "eq21")):  # the prefactor as printed, not SymPy's (3 - 3 gamma)
+        if entry.startswith(("eq20", "eq21", "eq25", "eq26")):  # the prefactor as printed, not SymPy's (3 - 3 gamma)
             assert r"3 - 3 \gamma" not in latex and r"\frac{3}{4} - " not in latex, (entry, latex)
     assert r"\hat{x}^{k}" in math(PRINTED["eq9"], as_built=True)
     assert r"\frac{\partial h}{\partial \hat{x}^{k}}" in math(PRINTED["eq9"], as_built=True)
