@@ -38,6 +38,7 @@ from sphsym.apps.sections import (
 from sphsym.apps.sections import regular as _regular
 from sphsym.apps.typeset import PLAIN_NAME, include_name, math, tex, text
 from sphsym.derivation.twobody import coefficient
+from sphsym.derivations._helpers import evaluated
 from sphsym.derivations.section3 import ROOT_X as PRINTED_ROOT_X
 from sphsym.derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
 from sphsym.errors import SphsymError
@@ -74,6 +75,16 @@ def forms() -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
     return printed, derived
 
 
+def built_as_printed(form: sp.Basic) -> bool:
+    """Whether a printed form was built with evaluation off (its terms in the page's order, which
+    the printer keeps) rather than transcribed as ordinary SymPy (printed in SymPy's order, where
+    ``order="none"`` would give ``-1 + gamma``): rebuilt with evaluation on, it changes."""
+    try:
+        return evaluated(form) != form
+    except (TypeError, ValueError):  # a form SymPy cannot rebuild is kept as built
+        return True
+
+
 def printed_label(c: Check) -> str:
     """"As printed", unless the line is a transcription's line with a missing factor restored
     (``eq20.line1-restored``): then it says so, since that form is not what the page shows."""
@@ -99,7 +110,7 @@ def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp
     small, normal = ([r"\begingroup\small"], [r"\endgroup"]) if display == "dmath*" else ([], [])
     if printed is not None:
         out += [rf"\noindent\textit{{{printed_label(c)}:}}", *small, rf"\begin{{{display}}}",
-                math(printed, as_built=True), rf"\end{{{display}}}", *normal]
+                math(printed, as_built=built_as_printed(printed)), rf"\end{{{display}}}", *normal]
     if derived:
         for reading, expr in derived.items():
             out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", *small, rf"\begin{{{display}}}",
