@@ -193,3 +193,14 @@ def test_findings_are_ranked_by_how_far_each_error_carries():
     assert "Eq. 9 drops it." in text and "More." not in text and "Second." not in text
     findings = text[:text.index("Not findings")]
     assert "def" not in findings and "texttt{def}" in text  # named once, after the list
+
+
+def test_the_appendix_lists_every_convention_of_the_registry():
+    """From sphsym.model.conventions.ALL, not a typed list: a new switch value appears by itself."""
+    from sphsym.model.conventions import ALL, PRESETS
+
+    appendix = "\n".join(document._appendix())
+    for c in ALL:
+        assert f"\\texttt{{{document.tex(c.code)}}}" in appendix, c.code
+    for alias in PRESETS:
+        assert f"& {alias} &" in appendix, alias

@@ -231,6 +231,13 @@ def _appendix() -> list[str]:
            r"cubic spline, the $\theta$-integrand of $\int x^l\,\partial_k w\,d^3x$ under each convention "
            r"(Jacobian, normalisation, gradient), reduces it to moments $\int_0^1 u^{2m}(1+tu^2)^{-n}du$, and these "
            r"by exact recurrences to $A + B\,L(s)$ with one arctangent, logarithm or inverse hyperbolic sine.",
+           r"\paragraph{Conventions.} Every convention of the registry (\texttt{sphsym.model.conventions}), the "
+           r"three switches the print does not flag; the report's tables use these codes:",
+           r"\begin{center}{\small\begin{tabular}{lllll}\toprule code & alias & Jacobian & normalisation & gradient\\"
+           r"\midrule",
+           *(rf"\texttt{{{tex(c.code)}}} & {tex(c.name if c.name != c.code else '--')} & {tex(c.jacobian)} & "
+             rf"{tex(c.normalisation)} & {tex(c.gradient)}\\" for c in ALL),
+           r"\bottomrule\end{tabular}}\end{center}",
            r"\paragraph{Methods.} The registry of numeric methods:", r"\begin{itemize}"]
     for m in METHODS.values():
         out.append(rf"\item \texttt{{{tex(m.name)}}} ({'rigorous enclosure' if m.rigorous else 'estimate'}): "
