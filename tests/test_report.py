@@ -63,7 +63,7 @@ def test_pdf_compiles_and_reads_back(built, checks):
         pytest.skip("no pdflatex/pdftotext here (outside CI): run scripts/setup.sh as root to install them")
     folder, _, figures = built
     done, message = document.compile_pdf(folder / "report.tex")
-    assert done, message
+    assert done, message  # compile_pdf refuses a log with an overfull box or a pending rerun
     text = subprocess.run(["pdftotext", "-layout", str(folder / "report.pdf"), "-"], capture_output=True, text=True,
                           check=True).stdout
     flat = " ".join(text.split())
@@ -82,6 +82,43 @@ def test_pdf_compiles_and_reads_back(built, checks):
     for c in checks:  # the ledger table: the id, then its equation, step and exact
         assert c.id in rows, c.id
         assert c.step in rows[c.id] and c.exact in rows[c.id][-1:], (c.id, rows[c.id])
+    _assert_reads_as_mathematics(folder, text)
+
+
+#: What SymPy's string form, Python's reprs or an ASCII transcription leave in a PDF (issue 27).
+ASCII_MATH = ("_hat", "x_hat", "**", "sqrt(", "log(", "Derivative(", "{'", "('", "dx_{")
+
+
+def _assert_reads_as_mathematics(folder: Path, layout: str) -> None:
+    """Issue 27's done-when: no ASCII mathematics, the quoted text as written, a stable log, and a
+    table of contents whose page numbers are the pages."""
+    import re
+
+    plain = subprocess.run(["pdftotext", str(folder / "report.pdf"), "-"], capture_output=True, text=True,
+                           check=True).stdout
+    for token in ASCII_MATH:
+        assert token not in plain, (token, [ln for ln in plain.splitlines() if token in ln][:3])
+    assert not re.search(r"\boo\b", plain), [ln for ln in plain.splitlines() if re.search(r"\boo\b", ln)][:3]
+    flat = " ".join(plain.split())
+    singular = flat[flat.find("claim.S_singular — "):][:600]
+    assert "Eqs. 20–21" in singular and "Eqs. −1" not in flat
+    pages = layout.split("\f")
+    rest = pages[1].splitlines()
+    end = next(i for i, ln in enumerate(rest) if ln.strip() == "Summary")  # the first heading after the contents
+    contents = pages[0][pages[0].find("Contents"):] + "\n".join(rest[:end])
+    entries = re.findall(r"^\s*(?:[0-9]+|[A-Z])?\s*(\S.*?\S)\s{3,}([0-9]+)\s*$", contents, re.M)
+    assert len(entries) >= 12, entries
+    for title, page in entries:  # each heading is on the page the contents give
+        on_page = " ".join(pages[int(page) - 1].split())
+        assert " ".join(title.split()) in on_page, (title, page)
+
+
+def test_the_build_refuses_overfull_boxes_and_counts_them():
+    log = ("Overfull \\hbox (15.9pt too wide) in paragraph at lines 414--414\n[]\n"
+           "Underfull \\hbox (badness 10000)\nOverfull \\vbox (3pt too high) has occurred\n")
+    assert len(document.overfull_boxes(log)) == 2
+    assert document.overfull_boxes("Underfull \\hbox (badness 10000)\n") == []
+    assert document._RERUN.search("LaTeX Warning: Label(s) may have changed. Rerun to get cross-references right.")
 
 
 def test_show_prints_both_forms_and_verdicts(checks, capsys):
@@ -102,3 +139,68 @@ def test_a_restored_line_is_not_called_printed(checks, capsys):
     assert "as printed, with the missing factor restored:" in capsys.readouterr().out
     assert main(["show", "eq20.line1-restored", "--latex"]) == 0
     assert "As printed, with the missing factor restored:" in capsys.readouterr().out
+
+
+@pytest.mark.skipif(not HAVE_TEX, reason="no pdflatex/pdftotext here")
+def test_report_into_an_empty_folder_compiles(tmp_path, monkeypatch, capsys):
+    """Issue 29: with every optional input missing, the "Sections left out" block held BEL, TAB and
+    backspace bytes and pdflatex stopped ("Unicode character ^^G").  Small inputs: two hand-made
+    checks and no figures, so the test is about the document, not the ledger."""
+    import sympy as sp
+
+    from sphsym.api.checks import Check, say
+    from sphsym.apps import figures
+    from sphsym.ledger import run as ledger
+
+    omega = sp.Symbol("omega", positive=True)
+    made = [Check("eq15", "Eq. 15", "χ = 1/√ω", {"all": say("solve χ² ω = 1: ", 1 / sp.sqrt(omega))},
+                  "SymPy solve", True, True),
+            Check("claim.S_singular", "text after Eq. 24", "S^pq goes to infinity for a particular ω",
+                  {"paper": "at the roots", "consistent": "never"}, "dv|_ω = 0 at the roots of Eqs. 20-21", True, False)]
+    for c, section in zip(made, ("section3", "section4"), strict=True):
+        c.section = section
+    monkeypatch.setattr(ledger, "run", lambda **_: made)
+    monkeypatch.setattr(figures, "all_figures", lambda out: [])
+    out = tmp_path / "new"
+    out.mkdir()  # an empty folder: no lattice, scenes, kernels, conservation or bench inputs
+    assert main(["report", "--out", str(out)]) == 0, capsys.readouterr().err
+    tex = (out / "report.tex").read_text()
+    assert not [ch for ch in tex if ord(ch) < 32 and ch != "\n"], "a control character in report.tex"
+    pdf = subprocess.run(["pdftotext", str(out / "report.pdf"), "-"], capture_output=True, text=True, check=True).stdout
+    flat = " ".join(pdf.split())
+    assert "Sections left out" in flat and "sphsym lattice" in flat
+    assert "Eqs. 20–21" in flat  # the text as written, its range set with an en dash
+    assert "sqrt(" not in flat and "**" not in flat  # the derived form typeset from its SymPy object
+
+
+def test_findings_are_ranked_by_how_far_each_error_carries():
+    """The failing step that more later lines inherit comes first; a definition is not a finding."""
+    from sphsym.api.checks import Check
+
+    def made(id_, step, exact, section="section3"):
+        c = Check(id_, id_, "p", {"all": "-"}, "e", {"follows": True, "does-not-follow": False, "-": None}[step],
+                  {"follows": True, "does-not-follow": False, "-": None}[exact])
+        c.section = section
+        return c
+
+    checks = [made("def", "-", "-", "section2"), made("a", "does-not-follow", "does-not-follow", "section2"),
+              made("a.after", "follows", "does-not-follow", "section2"),
+              made("b", "does-not-follow", "does-not-follow"), made("b.1", "follows", "does-not-follow"),
+              made("b.2", "follows", "does-not-follow"), made("ok", "follows", "follows")]
+    assert document.inherited(checks) == {"a": ["a.after"], "b": ["b.1", "b.2"]}
+    text = "\n".join(document._findings(checks, {"a": "First. Second.", "b": "Eq. 9 drops it. More."}))
+    assert text.index("{b}") < text.index("{a}")  # b carries to two entries, a to one
+    assert "Eq. 9 drops it." in text and "More." not in text and "Second." not in text
+    findings = text[:text.index("Not findings")]
+    assert "def" not in findings and "texttt{def}" in text  # named once, after the list
+
+
+def test_the_appendix_lists_every_convention_of_the_registry():
+    """From sphsym.model.conventions.ALL, not a typed list: a new switch value appears by itself."""
+    from sphsym.model.conventions import ALL, PRESETS
+
+    appendix = "\n".join(document._appendix())
+    for c in ALL:
+        assert f"\\texttt{{{document.tex(c.code)}}}" in appendix, c.code
+    for alias in PRESETS:
+        assert f"& {alias} &" in appendix, alias

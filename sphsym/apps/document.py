@@ -8,14 +8,10 @@ lines.  The text is deterministic: two runs on the same inputs give the same byt
 
 from __future__ import annotations
 
-import csv
 import importlib
-import io
-import json
 import os
 import re
 import shutil
-import stat
 import subprocess
 import tempfile
 from functools import lru_cache
@@ -30,9 +26,22 @@ from sphsym.api.quantities import QUANTITIES
 from sphsym.api.values import value
 from sphsym.apps.figures import Figure
 from sphsym.apps.outputs import output
+from sphsym.apps.sections import (
+    OPTIONAL_SECTIONS,
+    _kernels,
+    _left_out,
+    _particles,
+    _scenes,
+    _speed,
+    conservation_summary,
+    missing_sections,
+)
+from sphsym.apps.sections import regular as _regular
+from sphsym.apps.typeset import PLAIN_NAME, include_name, math, tex, text
+from sphsym.derivations._helpers import evaluated
 from sphsym.derivations.section3 import ROOT_X as PRINTED_ROOT_X
 from sphsym.derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
-from sphsym.errors import InputError, SphsymError
+from sphsym.errors import SphsymError
 from sphsym.model.conventions import ALL, parse
 from sphsym.version import __version__
 
@@ -47,71 +56,7 @@ _TO = {"0": "0", "oo": r"\infty"}
 #: (transcribed once, in derivations/section3.py).
 SUMMARY_OMEGAS = ("0.5", PRINTED_ROOT_X, "1", PRINTED_ROOT_Z, "2")
 SUMMARY_READINGS = ("paper", "chain-angular-ratio", "consistent")
-_ESCAPES = {"\\": r"\textbackslash{}", "{": r"\{", "}": r"\}", "$": r"\$", "&": r"\&", "#": r"\#",
-            "^": r"\^{}", "_": r"\_", "%": r"\%", "~": r"\~{}", "<": r"$<$", ">": r"$>$", "|": r"$|$",
-            "…": r"\ldots{}", "−": "-", "±": r"$\pm$", "≤": r"$\le$", "≥": r"$\ge$"}
-
-
-#: A file name LaTeX reads as it is (``\includegraphics``, ``\input``): no character TeX or
-#: graphicx gives a meaning (``{ } % # ^ ~ \`` and spaces), no path.
-_PLAIN_NAME = re.compile(r"[A-Za-z0-9._-]+")
-_INCLUDE_LINE = re.compile(r"\\includegraphics(\[[^\]\n]*\])?\{([^\n]*)\}\s*$")
-
-
-def tex(text: object) -> str:
-    """Plain text made safe for LaTeX (no math, no commands from the input).
-
-    Every character TeX gives a meaning (``\\ { } % $ & # _ ^ ~``) becomes its printed form,
-    so ``^^5c`` cannot form TeX's ``^^`` notation (each ``^`` is ``\\^{}``); a line break or
-    other control character becomes a space or ``?`` (a blank line would end the paragraph
-    inside a heading's argument); non-ASCII beyond the table becomes ``?``.
-    """
-    s = str(text).replace("+/-", "±").replace("<=", "≤").replace(">=", "≥")
-    # "--" would print as an en dash (a TeX ligature, even in typewriter type): a command's
-    # "--out" must read back from the PDF as two hyphens, so they are kept apart.
-    return "".join(_ESCAPES.get(ch, ch) if 32 <= ord(ch) < 127 or ch in _ESCAPES
-                   else " " if ch in "\t\n\r\f\v" else "?" for ch in s).replace("--", "-{}-").replace("-{}--", "-{}-{}-")
-
-
-def include_name(name: str, what: str = "figure") -> str:
-    """A file name for ``\\includegraphics`` or ``\\input``, as given, or InputError: only
-    ``[A-Za-z0-9._-]`` (``a}b.png`` would end the argument early, ``%`` comment out the rest)."""
-    if not _PLAIN_NAME.fullmatch(name) or name.startswith("."):
-        raise InputError(f"{what} {name!r} cannot be included in LaTeX; accepted: file names of letters A-Z a-z, "
-                         "digits, '.', '_' and '-' (not starting with '.')")
-    return name
-
-
-def _regular(path: Path) -> bool:
-    """A regular file (through a link): only these are read or copied, so a link to
-    ``/dev/zero`` or a FIFO planted beside the report is never read."""
-    try:
-        return stat.S_ISREG(path.stat().st_mode)
-    except OSError:
-        return False
-
-
-def _checked_fragment(path: Path) -> str:
-    """A scene fragment's name for ``\\input``, after every ``\\includegraphics`` in it is checked
-    to name a plain file (a scene figure named ``a}b.png`` would stop pdflatex with "Extra }")."""
-    if not _regular(path):
-        raise InputError(f"scene section {path} is not a regular file; remove it, or write it with sphsym run")
-    for line in path.read_text(errors="replace").splitlines():
-        if r"\includegraphics" in line:
-            match = _INCLUDE_LINE.search(line)
-            include_name(match.group(2) if match else line.strip(), f"figure in {path.name}")
-    return include_name(path.name, "scene section")
-
-
-def prose(text: object) -> str:
-    """Check text with its SymPy expressions typeset (:mod:`sphsym.apps.prose`), the rest escaped."""
-    from sphsym.apps import prose as _prose
-
-    return _prose.latex(text, tex)
-
-
-def math(expr: sp.Basic) -> str:
-    return sp.latex(expr)
+_PLAIN_NAME = PLAIN_NAME
 
 
 @lru_cache(maxsize=1)  # derived_forms simplifies: once per process for the report and show
@@ -127,6 +72,16 @@ def forms() -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
         if hasattr(module, "derived_forms"):
             derived.update(module.derived_forms())
     return printed, derived
+
+
+def built_as_printed(form: sp.Basic) -> bool:
+    """Whether a printed form was built with evaluation off (its terms in the page's order, which
+    the printer keeps) rather than transcribed as ordinary SymPy (printed in SymPy's order, where
+    ``order="none"`` would give ``-1 + gamma``): rebuilt with evaluation on, it changes."""
+    try:
+        return evaluated(form) != form
+    except (TypeError, ValueError):  # a form SymPy cannot rebuild is kept as built
+        return True
 
 
 def printed_label(c: Check) -> str:
@@ -148,19 +103,22 @@ def entry(c: Check, reason: str, printed: sp.Basic | None, derived: dict[str, sp
     back = r" {\small\hyperref[ledger-table]{(ledger)}}" if display == "dmath*" else ""
     out = [rf"\subsection*{{\texttt{{{tex(c.id)}}} --- {tex(c.equation)}{back}}}\label{{{_label(c.id)}}}",
            rf"\noindent step: {_verdict(c.step)}; exact: {_verdict(c.exact)}.\par",
-           *([rf"\noindent\textit{{The paper states:}} {tex(c.paper)}\par"] if printed is None else [])]
+           *([rf"\noindent\textit{{The paper states:}} {text(c.paper)}\par"] if printed is None else [])]
+    # The report sets its displays a size smaller (breqn breaks at + and -, never inside a fraction
+    # or a \left( \right) pair: the printed Eq. 21 is otherwise wider than the page).
+    small, normal = ([r"\begingroup\small"], [r"\endgroup"]) if display == "dmath*" else ([], [])
     if printed is not None:
-        out += [rf"\noindent\textit{{{printed_label(c)}:}}", rf"\begin{{{display}}}", math(printed),
-                rf"\end{{{display}}}"]
+        out += [rf"\noindent\textit{{{printed_label(c)}:}}", *small, rf"\begin{{{display}}}",
+                math(printed, as_built=built_as_printed(printed)), rf"\end{{{display}}}", *normal]
     if derived:
         for reading, expr in derived.items():
-            out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", rf"\begin{{{display}}}", math(expr),
-                    rf"\end{{{display}}}"]
-    else:
+            out += [rf"\noindent\textit{{Derived ({tex(reading)}):}}", *small, rf"\begin{{{display}}}",
+                    math(expr, long_fractions=True), rf"\end{{{display}}}", *normal]
+    elif any(str(v) != "-" for v in c.derived.values()):  # a definition derives nothing
         out.append(r"\noindent\textit{Derived:} " + "; ".join(
-            rf"\textsf{{{tex(k)}}}: {prose(v)}" for k, v in c.derived.items()) + r"\par")
-    out += [rf"\noindent\textit{{Why:}} {prose(reason)}\par",
-            rf"{{\small\noindent\textit{{Evidence:}} {prose(c.evidence)}\par}}", ""]
+            rf"\textsf{{{tex(k)}}}: {text(v, display)}" for k, v in c.derived.items()) + r"\par")
+    out += [rf"\noindent\textit{{Why:}} {text(reason, display)}\par",
+            rf"{{\small\noindent\textit{{Evidence:}} {text(c.evidence, display)}\par}}", ""]
     return out
 
 
@@ -218,12 +176,15 @@ def _summary(checks: list[Check]) -> list[str]:
 
 
 def _figures(figures: list[Figure]) -> list[str]:
+    """The paper's figures redrawn.  Each caption's short form (what hyperref stores with the label in
+    the .aux) is the figure's name: a caption with mathematics in it read back differently on every
+    pass, and LaTeX asked for a rerun forever."""
     out = [r"\section{Figures}"]
     for f in figures:
         width = r"0.98\textwidth" if f.name in ("fig1", "fig-wide") else r"0.6\textwidth"
         name = include_name(f"{f.name}.pdf")
         out += [r"\begin{figure}[htbp]\centering", rf"\includegraphics[width={width}]{{{name}}}",
-                rf"\caption{{{tex(f.caption)}}}\label{{{f.name}}}", r"\end{figure}"]
+                rf"\caption[{tex(f.name)}]{{{text(f.caption, display='')}}}\label{{{f.name}}}", r"\end{figure}"]
     return out + [r"\clearpage"]
 
 
@@ -263,115 +224,19 @@ def _references() -> list[str]:
     return out + [r"\bottomrule\end{longtable}}"]
 
 
-def _speed(reports: Path) -> list[str]:
-    out = [r"\section{Speed against accuracy}"]
-    bench = reports / "bench.json"
-    if (reports / "bench-pareto.png").is_file():
-        out += [r"\begin{figure}[htbp]\centering\includegraphics[width=\textwidth]{bench-pareto.png}",
-                r"\caption{Time per value against correct significant digits, one curve per method, from the last "
-                r"full \texttt{sphsym bench} run on the machine that made this report (CPU time).}\end{figure}"]
-    if bench.is_file():
-        data = json.loads(bench.read_text())
-        out += [r"{\small\begin{longtable}{p{0.14\textwidth}p{0.42\textwidth}p{0.26\textwidth}l}\toprule target & goal & "
-                r"measured & met\\\midrule\endhead"]
-        for t in data.get("targets", []):
-            out.append(rf"{tex(t['name'])} & {tex(t['goal'])} & {tex(t['measured'])} & "
-                       rf"{ {True: 'yes', False: 'no', None: '--'}.get(t['met'], tex(t['met']))}\\")
-        out += [r"\bottomrule\end{longtable}}"]
-    return out
-
-
-#: The sections built from other commands' outputs: (title, the file it reads, the command that
-#: writes it into the report's folder).  A section whose file is absent is left out, and said so.
-OPTIONAL_SECTIONS = (
-    ("Particle sums", "lattice.json", "sphsym lattice --scene scenes/particles.toml --out DIR"),
-    ("Which results depend on the kernel profile", "profile-dependence.csv", "sphsym profiles --out DIR/profile-dependence.csv"),
-    ("Scenes", "scenes", "sphsym run scenes/fig2.toml --out DIR/scenes (each scene)"),
-    ("Does the kernel work?", "conservation.csv", "sphsym conservation --out DIR/conservation.csv"),
-    ("Speed against accuracy", "bench.json", "sphsym bench --out DIR"),
-)
-
-
-def missing_sections(reports: Path) -> list[tuple[str, str]]:
-    """(title, command) of each optional section whose input is not in ``reports``."""
-    return [(title, command) for title, name, command in OPTIONAL_SECTIONS if not (reports / name).exists()]
-
-
-def _left_out(reports: Path) -> list[str]:
-    missing = missing_sections(reports)
-    if not missing:
-        return []
-    return [r"\section*{Sections left out}", r"ddcontentsline{toc}{section}{Sections left out}",
-            r"Their inputs are not in this report's folder; each is written by the command beside it "
-            r"(	exttt{bash scripts/check.sh} writes them all into 	exttt{reports/}).", r"egin{itemize}",
-            *(rf"\item {tex(title)}: 	exttt{{{tex(command)}}}" for title, command in missing), r"\end{itemize}"]
-
-
-def _particles(reports: Path) -> list[str]:
-    """The particle-lattice section, from the committed lattice run (``sphsym lattice``)."""
-    path = reports / "lattice.json"
-    if not path.is_file():
-        return []
-    data = json.loads(path.read_text())
-    out = [r"\section{Particle sums}",
-           r"The continuum integrals above against actual SPH sums, $(\gamma-1)\sum_j d_j^k\,\partial_k W(d_j)$, "
-           r"over particle lattices at unit number density (\texttt{sphsym lattice}; " + tex(data["metadata"]["command"])
-           + r"). Not applicable: " + tex(", ".join(data["not_applicable"])) + r" (the reciprocal Jacobian is not a "
-           r"vector field).",
-           r"{\small\begin{longtable}{llrrrrrr}\toprule lattice & convention & $dv_x$ continuum & sum & order & "
-           r"$dv_z$ continuum & sum & order\\\midrule\endhead"]
-    for e in data["convergence"]:
-        cells = " & ".join(f"{e[a]['continuum']:.6f} & {e[a]['sum']:.6f} & "
-                           f"{e[a]['order']:.2f}{'' if e[a].get('order_meaningful', True) else '$^*$'}" for a in ("x", "z"))
-        out.append(rf"{tex(e['lattice'])} & {tex(e['convention'])} & {cells}\\")
-    out.append(r"\bottomrule\end{longtable}}")
-    out.append(r"{\small $^*$ not a meaningful order: fewer than 3 points, $p\le 0$, or an rms residual of "
-               r"$\log|\mathrm{error}|$ above 0.5 (the error follows no power law).\par}")
-    for name, caption in (("lattice-convergence", "Convergence of the particle sums to the continuum values "
-                           "(chain-volume-ratio and chain-volume-full coincide: a constant normalisation has no "
-                           "derivative)."),
-                          ("lattice-noise", "Measured noise of perturbed lattices beside the Section 4 prediction.")):
-        if (reports / f"{name}.pdf").is_file():
-            out += [r"\begin{figure}[htbp]\centering", rf"\includegraphics[width=0.95\textwidth]{{{name}.pdf}}",
-                    rf"\caption{{{tex(caption)}}}\end{{figure}}"]
-    return out + [r"\clearpage"]
-
-
-def _scenes(reports: Path) -> list[str]:
-    """Profile dependence (``sphsym profiles``) and the shipped scenes' sections (``sphsym run``)."""
-    import csv
-
-    out = []
-    path = reports / "profile-dependence.csv"
-    if path.is_file():
-        rows = list(csv.DictReader(ln for ln in path.read_text().splitlines() if not ln.startswith("#")))
-        out += [r"\section{Which results depend on the kernel profile}",
-                r"Every quantity of the analysis evaluated for every profile of the registry (\texttt{sphsym "
-                r"profiles}), each with its own normalisation and moments derived by SymPy, on the paper's ellipsoid "
-                r"at $\omega = 1/2$ and $2$; \emph{independent} means the certified intervals of all profiles share a "
-                r"point at every point and convention. Eq.~11's radial moment (Section 2) is why.",
-                r"{\small\begin{longtable}{lllllrr}\toprule quantity & component & convention & $\omega$ & verdict & "
-                r"lowest & highest\\\midrule\endhead"]
-        for r in rows:
-            out.append(" & ".join(tex(r[c]) for c in ("quantity", "component", "convention", "omega", "verdict",
-                                                       "lowest", "highest")) + r"\\")
-        out.append(r"\bottomrule\end{longtable}}")
-    fragments = sorted(f for f in (reports / "scenes").glob("*.tex") if not f.name.startswith(".")) \
-        if (reports / "scenes").is_dir() else []
-    if fragments:
-        out += [r"\section{Scenes}", r"The shipped scenes (\texttt{scenes/}) as \texttt{sphsym run SCENE -{}-out "
-                r"reports/scenes} writes them; each section is the scene's own LaTeX output.",
-                r"\graphicspath{{scenes/}}"]
-        out += [rf"\input{{scenes/{_checked_fragment(f)}}}" for f in fragments]
-    return [*out, r"\clearpage"] if out else []
-
-
 def _appendix() -> list[str]:
     out = [r"\appendix", r"\section{How each number was obtained}",
            r"\paragraph{Derivation.} SymPy derives, from a general $h(\theta,\phi)$ and the Monaghan--Lattanzio "
            r"cubic spline, the $\theta$-integrand of $\int x^l\,\partial_k w\,d^3x$ under each convention "
            r"(Jacobian, normalisation, gradient), reduces it to moments $\int_0^1 u^{2m}(1+tu^2)^{-n}du$, and these "
            r"by exact recurrences to $A + B\,L(s)$ with one arctangent, logarithm or inverse hyperbolic sine.",
+           r"\paragraph{Conventions.} Every convention of the registry (\texttt{sphsym.model.conventions}), the "
+           r"three switches the print does not flag; the report's tables use these codes:",
+           r"\begin{center}{\small\begin{tabular}{lllll}\toprule code & alias & Jacobian & normalisation & gradient\\"
+           r"\midrule",
+           *(rf"\texttt{{{tex(c.code)}}} & {tex(c.name if c.name != c.code else '--')} & {tex(c.jacobian)} & "
+             rf"{tex(c.normalisation)} & {tex(c.gradient)}\\" for c in ALL),
+           r"\bottomrule\end{tabular}}\end{center}",
            r"\paragraph{Methods.} The registry of numeric methods:", r"\begin{itemize}"]
     for m in METHODS.values():
         out.append(rf"\item \texttt{{{tex(m.name)}}} ({'rigorous enclosure' if m.rigorous else 'estimate'}): "
@@ -385,87 +250,6 @@ def _appendix() -> list[str]:
             r"symbolic equalities are checked at random points at 40 digits before SymPy's \texttt{simplify} is "
             r"asked; roots are arb sign scans narrowed by arb bisection. The evidence line of each ledger entry "
             r"names what was compared."]
-    return out
-
-
-def _verdicts(path: Path) -> list[tuple[str, str, dict[str, str]]]:
-    """(point, convention, {N, normalised, ...}) from a check-kernel CSV's '# verdict' lines."""
-    out = []
-    for line in path.read_text(encoding="utf-8").splitlines():
-        if not line.startswith("# verdict "):
-            continue
-        head, _, body = line[len("# verdict "):].partition(": ")
-        *point, convention = head.split(" ")
-        fields = dict(part.strip().partition(" ")[::2] for part in body.split(";"))  # "N 2.0; verdict ...; fix ..."
-        out.append((" ".join(point), convention, fields))
-    return out
-
-
-def conservation_summary(rows: list[dict]) -> str:
-    """Which forms conserve what, in one sentence, from the rows of reports/conservation.csv
-    (the report and the README say it in these words, so the README is tested against the run)."""
-    def listed(key: str) -> str:
-        got = [f"{r['form']} ({r['dh/dx terms']} dh/dx terms)" for r in rows if r[key] == "yes"]
-        return ", ".join(got) if got else "none"
-
-    return (f"conserve linear momentum to rounding (<= 1e-12): {listed('conserves linear')}; "
-            f"conserve angular momentum: {listed('conserves angular')}.")
-
-
-def _kernels(reports: Path) -> list[str]:
-    """The section "Does the kernel work?": the shipped kernel scenes' verdicts (sphsym check-kernel,
-    reports/kernels/) and the conservation table (sphsym conservation), as the main command wrote
-    them; empty when it has not."""
-    folder, conservation = reports / "kernels", reports / "conservation.csv"
-    files = sorted(folder.glob("*.csv")) if folder.is_dir() else []
-    if not files and not conservation.is_file():
-        return []
-    out = [r"\section{Does the kernel work?}",
-           r"A kernel is \emph{normalised} when $N=\int W\,d^3x=1$, \emph{zeroth-order consistent} when "
-           r"$\int \nabla W\,d^3x=0$, and \emph{first-order consistent} when "
-           r"$F^{kl}=\int x^k\,\partial_l W\,d^3x=-\delta_{kl}$: then the SPH momentum equation is exact for a "
-           r"linear pressure. The divergence theorem gives $F=-N I$ for the full gradient of any kernel, so $F=-NI$ "
-           r"with $N\neq 1$ is a \emph{normalisation} defect (the fix: divide by $N$), $\int\nabla W\neq 0$ or "
-           r"$F\neq -NI$ a \emph{gradient} defect (the fix for $F\neq -I$: the correction matrix "
-           r"$L=-(F^{T})^{-1}$). The normalisation \texttt{volume} is $1/(\pi h_0^3)$, det $H$ only where the shape "
-           r"keeps $h_0^3=abc$; \texttt{det} is $1/(\pi\langle h^3\rangle)$ with "
-           r"$\langle h^3\rangle=\frac{1}{4\pi}\oint h^3\,d\Omega$, $\det G\,f(|Gx|)$ for an ellipsoid or a tensor, "
-           r"normalised for every shape. The verdicts of the shipped kernel scenes (\texttt{sphsym check-kernel}, "
-           r"\texttt{reports/kernels/}; docs/kernels.md):",
-           r"{\small\begin{longtable}{lp{3.2cm}llp{4.2cm}l}\toprule",
-           r"scene & point & convention & $N$ & verdict & fix\\\midrule\endhead"]
-    for path in files:
-        for point, convention, f in _verdicts(path):
-            cells = (path.stem, point or "--", convention, f.get("N", ""), f.get("verdict", ""), f.get("fix", ""))
-            out.append(" & ".join(tex(x) for x in cells) + r"\\")
-    out += [r"\bottomrule\end{longtable}}"]
-    for path in files:
-        if path.with_suffix(".png").is_file():
-            out += [r"\begin{figure}[htbp]\centering",
-                    rf"\includegraphics[width=0.9\textwidth]{{kernels/{include_name(path.stem + '.png')}}}",
-                    rf"\caption{{Scene {tex(path.stem)}: each moment's distance from a consistent kernel "
-                    r"($F^{kl}+\delta_{kl}$, $N-1$, $\int\partial_k W$) per convention; zero is exact.}\end{figure}"]
-    if conservation.is_file():
-        rows = list(csv.DictReader(io.StringIO("".join(ln for ln in conservation.read_text(encoding="utf-8")
-                                                       .splitlines(True) if not ln.startswith("#")))))
-        out += [r"Conservation, when every particle carries its own smoothing tensor from a smooth seeded field "
-                r"(\texttt{sphsym conservation}): the relative total linear momentum $|\sum_i \dot v_i|/\sum_i|\dot v_i|$ "
-                r"and angular momentum $|\sum_i x_i\times\dot v_i|/\sum_i|x_i\times\dot v_i|$ of the pair forces under "
-                r"each way codes symmetrise the kernel, with and without the $\partial h/\partial x$ terms a "
-                r"position-dependent $h$ brings, and the worst pair defect $|F_{ij}+F_{ji}|/\max(|F_{ij}|,|F_{ji}|)$.",
-                r"{\small\begin{longtable}{llllll}\toprule",
-                r"form & $dh/dx$ terms & linear & conserves & angular & pair defect\\\midrule\endhead"]
-        for r in rows:
-            cells = (r["form"], r["dh/dx terms"], r["linear"], r["conserves linear"], r["angular"], r["pair_defect"])
-            out.append(" & ".join(tex(x) for x in cells) + r"\\")
-
-        out += [r"\bottomrule\end{longtable}}", tex("Measured here: " + conservation_summary(rows))]
-        if conservation.with_suffix(".png").is_file():
-            out += [r"\begin{figure}[htbp]\centering",
-                    rf"\includegraphics[width=0.95\textwidth]{{{include_name(conservation.stem + '.png')}}}",
-                    r"\caption{The relative total linear (top) and angular (bottom) momentum against $h_0/\Delta x$ "
-                    r"and against the anisotropy of the tensor field, without the $\partial h/\partial x$ terms; "
-                    r"the dotted line is $10^{-12}$.}\end{figure}"]
     return out
 
 
@@ -543,20 +327,63 @@ def _abstract(checks: list[Check]) -> list[str]:
             r"\end{abstract}"]
 
 
-def _findings(checks: list[Check]) -> list[str]:
-    """The findings ranked: major (the paper's own step fails), minor (typos, not checkable)."""
-    def item(c: Check) -> str:
-        return (rf"\item \hyperref[{_label(c.id)}]{{\texttt{{{tex(c.id)}}}}} ({tex(c.equation)}): "
-                rf"step {tex(c.step.replace('-', ' '))}, exact {tex(c.exact.replace('-', ' '))}")
+#: Where a sentence ends: a full stop and a capital, not the abbreviations the ledger uses (Eq., Eqs., e.g.).
+_SENTENCE_END = re.compile(r"(?<!\bEq)(?<!\bEqs)(?<!\bFig)(?<!\bSect)(?<!\be\.g)(?<!\bi\.e)\.\s+(?=[A-Z])")
 
-    major = [c for c in checks if c.step == "does-not-follow"]
-    minor = [c for c in checks if c.step in ("typo", "not-checkable") or c.exact == "typo"]
-    out = [r"\section*{Findings, ranked}", r"\addcontentsline{toc}{section}{Findings, ranked}",
-           r"\textbf{Major} (the paper's own step does not follow; each links to its entry):",
-           r"\begin{enumerate}", *map(item, major), r"\end{enumerate}",
-           r"\textbf{Minor} (typos in the print or the transcription, and statements that cannot be checked):",
-           r"\begin{enumerate}", *map(item, minor), r"\end{enumerate}"]
+
+def _first_sentence(reason: str) -> str:
+    """The first sentence of a ledger reason, as written."""
+    head = _SENTENCE_END.split(reason, maxsplit=1)[0].rstrip()
+    return head if head.endswith(".") else head + "."
+
+
+def inherited(checks: list[Check]) -> dict[str, list[str]]:
+    """For each entry whose own step fails, the later entries of its section that only inherit
+    it (their step follows, their exact verdict does not), up to the section's next failing step:
+    how far the error carries, the measure the findings are ranked by."""
+    out: dict[str, list[str]] = {}
+    current: str | None = None
+    section = None
+    for c in checks:
+        if c.section != section:
+            section, current = c.section, None
+        if c.step == "does-not-follow":
+            current = c.id
+            out[current] = []
+        elif current is not None and c.step == "follows" and c.exact == "does-not-follow":
+            out[current].append(c.id)
     return out
+
+
+def _findings(checks: list[Check], reasons: dict[str, str]) -> list[str]:
+    """The findings ranked by consequence: the paper's own failing steps first, the one that the
+    most later lines inherit first, each in one sentence (the ledger's reason) with what it
+    carries to; then the typos.  Definitions and premises (not checkable) are not findings: they
+    are named once, after the list."""
+    carried = inherited(checks)
+    by_id = {c.id: c for c in checks}
+    major = sorted(carried, key=lambda i: (-len(carried[i]), checks.index(by_id[i])))
+    typos = [c for c in checks if "typo" in (c.step, c.exact)]
+    premises = [c for c in checks if c.step == "not-checkable" and c.exact == "not-checkable"]
+
+    def link(c: Check) -> str:
+        return rf"\hyperref[{_label(c.id)}]{{\texttt{{{tex(c.id)}}}}} ({tex(c.equation)})"
+
+    def item(c: Check) -> str:
+        n = len(carried.get(c.id, []))
+        reach = (f" It carries to {n} later {'entry' if n == 1 else 'entries'} of its section." if n else "")
+        return rf"\item {link(c)}: {text(_first_sentence(reasons.get(c.id, '') or c.evidence))}{tex(reach)}"
+
+    def listed(items: list[str]) -> list[str]:  # LaTeX refuses an empty list
+        return [r"\begin{enumerate}", *items, r"\end{enumerate}"] if items else [r"\noindent None.\par"]
+
+    return [r"\section*{Findings, ranked}", r"\addcontentsline{toc}{section}{Findings, ranked}",
+            r"\textbf{Steps of the paper that do not follow}, the one that most later lines inherit first "
+            r"(each links to its entry):", *listed([item(by_id[i]) for i in major]),
+            r"\textbf{Typos} (a line that matches no reading while the lines after it do):",
+            *listed([item(c) for c in typos]),
+            *([r"\noindent Not findings: the definitions and premises the paper states, which no computation can "
+               r"check (" + ", ".join(link(c) for c in premises) + ")."] if premises else [])]
 
 
 def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], reports: Path) -> str:
@@ -566,7 +393,9 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
     title = "The use of non-spherical kernels in SPH, checked equation by equation"
     lines = [r"\documentclass[10pt,a4paper]{article}", r"\usepackage[margin=2cm]{geometry}",
              r"\usepackage[T1]{fontenc}", r"\usepackage{lmodern}", r"\usepackage{amsmath,amssymb}", r"\usepackage{breqn}",
-             r"\usepackage{graphicx,booktabs,longtable}", r"\usepackage[hidelinks]{hyperref}",
+             r"\usepackage{graphicx,booktabs,longtable,xcolor}",
+             r"\usepackage[colorlinks=true,linkcolor=blue!60!black,urlcolor=blue!60!black,citecolor=blue!60!black]"
+             r"{hyperref}",
              rf"\hypersetup{{pdftitle={{{title}}}, pdfauthor={{sphsym {tex(__version__)}}}, "
              r"pdfsubject={Verification of M. Selhammar, The Use of Non-Spherical Kernels in Smooth Particle "
              r"Hydrodynamics}, pdfkeywords={SPH, anisotropic kernels, verification}}",
@@ -580,12 +409,12 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
              rf"\author{{generated by sphsym {tex(__version__)} (\texttt{{sphsym report}})}}",
              rf"\date{{{_date(epoch)}}}",
              r"\begin{document}", r"\maketitle", *_abstract(checks),
-             r"\noindent This report regenerates the derivation of " + CITATION + r" It derives the paper from its "
+             r"\noindent This report regenerates the derivation of Selhammar's paper~\cite{selhammar}. It derives it from its "
              r"premises with SymPy and sets each printed equation beside the one derived. Everything in it is "
              r"generated by the package; nothing is typed.",
              rf"\par\noindent{{\small Sources: commit \texttt{{{tex(commit[:12])}}} of {_date(epoch)}; "
              rf"{tex(_versions())}.}}",
-             r"\tableofcontents", *_summary(checks), *_findings(checks), r"\clearpage"]
+             r"\tableofcontents", *_summary(checks), *_findings(checks, reasons), r"\clearpage"]
     for section, title in SECTION_TITLES.items():
         lines.append(rf"\section{{{title}}}")
         for c in checks:
@@ -594,6 +423,8 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
         lines.append(r"\clearpage")
     lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_particles(reports), *_kernels(reports),
               *_scenes(reports), *_speed(reports), *_left_out(reports), *_appendix(),
+              r"\phantomsection\addcontentsline{toc}{section}{\refname}",
+              r"\begin{thebibliography}{1}", r"\bibitem{selhammar} " + CITATION, r"\end{thebibliography}",
               r"\end{document}", ""]
     return "\n".join(lines)
 
@@ -605,8 +436,20 @@ def _copy_inputs(source: Path, work: Path, suffixes: tuple[str, ...], skip: str 
             shutil.copyfile(item, work / item.name)
 
 
+#: pdflatex passes at most: the contents, then the page numbers they shift, then the labels.
+MAX_PASSES = 5
+_RERUN = re.compile(r"Rerun to get|Label\(s\) may have changed|Rerun LaTeX|longtable.*Rerun|may have changed\. Rerun")
+_OVERFULL = re.compile(r"^Overfull \\[hv]box .*$", re.M)
+
+
+def overfull_boxes(log: str) -> list[str]:
+    """The "Overfull \\hbox" (and vbox) lines of a pdflatex log: each is text past the margin."""
+    return _OVERFULL.findall(log)
+
+
 def compile_pdf(tex_path: Path) -> tuple[bool, str]:
-    """pdflatex (twice, for the contents and references) in a scratch folder; the PDF is then
+    """pdflatex, pass after pass until no "Rerun" warning is left (contents and references stable),
+    in a scratch folder; a log with an overfull box fails the build (0 is the rule).  The PDF is then
     written next to ``tex_path`` like every output (:mod:`sphsym.apps.outputs`: an
     unpredictable temporary name, through a link, a read-only report.pdf refused).
     Returns (done, message)."""
@@ -631,22 +474,36 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
         if kernels.is_dir():  # the kernel scenes' consistency figures (sphsym check-kernel --out)
             (Path(work) / "kernels").mkdir()
             _copy_inputs(kernels, Path(work) / "kernels", (".png",))
-        for _ in range(2):
-            # A fixed date makes the PDF (its dates and /ID) the same on every run.
-            env = {**os.environ, "SOURCE_DATE_EPOCH": str(source_stamp()[0]), "FORCE_SOURCE_DATE": "1"}
+        # A fixed date makes the PDF (its dates and /ID) the same on every run.
+        env = {**os.environ, "SOURCE_DATE_EPOCH": str(source_stamp()[0]), "FORCE_SOURCE_DATE": "1"}
+        before = None
+        for _ in range(MAX_PASSES):  # until the contents and references are stable
             done = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", "report.tex"], cwd=work,
                                   capture_output=True, text=True, check=False, env=env)
             if done.returncode:
                 tail = [ln for ln in done.stdout.splitlines() if ln.startswith("!")][:1]
                 return False, f"pdflatex failed: {tail[0] if tail else 'see report.log'}"
-        log = (Path(work) / "report.log").read_text(errors="replace")
-        overfull = log.count("Overfull \\hbox")
+            log = (Path(work) / "report.log").read_text(errors="replace")
+            # LaTeX asks for a rerun when a label moved, never when the contents did: the .toc
+            # written by this pass must also be the one this pass typeset.
+            after = tuple((Path(work) / f"report.{ext}").read_bytes() if (Path(work) / f"report.{ext}").is_file()
+                          else b"" for ext in ("aux", "toc"))
+            if after == before and not _RERUN.search(log):
+                break
+            before = after
+        else:
+            return False, f"report.pdf not written: the cross-references were still moving after {MAX_PASSES} pdflatex passes"
+        overfull = overfull_boxes(log)
+        if overfull:
+            return False, (f"report.pdf not written: {len(overfull)} overfull boxes (text past the margin), the first: "
+                           f"{overfull[0]}")
         with open(Path(work) / "report.pdf", "rb") as made:
             try:
                 pdf_out.write_with(lambda fh: shutil.copyfileobj(made, fh))
             except SphsymError as err:
                 return False, str(err)
-    return True, f"report.pdf written ({overfull} overfull lines)"
+    return True, "report.pdf written (no overfull box; contents and references stable)"
 
 
-__all__ = ["build", "compile_pdf", "entry", "forms", "include_name", "math", "tex"]
+__all__ = ["OPTIONAL_SECTIONS", "build", "compile_pdf", "conservation_summary", "entry", "forms", "include_name",
+           "math", "missing_sections", "tex", "text"]

@@ -9,7 +9,6 @@ marked points by :func:`sphsym.value` (certified), the sign changes by
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -18,6 +17,7 @@ import numpy as np
 import sympy as sp
 
 from sphsym.api.analysis import limits, roots
+from sphsym.api.checks import joined, say
 from sphsym.api.values import value, values
 from sphsym.apps.outputs import write_binary
 from sphsym.errors import SphsymError
@@ -37,7 +37,7 @@ READINGS = (("paper", "paper (as printed)", "-"), ("chain-angular-ratio", "chain
 @dataclass(frozen=True)
 class Figure:
     name: str  # file stem: NAME.pdf and NAME.png
-    caption: str  # LaTeX-safe plain text
+    caption: str  # plain text, or Prose holding the SymPy objects it names (typeset by the report)
 
 
 def _save(fig, folder: Path, name: str) -> None:
@@ -125,8 +125,11 @@ def fig2(folder: Path) -> list[Figure]:
             x = float(np.log10(float(root.value)))
             ax.axvline(x, color="C3", lw=0.8, ls="--")
             ax.set_yscale("log")
-            ax.annotate(f"pole at $\\omega$ = {root.value[:10]}", (x, 1), textcoords="offset points",
-                        xytext=(-95, 40), fontsize=8, color="C3")
+            # The label sits beside the pole's line at mid height, on a white ground, clear of the curves
+            # (they rise to the pole at the top and run along the foot of the panel).
+            ax.annotate(f"pole at $\\omega$ = {root.value[:10]}", (x, 0.6), xycoords=("data", "axes fraction"),
+                        textcoords="offset points", xytext=(-5, 0), fontsize=8, color="C3", ha="right", va="bottom",
+                        bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.9})
         ax.set_xlabel(r"$\log_{10}\omega$")
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
@@ -144,10 +147,9 @@ def fig2(folder: Path) -> list[Figure]:
     return out
 
 
-def _plain(x: object) -> str:
-    """An expression for a caption (plain text): x^2 rather than Python's x**2, infinity for oo."""
-    text = sp.sstr(x) if isinstance(x, sp.Basic) else str(x)
-    return re.sub(r"\boo\b", "infinity", text.replace("**", "^"))
+def _where(where: str) -> sp.Basic:
+    """A limit's point ("0", "oo") as the SymPy number the caption prints."""
+    return sp.oo if where == "oo" else sp.Integer(0)
 
 
 def wide(folder: Path) -> Figure:
@@ -167,12 +169,12 @@ def wide(folder: Path) -> Figure:
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
                 ax.plot(lw[side], f(w[side]) * np.ones(side.sum()), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
-                rows.append(f"{name}, omega -> {_plain(lim.where)}: {_plain(lim.leading * (GAMMA - 1))}")
+                rows.append(say(f"{name}, ω → ", _where(lim.where), ": ", lim.leading * (GAMMA - 1)))
             else:
                 side = lw < 0.5 if lim.where == "0" else lw > -0.5
                 ax.plot(lw[side], np.full(side.sum(), float(lim.value) * g1), color="C0", ls="-.", lw=1.8,
                         label="leading asymptote (paper)" if lim.where == "0" else None)
-                rows.append(f"{name}, omega -> {_plain(lim.where)}: {_plain(lim.value * (GAMMA - 1))}")
+                rows.append(say(f"{name}, ω → ", _where(lim.where), ": ", lim.value * (GAMMA - 1)))
         ax.set_yscale("symlog", linthresh=1.0)
         # Plain numbers near zero (-1, 0, 1, 10), powers of ten only beyond: "10^0" and "-10^0"
         # beside "0" were hard to read.
@@ -182,16 +184,16 @@ def wide(folder: Path) -> Figure:
             lambda y, _: f"{y:g}" if abs(y) < 100 else rf"$\pm 10^{{{round(np.log10(abs(y)))}}}$".replace(
                 r"\pm ", "" if y > 0 else "-")))
         ax.set_xlabel(r"$\log_{10}\omega$ (axis ratio)")
-        ax.set_ylabel(label + r"  [$u\,C$; symlog]")
+        ax.set_ylabel(label + r" (in units of $u\,C$, symlog scale)")
         ax.set_title(f"{label} from $\\omega = 10^{{-6}}$ to $10^{{6}}$", fontsize=9)
     handles, labels = axes[1].get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=4)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     _save(fig, folder, "fig-wide")
     plt.close(fig)
-    return Figure("fig-wide", "dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
-                  "line styles as in Fig. 1. Dash-dotted blue: the leading asymptotes of the printed equations, "
-                  "taken by SymPy from the elementary closed form: " + "; ".join(rows) + ".")
+    return Figure("fig-wide", say("dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
+                                  "line styles as in Fig. 1. Dash-dotted blue: the leading asymptotes of the printed "
+                                  "equations, taken by SymPy from the elementary closed form: ", joined("; ", rows), "."))
 
 
 def all_figures(folder: Path) -> list[Figure]:
@@ -271,14 +273,17 @@ def lattice_convergence(rows: list[dict], folder: Path) -> Figure:
         for i, conv in enumerate(conventions):
             for axis, marker in (("x", "o"), ("z", "s")):
                 sel = [r for r in rows if r["lattice"] == lat and r["convention"] == conv and r["axis"] == axis]
-                ax.loglog([r["h0_dx"] for r in sel], [max(r["error"], 1e-17) for r in sel], marker=marker, ms=3,
+                # Series that coincide (a constant normalisation has no derivative) stay visible: the
+                # earlier ones are drawn with larger hollow markers under the later ones.
+                ax.loglog([r["h0_dx"] for r in sel], [max(r["error"], 1e-17) for r in sel], marker=marker,
+                          ms=3 + 2.5 * (len(conventions) - 1 - i), mfc="none" if i % 2 == 0 else f"C{i}",
                           lw=1, color=f"C{i}", ls="-" if axis == "z" else ":",
                           label=f"{conv}, dv_{axis}" if lat == lattices[0] else None)
         ax.set_title(lat, fontsize=9)
         ax.set_xlabel(r"$h_0/\Delta x$")
     axes[0][0].set_ylabel(r"$|$sum $-$ continuum$|$")
-    fig.legend(fontsize=6, loc="lower center", ncol=4)
-    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    fig.legend(fontsize=8, loc="lower center", ncol=3, frameon=False)
+    fig.tight_layout(rect=(0, 0.24, 1, 1))
     _save(fig, folder, "lattice-convergence")
     plt.close(fig)
     omega = rows[0]["omega"]
