@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor  # ProcessPoolExecutor (multiprocessing, 30 ms) only in pool()
@@ -76,6 +77,10 @@ class DaskExecutor(Executor):
         except ImportError:
             raise InputError(f"a Dask scheduler is named ({address}) but dask.distributed is not installed; "
                              "install it with: pip install 'sphsym[dask]' (or unset SPHSYM_SCHEDULER)") from None
+        refused = _refused(address)
+        if refused is not None:
+            raise InputError(f"cannot reach the Dask scheduler at {address}: {refused}; start one with "
+                             "'dask scheduler' and workers with 'dask worker ADDRESS'")
         try:
             self.client = distributed.Client(address, timeout=20, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -92,6 +97,30 @@ class DaskExecutor(Executor):
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         self.client.close()
+
+
+def _refused(address: str) -> str | None:
+    """Why a tcp://HOST:PORT address refuses a connection, or None: a closed port answers at
+    once, so it is told at once instead of after Client's 20 s of retries (a host that does
+    not answer is left to Client's own timeout)."""
+    from urllib.parse import urlsplit
+
+    if not address.startswith("tcp://"):
+        return None
+    try:
+        parts = urlsplit(address)
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        return None
+    if not host or port is None:
+        return None
+    try:
+        socket.create_connection((host, port), timeout=5).close()
+    except ConnectionRefusedError as exc:
+        return f"connection refused ({exc.strerror})"
+    except OSError:
+        return None
+    return None
 
 
 def pool(workers: int) -> Executor:

@@ -5,20 +5,46 @@ import tempfile
 import pytest
 from hypothesis import HealthCheck, settings
 
+# Two hypothesis profiles: "ci", what the suite needs (the default, here and in CI; derandomized
+# in CI so that a CI failure reproduces), and "thorough", ten times the examples, for a long run
+# or the bench (SPHSYM_HYPOTHESIS_PROFILE=thorough, or --hypothesis-profile thorough).  A test that
+# sets its own count scales it by strategies.examples(n), so "thorough" reaches every test.
 settings.register_profile(
-    "ci", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True
+    "ci", max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow],
+    derandomize=bool(os.environ.get("CI")),
 )
-settings.register_profile("dev", max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile("ci" if os.environ.get("CI") else "dev")
+settings.register_profile("thorough", max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("SPHSYM_HYPOTHESIS_PROFILE", "ci"))
 
 
 def pytest_configure(config):
     """Every session derives from a cold cache of its own (shared by its tests and their
-    subprocesses), so no result stored by an earlier run or another checkout is trusted.
-    SPHSYM_TEST_CACHE_DIR names a folder to reuse instead (for quick local reruns)."""
+    subprocesses, and by its pytest-xdist workers), so no result stored by an earlier run or
+    another checkout is trusted. SPHSYM_TEST_CACHE_DIR names a folder to reuse instead (for
+    quick local reruns)."""
     reuse = os.environ.get("SPHSYM_TEST_CACHE_DIR")
+    if reuse is None and os.environ.get("PYTEST_XDIST_WORKER") and os.environ.get("SPHSYM_CACHE_DIR"):
+        reuse = os.environ["SPHSYM_CACHE_DIR"]  # a worker: the folder its controller made (and removes)
     os.environ["SPHSYM_CACHE_DIR"] = reuse or tempfile.mkdtemp(prefix="sphsym-test-cache-")
     config.sphsym_private_cache = None if reuse else os.environ["SPHSYM_CACHE_DIR"]
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (scripts/test.sh: -n 2 --dist loadgroup), the tests that share an
+    expensive fixture run on one worker, so it is built once: the ledger run (``checks``) for
+    every test that uses it, and a module-scoped fixture for its module's tests."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)
+        if info is None:
+            continue
+        if "checks" in info.names_closure:
+            item.add_marker(pytest.mark.xdist_group("ledger"))
+            continue
+        scopes = {d.scope for defs in info.name2fixturedefs.values() for d in defs}
+        if "module" in scopes or "session" in scopes:
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 
 
 def pytest_unconfigure(config):
@@ -37,7 +63,8 @@ def checks(pytestconfig):
     assert folder is not None
     fresh = not any(folder.glob("check-*"))
     pytestconfig.sphsym_checks_computed = fresh  # read by the test that the stored groups agree
-    return ledger.run(progress=False, reuse=True)
+    # The groups on every core, each computed (evidence and all) by the worker that returns it.
+    return ledger.run(progress=False, reuse=True, workers=os.cpu_count() or 1)
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -7,6 +7,7 @@ a sign change (relative error is meaningless there), and the ends 1e-12, 1e12.
 
 from fractions import Fraction
 
+from hypothesis import settings
 from hypothesis import strategies as st
 
 # Test points only (where to look), not expected values: the roots are located
@@ -33,3 +34,13 @@ def omegas(*, low: int = -12, high: int = 12, near_one: bool = True, near_roots:
         options.append(st.builds(lambda e, m: Fraction(10) ** e * (1 + Fraction(m, 1000)),
                                  st.sampled_from((low, low + 1, high - 1, high)), st.integers(-9, 0)))
     return st.one_of(options)
+
+
+def thorough() -> bool:
+    """True under the hypothesis profile "thorough" (tests/conftest.py): sweeps take every point."""
+    return settings.get_current_profile_name() == "thorough"
+
+
+def examples(ci: int) -> int:
+    """A test's own example count: ``ci`` in the suite, ten times as many under "thorough"."""
+    return ci * 10 if thorough() else ci

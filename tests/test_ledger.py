@@ -99,3 +99,16 @@ def test_eq32_reason_names_every_reading(by_id):
     ev = by_id["eq32"].evidence
     for coefficient in ("56/15", "14/5", "-7/15", "3", "0"):
         assert coefficient in ev, coefficient
+
+
+def test_a_group_computed_in_this_process_is_the_pool_s(checks):
+    """The session ran the ledger on a process pool (tests/conftest.py); one group computed
+    here, serially, gives the same rows, evidence included."""
+    name = "section4.eq22-24"
+    _, here = ledger._group(name)
+    pooled = [c for c in checks if c.id in {h.id for h in here}]
+    record = ledger.recorded()
+    for c in here:
+        c.recorded = ledger.recorded_pair(record.get(c.id))
+    assert here and [c.as_dict() for c in here] == [c.as_dict() for c in pooled]
+    assert [c.evidence for c in here] == [c.evidence for c in pooled]

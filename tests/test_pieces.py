@@ -1,7 +1,8 @@
 """The default double path (piecewise fits, sphsym.evaluation.pieces) within 1 ulp of arb.
 
 The claim in the README -- at most 1 ulp at every double 1e-100 <= omega <= 1e100 -- is
-measured here, not proved: every binade (its two ends and a random point), a stride
+measured here, not proved: binades (their two ends and a random point; every binade under
+the "thorough" hypothesis profile, those where the form changes and every fifth otherwise), a stride
 through the window where the final sum cancels, the roots and 1 +- k ulp, and hypothesis
 points under every convention with an A + B L form.  The reference is the same closed
 form evaluated by arb at 300 bits at the double itself, with no fit and no rounding.
@@ -16,7 +17,7 @@ import pytest
 from flint import arb, ctx
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import omegas
+from strategies import examples, omegas, thorough
 
 from sphsym.api.analysis import roots
 from sphsym.api.quantities import integral
@@ -49,10 +50,24 @@ def _worst(name: str, convention: str, w: np.ndarray) -> tuple[float, float]:
     return errors[i], float(w[i])
 
 
+def _binades() -> np.ndarray:
+    """The binades whose two ends and a random point are measured: under the "thorough" profile
+    every one of 1e-100 .. 1e100; in the suite the ones where the form changes (the first and
+    last three, 2^-12 .. 2^12 around the cancelling window, the roots and the pole at 1) and
+    every fifth one between them, from an offset drawn per run so that runs do not share one
+    blind spot (a failure prints the omega)."""
+    if thorough():
+        return np.arange(E_MIN, E_MAX + 1)
+    offset = int(np.random.default_rng().integers(5))
+    picked = set(range(E_MIN, E_MIN + 3)) | set(range(E_MAX - 2, E_MAX + 1)) | set(range(-12, 13))
+    picked |= set(range(E_MIN + offset, E_MAX + 1, 5))
+    return np.array(sorted(picked))
+
+
 @pytest.mark.parametrize("name", ["dvx", "dvz"])
 def test_every_binade_within_one_ulp(name):
     rng = np.random.default_rng(7)
-    e = np.arange(E_MIN, E_MAX + 1)
+    e = _binades()
     w = np.concatenate([np.ldexp(1.0, e), np.nextafter(np.ldexp(1.0, e + 1), 0), np.ldexp(rng.uniform(1, 2, e.size), e)])
     w = w[(w >= 1e-100) & (w <= 1e100)]
     worst, where = _worst(name, "paper", w)
@@ -80,7 +95,7 @@ def test_next_to_the_roots_and_one(name):
 _FORMS = [c.name for c in ALL if integral("dvx", c).elementary is not None]
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=examples(80), deadline=None)
 @given(w=st.one_of(omegas(low=-99, high=99), omegas(low=-6, high=6)), name=st.sampled_from(["dvx", "dvz"]),
        convention=st.sampled_from(_FORMS))
 def test_any_convention_within_one_ulp(w, name, convention):

@@ -21,6 +21,9 @@ from sphsym.model.expressions import parse
 from sphsym.model.symbols import h0, phi, theta
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The committed scene outputs: the small runs below write their rows byte for byte, and the
+#: cross-checks against independent routes read every point of them.
+COMMITTED = ROOT / "reports" / "scenes"
 
 
 def test_the_parser_builds_what_sympy_would_from_the_same_parts():
@@ -232,30 +235,76 @@ def _rows_of(path: Path) -> list[dict]:
     return list(csv.DictReader(ln for ln in path.read_text().splitlines() if not ln.startswith("#")))
 
 
+#: The shipped scenes on small inputs: the same scene files with fewer parameter values (the full
+#: regeneration is scripts/check.sh's job).  Each point is computed on its own, so every row at
+#: these points must be the committed row, byte for byte.  fig2 keeps 1.37, next to the pole of
+#: |S_zz| E_z; triaxial-sweep keeps (ratio_y, ratio_z) = (2, 1), its Cartesian cross-check.
+SMALL = {"fig2": {"omega": ["0.5", "1.37", "2"]},
+         "triaxial-sweep": {"ratio_y": ["1", "2"], "ratio_z": ["0.5", "1"]},
+         "wendland-c2-analysis": {"omega": ["0.5", "1"]}}
+
+
+def _small_scene(name: str, folder: Path) -> Path:
+    """scenes/NAME.toml with its parameter line replaced by SMALL[name] (every other line kept)."""
+    text = (ROOT / "scenes" / f"{name}.toml").read_text()
+    lines = [ln for ln in text.splitlines() if ln.startswith("parameters = ")]
+    assert len(lines) == 1, name
+    small = ", ".join(f'{k} = [{", ".join(repr(v).replace(chr(39), chr(34)) for v in vs)}]'
+                      for k, vs in SMALL[name].items())
+    path = folder / f"{name}.toml"
+    path.write_text(text.replace(lines[0], "parameters = { " + small + " }"))
+    assert scenes.load(str(path)).name == name
+    return path
+
+
 @pytest.fixture(scope="module")
 def shipped(tmp_path_factory):
-    """The three report scenes run once into a fresh folder, as scripts/check.sh runs them."""
+    """The three report scenes on their small inputs, run into a fresh folder as scripts/check.sh runs them."""
     out = tmp_path_factory.mktemp("scenes")
-    for name in ("fig2", "triaxial-sweep", "wendland-c2-analysis"):
-        assert main(["run", str(ROOT / "scenes" / f"{name}.toml"), "--out", str(out)]) == 0
+    for name in SMALL:
+        assert main(["run", str(_small_scene(name, out)), "--out", str(out)]) == 0
     return out
 
 
-@pytest.mark.parametrize("name", ["fig2", "triaxial-sweep", "wendland-c2-analysis"])
+def _split(text: str) -> tuple[list[str], list[str]]:
+    """(the comment lines but the command, the other lines) of a scene table."""
+    lines = text.splitlines()
+    return ([ln for ln in lines if ln.startswith("#") and not ln.startswith("# command:")],
+            [ln for ln in lines if not ln.startswith("#")])
+
+
+def _in_order(part: list[str], whole: list[str]) -> bool:
+    it = iter(whole)
+    return all(any(ln == w for w in it) for ln in part)
+
+
+@pytest.mark.parametrize("name", list(SMALL))
 def test_committed_scene_outputs_are_current(shipped, name):
-    for suffix in (".csv", ".tex"):
-        fresh = (shipped / f"scene-{name}{suffix}").read_text()
-        committed = (ROOT / "reports" / "scenes" / f"scene-{name}{suffix}").read_text()
-        assert fresh.replace(str(ROOT / "scenes"), "scenes") == committed, f"reports/scenes/scene-{name}{suffix} is stale"
+    """The small input writes exactly the committed rows at its points (and the rows that take no
+    point, Eq. 32's), in the committed order, under the committed metadata and header; its
+    report's table rows are the committed report's."""
+    committed = ROOT / "reports" / "scenes" / f"scene-{name}"
+    fresh_meta, fresh_rows = _split((shipped / f"scene-{name}.csv").read_text())
+    meta, rows = _split(committed.with_suffix(".csv").read_text())
+    assert fresh_meta == meta and fresh_rows[0] == rows[0], f"reports/scenes/scene-{name}.csv is stale"
+    header = rows[0].split(",")
+    keys = header[:header.index("convention")]
+    assert keys == list(SMALL[name])
+    kept = [ln for ln in rows[1:] if all(v == "" or v in SMALL[name][k] for k, v in zip(keys, ln.split(",")))]
+    assert len(kept) < len(rows) - 1 and fresh_rows[1:] == kept, f"reports/scenes/scene-{name}.csv is stale"
+    table = [ln for ln in (shipped / f"scene-{name}.tex").read_text().splitlines() if ln.endswith(r"\\")]
+    assert len(table) > len(kept)
+    assert _in_order(table, committed.with_suffix(".tex").read_text().splitlines()), \
+        f"reports/scenes/scene-{name}.tex is stale"
     assert (shipped / f"scene-{name}.png").stat().st_size > 10_000
 
 
-def test_fig2_scene_quadrature_agrees_with_the_closed_form(shipped):
+def test_fig2_scene_quadrature_agrees_with_the_closed_form():
     """The scene's E_z and E_z,corr (acb.integral of I_z^2 at each omega) against sphsym.value
     (SymPy's closed form of the same integral, evaluated in arb): two independent routes."""
     from sphsym import value
 
-    rows = _rows_of(shipped / "scene-fig2.csv")
+    rows = _rows_of(COMMITTED / "scene-fig2.csv")  # every point; the small run writes these rows (above)
     points = len({r["omega"] for r in rows})
     # dv_z is drawn too (the pole of |S_zz| E_z is where it changes sign); the grid is refined there.
     assert {r["quantity"] for r in rows} == {"dv", "Ez", "Ezcorr"} and len(rows) == points * 2 * 3 and points >= 17
@@ -267,13 +316,13 @@ def test_fig2_scene_quadrature_agrees_with_the_closed_form(shipped):
             expected.error_bound), (r, expected)
 
 
-def test_wendland_scene_agrees_with_the_spline_api_and_the_cartesian_route(shipped):
+def test_wendland_scene_agrees_with_the_spline_api_and_the_cartesian_route():
     """Wendland C2 through the whole analysis: dv, S, E_z, E_z,corr equal the M&L values of
     sphsym.value within both bounds (profile independence, measured); each Eq. 32 reading
     that is calculus agrees with its Cartesian quadrature (no spherical algebra)."""
     from sphsym import value
 
-    rows = _rows_of(shipped / "scene-wendland-c2-analysis.csv")
+    rows = _rows_of(COMMITTED / "scene-wendland-c2-analysis.csv")
     api = {"S": "S{c}{c}", "dv": "dv{c}", "Ez": "Ez", "Ezcorr": "Ezcorr"}
     checked = 0
     for r in rows:
@@ -292,7 +341,7 @@ def test_wendland_scene_agrees_with_the_spline_api_and_the_cartesian_route(shipp
     assert checked == 4
 
 
-def test_triaxial_sweep_is_two_dimensional_where_h_depends_on_phi(shipped):
+def test_triaxial_sweep_is_two_dimensional_where_h_depends_on_phi():
     """Off the axisymmetric line (ratio_y != 1) every value comes from the 2-D rule and is
     labelled an estimate; consistent gives -(gamma-1) within its estimate in every direction;
     the point (ratio_y, ratio_z) = (2, 1) agrees with the Cartesian-gradient quadrature."""
@@ -300,9 +349,9 @@ def test_triaxial_sweep_is_two_dimensional_where_h_depends_on_phi(shipped):
     from sphsym.model.conventions import parse as convention
     from sphsym.model.shape import triaxial
 
-    rows = _rows_of(shipped / "scene-triaxial-sweep.csv")
+    rows = _rows_of(COMMITTED / "scene-triaxial-sweep.csv")
     assert len(rows) == 9 * 2 * 3 * 2
-    marked = (shipped / "scene-triaxial-sweep.tex").read_text().count(r"$\sim$")
+    marked = (COMMITTED / "scene-triaxial-sweep.tex").read_text().count(r"$\sim$")
     assert marked == sum(r["rigorous"] == "False" for r in rows) > 0  # estimates are marked in the report section
     for r in rows:
         two_d = r["ratio_y"] != "1"
@@ -354,21 +403,37 @@ def test_unknown_quantities_are_named(tmp_path, capsys):
              tmp_path, capsys)
 
 
-def test_profile_dependence_is_measured_and_current(tmp_path):
+def test_profile_dependence_is_measured_and_current(tmp_path, monkeypatch):
     """sphsym profiles: every profile of the registry gives the same dv, S, E_z and E_z,corr,
     and the Eq. 32 coefficient of the paper's reading moves with the profile; the committed
-    table is what a fresh run writes."""
+    table is what a fresh run writes.  The fresh run is the small input (every profile and
+    reading, one convention at one omega: the full table is scripts/check.sh's job); each of
+    its rows is computed on its own, so it must be the committed row, byte for byte."""
     from sphsym.apps import profile_dependence
 
+    monkeypatch.setattr(profile_dependence, "CONVENTIONS", ("paper",))
+    monkeypatch.setattr(profile_dependence, "OMEGAS", (Fraction(2),))
     out = tmp_path / "p.csv"
     assert main(["profiles", "--out", str(out)]) == 0
-    assert out.read_text() == (ROOT / "reports" / "profile-dependence.csv").read_text(), \
+    committed = (ROOT / "reports" / "profile-dependence.csv").read_text()
+
+    def parts(text):
+        lines = text.splitlines()
+        meta = [ln for ln in lines if ln.startswith("#") and not ln.startswith(("# command:", "# summary:"))]
+        return meta, [ln for ln in lines if not ln.startswith("#")]
+
+    fresh_meta, fresh = parts(out.read_text())
+    meta, rows = parts(committed)
+    kept = [rows[0]] + [ln for ln in rows[1:] if ln.startswith("eq32,") or ",paper,2," in ln]
+    assert fresh_meta == meta and fresh == kept and len(kept) == 1 + 6 + 6, \
         "reports/profile-dependence.csv is stale: run bash scripts/check.sh"
-    verdict = profile_dependence.summary(_rows_of(out))
-    assert {k: verdict[k] for k in ("dv", "S", "Ez", "Ezcorr")} == dict.fromkeys(("dv", "S", "Ez", "Ezcorr"),
-                                                                                  "independent")
-    assert verdict["eq32.direction-ratio-delta-xhat"] == "depends"
-    assert verdict["eq32.position-ratio"] == "independent"
+    for verdict in (profile_dependence.summary(_rows_of(out)), profile_dependence.summary(_rows_of(
+            ROOT / "reports" / "profile-dependence.csv"))):
+        assert {k: verdict[k] for k in ("dv", "S", "Ez", "Ezcorr")} == dict.fromkeys(("dv", "S", "Ez", "Ezcorr"),
+                                                                                      "independent")
+        assert verdict["eq32.direction-ratio-delta-xhat"] == "depends"
+        assert verdict["eq32.position-ratio"] == "independent"
+    assert f"# summary: {'; '.join(f'{k} {v}' for k, v in verdict.items())}" in committed
 
 
 def test_readme_states_the_measured_spread_of_eq32():

@@ -10,9 +10,9 @@ import pytest
 
 @pytest.mark.skipif(shutil.which("pdflatex") is None, reason="pdflatex is not installed")
 @pytest.mark.parametrize("entry", ["eq9", "eq20.line2"])
-def test_show_latex_compiles_in_a_minimal_article(tmp_path, entry, capsys):
+def test_show_latex_compiles_in_a_minimal_article(tmp_path, entry, capsys, checks):
     # In this process: the command's own code, and the checks the session has already run
-    # (sphsym.ledger.run keeps them) are not derived a second time.
+    # (``checks``: sphsym.ledger.run keeps them) are not derived a second time.
     from sphsym.apps.cli import main
 
     assert main(["show", entry, "--latex"]) == 0

@@ -93,10 +93,26 @@ def _commands():
 
 
 @pytest.mark.parametrize("argv", _commands(), ids=lambda a: a[a.index("--out") + 1])
-def test_committed_tables_are_current(argv, tmp_path):
-    """Each table of scripts/check.sh, regenerated, equals the committed file byte for byte."""
+def test_committed_tables_are_current(argv, tmp_path, monkeypatch):
+    """Each table of scripts/check.sh, regenerated, equals the committed file byte for byte.
+    The roots and limits run on a small input, the printed equations' convention (the one with
+    roots) and exact calculus' (the full run of every convention is scripts/check.sh's job):
+    each convention's entry is computed on its own, so it must be the committed entry."""
+    from sphsym.model import conventions
+
     i = argv.index("--out")
     committed = ROOT / argv[i + 1]
     fresh = tmp_path / committed.name
+    small = "--roots-and-limits" in argv
+    if small:
+        monkeypatch.setattr(conventions, "ALL", [c for c in conventions.ALL if c.name in ("paper", "consistent")])
+        assert len(conventions.ALL) == 2
     assert main([*argv[:i + 1], str(fresh), *argv[i + 2:]]) == 0
-    assert fresh.read_text() == committed.read_text(), f"{committed} is stale: run bash scripts/check.sh"
+    if not small:
+        assert fresh.read_text() == committed.read_text(), f"{committed} is stale: run bash scripts/check.sh"
+        return
+    got, want = json.loads(fresh.read_text()), json.loads(committed.read_text())
+    assert got["metadata"] == want["metadata"] and len(got["conventions"]) == 2
+    assert got["conventions"] == {code: want["conventions"][code] for code in got["conventions"]}, \
+        f"{committed} is stale: run bash scripts/check.sh"
+    assert json.dumps(got, indent=1) + "\n" == fresh.read_text()  # the committed file's layout

@@ -70,7 +70,31 @@ def _inputs_hash() -> str:
 _COMPUTED: dict[str, list[Check]] = {}
 
 
-def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
+#: Seconds each group took in a cold run (measured, docs/benchmarks.md): a pool starts the
+#: longest first so the two cores finish together; a group not listed counts as short.
+_COST = {"section3.eq20": 45, "section3.omega1": 31, "section2.spherical": 27, "section3.eq21": 19,
+         "section5.evenness": 18, "section3.limits": 16, "section2.eq11": 9, "section4.eq28-29": 7}
+
+
+def _group(name: str) -> tuple[str, list[Check]]:
+    """One group computed in a pool's worker: its checks, evidence and all, are computed in
+    this run (by the worker that returns them), never read from disk."""
+    factory = dict(check_factories())[name]
+    return name, list(factory())
+
+
+def _compute(names: list[str], workers: int, progress: bool | None) -> None:
+    """Fill _COMPUTED for ``names`` on ``workers`` processes (the package's pool), the longest first."""
+    from sphsym.executor import pool
+
+    order = sorted(names, key=lambda n: -_COST.get(n, 0))
+    with Progress(len(order), "check", show=progress) as bar, pool(min(workers, len(order))) as executor:
+        for i, (name, group) in enumerate(executor.map(_group, order), 1):
+            bar.step(i, name)
+            _COMPUTED[name] = group
+
+
+def run(*, progress: bool | None = None, reuse: bool = True, workers: int = 1) -> list[Check]:
     """Run every check; attach the recorded (step, exact) pairs.
 
     Check evidence is always recomputed, never read back from the on-disk cache: the cache
@@ -79,9 +103,15 @@ def run(*, progress: bool | None = None, reuse: bool = True) -> list[Check]:
     quick is the cache of the derivations the checks use, each checked against
     acb.integral before use.  With ``reuse`` a group already computed in this process is
     taken again (the report after the checks, the tests); ``--recompute`` redoes it.
+    With ``workers`` > 1 the groups still to compute run on that many processes, each
+    group's evidence computed by the worker that returns it (the rows are the same).
     """
     record = recorded()
     factories = check_factories()
+    missing = [name for name, _ in factories if not reuse or name not in _COMPUTED]
+    if workers > 1 and len(missing) > 1:
+        _compute(missing, workers, progress)
+        reuse, progress = True, False
     checks: list[Check] = []
     with Progress(len(factories), "check", show=progress) as bar:
         for i, (name, factory) in enumerate(factories, 1):
