@@ -67,18 +67,49 @@ def checks(pytestconfig):
     return ledger.run(progress=False, reuse=True, workers=os.cpu_count() or 1)
 
 
-def pytest_terminal_summary(terminalreporter):
-    """The count of hostile expressions hypothesis generated this run (issue 12 asks for it)."""
+def _tallies() -> dict[str, list]:
+    """What this process's hostile tests tried (module attributes), by name."""
     import sys
 
-    module = sys.modules.get("test_scenes") or sys.modules.get("tests.test_scenes")
-    if module is not None and getattr(module, "HOSTILE_TRIED", None):
-        terminalreporter.write_line(f"sphsym: {len(module.HOSTILE_TRIED)} hostile expressions tried by hypothesis "
-                                    f"(plus {len(module._FRAGMENTS)} fixed fragments)")
-    if module is not None and getattr(module, "SCENES_TRIED", None):
-        terminalreporter.write_line(f"sphsym: {len(module.SCENES_TRIED)} malformed scene files tried by hypothesis")
+    out: dict[str, list] = {}
+    scenes = sys.modules.get("test_scenes") or sys.modules.get("tests.test_scenes")
+    for name in ("HOSTILE_TRIED", "SCENES_TRIED"):
+        out[name] = list(getattr(scenes, name, None) or [])
+    out["FRAGMENTS"] = list(getattr(scenes, "_FRAGMENTS", None) or [])
     limits = sys.modules.get("test_hostile_limits") or sys.modules.get("tests.test_hostile_limits")
-    if limits is not None and getattr(limits, "TRIED", None):
-        slowest = max(limits.TRIED, key=lambda t: t[1])
-        terminalreporter.write_line(f"sphsym: {len(limits.TRIED)} hostile limit inputs tried, all refused; slowest "
+    out["LIMITS_TRIED"] = [list(t) for t in getattr(limits, "TRIED", None) or []]
+    return out
+
+
+_FROM_WORKERS: list[dict[str, list]] = []
+
+
+def pytest_sessionfinish(session):
+    """A pytest-xdist worker hands its tallies to the controller (which prints them)."""
+    if hasattr(session.config, "workeroutput"):
+        session.config.workeroutput["sphsym_tallies"] = _tallies()
+
+
+def pytest_testnodedown(node, error):
+    tallies = getattr(node, "workeroutput", {}).get("sphsym_tallies")
+    if tallies:
+        _FROM_WORKERS.append(tallies)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The count of hostile expressions hypothesis generated this run (issue 12 asks for it),
+    summed over the pytest-xdist workers when there are any."""
+    every = [_tallies(), *_FROM_WORKERS]
+    hostile = [x for t in every for x in t["HOSTILE_TRIED"]]
+    fragments = max((len(t["FRAGMENTS"]) for t in every), default=0)
+    scene_files = [x for t in every for x in t["SCENES_TRIED"]]
+    limits = [x for t in every for x in t["LIMITS_TRIED"]]
+    if hostile:
+        terminalreporter.write_line(f"sphsym: {len(hostile)} hostile expressions tried by hypothesis "
+                                    f"(plus {fragments} fixed fragments)")
+    if scene_files:
+        terminalreporter.write_line(f"sphsym: {len(scene_files)} malformed scene files tried by hypothesis")
+    if limits:
+        slowest = max(limits, key=lambda t: t[1])
+        terminalreporter.write_line(f"sphsym: {len(limits)} hostile limit inputs tried, all refused; slowest "
                                     f"refusal {slowest[1]:.2f} s as a whole process ({slowest[0]})")
