@@ -35,7 +35,7 @@ from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.estimate import Estimate
 from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting
-from sphsym.model.shape import h0, sphere, theta
+from sphsym.model.shape import h0, phi, sphere, theta
 from sphsym.model.symbols import omega
 
 
@@ -148,7 +148,7 @@ class Point:
             from sphsym.derivation.integrand import Integrand
 
             angular = Integrand(self.shape, conv, profile).angular(k, l).subs({**self._symbols(), h0: 1})
-            if sp.simplify(angular) == 0:
+            if not _nonzero_somewhere(angular) and sp.simplify(angular) == 0:
                 return _exact_zero()
             return product_rule_2d(angular, self.digits - GUARD_DIGITS)
         d = derive(k, l, conv, self._derive_shape(), profile)
@@ -233,6 +233,26 @@ def _pole_at_equator(integrand: sp.Expr) -> bool:
         except (ZeroDivisionError, ValueError, TypeError):
             return True
     return not mpmath.isfinite(nearer) or nearer > 1e10 * max(near, 1)
+
+
+#: Directions (theta, phi) away from the poles, the equator and the symmetry planes, where a
+#: phi-dependent integrand is tried before SymPy is asked whether it vanishes identically.
+_PROBES = ((sp.Rational(5, 7), sp.Rational(3, 11)), (sp.Rational(19, 13), sp.Rational(41, 9)))
+
+
+def _nonzero_somewhere(angular: sp.Expr) -> bool:
+    """True when ``angular`` (in theta and phi) is shown not to vanish identically: its value at a
+    probe direction, evaluated by evalf with strict error control to 30 digits, is clearly not 0.
+    One nonzero value proves it, so ``sp.simplify`` (0.1-0.3 s at every point of a phi-dependent
+    scene) is asked only when every probe is zero or undecided; the answer is the same."""
+    for t, p in _PROBES:
+        try:
+            v = angular.subs({theta: t, phi: p}).evalf(30, strict=True)
+        except (ArithmeticError, ValueError, TypeError, sp.PrecisionExhausted):
+            continue
+        if v.is_Number and v.is_finite and abs(v) > sp.Float("1e-20"):
+            return True
+    return False
 
 
 def _odd_in_u(integrand: sp.Expr) -> bool:
