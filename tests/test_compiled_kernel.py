@@ -8,6 +8,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import sphsym
 from sphsym.api.compiled_kernel import _source, gradients
@@ -33,7 +34,7 @@ def _agree(ker, h: float = 1.3, n: int = 4000, seed: int = 0) -> float:
     return float(np.max(np.abs(a[ok] - b[ok])) / np.max(np.abs(b[ok])))
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=examples(12), deadline=None)
 @given(st.sampled_from(CHAIN), st.sampled_from(PROFILES), st.sampled_from(["0.5", "1", "2", "3/2"]))
 def test_compiled_equals_numpy_on_the_paper_family(conv, profile, omega):
     from sphsym.model.profile import PROFILES as REGISTRY

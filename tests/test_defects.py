@@ -13,6 +13,7 @@ import mpmath
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 from sphsym.api.analysis import roots
 from sphsym.api.quantities import QUANTITIES, integral
@@ -50,7 +51,7 @@ near_one = st.builds(lambda k, sign, m: 1 + sign * Fraction(m, 10 ** k),
                      st.integers(2, 40), st.sampled_from([-1, 1]), st.integers(1, 9))
 
 
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(w=near_one, name=st.sampled_from(["dvx", "dvz", "Sxx", "Szz", "Ez", "Ezcorr"]),
        digits=st.sampled_from([15, 30, 60, 200, 1000]))
 def test_bound_contains_an_independent_reference_near_one(w, name, digits):

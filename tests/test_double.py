@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import omegas
+from strategies import examples, omegas
 
 import sphsym
 import sphsym.api.values
@@ -29,7 +29,7 @@ def _reference(quantity: str, convention: str, w: float) -> mpmath.mpf:
         return est.mid * Fraction(2, 3)
 
 
-@settings(max_examples=60)
+@settings(max_examples=examples(60))
 @given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]),
        convention=st.sampled_from(["paper", "chain-angular-ratio", "reciprocal-volume-ratio", "chain-volume-full"]))
 def test_double_within_its_error_estimate(w, quantity, convention):
@@ -39,7 +39,7 @@ def test_double_within_its_error_estimate(w, quantity, convention):
     assert abs(Fraction(float(r.value[0])) - ref) <= r.error[0]
 
 
-@settings(max_examples=10)
+@settings(max_examples=examples(10))
 @given(w=omegas(near_one=False, near_roots=False, low=-12, high=12), quantity=st.sampled_from(["dvx", "dvz"]))
 def test_double_at_the_ends(w, quantity):
     x = float(w)
@@ -70,7 +70,7 @@ def test_four_ulp_up_to_condition_1000(quantity):
     assert worst <= 4
 
 
-@settings(max_examples=30)
+@settings(max_examples=examples(30))
 @given(w=omegas(low=-6, high=6), quantity=st.sampled_from(["dvx", "dvz"]))
 def test_double_without_extended_within_its_estimate(w, quantity):
     x = float(w)
@@ -99,7 +99,7 @@ def test_docstring_examples():
         assert tried > 0 and failures == 0
 
 
-@settings(max_examples=12)
+@settings(max_examples=examples(12))
 @given(w=omegas(), quantity=st.sampled_from(["dvx", "dvz"]),
        method=st.sampled_from(["closed-mpmath", "closed-mpmath-2f1", "quad-mpmath"]))
 def test_mpmath_paths_within_their_estimates(w, quantity, method):

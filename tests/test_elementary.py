@@ -8,7 +8,7 @@ import pytest
 from flint import arb, ctx
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strategies import omegas
+from strategies import examples, omegas
 
 from sphsym.api.quantities import integral
 from sphsym.derivation.closedform import NoElementaryForm, elementary_form
@@ -46,7 +46,7 @@ def test_elementary_against_hypergeometric(w, quantity, convention, digits):
         assert fast.radius <= abs(fast.mid) * Fraction(1, 10 ** (digits + 1))
 
 
-@settings(max_examples=8)
+@settings(max_examples=examples(8))
 @given(w=omegas(near_one=False, near_roots=False), quantity=st.sampled_from(["dvx", "dvz"]))
 def test_elementary_at_the_ends_against_acb_integral(w, quantity):
     d = integral(quantity, parse("paper"))

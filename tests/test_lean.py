@@ -14,6 +14,7 @@ from fractions import Fraction
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import sphsym
 from sphsym.api import lean, values
@@ -42,7 +43,7 @@ def _fields(r: sphsym.Result) -> tuple:
     return r.value, r.error_bound, r.bound, r.method, r.rigorous, r.omega, r.gamma, r.convention
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(name=st.sampled_from(("dvx", "dvz")), omega=omegas(), convention=st.sampled_from(CONVENTIONS),
        profile=st.sampled_from(PROFILES), digits=st.integers(1, 60),
        gamma=st.sampled_from((None, "2", "1.4", Fraction(7, 5), "1.000001")))
@@ -92,7 +93,7 @@ def test_no_plan_where_the_general_path_must_run():
     assert lean.plan("dvz", (2, 2), s, "auto") is not None
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=examples(15), deadline=None)
 @given(ws=st.lists(omegas(), min_size=1, max_size=12), convention=st.sampled_from(CONVENTIONS),
        digits=st.integers(1, 60), name=st.sampled_from(("dvx", "dvz", "Szz")))
 def test_the_batch_gives_what_value_gives(ws, convention, digits, name):

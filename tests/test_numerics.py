@@ -6,6 +6,7 @@ import mpmath
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 from sphsym.api.quantities import integral
 from sphsym.evaluation.closed import closed_form_arb
@@ -22,7 +23,7 @@ def _omega(exponent: float) -> Fraction:
         Fraction(10**8) if exponent > 0 else Fraction(1, 10**8))
 
 
-@settings(max_examples=20)
+@settings(max_examples=examples(20))
 @given(
     exponent=st.floats(min_value=-8, max_value=8),
     digits=st.integers(min_value=15, max_value=100),
@@ -41,7 +42,7 @@ def test_closed_form_against_arb_quadrature(exponent, digits, quantity, conventi
         assert abs(closed.mid - enclosure.mid) <= closed.radius + enclosure.radius
 
 
-@settings(max_examples=20)
+@settings(max_examples=examples(20))
 @given(
     exponent=st.floats(min_value=-8, max_value=8),
     digits=st.integers(min_value=15, max_value=60),
@@ -137,7 +138,7 @@ _decimalish = st.builds(lambda m, e: Fraction(m) * Fraction(10) ** e, st.integer
                         st.integers(-40, 40))  # ties and carries: 9.995, 0.5 ulp exactly, ...
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=examples(400), deadline=None)
 @given(mid=st.one_of(_dyadic, _decimalish, st.fractions()), rad=st.one_of(st.just(Fraction(0)), _dyadic.map(abs),
        _decimalish.map(abs)), status=st.sampled_from(["relative", "absolute", "exact"]),
        digits=st.integers(1, 60))

@@ -6,6 +6,7 @@ import mpmath
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 from sphsym.api.values import value
 from sphsym.derivation import cartesian
@@ -39,7 +40,7 @@ def _odd(shape, conv, k):
                  ranges={"r": (0.02, 0.3)}).equal
 
 
-@settings(max_examples=6)
+@settings(max_examples=examples(6))
 @given(a=ratios, b=ratios, k=st.sampled_from([0, 1, 2]), rotate=st.booleans(),
        conv=st.sampled_from(["chain-angular-ratio", "consistent", "chain-volume-full"]))
 def test_gradient_is_odd_for_even_shapes(a, b, k, rotate, conv):
@@ -49,7 +50,7 @@ def test_gradient_is_odd_for_even_shapes(a, b, k, rotate, conv):
     assert _odd(shape, parse(conv), k)
 
 
-@settings(max_examples=4)
+@settings(max_examples=examples(4))
 @given(eps=st.fractions(min_value=Fraction(1, 10), max_value=Fraction(1, 2), max_denominator=10))
 def test_gradient_is_not_odd_for_an_egg(eps):
     egg = custom("egg", h0 * (1 + sp.Rational(eps) * sp.cos(theta)))
@@ -57,7 +58,7 @@ def test_gradient_is_not_odd_for_an_egg(eps):
     assert not _odd(egg, parse("chain-angular-ratio"), 2)
 
 
-@settings(max_examples=10)
+@settings(max_examples=examples(10))
 @given(conv=st.sampled_from(ALL), quantity=st.sampled_from(["dvx", "dvz"]),
        gamma=st.fractions(min_value=Fraction(11, 10), max_value=3, max_denominator=20),
        digits=st.integers(min_value=10, max_value=60))
@@ -83,7 +84,7 @@ def _kernel_mass(shape, normalisation):
 moderate = st.fractions(min_value=Fraction(1, 2), max_value=2, max_denominator=7)
 
 
-@settings(max_examples=5)
+@settings(max_examples=examples(5))
 @given(a=moderate, b=moderate)
 def test_normalisation_of_w(a, b):
     chi = (sp.Rational(a), sp.Rational(b), 1 / (sp.Rational(a) * sp.Rational(b)))
@@ -95,7 +96,7 @@ def test_normalisation_of_w(a, b):
     assert abs(mass - float(a * b)) < 1e-9  # volume not kept: mass = chi_x chi_y chi_z
 
 
-@settings(max_examples=6)
+@settings(max_examples=examples(6))
 @given(k=st.integers(min_value=6, max_value=12))
 def test_asymptotes_of_the_printed_equations(k):
     big, small = f"1e{k}", f"1e-{k}"

@@ -13,6 +13,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 from sphsym.apps import scenes
 from sphsym.apps.cli import main
@@ -217,7 +218,7 @@ _FRAGMENTS = ["().__class__", "__import__('os')", "__builtins__", "lambda x: x",
               "1e400", "0x10", "1_000", "h0*theta", "sin(phi)", "P4(cos(theta))", "+", "*", ","]
 
 
-@settings(max_examples=300)  # each is parsed in well under a millisecond
+@settings(max_examples=examples(300))  # each is parsed in well under a millisecond
 @given(st.lists(st.sampled_from(_FRAGMENTS), min_size=1, max_size=6).map(" ".join))
 def test_hostile_expressions_never_run_code_and_end_quickly(text):
     HOSTILE_TRIED.append(text)
@@ -459,7 +460,7 @@ _VALUES = st.one_of(
 )
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(150), deadline=None)
 @given(st.lists(st.tuples(st.sampled_from(_KEYS), _VALUES), max_size=6),
        st.sampled_from(["", "[shape]\n", "[outputs]\n", "[profile]\n", "[shape]\npreset = \"paper-ellipsoid\"\n"]))
 def test_malformed_scene_files_are_refused_in_one_line_or_loaded(pairs, table):

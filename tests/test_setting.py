@@ -13,6 +13,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 from sphsym.api.engine import Point
 from sphsym.api.quantities import BY_FAMILY
@@ -138,7 +139,7 @@ def shape_points(draw, reciprocal: bool):
     return "triaxial " + ":".join(map(str, chi)), shape, {}
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=examples(12), deadline=None)
 @given(data=st.data())
 def _every_evaluation_is_a_value_or_a_refusal(data):
     conv = data.draw(st.sampled_from(ALL), label="convention")
