@@ -63,8 +63,10 @@ def checks(pytestconfig):
     assert folder is not None
     fresh = not any(folder.glob("check-*"))
     pytestconfig.sphsym_checks_computed = fresh  # read by the test that the stored groups agree
-    # The groups on every core, each computed (evidence and all) by the worker that returns it.
-    return ledger.run(progress=False, reuse=True, workers=os.cpu_count() or 1)
+    # Alone, the groups run on every core, each computed (evidence and all) by the worker that
+    # returns it; under pytest-xdist the other worker has the other core, so they run here.
+    workers = 1 if os.environ.get("PYTEST_XDIST_WORKER") else os.cpu_count() or 1
+    return ledger.run(progress=False, reuse=True, workers=workers)
 
 
 def _tallies() -> dict[str, list]:

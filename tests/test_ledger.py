@@ -4,6 +4,7 @@ the recorded pairs matched, the checked-in report current, and the stored groups
 from __future__ import annotations
 
 import json
+import os
 import tomllib
 from pathlib import Path
 
@@ -101,14 +102,30 @@ def test_eq32_reason_names_every_reading(by_id):
         assert coefficient in ev, coefficient
 
 
-def test_a_group_computed_in_this_process_is_the_pool_s(checks):
-    """The session ran the ledger on a process pool (tests/conftest.py); one group computed
-    here, serially, gives the same rows, evidence included."""
-    name = "section4.eq22-24"
-    _, here = ledger._group(name)
-    pooled = [c for c in checks if c.id in {h.id for h in here}]
-    record = ledger.recorded()
-    for c in here:
-        c.recorded = ledger.recorded_pair(record.get(c.id))
-    assert here and [c.as_dict() for c in here] == [c.as_dict() for c in pooled]
-    assert [c.evidence for c in here] == [c.evidence for c in pooled]
+def test_groups_run_on_a_pool_give_the_rows_of_the_session(checks, monkeypatch):
+    """ledger.run(workers=2): each group computed, evidence and all, by the pool's worker that
+    returns it, gives the rows the session's run gave (two short groups, on a fresh memo)."""
+    names = ("section2.eq1-7", "section4.eq22-24")
+    factories = [(n, f) for n, f in ledger.check_factories() if n in names]
+    monkeypatch.setattr(ledger, "check_factories", lambda: factories)
+    monkeypatch.setattr(ledger, "_COMPUTED", {})
+    monkeypatch.setattr(ledger, "_group", _group_in_a_worker)
+    pooled = ledger.run(progress=False, workers=2)
+    assert {n for n, _ in factories} == set(names) and set(ledger._COMPUTED) == set(names)
+    workers = {c.evidence.rsplit(" [pid ", 1)[1] for c in pooled}
+    assert f"{os.getpid()}]" not in workers, "a group was computed in this process, not by the pool"
+    session = {c.id: c for c in checks}
+    for c in pooled:
+        c.evidence = c.evidence.split(" [pid ")[0]
+    assert pooled and [c.as_dict() for c in pooled] == [session[c.id].as_dict() for c in pooled]
+
+
+def _group_in_a_worker(name):
+    """ledger._group, its evidence marked with the process that computed it."""
+    name, group = _GROUP(name)
+    for c in group:
+        c.evidence += f" [pid {os.getpid()}]"
+    return name, group
+
+
+_GROUP = ledger._group
