@@ -25,8 +25,8 @@ done
 # The particle-lattice study (its figures and summary go into the report).
 mkdir -p reports/kernels
 for scene in kernel-paper-ellipsoid kernel-triaxial kernel-rotated-tensor kernel-egg; do
-  .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv"
+  .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv" --figure "reports/kernels/$scene.png"
 done
-.venv/bin/sphsym conservation --out reports/conservation.csv
+.venv/bin/sphsym conservation --out reports/conservation.csv --figure reports/conservation.png
 .venv/bin/sphsym lattice --scene scenes/particles.toml --out reports
 .venv/bin/sphsym report --out reports

@@ -23,7 +23,7 @@ POINTS = ["1", "2", "0.5", "1e-300", "1e300", "0.86", "1.36", "0.8601", "1.00000
 def test_the_fast_path_is_the_sympy_path(name, convention):
     value(name, "2", convention=convention)  # the SymPy path stores the program
     for omega in POINTS:
-        for digits, gamma in ((1, None), (15, "7/5"), (30, None), (200, "1.4"), (5000, None)):
+        for digits, gamma in ((1, None), (15, "7/5"), (30, None), (200, "1.4"), (5000, None)):  # derived here: every digit
             slow = value(name, omega, digits=digits, gamma=gamma, convention=convention)
             quick = fast.value(name, omega, digits=digits, gamma=gamma, convention=convention)
             assert quick is not None
@@ -64,10 +64,14 @@ def test_a_forged_program_is_refused():
     assert fast.value("dvx", "2", convention="chain-volume-ratio") is None
 
 
-def test_the_command_line_value_imports_no_sympy():
+def test_the_command_line_value_confirms_the_program_by_an_integrand_it_derives():
+    """Issue 29: a stored program is confirmed at the answer's own precision by acb.integral of
+    the u-integrand derived in the process (SymPy: the entry's own integrand is no
+    authority)."""
     value("dvz", "2")
     code = ("import sys\nfrom sphsym.apps.cli import main\nassert main(['value', 'dvz', '--omega', '2']) == 0\n"
-            "assert 'sympy' not in sys.modules, 'sympy was imported'\n")
+            "from sphsym.derivation import closedform\nfrom sphsym.api import fast\n"
+            "assert fast._INTEGRANDS, 'no integrand derived'\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ))
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("dvz(omega=2, gamma=5/3, paper) = 0.96817646582536916947")

@@ -30,7 +30,7 @@ from typing import Any
 from flint import ctx
 
 from sphsym.api.result import Result, result_of
-from sphsym.derivation.cache import store, stored
+from sphsym.derivation.cache import derived_here, discard_entry, store, stored, vouch
 from sphsym.evaluation.estimate import to_arb
 from sphsym.evaluation.precision import certified_form
 from sphsym.evaluation.program import Node, ProgramError, build, build_integrand, disagreement
@@ -42,6 +42,10 @@ DEFAULT_GAMMA = Fraction(5, 3)
 DEFAULT_CONVENTION = "paper"
 #: Guard digits an integral quantity is evaluated with (``quantities._integral``).
 GUARD_DIGITS = 2
+#: The confirming integral (:func:`_confirmed`): up to these digits, and with these more (the
+#: values of :mod:`sphsym.evaluation.methods`, repeated here so this module needs no SymPy to load).
+QUAD_CHECK_DIGITS = 300
+CHECK_GUARD_DIGITS = 10
 
 
 #: The cache namespace of programs and the layout of an entry (part of its key, so an entry
@@ -85,6 +89,8 @@ def remember(name: str, conv: Convention, derivation: Any) -> None:
         return
     if stored(PROGRAM, _parts(name, conv)) != data:
         store(PROGRAM, _parts(name, conv), data)
+    else:
+        vouch(PROGRAM, _parts(name, conv))  # what is stored is what this process derived
 
 
 def _decoded(entry: Any) -> tuple[Node, str, Any]:
@@ -139,8 +145,58 @@ def value(name: str, omega: object, *, gamma: object = None, digits: object = 30
         with ctx.workprec(prec):
             return f(to_arb(x))
 
-    est = certified_form(at, kind, w, d + GUARD_DIGITS).scaled(g - 1)
-    return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est)
+    here = derived_here(PROGRAM, _parts(name, conv))
+    if not here and d + GUARD_DIGITS > QUAD_CHECK_DIGITS:
+        return None  # no confirming integral at this precision here: the SymPy path derives it again
+    est = certified_form(at, kind, w, d + GUARD_DIGITS)
+    if not here:
+        verdict = _confirmed(name, conv, est, x, d + GUARD_DIGITS)
+        if verdict == "apart":
+            discard_entry(PROGRAM, _parts(name, conv), f"its value at omega = {float(x):.6g} misses acb.integral's "
+                          f"at {d + GUARD_DIGITS} digits")
+            _PROGRAMS.pop((name, conv.code), None)
+        if verdict != "inside":
+            return None  # not confirmed (an exact value, a ball next to the integral's): the SymPy path
+    return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est.scaled(g - 1))
+
+
+def _confirmed(name: str, conv: Convention, est: Any, omega: Fraction, digits: int) -> str:
+    """"inside" when acb.integral of the u-integrand derived in this process (SymPy: the stored
+    program carries its own integrand, which a writer of the cache could change with the form),
+    at ``omega`` and :data:`CHECK_GUARD_DIGITS` more digits, lies inside ``est`` (then the truth
+    is in ``est``), "apart" when the two balls are disjoint (the entry is wrong), else
+    "unknown".  This is the check at the precision of the answer the cache's rule asks for."""
+    from sphsym.api.quantities import quantity
+    from sphsym.derivation.integrand import Integrand
+    from sphsym.errors import NotCertified
+    from sphsym.evaluation.methods import contains, disjoint
+    from sphsym.evaluation.quadrature import quad_arb
+    from sphsym.model.profile import monaghan_lattanzio
+    from sphsym.model.shape import paper_ellipsoid
+    from sphsym.model.symbols import omega as omega_symbol
+
+    axis = quantity(name).axis
+    if axis is None:
+        return "unknown"
+    integrand = _integrand(axis, conv, Integrand, paper_ellipsoid, monaghan_lattanzio)
+    try:
+        check = quad_arb(integrand, omega_symbol, omega, digits + CHECK_GUARD_DIGITS)
+    except NotCertified:
+        return "unknown"
+    if contains(est, check):
+        return "inside"
+    return "apart" if disjoint(est, check) else "unknown"
+
+
+_INTEGRANDS: dict[tuple, Any] = {}
+
+
+def _integrand(axis: tuple[int, int], conv: Convention, integrand: Any, shape: Any, profile: Any) -> Any:
+    """The u-integrand of ``axis`` under ``conv`` for the paper's kernel, derived now (once per process)."""
+    known = _INTEGRANDS.get((axis, conv.code))
+    if known is None:
+        known = _INTEGRANDS[(axis, conv.code)] = integrand(shape(), conv, profile()).in_u(*axis)
+    return known
 
 
 __all__ = ["AT_ONE", "DEFAULT_CONVENTION", "DEFAULT_GAMMA", "GUARD_DIGITS", "LAYOUT", "PROGRAM", "remember",

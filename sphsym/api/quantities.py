@@ -18,7 +18,7 @@ from fractions import Fraction
 from flint import ctx
 
 from sphsym.api.engine import Point
-from sphsym.derivation.store import Derivation, derive
+from sphsym.derivation.store import Derivation, derive, trusted
 from sphsym.derivation.twobody import VARIANTS, coefficient
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.estimate import Estimate
@@ -94,7 +94,9 @@ def integral(name: str, conv: Convention, setting: Setting | None = None) -> Der
     if setting is not None and not isinstance(setting.shape, str):
         raise Unsupported(f"{name}: closed forms in omega are derived for a family in omega; "
                           f"{setting.shape_name} is a fixed shape")
-    return derive(*q.axis, conv, None, None if setting is None else setting.profile)
+    # trusted: what this feeds (roots, limits, arrays, the stored program) has no check of its own
+    # at its precision, so a derivation read from disk is made again first (store.trusted).
+    return trusted(derive(*q.axis, conv, None, None if setting is None else setting.profile))
 
 
 def _dv(k: int) -> Callable[[Point], Estimate]:

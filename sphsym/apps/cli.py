@@ -18,7 +18,7 @@ from fractions import Fraction
 from pathlib import Path
 
 from sphsym.api.result import JSON_KEYS
-from sphsym.apps.outputs import folder, output, outputs
+from sphsym.apps.outputs import companion, folder, output, outputs
 from sphsym.errors import SphsymError
 from sphsym.model import inputs
 from sphsym.version import __version__
@@ -124,6 +124,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
                         "kernel, with the verdict")
     ck.add_argument("scene", help="the scene file (its profile, shape, conventions, grid and digits)")
     ck.add_argument("--out", default="-", help="CSV file for the moments (default - : after the summary, on stdout)")
+    _figure_option(ck)
     ck.add_argument("--allow-code", action="store_true", help="let a scene's [kernel] python = \"MODULE:FUNCTION\" "
                     "run: importing the user's module runs its code")
 
@@ -132,6 +133,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     cs.add_argument("--lattice", default="glass", help="sc, bcc, fcc or glass (default glass)")
     cs.add_argument("--seed", default="0", help="seed of the tensor field (default 0)")
     cs.add_argument("--out", default="-", help="CSV file (default - : standard output)")
+    _figure_option(cs)
 
     pf = sub.add_parser("profiles", help="which results depend on the kernel profile, computed for every profile")
     pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
@@ -176,6 +178,16 @@ def _setting_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", help="kernel profile (default monaghan-lattanzio; see sphsym profiles)")
     p.add_argument("--scene", metavar="FILE.toml", help="take the profile, shape, convention and gamma from a scene "
                    "file; the command's own options replace the scene's grid")
+
+
+def _figure_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--figure", metavar="PATH", help="the figure beside the CSV (default: the --out path with .png, "
+                   "which must not exist yet; a PATH named here is replaced; none: no figure; no figure when --out "
+                   "is - or a device). Both files are checked before the work")
+
+
+def _figure_written(figure) -> None:
+    print(f"sphsym: wrote the figure {figure.given}", file=sys.stderr)
 
 
 def _budget_option(p: argparse.ArgumentParser) -> None:
@@ -279,14 +291,18 @@ def _check_kernel(args: argparse.Namespace) -> int:
     scene = scenes.load(args.scene)
     target = output(args.out, "--out")
     if scene.user_kernel is not None:
+        if args.figure not in (None, "none"):
+            raise inputs.InputError("--figure: a scene with user code ([kernel]) gets no figure; drop --figure")
         return _check_user_kernel(args, scene, target)
+    figure = companion(target, args.figure)  # the consistency figure beside the table, checked now
     summary, rows = scenes.kernel_check(scene)
     print(scenes.summary_text(summary))
-    if args.out != "-" and rows:  # the consistency figure beside the table
+    if figure is not None and rows:
         from sphsym.apps.figures import consistency_figure
 
         consistency_figure(rows, f"{scene.name}: distance from $F=-I$, $N=1$, $\\int\\nabla W=0$",
-                           Path(args.out).with_suffix(".png"))
+                           Path(figure.given))
+        _figure_written(figure)
     target.write(scenes.kernel_check_csv(scene, rows, " ".join(["sphsym", *_without_out(args.argv)]), summary))
     return 0
 
@@ -341,12 +357,14 @@ def _conservation(args: argparse.Namespace) -> int:
     if not args.seed.isascii() or not args.seed.isdigit() or len(args.seed) > 9:
         raise inputs.InputError(f"seed = {inputs.short_input(args.seed)}; accepted: an integer 0..999999999")
     target = output(args.out, "--out")
+    figure = companion(target, args.figure)  # against h0/dx and the anisotropy, checked now
     rows = measure(lattice=args.lattice, seed=int(args.seed))
-    if args.out != "-":  # the figure beside the table: against h0/dx and the anisotropy
+    if figure is not None:
         from sphsym.api.conservation import sweeps
         from sphsym.apps.figures import conservation_figure
 
-        conservation_figure(sweeps(lattice=args.lattice, seed=int(args.seed)), Path(args.out).with_suffix(".png"))
+        conservation_figure(sweeps(lattice=args.lattice, seed=int(args.seed)), Path(figure.given))
+        _figure_written(figure)
     meta = {"generator": f"sphsym {__version__}", "command": " ".join(["sphsym", *_without_out(args.argv)]),
             "setting": "unit density and mass, u = 1 + C.x with C = (0.1, 0.2, 0.3), gamma = 5/3, cubic spline, "
                        "every particle its own tensor G(x) (det G = 1), h0 = 1.3 spacings",

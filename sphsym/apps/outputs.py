@@ -16,6 +16,10 @@
   (a link to ``/dev/zero`` must not be copied anywhere).
 * A folder, a missing or unwritable parent folder, or two outputs that are the same
   file is an :class:`~sphsym.errors.InputError` at once, before any computation.
+* A companion file (the figure beside a CSV, :func:`companion`) is checked by the same
+  rules at the same time, and is never a file the user did not name: its default path
+  (the CSV's with ``.png``) must not exist yet; ``--figure PATH`` names it (then it is
+  replaced like ``--out``), ``--figure none`` writes none.
 """
 
 from __future__ import annotations
@@ -124,6 +128,37 @@ def outputs(*given: tuple[str | os.PathLike | None, str]) -> list[Output | None]
     return out
 
 
+def companion(primary: Output, figure: str | None, suffix: str = ".png") -> Output | None:
+    """The figure written beside ``primary`` (checked now, before any work), or None.
+
+    ``figure`` is what ``--figure`` gave: None for the default (``primary``'s path with
+    ``suffix``; none when ``primary`` is standard output or a device, which have no path
+    to put a figure beside), ``none`` for no figure, else a path the user named.  A
+    default path that already exists is refused, not replaced: the user did not name
+    it (coreutils never writes a file it was not asked to); naming it replaces it.
+    """
+    if figure == "none":
+        return None
+    if figure is not None:
+        named = output(figure, "--figure")
+        if named.kind == "stdout":
+            raise InputError("--figure -: a figure cannot go to standard output; give a file name, or none")
+    elif primary.kind != "file":
+        return None
+    else:
+        derived = str(Path(primary.given).with_suffix(suffix))
+        if derived == primary.given:
+            raise InputError(f"--out {primary.given}: the figure would be the same file; give the table another "
+                             f"suffix, or --figure PATH, or --figure none")
+        if os.path.lexists(derived):
+            raise InputError(f"the figure {derived} (from --out {primary.given}) already exists and was not named; "
+                             f"give --figure {derived} to replace it, another --figure PATH, or --figure none")
+        named = output(derived, "the figure")
+    if named.kind != "stdout" and _identity(named) == _identity(primary):
+        raise InputError(f"{primary.given} and {named.given} are the same file; give two different outputs")
+    return named
+
+
 def folder(given: str | os.PathLike, what: str = "output folder") -> Path:
     """An existing folder that can be written (checked by creating a file in it)."""
     path = Path(given)
@@ -210,4 +245,4 @@ def write_binary(path: str | os.PathLike, fill: Callable[[BinaryIO], object], wh
     output(path, what).write_with(fill)
 
 
-__all__ = ["Output", "atomic_write", "folder", "output", "outputs", "write_binary"]
+__all__ = ["Output", "atomic_write", "companion", "folder", "output", "outputs", "write_binary"]

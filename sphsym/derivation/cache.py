@@ -99,6 +99,9 @@ _NONBLOCK = getattr(os, "O_NONBLOCK", 0)
 _warned: set[str] = set()
 #: Full keys of the entries checked (or built) in this process: checked once, then trusted.
 _verified: set[str] = set()
+#: Full keys of the entries this process built, wrote or found equal to what it derived: trusted
+#: at every precision (the check once per process above is at about 20 digits only).
+_derived_here: set[str] = set()
 
 
 def cache_dir() -> Path | None:
@@ -366,6 +369,18 @@ def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any, *, pl
         raise
 
 
+def discard_entry(namespace: str, parts: tuple, reason: str) -> None:
+    """Remove the entry of (``namespace``, ``parts``) after a check at the precision of a value
+    it fed failed (after it was read), naming it on stderr once; recomputing is the caller's."""
+    where = _trusted_folder()
+    if where is None:
+        return
+    full = full_key(namespace, *parts)
+    _verified.discard(full)
+    _derived_here.discard(full)
+    _reject(where[0] / f"{namespace}-{full[:32]}{SUFFIX}", reason)
+
+
 def _reject(path: Path, reason: str | None) -> None:
     """Discard an entry that failed its independent check, and say so once per entry
     (``reason`` None: the entry is malformed for its reader, a plain miss, not said)."""
@@ -430,6 +445,7 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
             _reject(path, None if reason is _MISS else reason)
     value = build()
     _verified.add(full)  # built here: nothing to check
+    _derived_here.add(full)
     from sphsym.derivation.serial import Unencodable
 
     try:
@@ -474,6 +490,21 @@ def store(namespace: str, parts: tuple, data: Any) -> None:
     except (OSError, TypeError, ValueError):
         return
     _verified.add(full)  # written by this process from what it derived
+    _derived_here.add(full)
+
+
+def vouch(namespace: str, parts: tuple) -> None:
+    """Say that the entry of (``namespace``, ``parts``) holds what this process derived (the
+    caller compared it): :func:`derived_here` is then True for it."""
+    full = full_key(namespace, *parts)
+    _verified.add(full)
+    _derived_here.add(full)
+
+
+def derived_here(namespace: str, parts: tuple) -> bool:
+    """Whether this process built, wrote or vouched for that entry: a value read from it needs no
+    check at its own precision (one read from disk only otherwise, docs/trust.md)."""
+    return full_key(namespace, *parts) in _derived_here
 
 
 def clear() -> int:
@@ -546,5 +577,5 @@ def _is_secret(name: str, dfd: int) -> bool:
     return stat.S_ISREG(st.st_mode) and _private(st) and st.st_size <= 2 * SECRET_BYTES
 
 
-__all__ = ["ENGINE_SOURCES", "FORMAT", "SUFFIX", "cache_dir", "cached", "clear", "full_key", "key",
-           "source_hash", "store", "stored"]
+__all__ = ["ENGINE_SOURCES", "FORMAT", "SUFFIX", "cache_dir", "cached", "clear", "derived_here", "discard_entry",
+           "full_key", "key", "source_hash", "store", "stored", "vouch"]

@@ -29,22 +29,22 @@ class Noise:
     second_moment: sp.Expr  # J(omega) = int_0^pi I_z^2 dtheta, closed form
 
 
+# Not kept in the disk cache (issue 29): an entry would have to be checked against I_z derived
+# again (exactly: only I_z^2 is used, so at every precision), which measured slower (2.0 s
+# against 1.5 s CPU for E_z at omega = 2) than deriving it; a stored I_z could otherwise move
+# every digit of E_z.  Entries named noise-* of earlier versions are never read.
+
 @lru_cache(maxsize=16)
 def derive(conv: Convention) -> Noise:
-    from sphsym.derivation.cache import cached
-
-    return cached("noise", (conv.code,), lambda: _derive(conv), types=(Noise, Convention))
+    """J(omega) = int_0^pi I_z^2 dtheta in closed form, derived in this process (memory, SymPy)."""
+    return _derive(conv)
 
 
 @lru_cache(maxsize=32)
 def contribution(shape: Shape, conv: Convention, profile: KernelProfile | None = None) -> sp.Expr:
     """I_z(theta) of Eq. 25 for an axisymmetric ``shape`` (C_z = 1, gamma - 1 cancelled):
-    the theta-integrand of dv_z/dt over the kernel volume in that direction (memory, disk, SymPy)."""
-    from sphsym.derivation.cache import cached
-
-    profile = profile or monaghan_lattanzio()
-    return cached("noise-contribution", (conv.code, shape.h, profile.pieces),
-                  lambda: _contribution(shape, conv, profile))
+    the theta-integrand of dv_z/dt over the kernel volume in that direction (memory, SymPy)."""
+    return _contribution(shape, conv, profile or monaghan_lattanzio())
 
 
 def _contribution(shape: Shape, conv: Convention, profile: KernelProfile) -> sp.Expr:

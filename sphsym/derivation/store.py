@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from sphsym.derivation.cache import cached
+from sphsym.derivation.cache import cached, derived_here, discard_entry, vouch
 from sphsym.derivation.closedform import (
     AsinhRatio,
     AtanRatio,
@@ -58,28 +58,93 @@ class Derivation:
 @lru_cache(maxsize=64)
 def derive(k: int, l: int, conv: Convention, shape: Shape | None = None,
            profile: KernelProfile | None = None) -> Derivation:
-    """The derivation of int x^l dw/dx^k d^3x under ``conv`` (memory, then disk cache, then SymPy)."""
+    """The derivation of int x^l dw/dx^k d^3x under ``conv`` (memory, then disk cache, then SymPy).
+
+    One read from disk is a hint: its integrand must equal the one derived now (exactly;
+    the integrand is cheap, the reduction is what the cache saves), its forms must agree
+    with acb.integral of it at about 20 digits (:func:`_disagreement`), and it is marked
+    (:func:`from_disk`) so every certified value it feeds is confirmed at that value's own
+    point and precision (:mod:`sphsym.evaluation.methods`) or taken from :func:`trusted`.
+    """
     profile = profile or monaghan_lattanzio()
     # The paper's ellipsoid is keyed by name: building it (a trigsimp, 0.27 s) only on a miss.
     # The cache key includes the engine's source, so a change to the ellipsoid is a miss too.
     key_shape = "paper-ellipsoid" if shape is None else shape.h
+    built: list[bool] = []
 
     def build() -> tuple:
-        integrand = Integrand(shape or paper_ellipsoid(), conv, profile).in_u(k, l)
-        try:
-            cf = reduce(integrand, omega)
-        except NoClosedForm:
-            return integrand, None, None
-        try:
-            ef = elementary_form(cf)
-        except NoElementaryForm:
-            ef = None
-        return integrand, cf, ef
+        built.append(True)
+        return _build(k, l, conv, shape, profile)
 
-    integrand, cf, ef = cached("derive", (k, l, conv.code, key_shape, profile.pieces), build,
-                               types=(Term, ClosedForm, ElementaryForm, Moment, AtanRatio, AsinhRatio),
-                               verify=lambda v: _disagreement(v, paper=shape is None, unit=k == l))
-    return Derivation(k, l, conv, integrand, cf, ef)
+    def verify(value: object) -> str | None:
+        if isinstance(value, tuple) and len(value) == 3 and isinstance(value[0], sp.Expr):
+            fresh = Integrand(shape or paper_ellipsoid(), conv, profile).in_u(k, l)
+            if fresh != value[0] and sp.cancel(fresh - value[0]) != 0:
+                return "its integrand is not the one derived now"
+        return _disagreement(value, paper=shape is None, unit=k == l)
+
+    parts = (k, l, conv.code, key_shape, profile.pieces)
+    integrand, cf, ef = cached("derive", parts, build,
+                               types=(Term, ClosedForm, ElementaryForm, Moment, AtanRatio, AsinhRatio), verify=verify)
+    d = Derivation(k, l, conv, integrand, cf, ef)
+    if not built and not derived_here("derive", parts):
+        _DISK[id(d)] = (d, (k, l, conv, shape, profile), parts)
+    return d
+
+
+def _build(k: int, l: int, conv: Convention, shape: Shape | None, profile: KernelProfile) -> tuple:
+    integrand = Integrand(shape or paper_ellipsoid(), conv, profile).in_u(k, l)
+    try:
+        cf = reduce(integrand, omega)
+    except NoClosedForm:
+        return integrand, None, None
+    try:
+        ef = elementary_form(cf)
+    except NoElementaryForm:
+        ef = None
+    return integrand, cf, ef
+
+
+#: Derivations read from the disk cache in this process and not re-derived since: by id, with
+#: the object itself (so the id stays its own), how to derive it again and its cache key parts.
+_DISK: dict[int, tuple[Derivation, tuple, tuple]] = {}
+#: What :func:`trusted` derived again for a derivation read from disk, by the disk one's id.
+_REDERIVED: dict[int, Derivation] = {}
+
+
+def from_disk(d: Derivation) -> bool:
+    """Whether ``d`` was read from the disk cache and is not yet confirmed by derivation."""
+    entry = _DISK.get(id(d))
+    return entry is not None and entry[0] is d
+
+
+def trusted(d: Derivation) -> Derivation:
+    """``d`` itself when this process derived it (or derived it again and found it equal), else
+    the derivation computed now without the cache: what a certified value is taken from where
+    no cheaper check at its own precision is made (roots, limits, tables, high digits).  A
+    stored derivation that differs is discarded and named on stderr once."""
+    if not from_disk(d):
+        return d
+    known = _REDERIVED.get(id(d))
+    if known is not None:
+        return known
+    _, (k, l, conv, shape, profile), parts = _DISK[id(d)]
+    integrand, cf, ef = _build(k, l, conv, shape, profile)
+    fresh = Derivation(k, l, conv, integrand, cf, ef)
+    if (fresh.integrand, fresh.closed_form, fresh.elementary) == (d.integrand, d.closed_form, d.elementary):
+        del _DISK[id(d)]
+        vouch("derive", parts)
+        return d
+    discard(d, "it differs from the derivation made now")
+    _REDERIVED[id(d)] = fresh
+    return fresh
+
+
+def discard(d: Derivation, reason: str) -> None:
+    """Remove the disk entry ``d`` was read from (it failed a check), naming it on stderr once."""
+    entry = _DISK.get(id(d))
+    if entry is not None and entry[0] is d:
+        discard_entry("derive", entry[2], reason)
 
 
 #: The check of a derivation read back from the disk cache.  It needs arb evaluation, a later
@@ -99,4 +164,4 @@ def _disagreement(value: object, *, paper: bool, unit: bool) -> str | None:
     return _VERIFIERS[0](value, paper=paper, unit=unit)
 
 
-__all__ = ["Derivation", "derive", "set_verifier"]
+__all__ = ["Derivation", "derive", "discard", "from_disk", "set_verifier", "trusted"]

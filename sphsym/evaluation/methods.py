@@ -12,8 +12,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
-from sphsym.derivation.store import Derivation
-from sphsym.errors import InputError, Unsupported
+from sphsym.derivation.store import Derivation, discard, from_disk, trusted
+from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
 from sphsym.evaluation.estimate import Estimate
 from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
@@ -48,6 +48,51 @@ class Method:
         return self.run(d, omega, digits)
 
 
+#: Up to this many digits a value from a derivation read from disk is confirmed by acb.integral
+#: at its own point and precision (0.06 s at 200 digits, 2 s at 1000); beyond, the derivation is
+#: made again (about 0.7 s for the paper's integrals) and the value taken from that.
+QUAD_CHECK_DIGITS = 300
+#: Digits beyond the value's that the confirming integral is asked for (its ball is then far
+#: inside a right value's ball).
+CHECK_GUARD_DIGITS = 10
+
+
+def contains(outer: Estimate, inner: Estimate) -> bool:
+    """Whether ``inner``'s interval lies in ``outer``'s (exact Fractions)."""
+    return (outer.mid - outer.radius <= inner.mid - inner.radius
+            and inner.mid + inner.radius <= outer.mid + outer.radius)
+
+
+def disjoint(a: Estimate, b: Estimate) -> bool:
+    """Whether the two intervals have no point in common (then at most one holds the truth)."""
+    return a.mid - a.radius > b.mid + b.radius or b.mid - b.radius > a.mid + a.radius
+
+
+def confirmed(run: Callable[[Derivation, Fraction, int], Estimate]) -> Callable[[Derivation, Fraction, int], Estimate]:
+    """``run`` with the cache's rule: a certified value from a derivation read from disk
+    (:func:`sphsym.derivation.store.from_disk`) is given only when acb.integral of its
+    integrand (which equals the one derived in this process) at the same point, asked for
+    :data:`CHECK_GUARD_DIGITS` more digits, lies inside the value's ball; the truth is in the
+    integral's ball, so it is then in the value's.  Otherwise, or beyond
+    :data:`QUAD_CHECK_DIGITS`, the value comes from the derivation made now (a stored one
+    that differs is discarded and named on stderr)."""
+    def go(d: Derivation, w: Fraction, digits: int) -> Estimate:
+        if not from_disk(d):
+            return run(d, w, digits)
+        if digits <= QUAD_CHECK_DIGITS:
+            est = run(d, w, digits)
+            try:
+                check = quad_arb(d.integrand, _omega, w, digits + CHECK_GUARD_DIGITS)
+            except NotCertified:  # no confirming ball: the value comes from the derivation made now
+                return run(trusted(d), w, digits)
+            if contains(est, check):
+                return est
+            if disjoint(est, check):
+                discard(d, f"its value at omega = {float(w):.6g} misses acb.integral's at {digits} digits")
+        return run(trusted(d), w, digits)
+    return go
+
+
 def _auto(d: Derivation, w: Fraction, digits: int) -> Estimate:
     if d.closed_form is not None:
         return closed_form_arb(d.closed_form, w, digits, elementary=d.elementary)
@@ -56,15 +101,15 @@ def _auto(d: Derivation, w: Fraction, digits: int) -> Estimate:
 
 _ENTRIES = (
     Method("auto", "certified: the arb closed form (A + B L(s) where it exists), else acb.integral", True,
-           "integrand", _auto),
+           "integrand", confirmed(_auto)),
     Method("closed-arb", "closed form in arb, A + B L(s) where it exists", True, "closed form",
-           lambda d, w, n: closed_form_arb(d.closed_form, w, n, elementary=d.elementary)),
+           confirmed(lambda d, w, n: closed_form_arb(d.closed_form, w, n, elementary=d.elementary))),
     Method("closed-arb-2f1", "closed form in arb, always the 2F1 sum", True, "closed form",
-           lambda d, w, n: closed_form_arb(d.closed_form, w, n)),
+           confirmed(lambda d, w, n: closed_form_arb(d.closed_form, w, n))),
     Method("closed-mpmath", "closed form in mpmath, A + B L(s) where it exists", False, "closed form",
-           lambda d, w, n: closed_form_mpmath(d.closed_form, w, n, elementary=d.elementary)),
+           lambda d, w, n: closed_form_mpmath(trusted(d).closed_form, w, n, elementary=trusted(d).elementary)),
     Method("closed-mpmath-2f1", "closed form in mpmath, always the 2F1 sum", False, "closed form",
-           lambda d, w, n: closed_form_mpmath(d.closed_form, w, n)),
+           lambda d, w, n: closed_form_mpmath(trusted(d).closed_form, w, n)),
     Method("quad-arb", "acb.integral of the u-integrand", True, "integrand",
            lambda d, w, n: quad_arb(d.integrand, _omega, w, n)),
     Method("quad-mpmath", "mpmath tanh-sinh of the u-integrand on fitted panels", False, "integrand",
@@ -82,4 +127,4 @@ def method(name: str) -> Method:
         raise InputError(f"unknown method {name!r}; accepted: {', '.join(METHODS)}") from None
 
 
-__all__ = ["METHODS", "Method", "method"]
+__all__ = ["CHECK_GUARD_DIGITS", "METHODS", "QUAD_CHECK_DIGITS", "Method", "confirmed", "contains", "disjoint", "method"]
