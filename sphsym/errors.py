@@ -34,4 +34,15 @@ class NotCertified(SphsymError, ArithmeticError):
     exit_status = 3
 
 
-__all__ = ["InputError", "NotCertified", "SphsymError", "Unsupported"]
+
+
+class BudgetExceeded(BaseException):
+    """The command ran past its ``--budget`` (:mod:`sphsym.deadline`): exit status 4.
+
+    A BaseException, like KeyboardInterrupt, so that no ``except Exception`` on the way
+    (a check that treats any failure as a disagreement) mistakes it for a result."""
+
+    exit_status = 4
+
+
+__all__ = ["BudgetExceeded", "InputError", "NotCertified", "SphsymError", "Unsupported"]

@@ -16,6 +16,7 @@ whose worker was lost (twice) instead of failing the run.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 from collections.abc import Callable, Iterable, Iterator
@@ -53,10 +54,48 @@ SCHEDULER_ENV = "SPHSYM_SCHEDULER"
 RETRIES = 2
 
 
+#: A scheduler address: tcp://HOST:PORT only (a host name, IPv4 or [IPv6] literal, a port), no path.
+_ADDRESS = re.compile(r"tcp://(?P<host>[A-Za-z0-9][A-Za-z0-9.\-]{0,252}|\[[0-9A-Fa-f:.]{2,45}\]):(?P<port>[0-9]{1,5})")
+#: Seconds to wait for the scheduler's port before saying it cannot be reached.
+CONNECT_SECONDS = 2.0
+
+
+def parse_address(text: str, where: str) -> tuple[str, int]:
+    """(host, port) of ``text``, which must be tcp://HOST:PORT; InputError naming ``where`` else."""
+    from sphsym.errors import InputError
+
+    match = _ADDRESS.fullmatch(text)
+    port = int(match.group("port")) if match else 0
+    if not match or not 1 <= port <= 65535:
+        shown = repr(text[:60]).encode("ascii", "backslashreplace").decode()
+        raise InputError(f"{where} = {shown} is not a scheduler address; give tcp://HOST:PORT (as printed by "
+                         "'dask scheduler'), or unset it for local processes")
+    return match.group("host").strip("[]"), port
+
+
 def scheduler() -> str | None:
-    """The Dask scheduler to use, or None (local processes)."""
+    """The Dask scheduler to use, or None (local processes); a malformed address is an
+    InputError (parsed before any work or any connection)."""
     address = os.environ.get(SCHEDULER_ENV, "").strip()
-    return address or None
+    if not address:
+        return None
+    parse_address(address, f"${SCHEDULER_ENV}")
+    return address
+
+
+def reachable(address: str) -> None:
+    """Refuse, within :data:`CONNECT_SECONDS`, a scheduler whose port does not answer (Dask's own
+    client would wait 20 s and then print a traceback from its destructor)."""
+    import socket
+
+    from sphsym.errors import InputError
+
+    host, port = parse_address(address, "the scheduler")
+    try:
+        socket.create_connection((host, port), timeout=CONNECT_SECONDS).close()
+    except OSError as exc:
+        raise InputError(f"cannot reach the Dask scheduler at {address} ({exc.strerror or 'no answer'}); start "
+                         "one with 'dask scheduler' and workers with 'dask worker ADDRESS'") from None
 
 
 def distributed() -> bool:
@@ -71,6 +110,7 @@ class DaskExecutor(Executor):
     def __init__(self, address: str) -> None:
         from sphsym.errors import InputError
 
+        reachable(address)
         try:
             import distributed
         except ImportError:
@@ -102,7 +142,20 @@ def pool(workers: int) -> Executor:
         return DaskExecutor(address)
     from concurrent.futures import ProcessPoolExecutor
 
-    return ProcessPoolExecutor(workers, initializer=_die_with_parent, initargs=(os.getpid(),))
+    class Pool(ProcessPoolExecutor):
+        """Leaving its ``with`` block by an exception (the budget ran out, Ctrl-C, a failed task)
+        ends the workers at once and cancels the queued tasks, instead of waiting for the
+        running ones (which could take the rest of a long task)."""
+
+        def __exit__(self, kind: Any, exc: Any, tb: Any) -> bool:
+            if kind is None:
+                return bool(super().__exit__(kind, exc, tb))
+            for process in list((getattr(self, "_processes", None) or {}).values()):
+                process.terminate()
+            self.shutdown(wait=False, cancel_futures=True)
+            return False
+
+    return Pool(workers, initializer=_die_with_parent, initargs=(os.getpid(),))
 
 
 def workers(requested: int | None = None) -> int:
@@ -110,4 +163,5 @@ def workers(requested: int | None = None) -> int:
     return requested if requested is not None else (os.cpu_count() or 1)
 
 
-__all__ = ["SCHEDULER_ENV", "DaskExecutor", "distributed", "orphaned", "pool", "scheduler", "workers"]
+__all__ = ["SCHEDULER_ENV", "DaskExecutor", "distributed", "orphaned", "parse_address", "pool", "reachable",
+           "scheduler", "workers"]

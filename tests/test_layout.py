@@ -17,7 +17,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 #: Stage of each top-level part; a module may import its own stage or a lower one.
 STAGES = {
-    "sphsym.errors": 0, "sphsym.version": 0, "sphsym.progress": 0, "sphsym.executor": 0,
+    "sphsym.errors": 0, "sphsym.version": 0, "sphsym.progress": 0, "sphsym.executor": 0, "sphsym.deadline": 0,
     "sphsym.model": 1,
     "sphsym.derivation": 2,
     "sphsym.evaluation": 3,

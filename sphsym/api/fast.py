@@ -11,15 +11,18 @@ and the same digits (tested against the SymPy path).  Anything else -- another
 quantity or method, no stored program -- returns None and the caller takes the SymPy path.
 
 The stored program is a hint, not an authority (:mod:`sphsym.derivation.cache`): the
-entry also holds the u-integrand the form was reduced from, as a second plain-data
-program, and before the form gives its first value in a process it must agree with a
-certified ``acb.integral`` of that integrand at omega = 1 (where both must be exactly -1:
-the sphere, every convention) and at two omega drawn at random in this process
-(:func:`sphsym.evaluation.program.disagreement`, about 10 ms).  The integration is
-independent of the hypergeometric reduction that gave the form; the integrand is not
-independent of the entry (there is no SymPy here to derive it), which is the residual
-trust the cache module states.  A malformed program is a miss; one that disagrees is
-discarded with one warning, and the SymPy path recomputes (and stores) it.
+entry also holds the u-integrand the form was reduced from, and before the form gives its
+first value in a process it must agree with a certified ``acb.integral`` of that integrand
+at omega = 1 and at two omega drawn at random (:func:`sphsym.evaluation.program.disagreement`,
+about 10 ms): a first filter at about 20 digits.  Then each value is confirmed at its own
+omega and precision (:func:`_confirmed`): ``acb.integral`` of the u-integrand *derived in
+this process by SymPy* (a writer of the cache could change the entry's integrand with its
+form) at 10 more digits must lie inside the value's ball.  That costs SymPy's import and
+the integrand's derivation (about 1 s) -- the price of the cache being no authority --
+and saves the reduction.  Beyond :data:`QUAD_CHECK_DIGITS`, or when the balls only
+overlap, the SymPy path answers; a program whose ball misses the integral's is discarded
+with one line on stderr.  An entry this process wrote or found equal to its own
+derivation (:func:`sphsym.derivation.cache.derived_here`) is used at every precision.
 """
 
 from __future__ import annotations
@@ -166,8 +169,7 @@ def _confirmed(name: str, conv: Convention, est: Any, omega: Fraction, digits: i
     at ``omega`` and :data:`CHECK_GUARD_DIGITS` more digits, lies inside ``est`` (then the truth
     is in ``est``), "apart" when the two balls are disjoint (the entry is wrong), else
     "unknown".  This is the check at the precision of the answer the cache's rule asks for."""
-    from sphsym.api.quantities import quantity
-    from sphsym.derivation.integrand import Integrand
+    from sphsym.derivation.integrand import Integrand, axis_index
     from sphsym.errors import NotCertified
     from sphsym.evaluation.methods import contains, disjoint
     from sphsym.evaluation.quadrature import quad_arb
@@ -175,9 +177,9 @@ def _confirmed(name: str, conv: Convention, est: Any, omega: Fraction, digits: i
     from sphsym.model.shape import paper_ellipsoid
     from sphsym.model.symbols import omega as omega_symbol
 
-    axis = quantity(name).axis
-    if axis is None:
+    if name not in ("dvx", "dvy", "dvz"):  # the quantities a program is stored for: int x^k dw/dx^k
         return "unknown"
+    axis = (axis_index(name[2]),) * 2
     integrand = _integrand(axis, conv, Integrand, paper_ellipsoid, monaghan_lattanzio)
     try:
         check = quad_arb(integrand, omega_symbol, omega, digits + CHECK_GUARD_DIGITS)

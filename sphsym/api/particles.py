@@ -32,6 +32,7 @@ import numpy as np
 import sympy as sp
 from scipy.spatial import cKDTree
 
+import sphsym.deadline as deadline
 from sphsym.api.lattices import LATTICES, points
 from sphsym.api.values import value
 from sphsym.derivation.cartesian import gradient, h_cartesian
@@ -325,6 +326,7 @@ def noise(*, lattice: str = "sc", conventions=("consistent", "chain-angular-rati
                     results = list(executor.map(_realisation, tasks))
             else:
                 results = [_realisation(t) for t in tasks]
+            deadline.done(f"the noise realisations of {conv} up to sigma = {sigma}")
             std = {w: float(np.std([r[(w, "z")] for r in results], ddof=1)) for w in omegas}
             for w in omegas:
                 rows.append({"lattice": lattice, "convention": parse(conv).code, "sigma": sigma, "h0_dx": h,
@@ -470,6 +472,27 @@ MAX_POSITION_BYTES = 64 * 2**20
 MAX_POSITIONS = 2_000_000
 
 
+def _check_npy_header(path: str, size: int) -> None:
+    """Refuse a .npy by its header, before numpy allocates what the header claims (a forged
+    shape (2**40, 3) asked for 24 TiB): N x 3 numbers, 1 <= N <= MAX_POSITIONS, and no more
+    data claimed than the file holds."""
+    from numpy.lib import format as npy
+
+    with open(path, "rb") as fh:
+        version = npy.read_magic(fh)
+        if version == (1, 0):
+            shape, _, dtype = npy.read_array_header_1_0(fh)
+        elif version == (2, 0):
+            shape, _, dtype = npy.read_array_header_2_0(fh)
+        else:
+            raise ValueError(f"a .npy format version {version[0]}.{version[1]} (accepted: 1.0, 2.0)")
+        data = size - fh.tell()
+    if len(shape) != 2 or shape[1] != 3 or not 1 <= shape[0] <= MAX_POSITIONS or dtype.kind not in "fiu" \
+            or shape[0] * 3 * dtype.itemsize > data:
+        raise InputError(f"positions {path}: its header claims shape {shape} of {dtype} ({data} bytes of data); "
+                         f"accepted: N x 3 numbers, 1 <= N <= {MAX_POSITIONS}, as many as the file holds")
+
+
 def read_positions(path: str) -> np.ndarray:
     """An N x 3 array of particle positions at unit number density from ``.npy`` (no pickles)
     or ``.csv`` (three numbers per line, ``#`` comments); refused unless a regular file of at most
@@ -487,11 +510,14 @@ def read_positions(path: str) -> np.ndarray:
         raise InputError(f"positions {path} is {st.st_size} bytes; accepted: at most {MAX_POSITION_BYTES}")
     try:
         if path.endswith(".npy"):
+            _check_npy_header(path, st.st_size)
             pts = np.load(path, allow_pickle=False)
         elif path.endswith(".csv"):
             pts = np.loadtxt(path, delimiter=",", comments="#", ndmin=2)
         else:
             raise InputError(f"positions {path}: accepted suffixes .npy and .csv")
+    except InputError:
+        raise
     except (ValueError, OSError, EOFError) as exc:
         raise InputError(f"positions {path} is not an N x 3 array of numbers ({str(exc)[:80]})") from None
     if pts.ndim != 2 or pts.shape[1] != 3 or not 1 <= len(pts) <= MAX_POSITIONS or pts.dtype.kind not in "fiu":

@@ -1,7 +1,8 @@
 """Command line: ``sphsym value``, ``roots``, ``check``, ``table``, ``bench``, ``cache``.
 
 Every error becomes one line on stderr: bad input or an option that does not apply
-exits 2, a value that could not be certified 3, an unwritable output 2, a bug 70
+exits 2, a value that could not be certified 3, an unwritable output 2, work past its
+``--budget`` 4 (:mod:`sphsym.deadline`), a bug 70
 (with the traceback only under ``--debug``).  Output paths are checked before any
 work and written as :mod:`sphsym.apps.outputs` describes.
 """
@@ -11,15 +12,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import sys
 import traceback
 from fractions import Fraction
 from pathlib import Path
 
+import sphsym.deadline as deadline
 from sphsym.api.result import JSON_KEYS
 from sphsym.apps.outputs import companion, folder, output, outputs
-from sphsym.errors import SphsymError
+from sphsym.errors import BudgetExceeded, SphsymError
 from sphsym.model import inputs
 from sphsym.version import __version__
 
@@ -49,7 +50,8 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     p = _Parser(prog="sphsym", description="Check, equation by equation, Selhammar's 'The Use of Non-Spherical "
                 "Kernels in SPH'; certified values of its quantities.",
                 epilog="Exit status: 0 ok, 1 a check failed, 2 bad input or unwritable output, 3 not certified "
-                       "within the precision cap, 70 an internal error (a bug: please report it).")
+                       "within the precision cap, 4 the --budget ran out while working (one line says what was "
+                       "finished), 70 an internal error (a bug: please report it).")
     p.add_argument("--version", action="version", version=f"sphsym {__version__}")
     p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND",
@@ -191,7 +193,8 @@ def _figure_written(figure) -> None:
 
 
 def _budget_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--budget", metavar="SECONDS", help="refuse work estimated to take longer (default 600); the "
+    p.add_argument("--budget", metavar="SECONDS", help="refuse work estimated to take longer, and stop work that "
+                   "runs longer (wall clock; exit status 4 with what was finished) (default 600); the "
                    "estimate is printed with the refusal")
 
 
@@ -200,26 +203,32 @@ def _scheduler_option(p: argparse.ArgumentParser) -> None:
                    "(tcp://HOST:PORT; default $SPHSYM_SCHEDULER, else local processes); needs sphsym[dask]")
 
 
-_SCHEDULER = re.compile(r"(tcp|tls|ws|wss|inproc)://[A-Za-z0-9._\-\[\]:/]{1,200}")
-
-
 def _use_scheduler(args: argparse.Namespace) -> None:
-    """--scheduler names where the tasks go (checked now; the executor reads it from the environment)."""
-    address = getattr(args, "scheduler", None)
-    if address is None:
-        return
-    if not _SCHEDULER.fullmatch(address):
-        raise inputs.InputError(f"--scheduler {inputs.short_input(address)} is not a scheduler address; give "
-                                "tcp://HOST:PORT (as printed by 'dask scheduler')")
-    from sphsym.executor import SCHEDULER_ENV
+    """--scheduler, else $SPHSYM_SCHEDULER, names where the tasks go: parsed now, before any work
+    (tcp://HOST:PORT only), and its port asked within two seconds; the executor reads it from
+    the environment."""
+    from sphsym.executor import SCHEDULER_ENV, parse_address, reachable, scheduler
 
+    if not hasattr(args, "scheduler"):
+        return
+    address = args.scheduler
+    if address is None:
+        address = scheduler()  # raises for a malformed $SPHSYM_SCHEDULER
+        if address is not None:
+            reachable(address)
+        return
+    parse_address(address, "--scheduler")
+    reachable(address)
     os.environ[SCHEDULER_ENV] = address
 
 
 def _budget(args: argparse.Namespace) -> float:
+    """The command's budget; from here on it is also enforced (:mod:`sphsym.deadline`)."""
     from sphsym.api.cost import budget_value
 
-    return budget_value(getattr(args, "budget", None))
+    seconds = budget_value(getattr(args, "budget", None))
+    deadline.start(seconds)
+    return seconds
 
 
 def _setting(args: argparse.Namespace, quantity: str | None = None):
@@ -542,6 +551,7 @@ def _lattice(args: argparse.Namespace) -> int:
     print("sphsym: lattice sums (convergence)", file=sys.stderr)
     conv_rows = particles.convergence(lattices=lats, conventions=convs, omega=args.omega, ratios=ratios,
                                       offset=args.offset, profile=args.profile)
+    deadline.done("the lattice sums (convergence)")
     print("sphsym: perturbed lattices (noise)", file=sys.stderr)
     noise_rows = particles.noise(lattice=args.noise_lattice, sigmas=sigmas, h=noise_h,
                                  realisations=int(args.realisations))
@@ -738,7 +748,8 @@ def main(argv: list[str] | None = None) -> int:
     before = os.environ.get(SCHEDULER_ENV)
     try:
         return _dispatch(args)
-    finally:  # --scheduler holds for this command only (main() may be called again in-process)
+    finally:  # --scheduler and the budget hold for this command only (main() may be called again in-process)
+        deadline.stop()
         if before is None:
             os.environ.pop(SCHEDULER_ENV, None)
         else:
@@ -747,12 +758,18 @@ def main(argv: list[str] | None = None) -> int:
 
 def _dispatch(args: argparse.Namespace) -> int:
     try:
+        if sys.stdout is None:  # started with stdout closed (>&-): every command writes to it
+            raise inputs.InputError("cannot write stdout: it is closed; give >/dev/null to discard the output")
         _use_scheduler(args)
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
                 "lattice": _lattice, "run": _run, "profiles": _profiles,
                 "check-kernel": _check_kernel, "conservation": _conservation}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
+        print(f"sphsym: {err}", file=sys.stderr)
+        return err.exit_status
+    except BudgetExceeded as err:  # the budget ran out while working (4): what was finished is said
+        deadline.stop()
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status
     except OSError as err:  # an output that cannot be written

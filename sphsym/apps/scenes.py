@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import itertools
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import cached_property
@@ -39,6 +40,7 @@ from pathlib import Path
 
 import sympy as sp
 
+import sphsym.deadline as deadline
 from sphsym.api.engine import NotApplicable, Point
 from sphsym.api.fast import GUARD_DIGITS
 from sphsym.api.quantities import BY_FAMILY, QUANTITIES, Quantity
@@ -532,12 +534,18 @@ def compute(scene: Scene, *, workers: int | None = None) -> list[dict]:
     gridded = [q for q in scene.quantities if SCENE_QUANTITIES[q].per_point]
     rows: list[dict] = []
     if gridded:
+        total = len(scene.grid)
+
+        def collect(parts: Iterable[list[dict]]) -> None:
+            for k, part in enumerate(parts, 1):
+                rows.extend(part)
+                deadline.done(f"{k} of {total} grid point{'s' * (total > 1)} ({len(rows)} rows)")
+
         if distributed() or (n > 1 and len(scene.grid) >= PARALLEL_FROM):
             with pool(n) as executor:
-                parts = executor.map(_point_rows, [(scene, i) for i in range(len(scene.grid))])
-                rows = [row for part in parts for row in part]
+                collect(executor.map(_point_rows, [(scene, i) for i in range(total)]))
         else:
-            rows = [row for i in range(len(scene.grid)) for row in _point_rows((scene, i))]
+            collect(_point_rows((scene, i)) for i in range(total))
     if "eq32" in scene.quantities:
         rows += _pair_rows(scene)
     if scene.particles is not None:

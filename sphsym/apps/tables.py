@@ -28,6 +28,7 @@ from fractions import Fraction
 
 import mpmath
 
+import sphsym.deadline as deadline
 from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.result import Result
 from sphsym.api.values import certified_values, value
@@ -149,12 +150,14 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
                     done.update(((r[0], r[1], r[2]), r) for r in batch_rows)
                     made += len(batch_rows)
                     bar.step(made)
+                    deadline.done(f"{made} of {cells} table cells")
         else:
             for batch in batches:
                 batch_rows = _rows(batch)
                 done.update(((r[0], r[1], r[2]), r) for r in batch_rows)
                 made += len(batch_rows)
                 bar.step(made)
+                deadline.done(f"{made} of {cells} table cells")
     rows = [done[(w, q, c)] for w in omegas for q in quantities for c in names]
     return _render(rows, fmt, _metadata(rows, names, g, digits, command, quantities, setting))
 

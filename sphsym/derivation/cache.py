@@ -14,31 +14,19 @@ Trust model
   folder (``.secret``, mode 0600).  A swapped, truncated, stale or foreign entry fails
   the HMAC or the key comparison and is a miss.
 * **The HMAC is not an authority.** Whoever can write the folder can read ``.secret`` and
-  re-sign an entry, so an entry that yields a certified value is re-checked once per
-  process, before that value is given, against an independent route at points drawn at
-  random in that process (``verify`` of :func:`cached` and :func:`stored`; the route is
-  a certified acb.integral of the u-integrand,
-  :func:`sphsym.evaluation.program.disagreement`, about 10 ms per entry).  A
-  disagreement discards the entry, says so once on stderr and recomputes.  Check
-  evidence (``sphsym check``) is not read back at all: it is recomputed each run from
-  the checked derivations (:func:`sphsym.ledger.run.run`).
-* **Residual trust**, in three sentences (the README's security note repeats them):
-  every cached closed form, A + B L(s) form and command-line program is compared, once
-  per process before its first certified value, with a certified acb.integral of the
-  u-integrand to about 20 digits at omega = 1, where for the paper's ellipsoid that
-  integral is exactly -1 under every convention, and at two omega drawn from the
-  system's random source (one in (1/4, 2/3), one in (3/2, 4)); a disagreement discards
-  the entry with one warning and recomputes.  The u-integrand itself comes from the
-  same entry (re-deriving it would cost about a second of SymPy per process), so
-  someone who can write the cache folder and rewrites the integrand and the form
-  consistently while keeping the integral -1 at omega = 1, or alters a form only outside
-  the sampled range or by less than 10^-20 relative, is not detected.  The HMAC only
-  rejects entries that are stale, truncated or from another folder: against anyone who
-  can write the folder (and so read ``.secret``) the cache is as trusted as the user's
-  own files, as such a person could as well edit the installed package.
-* **Not yet checked** against an independent route: the entries of the limits, the
-  noise integrals and SymPy's ``simplify`` verdicts (their modules pass no ``verify``);
-  they are trusted as stored.
+  re-sign an entry.  So an entry yields a certified digit only once that digit is
+  confirmed by an independent route at the precision and the point of the answer it
+  feeds, or the answer is computed without it (issue 29; the table of what is verified
+  where is in docs/trust.md).  ``verify`` of :func:`cached` and :func:`stored` is the first
+  filter, once per process (a derivation's integrand must equal the one derived now; its
+  forms must agree with a certified acb.integral at about 20 digits,
+  :func:`sphsym.evaluation.program.disagreement`); each certified value is then confirmed
+  at its own precision by the caller (:func:`sphsym.evaluation.methods.confirmed`,
+  :func:`sphsym.derivation.store.trusted`, :mod:`sphsym.api.fast`), which discards an
+  entry that fails with :func:`discard_entry`.  An entry this process built, wrote or
+  vouched for (:func:`derived_here`) needs no such check.  A disagreement discards the
+  entry, names it once on stderr and recomputes.  Check evidence (``sphsym check``), the
+  noise integrals and the limits are not read back at all.
 * **Only a private folder is used.** The folder is created with mode 0700 and used only
   when it is a directory (not a symlink) owned by the current user and not writable by
   group or others, and its secret a private regular file; otherwise sphsym computes

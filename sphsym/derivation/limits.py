@@ -1,8 +1,11 @@
 """Limits as omega -> 0 and omega -> oo of a derived integral, with the leading term of a divergence.
 
 Taken by SymPy on the elementary closed form written for the side of omega = 1 the
-limit is on, and kept in the disk cache with the derivation it came from.  The
-numeric check far out is in :mod:`sphsym.api.analysis`.
+limit is on, once per process (memory only).  Not kept in the disk cache (issue 29): a
+limit is an exact answer, and no check cheaper than taking it again confirms a stored one
+exactly (arb far out agrees with -4 + 10^-30 as well as with -4); it costs about 2.5 s
+for dvx under the paper's convention.  The numeric check far out is in
+:mod:`sphsym.api.analysis`.
 """
 
 from __future__ import annotations
@@ -12,7 +15,6 @@ from functools import lru_cache
 
 import sympy as sp
 
-from sphsym.derivation.cache import cached
 from sphsym.derivation.store import Derivation
 from sphsym.model.symbols import omega
 
@@ -28,17 +30,13 @@ class Limit:
 def limits_of(d: Derivation) -> tuple[Limit, Limit]:
     """Limits as omega -> 0 and omega -> oo of ``d``'s closed form (it must have one)."""
 
-    def build() -> tuple:
-        out = []
-        for where in (sp.Integer(0), sp.oo):
-            expr = _near(d, where)
-            value = sp.limit(expr, omega, where)
-            leading = _leading(expr, where) if value in (sp.oo, -sp.oo) else None
-            out.append(Limit("0" if where == 0 else "oo", value, leading))
-        return tuple(out)
-
-    return cached("limits", (d.k, d.l, d.convention.code, d.closed_form.expr), build,  # type: ignore[return-value]
-                  types=(Limit,))
+    out = []
+    for where in (sp.Integer(0), sp.oo):
+        expr = _near(d, where)
+        value = sp.limit(expr, omega, where)
+        leading = _leading(expr, where) if value in (sp.oo, -sp.oo) else None
+        out.append(Limit("0" if where == 0 else "oo", value, leading))
+    return out[0], out[1]
 
 
 def _near(d: Derivation, where: sp.Expr) -> sp.Expr:

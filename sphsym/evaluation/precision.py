@@ -13,6 +13,7 @@ from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
+import sphsym.deadline as deadline
 from sphsym.errors import NotCertified
 from sphsym.evaluation.estimate import Estimate, from_arb, radius_of
 
@@ -53,8 +54,12 @@ def certify(at: Callable[[int], Any], *, digits: int, what: str | Callable[[], s
     absolute_cap = 8 * relative_cap if absolute else relative_cap
     tolerance = Fraction(1, 10**digits)
     last = None
+    steps = 0
     while prec <= absolute_cap:
+        deadline.check()  # between precision steps: a budget that ran out stops here
         ball = at(prec)
+        steps += 1
+        deadline.done(f"{steps} precision step{'s' * (steps > 1)}, the last at {prec} bits", inner=True)
         if ball.is_finite():
             last = ball
             accuracy = ball.rel_accuracy_bits()

@@ -13,6 +13,7 @@ import mpmath
 import sympy as sp
 from flint import acb, arb, ctx
 
+import sphsym.deadline as deadline
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath, to_arb
@@ -37,6 +38,13 @@ def panels(w: mpmath.mpf) -> list[mpmath.mpf]:
     return sorted({*(-m for m in marks), mpmath.mpf(0), *marks})
 
 
+def _checked(value: mpmath.mpf) -> mpmath.mpf:
+    """``value``, after the budget's clock is read (the integrand is called thousands of times per
+    quadrature, each call far costlier than a clock read): a long quadrature stops in time."""
+    deadline.check()
+    return value
+
+
 def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
                 method: str = "tanh-sinh", var: sp.Symbol = u,
                 interval: tuple = (-1, 1)) -> Estimate:
@@ -52,12 +60,13 @@ def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: i
         a, b = (mpmath.mpf(x) if not isinstance(x, sp.Expr) else mpmath.mpf(sp.N(x, digits + 20))
                 for x in interval)
         points = [a, *[p for p in panels(w) if a < p < b], b] if var == u else [a, b]
-        value, err = mpmath.quad(lambda x: f(x, w), points, method=method, error=True)
+        value, err = mpmath.quad(lambda x: _checked(f(x, w)), points, method=method, error=True)
+    deadline.done(f"the first mpmath quadrature at {digits + 10} digits (of two)", inner=True)
     # mpmath's own estimate can be optimistic near a peak (seen: 3e-21 actual against
     # 2e-21 stated at omega = 1e7); a second run at more precision and degree is added.
     with mpmath.workdps(digits + 20):
         w = to_mpf(omega)
-        again = mpmath.quad(lambda x: f(x, w), [mpmath.mpf(p) for p in points], method=method,
+        again = mpmath.quad(lambda x: _checked(f(x, w)), [mpmath.mpf(p) for p in points], method=method,
                             maxdegree=10)
         err = 2 * (abs(err) + abs(again - value))
     return from_mpmath(again, err, f"quadrature, mpmath {method}")
@@ -102,6 +111,7 @@ def _acb_integral(f: Callable, omega: Fraction, interval: tuple, var: sp.Symbol,
                 else _arb_of_const(x) for x in interval]
 
         def g(x: acb, analytic: bool) -> acb:
+            deadline.check()  # also in a worker, which the budget's timer does not reach
             return f(x, w, analytic=analytic)
 
         cuts = [ends[0]]

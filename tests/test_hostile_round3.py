@@ -1,0 +1,222 @@
+"""Issue 29 (trust, round 3): the second output of a command is named and checked before
+the work (item 2), and a budget holds while the work runs (item 4)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = ROOT / "scenes" / "kernel-triaxial.toml"
+
+
+def _sphsym(*args, cwd=None, timeout=300):
+    return subprocess.run([sys.executable, "-m", "sphsym", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout, env=dict(os.environ))
+
+
+def _one_line(done, status=2):
+    assert done.returncode == status, (done.returncode, done.stderr)
+    assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr, done.stderr
+    return done.stderr
+
+
+# -- item 2: every file a command writes is named and checked before the work --------------------
+
+COMMANDS = [("conservation", "--lattice", "sc"), ("check-kernel", SCENE)]
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=["conservation", "check-kernel"])
+def test_an_existing_figure_the_user_did_not_name_is_refused_before_the_work(tmp_path, command):
+    (tmp_path / "notes.png").write_bytes(b"the user's own file")
+    err = _one_line(_sphsym(*command, "--out", tmp_path / "notes.txt"))
+    assert "notes.png" in err and "--figure" in err
+    assert (tmp_path / "notes.png").read_bytes() == b"the user's own file"
+    assert not (tmp_path / "notes.txt").exists()
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=["conservation", "check-kernel"])
+def test_a_read_only_named_figure_is_refused_before_the_work(tmp_path, command):
+    ro = tmp_path / "ro.png"
+    ro.write_bytes(b"keep")
+    ro.chmod(0o444)
+    err = _one_line(_sphsym(*command, "--out", tmp_path / "t.csv", "--figure", ro))
+    assert "ro.png" in err and "read-only" in err
+    assert not (tmp_path / "t.csv").exists() and ro.read_bytes() == b"keep"
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=["conservation", "check-kernel"])
+def test_a_table_named_like_its_figure_is_refused(tmp_path, command):
+    err = _one_line(_sphsym(*command, "--out", tmp_path / "t.png"))
+    assert "same file" in err
+    assert not (tmp_path / "t.png").exists()
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=["conservation", "check-kernel"])
+def test_a_figure_in_a_missing_folder_or_on_stdout_is_refused(tmp_path, command):
+    err = _one_line(_sphsym(*command, "--out", tmp_path / "t.csv", "--figure", tmp_path / "no" / "f.png"))
+    assert "does not exist" in err
+    _one_line(_sphsym(*command, "--out", tmp_path / "t.csv", "--figure", "-"))
+    assert not (tmp_path / "t.csv").exists()
+
+
+def test_help_names_the_figure():
+    for command in ("conservation", "check-kernel"):
+        done = _sphsym(command, "--help")
+        assert done.returncode == 0 and "--figure" in done.stdout and ".png" in done.stdout
+
+
+def test_a_device_output_gets_no_figure_and_figure_none_writes_none(tmp_path):
+    """--out /dev/null used to fail after all the work ("cannot write /dev/null.png")."""
+    done = _sphsym("check-kernel", SCENE, "--out", "/dev/null")
+    assert done.returncode == 0, done.stderr
+    assert "figure" not in done.stderr
+    done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", "none")
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k.csv"]
+
+
+def test_the_figure_written_is_named_on_stderr_and_a_named_one_is_replaced(tmp_path):
+    (tmp_path / "k.png").write_bytes(b"old figure")
+    done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
+    assert done.returncode == 0, done.stderr
+    assert f"wrote the figure {tmp_path / 'k.png'}" in done.stderr
+    assert (tmp_path / "k.png").read_bytes().startswith(b"\x89PNG")
+
+
+# -- item 4: the budget holds while the work runs ------------------------------------------------
+
+import time  # noqa: E402
+
+BUDGET_LINE = "budget exceeded after"
+
+
+def _stopped(done, budget, took):
+    assert done.returncode == 4, (done.returncode, done.stderr[-500:])
+    assert done.stderr.count("\n") == 1 and BUDGET_LINE in done.stderr and "finished:" in done.stderr, done.stderr
+    assert f"--budget {budget}" in done.stderr
+    # Stopped within a few seconds of the budget (the process's own start, a second or two, before it).
+    assert took < budget + 20, took
+
+
+SLOW_SCENE = """name = "slow"
+conventions = ["paper", "consistent", "chain-volume-full"]
+components = ["x", "z"]
+quantities = ["dv"]
+digits = 30
+[shape]
+h = "h0*(1+0.3*abs(cos(theta)))"
+"""
+
+
+def test_run_of_a_scene_estimated_at_seconds_stops_at_its_budget(tmp_path):
+    """The issue's scene: estimated at 4 s, it took 165 s of CPU."""
+    scene = tmp_path / "slow.toml"
+    scene.write_text(SLOW_SCENE)
+    began = time.monotonic()
+    done = _sphsym("run", scene, "--budget", 5, "--out", tmp_path / "slow.csv")
+    _stopped(done, 5, time.monotonic() - began)
+    assert not (tmp_path / "slow.csv").exists()  # nothing half-written
+    assert [p.name for p in tmp_path.iterdir()] == ["slow.toml"]
+
+
+def test_a_long_mpmath_quadrature_stops_at_its_budget():
+    """quad-mpmath-gl at 1000 digits is estimated at 5 s and takes minutes (5000: 5 min, past 590 s)."""
+    began = time.monotonic()
+    done = _sphsym("value", "dvx", "--omega", "2", "--method", "quad-mpmath-gl", "--digits", 1000, "--budget", 6)
+    _stopped(done, 6, time.monotonic() - began)
+    assert done.stdout == ""
+
+
+def _slow(*args, **kwargs):
+    time.sleep(30)
+    raise AssertionError("the budget should have stopped this")
+
+
+@pytest.mark.parametrize("argv, module, name", [
+    (["value", "dvx", "--omega", "2", "--method", "quad-arb"], "sphsym.evaluation.methods", "quad_arb"),
+    (["table", "--quantity", "dvx", "--omega", "2,3"], "sphsym.apps.tables", "_rows"),
+    (["run", str(ROOT / "scenes" / "fig2.toml")], "sphsym.apps.scenes", "_point_rows"),
+    (["lattice", "--lattice", "sc", "--h-ratios", "2", "--convention", "chain-volume-full", "--realisations", "2",
+      "--sigma", "0.01"], "sphsym.api.particles", "_realisation"),
+], ids=["value", "table", "run", "lattice"])
+def test_every_budgeted_command_stops_at_its_budget_in_process(argv, module, name, monkeypatch, capsys, tmp_path):
+    """Each task's work replaced by a 30 s sleep: the command stops after its 1 s budget with exit
+    status 4 and one line, and the timer is gone once main() returns."""
+    import importlib
+    import signal
+
+    from sphsym.api import cost
+    from sphsym.apps.cli import main
+
+    monkeypatch.setattr(importlib.import_module(module), name, _slow)
+    monkeypatch.setattr(cost, "within", lambda *a, **k: None)  # the estimate is not what is tested here
+    monkeypatch.setenv("SPHSYM_SCHEDULER", "")
+    out = ["--out", str(tmp_path / "out")] if argv[0] in ("lattice", "run") else []
+    (tmp_path / "out").mkdir()
+    began = time.monotonic()
+    status = main([*argv, "--budget", "1", *out])
+    took = time.monotonic() - began
+    err = capsys.readouterr().err
+    assert status == 4, err
+    last = err.splitlines()[-1]  # the lattice study says its stages before
+    assert err.count(BUDGET_LINE) == 1 and last.startswith(f"sphsym: {BUDGET_LINE}") and "finished:" in last, err
+    assert took < 10, took
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    assert not list((tmp_path / "out").iterdir())  # nothing written, nothing half-written
+
+
+def test_help_and_docs_name_exit_status_4():
+    done = _sphsym("--help")
+    assert "4 the --budget ran out" in done.stdout
+    assert "status 4" in (ROOT / "docs" / "trust.md").read_text()
+
+
+# -- items 6 and 8: a bad scheduler, a forged .npy header, a closed stdout -------------------------
+
+@pytest.mark.parametrize("address", ["garbage", "file:///etc/passwd", "inproc://", "tcp://127.0.0.1:1/../../",
+                                     "tcp://127.0.0.1:99999", "tcp://\u001b[2J:80"])
+@pytest.mark.parametrize("how", ["env", "option"])
+def test_a_malformed_scheduler_is_refused_first_in_one_line(tmp_path, address, how):
+    env = dict(os.environ, SPHSYM_SCHEDULER=address) if how == "env" else dict(os.environ, SPHSYM_SCHEDULER="")
+    extra = ["--scheduler", address] if how == "option" else []
+    began = time.monotonic()
+    done = subprocess.run([sys.executable, "-m", "sphsym", "run", str(ROOT / "scenes" / "fig2.toml"), "--out",
+                           str(tmp_path), *extra], capture_output=True, text=True, env=env, timeout=120)
+    err = _one_line(done)
+    assert "not a scheduler address" in err and "tcp://HOST:PORT" in err and "\u001b" not in err
+    assert time.monotonic() - began < 30  # parsed before any work (it was 43 s, and a traceback)
+    assert not list(tmp_path.iterdir())
+
+
+def test_an_unreachable_scheduler_is_refused_quickly_without_a_traceback(tmp_path):
+    env = dict(os.environ, SPHSYM_SCHEDULER="tcp://127.0.0.1:1")
+    done = subprocess.run([sys.executable, "-m", "sphsym", "run", str(ROOT / "scenes" / "fig2.toml"), "--out",
+                           str(tmp_path)], capture_output=True, text=True, env=env, timeout=120)
+    assert "cannot reach the Dask scheduler" in _one_line(done)
+
+
+def test_a_npy_header_claiming_a_huge_shape_is_refused_before_allocating(tmp_path):
+    from numpy.lib import format as npy
+
+    from sphsym.api.particles import read_positions
+    from sphsym.errors import InputError
+
+    path = tmp_path / "huge.npy"
+    with open(path, "wb") as fh:
+        npy.write_array_header_1_0(fh, {"descr": "<f8", "fortran_order": False, "shape": (2**40, 3)})
+        fh.write(b"\0" * 48)
+    with pytest.raises(InputError, match="header claims shape"):
+        read_positions(str(path))
+
+
+def test_a_closed_stdout_is_exit_2_before_the_work():
+    done = subprocess.run([sys.executable, "-m", "sphsym", "table", "--omega", "2"], capture_output=False,
+                          stdout=None, stderr=subprocess.PIPE, text=True, timeout=120, close_fds=True,
+                          preexec_fn=lambda: os.close(1))
+    assert done.returncode == 2, done.stderr
+    assert "cannot write stdout" in done.stderr and done.stderr.count("\n") == 1
