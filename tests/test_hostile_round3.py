@@ -220,3 +220,63 @@ def test_a_closed_stdout_is_exit_2_before_the_work():
                           preexec_fn=lambda: os.close(1))
     assert done.returncode == 2, done.stderr
     assert "cannot write stdout" in done.stderr and done.stderr.count("\n") == 1
+
+
+# -- item 7: a requested value that is missing is exit status 3 ------------------------------------
+
+def test_a_scene_row_without_its_value_is_exit_3_with_the_rows_written(tmp_path, monkeypatch, capsys):
+    from sphsym.apps.cli import main
+    from sphsym.errors import NotCertified
+    from sphsym.evaluation import estimate
+
+    def refuse(*args, **kwargs):
+        raise NotCertified("closed form at omega = 2: only certified to +/- 0.1 (forced by the test)")
+
+    scene = tmp_path / "one.toml"
+    scene.write_text('name = "one"\nconventions = ["paper"]\ncomponents = ["x"]\nquantities = ["dv"]\n'
+                     'digits = 10\n[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = ["2"] }\n')
+    out = tmp_path / "one.csv"
+    assert main(["run", str(scene), "--out", str(out)]) == 0
+    capsys.readouterr()
+    monkeypatch.setattr(estimate, "render", refuse)
+    assert main(["run", str(scene), "--out", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "1 requested value missing" in err and "dvx under" in err, err
+    assert out.exists()
+
+
+# -- item 5: names from a file are inert in CSV cells and on stderr --------------------------------
+
+def _formula_cells(text):
+    import csv
+    import io
+
+    return [c for row in csv.reader(io.StringIO(text)) for c in row if c.lstrip()[:1] in ("=", "@", "+", "-")
+            and not c.lstrip()[1:2].isdigit() and c.strip() not in ("-", "+")]
+
+
+def test_a_scene_name_cannot_plant_a_formula_cell(tmp_path):
+    scene = tmp_path / "x.toml"
+    scene.write_text('name = "x,=HYPERLINK(\\"http://example.invalid\\")"\nconventions = ["paper"]\n'
+                     'components = ["x"]\nquantities = ["dv"]\ndigits = 10\n[shape]\npreset = "paper-ellipsoid"\n'
+                     'parameters = { omega = ["2"] }\n')
+    done = _sphsym("run", scene, "--out", tmp_path / "x.csv")
+    assert done.returncode in (0, 2), done.stderr
+    if done.returncode == 0:
+        text = (tmp_path / "x.csv").read_text()
+        assert "HYPERLINK" in text and not _formula_cells(text), text[:800]
+
+
+def test_cells_with_formulas_and_control_characters_are_neutralised():
+    from sphsym.apps.tables import commented_csv
+
+    text = commented_csv({"scene": 'x,=HYPERLINK("a")', "command": "sphsym table --omega 0.5,2"},
+                         ["omega", "=HYPERLINK(1)", "a\nb\u001b"], [["-2.5", "+1e-3", "-x"], [1, "-", "@SUM"]])
+    assert not _formula_cells(text) and "\u001b" not in text and "a\\nb\\x1b" in text
+    assert "--omega 0.5,2" in text and "-2.5,+1e-3" in text
+
+
+def test_an_escape_in_an_echoed_name_reaches_stderr_escaped(tmp_path):
+    done = _sphsym("run", tmp_path / "bad\u001b[2J.toml")
+    err = _one_line(done)
+    assert "\u001b" not in err and "\\x1b" in err

@@ -461,14 +461,36 @@ def _run(args: argparse.Namespace) -> int:
         rows = scenes.compute(scene)
         for path in scenes.write_outputs(scene, rows, where, command):
             print(f"wrote {path}", file=sys.stderr)
-        return 0
+        return _missing(rows)
     extra = sorted(set(scene.outputs) - {"table"})
     if extra:
         raise inputs.InputError(f"scene {args.scene} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
     target = output(args.out, "--out")
     rows = scenes.compute(scene)
     target.write(scenes.csv_text(scene, rows, command))
-    return 0
+    return _missing(rows)
+
+
+def _printable(text: str) -> str:
+    """``text`` with control characters escaped (a name from a file must not clear a screen)."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
+
+
+def _missing(rows: list[dict]) -> int:
+    """Exit status 3 (with one line) when a requested value is missing from the rows written (not
+    certified, or no method for it); 0 when every row has its value or is not applicable there."""
+    missing = [r for r in rows if "estimate" in r and r["estimate"] is None
+               and not str(r.get("method", "")).startswith("not applicable")]
+    if not missing:
+        return 0
+    first = missing[0]
+    where = ", ".join(f"{k} = {first[k]}" for k in first if k not in
+                      ("convention", "component", "quantity", "value", "error_bound", "method", "rigorous",
+                       "momentum", "estimate"))
+    print(f"sphsym: {len(missing)} requested value{'s' * (len(missing) > 1)} missing, written blank with the "
+          f"reason (first: {first['quantity']}{first['component']} under {first['convention']}"
+          f"{' at ' + where if where else ''}: {_printable(str(first['method'])[:100])})", file=sys.stderr)
+    return 3
 
 
 _SCENE_KEYS = {"lattice": "lattice", "conventions": "convention", "omega": "omega", "h_ratios": "h_ratios",
@@ -766,7 +788,7 @@ def _dispatch(args: argparse.Namespace) -> int:
                 "lattice": _lattice, "run": _run, "profiles": _profiles,
                 "check-kernel": _check_kernel, "conservation": _conservation}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
-        print(f"sphsym: {err}", file=sys.stderr)
+        print(f"sphsym: {_printable(str(err))}", file=sys.stderr)  # a name from a file may hold an ESC
         return err.exit_status
     except BudgetExceeded as err:  # the budget ran out while working (4): what was finished is said
         deadline.stop()

@@ -219,11 +219,28 @@ def commented_csv(meta: dict, header: Sequence[str], rows: Iterable[Sequence]) -
     and value is kept on its one line (:func:`_one_line`)."""
     out = io.StringIO()
     for k, v in meta.items():
-        out.write(f"# {_one_line(k)}: {_one_line(v)}\n")
+        out.write(",".join(map(_inert, f"# {_one_line(k)}: {_one_line(v)}".split(","))) + "\n")
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(header)
-    writer.writerows(rows)
+    writer.writerow([_cell(c) for c in header])
+    writer.writerows([_cell(c) for c in row] for row in rows)
     return out.getvalue()
+
+
+#: What makes a spreadsheet read a cell as a formula (OWASP's list): = + - @ and a tab or CR first.
+_FORMULA = re.compile(r"\s*(=|@|\t|\r|[+-](?=[^0-9.]))")
+
+
+def _inert(text: str) -> str:
+    """``text`` with a quote before a formula's first character (``=HYPERLINK(...)`` ->
+    ``'=HYPERLINK(...)``), so a spreadsheet shows it as text; numbers (``-2.5``, ``+1e-3``) are
+    left as they are."""
+    return "'" + text if _FORMULA.match(text) else text
+
+
+def _cell(value: object) -> object:
+    """A CSV cell: a string from anywhere (a scene's name, a parameter's) with control characters
+    escaped and a formula made inert; numbers as they are."""
+    return _inert(_one_line(value)) if isinstance(value, str) else value
 
 
 def roots_and_limits(digits: int = 100) -> str:
