@@ -77,8 +77,8 @@ def confirmed(run: Callable[[Derivation, Fraction, int], Estimate]) -> Callable[
     :data:`QUAD_CHECK_DIGITS`, the value comes from the derivation made now (a stored one
     that differs is discarded and named on stderr)."""
     def go(d: Derivation, w: Fraction, digits: int) -> Estimate:
-        if not from_disk(d):
-            return run(d, w, digits)
+        if not from_disk(d) or d.closed_form is None:  # no stored form: auto integrates the integrand,
+            return run(d, w, digits)  # which equals the one derived now (checked when it was read)
         if digits <= QUAD_CHECK_DIGITS:
             est = run(d, w, digits)
             try:
