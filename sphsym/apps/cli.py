@@ -479,7 +479,7 @@ def _printable(text: str) -> str:
 def _missing(rows: list[dict]) -> int:
     """Exit status 3 (with one line) when a requested value is missing from the rows written (not
     certified, or no method for it); 0 when every row has its value or is not applicable there."""
-    missing = [r for r in rows if "estimate" in r and r["estimate"] is None
+    missing = [r for r in rows if r.get("value") == "" and r.get("estimate", "") is None
                and not str(r.get("method", "")).startswith("not applicable")]
     if not missing:
         return 0
