@@ -26,9 +26,11 @@ done
 mkdir -p reports/kernels
 for scene in kernel-paper-ellipsoid kernel-triaxial kernel-rotated-tensor kernel-egg; do
   # Exit 1 is a verdict (these scenes show kernels that fail on purpose), not an error of the run.
-  status=0; .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv" || status=$?
+  status=0
+  .venv/bin/sphsym check-kernel "scenes/$scene.toml" --out "reports/kernels/$scene.csv" \
+    --figure "reports/kernels/$scene.png" || status=$?
   [ "$status" -le 1 ] || exit "$status"
 done
-.venv/bin/sphsym conservation --out reports/conservation.csv
+.venv/bin/sphsym conservation --out reports/conservation.csv --figure reports/conservation.png
 .venv/bin/sphsym lattice --scene scenes/particles.toml --out reports
 .venv/bin/sphsym report --out reports

@@ -11,15 +11,18 @@ and the same digits (tested against the SymPy path).  Anything else -- another
 quantity or method, no stored program -- returns None and the caller takes the SymPy path.
 
 The stored program is a hint, not an authority (:mod:`sphsym.derivation.cache`): the
-entry also holds the u-integrand the form was reduced from, as a second plain-data
-program, and before the form gives its first value in a process it must agree with a
-certified ``acb.integral`` of that integrand at omega = 1 (where both must be exactly -1:
-the sphere, every convention) and at two omega drawn at random in this process
-(:func:`sphsym.evaluation.program.disagreement`, about 10 ms).  The integration is
-independent of the hypergeometric reduction that gave the form; the integrand is not
-independent of the entry (there is no SymPy here to derive it), which is the residual
-trust the cache module states.  A malformed program is a miss; one that disagrees is
-discarded with one warning, and the SymPy path recomputes (and stores) it.
+entry also holds the u-integrand the form was reduced from, and before the form gives its
+first value in a process it must agree with a certified ``acb.integral`` of that integrand
+at omega = 1 and at two omega drawn at random (:func:`sphsym.evaluation.program.disagreement`,
+about 10 ms): a first filter at about 20 digits.  Then each value is confirmed at its own
+omega and precision (:func:`_confirmed`): ``acb.integral`` of the u-integrand *derived in
+this process by SymPy* (a writer of the cache could change the entry's integrand with its
+form) at 10 more digits must lie inside the value's ball.  That costs SymPy's import and
+the integrand's derivation (about 1 s) -- the price of the cache being no authority --
+and saves the reduction.  Beyond :data:`QUAD_CHECK_DIGITS`, or when the balls only
+overlap, the SymPy path answers; a program whose ball misses the integral's is discarded
+with one line on stderr.  An entry this process wrote or found equal to its own
+derivation (:func:`sphsym.derivation.cache.derived_here`) is used at every precision.
 """
 
 from __future__ import annotations
@@ -30,13 +33,18 @@ from typing import Any
 from flint import ctx
 
 from sphsym.api.result import Result, result_of
-from sphsym.derivation.cache import store, stored
+from sphsym.derivation.cache import derived_here, discard_entry, store, stored, vouch
 from sphsym.evaluation.estimate import to_arb
 from sphsym.evaluation.precision import GUARD_DIGITS, certified_form
 from sphsym.evaluation.program import Node, ProgramError, build, build_integrand, disagreement
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.setting import DEFAULT_CONVENTION, DEFAULT_GAMMA
+
+#: The confirming integral (:func:`_confirmed`): up to these digits, and with these more (the
+#: values of :mod:`sphsym.evaluation.methods`, repeated here so this module needs no SymPy to load).
+QUAD_CHECK_DIGITS = 300
+CHECK_GUARD_DIGITS = 10
 
 #: The cache namespace of programs and the layout of an entry (part of its key, so an entry
 #: written in another layout is a miss, never misread).
@@ -79,6 +87,8 @@ def remember(name: str, conv: Convention, derivation: Any) -> None:
         return
     if stored(PROGRAM, _parts(name, conv)) != data:
         store(PROGRAM, _parts(name, conv), data)
+    else:
+        vouch(PROGRAM, _parts(name, conv))  # what is stored is what this process derived
 
 
 def _decoded(entry: Any) -> tuple[Node, str, Any]:
@@ -133,8 +143,57 @@ def value(name: str, omega: object, *, gamma: object = None, digits: object = 30
         with ctx.workprec(prec):
             return f(to_arb(x))
 
-    est = certified_form(at, kind, w, d + GUARD_DIGITS).scaled(g - 1)
-    return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est)
+    here = derived_here(PROGRAM, _parts(name, conv))
+    if not here and d + GUARD_DIGITS > QUAD_CHECK_DIGITS:
+        return None  # no confirming integral at this precision here: the SymPy path derives it again
+    est = certified_form(at, kind, w, d + GUARD_DIGITS)
+    if not here:
+        verdict = _confirmed(name, conv, est, x, d + GUARD_DIGITS)
+        if verdict == "apart":
+            discard_entry(PROGRAM, _parts(name, conv), f"its value at omega = {float(x):.6g} misses acb.integral's "
+                          f"at {d + GUARD_DIGITS} digits")
+            _PROGRAMS.pop((name, conv.code), None)
+        if verdict != "inside":
+            return None  # not confirmed (an exact value, a ball next to the integral's): the SymPy path
+    return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est.scaled(g - 1))
+
+
+def _confirmed(name: str, conv: Convention, est: Any, omega: Fraction, digits: int) -> str:
+    """"inside" when acb.integral of the u-integrand derived in this process (SymPy: the stored
+    program carries its own integrand, which a writer of the cache could change with the form),
+    at ``omega`` and :data:`CHECK_GUARD_DIGITS` more digits, lies inside ``est`` (then the truth
+    is in ``est``), "apart" when the two balls are disjoint (the entry is wrong), else
+    "unknown".  This is the check at the precision of the answer the cache's rule asks for."""
+    from sphsym.derivation.integrand import Integrand, axis_index
+    from sphsym.errors import NotCertified
+    from sphsym.evaluation.methods import contains, disjoint
+    from sphsym.evaluation.quadrature import quad_arb
+    from sphsym.model.profile import monaghan_lattanzio
+    from sphsym.model.shape import paper_ellipsoid
+    from sphsym.model.symbols import omega as omega_symbol
+
+    if name not in ("dvx", "dvy", "dvz"):  # the quantities a program is stored for: int x^k dw/dx^k
+        return "unknown"
+    axis = (axis_index(name[2]),) * 2
+    integrand = _integrand(axis, conv, Integrand, paper_ellipsoid, monaghan_lattanzio)
+    try:
+        check = quad_arb(integrand, omega_symbol, omega, digits + CHECK_GUARD_DIGITS)
+    except NotCertified:
+        return "unknown"
+    if contains(est, check):
+        return "inside"
+    return "apart" if disjoint(est, check) else "unknown"
+
+
+_INTEGRANDS: dict[tuple, Any] = {}
+
+
+def _integrand(axis: tuple[int, int], conv: Convention, integrand: Any, shape: Any, profile: Any) -> Any:
+    """The u-integrand of ``axis`` under ``conv`` for the paper's kernel, derived now (once per process)."""
+    known = _INTEGRANDS.get((axis, conv.code))
+    if known is None:
+        known = _INTEGRANDS[(axis, conv.code)] = integrand(shape(), conv, profile()).in_u(*axis)
+    return known
 
 
 __all__ = ["AT_ONE", "DEFAULT_CONVENTION", "DEFAULT_GAMMA", "GUARD_DIGITS", "LAYOUT", "PROGRAM", "remember",

@@ -1,7 +1,8 @@
 """Command line: ``sphsym value``, ``roots``, ``check``, ``table``, ``bench``, ``cache``.
 
 Every error becomes one line on stderr: bad input or an option that does not apply
-exits 2, a value that could not be certified 3, an unwritable output 2, a bug 70
+exits 2, a value that could not be certified 3, an unwritable output 2, work past its
+``--budget`` 4 (:mod:`sphsym.deadline`), a bug 70
 (with the traceback only under ``--debug``).  Output paths are checked before any
 work and written as :mod:`sphsym.apps.outputs` describes.
 """
@@ -12,15 +13,15 @@ import argparse
 import dataclasses
 import json
 import os
-import re
 import sys
 import traceback
 from fractions import Fraction
 from pathlib import Path
 
+import sphsym.deadline as deadline
 from sphsym.api.result import JSON_KEYS, PAPER_PROFILE
-from sphsym.apps.outputs import folder, output, outputs
-from sphsym.errors import SphsymError
+from sphsym.apps.outputs import companion, folder, output, outputs
+from sphsym.errors import BudgetExceeded, SphsymError
 from sphsym.model import inputs
 from sphsym.version import __version__
 
@@ -50,7 +51,8 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     p = _Parser(prog="sphsym", description="Check, equation by equation, Selhammar's 'The Use of Non-Spherical "
                 "Kernels in SPH'; certified values of its quantities.",
                 epilog="Exit status: 0 ok, 1 a check failed, 2 bad input or unwritable output, 3 not certified "
-                       "within the precision cap, 70 an internal error (a bug: please report it).")
+                       "within the precision cap, 4 the --budget ran out while working (one line says what was "
+                       "finished), 70 an internal error (a bug: please report it).")
     p.add_argument("--version", action="version", version=f"sphsym {__version__}")
     p.add_argument("--debug", action="store_true", help="show the traceback of an internal error")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND",
@@ -124,8 +126,8 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     ck = sub.add_parser("check-kernel", help="does the kernel work? normalisation, int grad W and F^kl of a scene's "
                         "kernel, with the verdict; exit 0 when it works, 1 when it does not, 2 for bad input")
     ck.add_argument("scene", help="the scene file (its profile, shape, conventions, grid and digits)")
-    ck.add_argument("--out", default="-", help="CSV file for the moments, and its figure FILE.png beside it (both "
-                    "checked before the work); default - : the verdict table only")
+    ck.add_argument("--out", default="-", help="CSV file for the moments (default - : the verdict table only)")
+    _figure_option(ck)
     ck.add_argument("--allow-code", action="store_true", help="let a scene's [kernel] python = \"MODULE:FUNCTION\" "
                     "run: importing the user's module runs its code")
 
@@ -134,6 +136,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     cs.add_argument("--lattice", default="glass", help="sc, bcc, fcc or glass (default glass)")
     cs.add_argument("--seed", default="0", help="seed of the tensor field (default 0)")
     cs.add_argument("--out", default="-", help="CSV file (default - : standard output)")
+    _figure_option(cs)
 
     ek = sub.add_parser("export-kernel", help="w and grad w of a kernel as C, Fortran or numba source, with its verdict")
     ek.add_argument("scene", nargs="?", help="a scene file (its profile, shape and first convention; one grid point)")
@@ -191,8 +194,19 @@ def _setting_options(p: argparse.ArgumentParser) -> None:
                    "file; the command's own options replace the scene's grid")
 
 
+def _figure_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--figure", metavar="PATH", help="the figure beside the CSV (default: the --out path with .png, "
+                   "which must not exist yet; a PATH named here is replaced; none: no figure; no figure when --out "
+                   "is - or a device). Both files are checked before the work")
+
+
+def _figure_written(figure) -> None:
+    print(f"sphsym: wrote the figure {figure.given}", file=sys.stderr)
+
+
 def _budget_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--budget", metavar="SECONDS", help="refuse work estimated to take longer (default 600); the "
+    p.add_argument("--budget", metavar="SECONDS", help="refuse work estimated to take longer, and stop work that "
+                   "runs longer (wall clock; exit status 4 with what was finished) (default 600); the "
                    "estimate is printed with the refusal")
 
 
@@ -201,26 +215,32 @@ def _scheduler_option(p: argparse.ArgumentParser) -> None:
                    "(tcp://HOST:PORT; default $SPHSYM_SCHEDULER, else local processes); needs sphsym[dask]")
 
 
-_SCHEDULER = re.compile(r"(tcp|tls|ws|wss|inproc)://[A-Za-z0-9._\-\[\]:/]{1,200}")
-
-
 def _use_scheduler(args: argparse.Namespace) -> None:
-    """--scheduler names where the tasks go (checked now; the executor reads it from the environment)."""
-    address = getattr(args, "scheduler", None)
-    if address is None:
-        return
-    if not _SCHEDULER.fullmatch(address):
-        raise inputs.InputError(f"--scheduler {inputs.short_input(address)} is not a scheduler address; give "
-                                "tcp://HOST:PORT (as printed by 'dask scheduler')")
-    from sphsym.executor import SCHEDULER_ENV
+    """--scheduler, else $SPHSYM_SCHEDULER, names where the tasks go: parsed now, before any work
+    (tcp://HOST:PORT only), and its port asked within two seconds; the executor reads it from
+    the environment."""
+    from sphsym.executor import SCHEDULER_ENV, parse_address, reachable, scheduler
 
+    if not hasattr(args, "scheduler"):
+        return
+    address = args.scheduler
+    if address is None:
+        address = scheduler()  # raises for a malformed $SPHSYM_SCHEDULER
+        if address is not None:
+            reachable(address)
+        return
+    parse_address(address, "--scheduler")
+    reachable(address)
     os.environ[SCHEDULER_ENV] = address
 
 
 def _budget(args: argparse.Namespace) -> float:
+    """The command's budget; from here on it is also enforced (:mod:`sphsym.deadline`)."""
     from sphsym.api.cost import budget_value
 
-    return budget_value(getattr(args, "budget", None))
+    seconds = budget_value(getattr(args, "budget", None))
+    deadline.start(seconds)
+    return seconds
 
 
 def _setting(args: argparse.Namespace, quantity: str | None = None):
@@ -301,11 +321,12 @@ def _check_kernel(args: argparse.Namespace) -> int:
     from sphsym.apps import scenes
 
     scene = scenes.load(args.scene)
-    figure = Path(args.out).with_suffix(".png") if args.out != "-" else None
-    # Both files checked before the work (and not the same file: --out x.png).
-    target, _ = outputs((args.out, "--out"), (None if figure is None else str(figure), "--out's figure"))
+    target = output(args.out, "--out")
     if scene.user_kernel is not None:
+        if args.figure not in (None, "none"):
+            raise inputs.InputError("--figure: a scene with user code ([kernel]) gets no figure; drop --figure")
         return _check_user_kernel(args, scene, target)
+    figure = companion(target, args.figure)  # the consistency figure beside the table, checked now
     checked = scenes.kernel_check(scene)
     print(scenes.summary_text(scenes.verdict_summary(checked)))
     for line in scenes.defect_lines(checked):
@@ -314,9 +335,10 @@ def _check_kernel(args: argparse.Namespace) -> int:
         from sphsym.apps.figures import consistency_figure
 
         consistency_figure(scenes.verdict_rows(checked),
-                           f"{scene.name}: distance from $F=-I$, $N=1$, $\\int\\nabla W=0$", figure)
+                           f"{scene.name}: distance from $F=-I$, $N=1$, $\\int\\nabla W=0$", Path(figure.given))
+        _figure_written(figure)
+    if args.out != "-":
         target.write(scenes.kernel_check_csv(scene, checked, " ".join(["sphsym", *_without_out(args.argv)])))
-        print(f"wrote {args.out} and {figure}", file=sys.stderr)
     return max(v.exit_status for _, _, v in checked)
 
 
@@ -382,12 +404,14 @@ def _conservation(args: argparse.Namespace) -> int:
     if not args.seed.isascii() or not args.seed.isdigit() or len(args.seed) > 9:
         raise inputs.InputError(f"seed = {inputs.short_input(args.seed)}; accepted: an integer 0..999999999")
     target = output(args.out, "--out")
+    figure = companion(target, args.figure)  # against h0/dx and the anisotropy, checked now
     rows = measure(lattice=args.lattice, seed=int(args.seed))
-    if args.out != "-":  # the figure beside the table: against h0/dx and the anisotropy
+    if figure is not None:
         from sphsym.api.conservation import sweeps
         from sphsym.apps.figures import conservation_figure
 
-        conservation_figure(sweeps(lattice=args.lattice, seed=int(args.seed)), Path(args.out).with_suffix(".png"))
+        conservation_figure(sweeps(lattice=args.lattice, seed=int(args.seed)), Path(figure.given))
+        _figure_written(figure)
     meta = {"generator": f"sphsym {__version__}", "command": " ".join(["sphsym", *_without_out(args.argv)]),
             "setting": "unit density and mass, u = 1 + C.x with C = (0.1, 0.2, 0.3), gamma = 5/3, cubic spline, "
                        "every particle its own tensor G(x) (det G = 1), h0 = 1.3 spacings",
@@ -475,14 +499,36 @@ def _run(args: argparse.Namespace) -> int:
         rows = scenes.compute(scene)
         for path in scenes.write_outputs(scene, rows, where, command):
             print(f"wrote {path}", file=sys.stderr)
-        return 0
+        return _missing(rows)
     extra = sorted(set(scene.outputs) - {"table"})
     if extra:
         raise inputs.InputError(f"scene {args.scene} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
     target = output(args.out, "--out")
     rows = scenes.compute(scene)
     target.write(scenes.csv_text(scene, rows, command))
-    return 0
+    return _missing(rows)
+
+
+def _printable(text: str) -> str:
+    """``text`` with control characters escaped (a name from a file must not clear a screen)."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
+
+
+def _missing(rows: list[dict]) -> int:
+    """Exit status 3 (with one line) when a requested value is missing from the rows written (not
+    certified, or no method for it); 0 when every row has its value or is not applicable there."""
+    missing = [r for r in rows if r.get("value") == "" and r.get("estimate", "") is None
+               and not str(r.get("method", "")).startswith("not applicable")]
+    if not missing:
+        return 0
+    first = missing[0]
+    where = ", ".join(f"{k} = {first[k]}" for k in first if k not in
+                      ("convention", "component", "quantity", "value", "error_bound", "method", "rigorous",
+                       "momentum", "estimate"))
+    print(f"sphsym: {len(missing)} requested value{'s' * (len(missing) > 1)} missing, written blank with the "
+          f"reason (first: {first['quantity']}{first['component']} under {first['convention']}"
+          f"{' at ' + where if where else ''}: {_printable(str(first['method'])[:100])})", file=sys.stderr)
+    return 3
 
 
 _SCENE_KEYS = {"lattice": "lattice", "conventions": "convention", "omega": "omega", "h_ratios": "h_ratios",
@@ -565,6 +611,7 @@ def _lattice(args: argparse.Namespace) -> int:
     print("sphsym: lattice sums (convergence)", file=sys.stderr)
     conv_rows = particles.convergence(lattices=lats, conventions=convs, omega=args.omega, ratios=ratios,
                                       offset=args.offset, profile=args.profile)
+    deadline.done("the lattice sums (convergence)")
     print("sphsym: perturbed lattices (noise)", file=sys.stderr)
     noise_rows = particles.noise(lattice=args.noise_lattice, sigmas=sigmas, h=noise_h,
                                  realisations=int(args.realisations))
@@ -800,7 +847,8 @@ def main(argv: list[str] | None = None) -> int:
     before = os.environ.get(SCHEDULER_ENV)
     try:
         return _dispatch(args)
-    finally:  # --scheduler holds for this command only (main() may be called again in-process)
+    finally:  # --scheduler and the budget hold for this command only (main() may be called again in-process)
+        deadline.stop()
         if before is None:
             os.environ.pop(SCHEDULER_ENV, None)
         else:
@@ -809,6 +857,8 @@ def main(argv: list[str] | None = None) -> int:
 
 def _dispatch(args: argparse.Namespace) -> int:
     try:
+        if sys.stdout is None:  # started with stdout closed (>&-): every command writes to it
+            raise inputs.InputError("cannot write stdout: it is closed; give >/dev/null to discard the output")
         _use_scheduler(args)
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
@@ -816,6 +866,10 @@ def _dispatch(args: argparse.Namespace) -> int:
                 "check-kernel": _check_kernel, "conservation": _conservation,
                 "export-kernel": _export_kernel}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
+        print(f"sphsym: {_printable(str(err))}", file=sys.stderr)  # a name from a file may hold an ESC
+        return err.exit_status
+    except BudgetExceeded as err:  # the budget ran out while working (4): what was finished is said
+        deadline.stop()
         print(f"sphsym: {err}", file=sys.stderr)
         return err.exit_status
     except OSError as err:  # an output that cannot be written
