@@ -25,6 +25,7 @@ _FACE = {
     "SHAPES": "sphsym.model.shape", "run_scene": "sphsym.apps.notebook", "SceneResult": "sphsym.apps.notebook",
     "kernel_gradient": "sphsym.api.particles", "check_kernel": "sphsym.api.verdict",
     "KernelVerdict": "sphsym.api.verdict", "UserKernel": "sphsym.api.user_kernel",
+    "clear_caches": "sphsym.caches", "cache_entries": "sphsym.caches",
 }
 
 
@@ -41,5 +42,5 @@ def __dir__() -> list[str]:
 
 __all__ = ["METHODS", "PRESETS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
            "KernelVerdict", "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported",
-           "UserKernel", "__version__", "check_kernel", "kernel_gradient", "limits", "make_setting", "roots",
+           "UserKernel", "__version__", "cache_entries", "check_kernel", "clear_caches", "kernel_gradient", "limits", "make_setting", "roots",
            "run_scene", "value", "values"]

@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Stage of each top-level part; a module may import its own stage or a lower one.
 STAGES = {
     "sphsym.errors": 0, "sphsym.version": 0, "sphsym.progress": 0, "sphsym.executor": 0, "sphsym.deadline": 0,
+    "sphsym.caches": 0,  # finds the caches of loaded modules through sys.modules; imports none of them
     "sphsym.model": 1,
     "sphsym.derivation": 2,
     "sphsym.evaluation": 3,
