@@ -44,8 +44,10 @@ def test_json_tables_carry_numbers_as_numbers(capsys):
     assert omega == 2 and quantity == "dvx" and value == Decimal("-2.2123") and bound == Decimal("5.0E-05")
 
 
+#: show takes an entry of the first group of checks (eq4), so the walk does not wait for the
+#: sections before a later one (eq16 cost 2 minutes on a worker that had not run the ledger).
 COMMANDS = {"value": ["value", "dvx", "--omega", "2", "--digits", "5"], "roots": ["roots", "--digits", "5"],
-            "table": [*TABLE, "--omega", "2"], "show": ["show", "eq16"], "cache": ["cache", "path"]}
+            "table": [*TABLE, "--omega", "2"], "show": ["show", "eq4"], "cache": ["cache", "path"]}
 SHARED = {"--budget": "900", "--debug": None, "--profile": "wendland-c2", "--json": None}
 
 
