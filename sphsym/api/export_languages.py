@@ -21,7 +21,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 #: The generator's own names; a printer refuses every other symbol.
 G_NAMES = ("gxx", "gxy", "gxz", "gyy", "gyz", "gzz")
-_NAME = re.compile(r"(x|y|z|h0|qq|gxx|gxy|gxz|gyy|gyz|gzz|t\d+|k\d+)")
+_NAME = re.compile(r"(x|y|z|h0|qq|w|out\([123]\)|gxx|gxy|gxz|gyy|gyz|gzz|t\d+|k\d+)")
 
 
 # --- what the emitters take -------------------------------------------------------------------
