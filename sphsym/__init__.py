@@ -23,7 +23,7 @@ _FACE = {
     "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
     "Setting": "sphsym.model.setting", "make_setting": "sphsym.model.setting", "PROFILES": "sphsym.model.profile",
     "SHAPES": "sphsym.model.shape", "run_scene": "sphsym.apps.notebook", "SceneResult": "sphsym.apps.notebook",
-    "kernel_gradient": "sphsym.api.particles",
+    "kernel_gradient": "sphsym.api.particles", "export_kernel": "sphsym.api.export",
 }
 
 
@@ -40,4 +40,4 @@ def __dir__() -> list[str]:
 
 __all__ = ["METHODS", "PRESETS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
            "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported", "__version__", "kernel_gradient",
-           "limits", "make_setting", "roots", "run_scene", "value", "values"]
+           "export_kernel", "limits", "make_setting", "roots", "run_scene", "value", "values"]
