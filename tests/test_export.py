@@ -25,6 +25,8 @@ import mpmath
 import numpy as np
 import pytest
 import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from sphsym.api import export
 from sphsym.api.export import export_kernel
@@ -397,3 +399,28 @@ def test_cli_refuses_bad_input_in_one_line(argv: list[str], message: str, tmp_pa
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def wendland_tensor_lib(tmp_path_factory) -> ctypes.CDLL:
+    return _build_c(export_kernel(make_setting(profile="wendland-c4"), "c", tensor=True),
+                    tmp_path_factory.mktemp("tensor"), "wt")
+
+
+@settings(max_examples=40, deadline=None)
+@given(eigen=st.tuples(*[st.floats(0.2, 5.0)] * 3), angles=st.tuples(*[st.floats(-3.1, 3.1)] * 3),
+       seed=st.integers(0, 2**16))
+def test_tensor_form_for_any_tensor(wendland_tensor_lib, eigen, angles, seed) -> None:
+    """G = R diag(eigen) R^T of any orientation and anisotropy up to 25: the same criterion, 50 offsets."""
+    a, b, c = angles
+    rz = lambda t: np.array([[np.cos(t), -np.sin(t), 0], [np.sin(t), np.cos(t), 0], [0, 0, 1]])  # noqa: E731
+    ry = np.array([[np.cos(b), 0, np.sin(b)], [0, 1, 0], [-np.sin(b), 0, np.cos(b)]])
+    r = rz(a) @ ry @ rz(c)
+    g = r @ np.diag(eigen) @ r.T
+    gvec = np.array([g[0, 0], g[0, 1], g[0, 2], g[1, 1], g[1, 2], g[2, 2]])
+    d = _offsets(2.0 / min(eigen), seed)[:50]
+    _, got = _call(wendland_tensor_lib, d, gvec, tensor=True)
+    ref, change = _reference_tensor("wendland-c4", d, gvec)
+    norm = np.linalg.norm(ref, axis=1)
+    big = norm > 1e-3 * np.percentile(norm[norm > 0], 90) if np.any(norm > 0) else norm > 0
+    assert np.all(np.abs(got - ref)[big] <= TOLERANCE * norm[big, None] + 4 * change[big])
