@@ -177,7 +177,7 @@ def _as_quadratic_form(shape: Shape) -> Shape:
     if shape.params or not shape.h.has(theta) and not shape.h.has(phi):
         return shape
     quad = (h0 / shape.h) ** 2
-    at = {name: sp.nsimplify(quad.subs({theta: t, phi: p})) for name, (t, p) in {
+    at = {name: sp.radsimp(sp.simplify(quad.subs({theta: t, phi: p}))) for name, (t, p) in {
         "xx": (sp.pi / 2, 0), "yy": (sp.pi / 2, sp.pi / 2), "zz": (0, 0),
         "xy": (sp.pi / 2, sp.pi / 4), "xz": (sp.pi / 4, 0), "yz": (sp.pi / 4, sp.pi / 2)}.items()}
     m = sp.Matrix([[at["xx"], at["xy"] - (at["xx"] + at["yy"]) / 2, at["xz"] - (at["xx"] + at["zz"]) / 2],
