@@ -31,6 +31,12 @@ if ! command -v pdflatex >/dev/null 2>&1 || ! command -v pdftotext >/dev/null 2>
     echo "setup: no pdflatex; for the report's PDF run (as root) apt-get install texlive-latex-recommended latexmk poppler-utils" >&2
   fi
 fi
+# gfortran for the exported Fortran kernel's tests (tests/test_export.py skips them, saying why, without it).
+if ! command -v gfortran >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
+  echo "setup: installing gfortran from Debian's packages (log: $log)" >&2
+  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq gfortran; } >>"$log" 2>&1 ||
+    echo "setup: apt-get could not install gfortran (see $log); the Fortran export tests will be skipped" >&2
+fi
 # Byte-compile the package as a regular (non-editable) install would: the editable install
 # does not, and with PYTHONDONTWRITEBYTECODE set every process would compile it again.
 .venv/bin/python -m compileall -q sphsym derivations benchmarks >/dev/null
