@@ -101,7 +101,7 @@ class Prepared(NamedTuple):
 def prepare(q: Quantity, req: Request) -> Prepared:
     labels = ("-" if req.omega is None else inputs.text(req.omega), "-" if not q.uses_gamma else inputs.text(req.gamma),
               q.name[5:] if not q.uses_convention else req.convention.name)
-    remember = (q.axis is not None and req.method == "auto" and req.setting.profile is default_profile()
+    remember = (q.axis is not None and req.method == "auto" and req.setting.profile == default_profile()
                 and req.setting.shape == "paper-ellipsoid")
     return Prepared(q, req, lean.plan(q.name, q.axis, req.setting, req.method), labels, remember, req.omega)
 

@@ -95,7 +95,6 @@ class KernelProfile:
         return sp.simplify(self.pieces[-1][0].subs(q, self.support)) == 0
 
 
-@lru_cache(maxsize=1)  # one instance, so its derived moments (cached properties) are computed once
 @lru_cache(maxsize=256)
 def stable_form(poly: sp.Expr, lower: sp.Rational, upper: sp.Rational) -> sp.Expr:
     """``poly`` on [lower, upper] as its constant times its irreducible factors, each in Horner form
@@ -130,6 +129,7 @@ def stable_form(poly: sp.Expr, lower: sp.Rational, upper: sp.Rational) -> sp.Exp
     return result
 
 
+@lru_cache(maxsize=1)  # one instance, so its derived moments (cached properties) are computed once
 def monaghan_lattanzio() -> KernelProfile:
     """The cubic B-spline of Monaghan & Lattanzio (1985), the paper's Eq. 8."""
     return KernelProfile(
