@@ -338,11 +338,11 @@ def test_header_names_the_setting_and_the_verdict() -> None:
     for part in ("wendland-c2", "paper-ellipsoid at omega = 2", "chain-angular-ratio", "gradient through r/h only",
                  "sphsym 0.1.0", "commit", "verdict:", "sha256"):
         assert part in header, part
-    assert "first order no" in header and "defect gradient" in header  # the ratio reading is not consistent
+    assert "verdict: fails: gradient, first-order consistency" in header  # the ratio reading is not consistent
     assert header.count("*/") == 0 and "\\x2a\\x2f" in header and "\\x0a" in header
     assert "scene" not in text.split("*/\n", 1)[1]
     tensor = export_kernel(setting, "c", tensor=True)
-    assert "chain-det-full" in tensor and "first order yes" in tensor
+    assert "chain-det-full" in tensor and "verdict: works" in tensor
 
 
 def test_normalisation_printed_to_round_trip() -> None:

@@ -72,18 +72,19 @@ def test_help_names_the_figure():
 
 def test_a_device_output_gets_no_figure_and_figure_none_writes_none(tmp_path):
     """--out /dev/null used to fail after all the work ("cannot write /dev/null.png")."""
+    # Exit 1: the scene's chain-volume-full fails its verdict (on purpose); the outputs are what is tested.
     done = _sphsym("check-kernel", SCENE, "--out", "/dev/null")
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 1, done.stderr
     assert "figure" not in done.stderr
     done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", "none")
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 1, done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["k.csv"]
 
 
 def test_the_figure_written_is_named_on_stderr_and_a_named_one_is_replaced(tmp_path):
     (tmp_path / "k.png").write_bytes(b"old figure")
     done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 1, done.stderr  # the verdict of the scene's failing convention
     assert f"wrote the figure {tmp_path / 'k.png'}" in done.stderr
     assert (tmp_path / "k.png").read_bytes().startswith(b"\x89PNG")
 

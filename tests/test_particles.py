@@ -60,7 +60,7 @@ def test_large_h_reaches_the_continuum(conv):
 def test_reciprocal_conventions_are_not_applicable():
     with pytest.raises(Exception, match="not a vector field"):
         particles.kernel("2", "paper")
-    assert len(particles.APPLICABLE) == 4 and len(particles.NOT_APPLICABLE) == 4
+    assert len(particles.APPLICABLE) == 6 and len(particles.NOT_APPLICABLE) == 6  # 2 x 3 normalisations x 2 gradients
 
 
 @pytest.mark.parametrize("args, fragment", [
