@@ -48,7 +48,9 @@ _R = pythagorean_rotation()
 ROTATED = from_tensor(_R * sp.diag(1, sp.Rational(3, 2), sp.Rational(2, 3)) * _R.T, "rotated-tensor")
 SHAPES = {"sphere": ("sphere", None), "paper-ellipsoid-2": ("paper-ellipsoid", {"omega": 2}),
           "rotated-tensor": (ROTATED, None)}
-CONVENTIONS = [c.code for c in APPLICABLE]
+# Every chain convention but chain-det-ratio: under det the normalisation is constant in direction,
+# so its ratio and full gradients are one expression (chain-det-full is exported and tested).
+CONVENTIONS = [c.code for c in APPLICABLE if c.code != "chain-det-ratio"]
 G_TEST = np.array([1.25, 0.125, -0.25, 0.875, 0.0625, 1.5])
 
 
