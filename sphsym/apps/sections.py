@@ -226,18 +226,18 @@ def _kernels(reports: Path) -> list[str]:
            r"$\langle h^3\rangle=\frac{1}{4\pi}\oint h^3\,d\Omega$, $\det G\,f(|Gx|)$ for an ellipsoid or a "
            r"tensor, normalised for every shape. The verdicts of the shipped kernel scenes (\texttt{sphsym "
            r"check-kernel}, \texttt{reports/kernels/}; \texttt{docs/kernels.md}):",
-           r"{\footnotesize\setlength{\tabcolsep}{4pt}\begin{longtable}{lp{2.6cm}llp{4.4cm}p{2.2cm}}\toprule",
-           r"scene (kernel-) & point & convention & $N$ & verdict & fix\\\midrule\endhead"]
+           r"\begin{center}\footnotesize\setlength{\tabcolsep}{4pt}\begin{tabular}{lp{2.3cm}llp{3.9cm}p{2.1cm}}\toprule",
+           r"scene (kernel-) & point & convention & $N$ & verdict & fix\\\midrule"]
     for path in files:
         for point, convention, f in _verdicts(path):
             cells = (path.stem.removeprefix("kernel-"), point or "--", convention, f.get("N", ""),
                      f.get("verdict", ""), f.get("fix", ""))
             out.append(" & ".join(tex(x) for x in cells) + r"\\")
-    out += [r"\bottomrule\end{longtable}}"]
+    out += [r"\bottomrule\end{tabular}\end{center}"]
     for path in files:
         if path.with_suffix(".png").is_file():
             out += [r"\begin{figure}[htbp]\centering",
-                    rf"\includegraphics[width=0.9\textwidth]{{kernels/{include_name(path.stem + '.png')}}}",
+                    rf"\includegraphics[width=0.72\textwidth]{{kernels/{include_name(path.stem + '.png')}}}",
                     rf"\caption{{Scene {tex(path.stem)}: each moment's distance from a consistent kernel "
                     r"($F^{kl}+\delta_{kl}$, $N-1$, $\int\partial_k W$) per convention; zero is exact.}\end{figure}"]
     if conservation.is_file():
