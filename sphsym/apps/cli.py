@@ -465,15 +465,20 @@ def _show(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Options that say where or how long the work ran, not what it is: left out of a table's recorded command.
+_NOT_RECORDED = ("--out", "--figure", "--budget", "--scheduler")
+
+
 def _without_out(argv: list[str]) -> list[str]:
-    """The command as recorded in a table: where it was written is not what it is."""
+    """The command as recorded in a table: where it was written, how long it was allowed and where it
+    ran are not what it is (so the same table is the same bytes, however it was run)."""
     out, skip = [], False
     for a in argv:
         if skip:
             skip = False
-        elif a == "--out":
+        elif a in _NOT_RECORDED:
             skip = True
-        elif not a.startswith("--out="):
+        elif not a.startswith(tuple(f"{o}=" for o in _NOT_RECORDED)):
             out.append(a)
     return out
 
