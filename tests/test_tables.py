@@ -88,7 +88,9 @@ def test_table_options_fail_in_one_line(args, fragment, capsys):
 
 
 def _commands():
-    lines = (ROOT / "scripts" / "check.sh").read_text().replace("\\\n", " ").splitlines()
+    # check.sh's "${budget[@]}" expands to --budget SECONDS (a budget the run may take, not part of the table)
+    lines = (ROOT / "scripts" / "check.sh").read_text().replace("\\\n", " ").replace('"${budget[@]}"', "--budget 7200")
+    lines = lines.splitlines()
     return [shlex.split(ln)[1:] for ln in lines if ln.startswith(".venv/bin/sphsym table")]
 
 
