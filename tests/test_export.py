@@ -425,4 +425,11 @@ def test_tensor_form_for_any_tensor(wendland_tensor_lib, eigen, angles, seed) ->
     ref, change = _reference_tensor("wendland-c4", d, gvec)
     norm = np.linalg.norm(ref, axis=1)
     big = norm > 1e-3 * np.percentile(norm[norm > 0], 90) if np.any(norm > 0) else norm > 0
-    assert np.all(np.abs(got - ref)[big] <= TOLERANCE * norm[big, None] + 4 * change[big])
+    # A component of grad W = c G^T G d is a sum of products: its rounding is eps times the sum of
+    # their magnitudes, c (|G|^T |G| |d|)_k, which exceeds eps |grad W| where the sum cancels (an
+    # anisotropic G at an angle): the criterion's 4 ulp, taken of that sum.
+    gg = g.T @ g @ d.T
+    scale = norm / np.maximum(np.linalg.norm(gg, axis=0), 1e-300)
+    terms = scale[:, None] * (np.abs(g).T @ np.abs(g) @ np.abs(d).T).T
+    allowed = TOLERANCE * np.maximum(norm[:, None], terms) + 4 * change
+    assert np.all(np.abs(got - ref)[big] <= allowed[big])
