@@ -235,12 +235,19 @@ def _use_scheduler(args: argparse.Namespace) -> None:
 
 
 def _budget(args: argparse.Namespace) -> float:
-    """The command's budget; from here on it is also enforced (:mod:`sphsym.deadline`)."""
+    """The command's budget (seconds), read and checked; :func:`_hold` enforces it."""
     from sphsym.api.cost import budget_value
 
-    seconds = budget_value(getattr(args, "budget", None))
-    deadline.start(seconds)
-    return seconds
+    return budget_value(getattr(args, "budget", None))
+
+
+def _hold(seconds: float, budget: float, what: str, fewer: str) -> None:
+    """Refuse work estimated beyond the budget, and only then hold the rest of the command to it
+    (:mod:`sphsym.deadline`): the refusal, with its estimate, always comes before the timer can fire."""
+    from sphsym.api import cost
+
+    cost.within(seconds, budget, what, fewer)
+    deadline.start(budget)
 
 
 def _setting(args: argparse.Namespace, quantity: str | None = None):
@@ -493,9 +500,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.explain:
         print("\n".join(scenes.plan(scene)))
         return 0
-    from sphsym.api import cost
 
-    cost.within(scenes.estimated_seconds(scene), _budget(args), f"scene {scene.name}",
+    _hold(scenes.estimated_seconds(scene), _budget(args), f"scene {scene.name}",
                 "ask for fewer grid points, conventions or digits (sphsym run SCENE --explain shows the plan)")
     command = " ".join(["sphsym", *_without_out(args.argv)])
     if args.out != "-" and os.path.isdir(args.out):
@@ -610,7 +616,7 @@ def _lattice(args: argparse.Namespace) -> int:
 
     reaches = [r * particles.kernel(args.omega, c, args.profile).reach for c in convs for r in ratios] * len(lats)
     noise_reach = noise_h * max(particles.kernel(x, "consistent").reach for x in particles.NOISE_OMEGAS)
-    cost.within(cost.lattice_seconds(sums=reaches, realisations=int(args.realisations), sigmas=len(sigmas),
+    _hold(cost.lattice_seconds(sums=reaches, realisations=int(args.realisations), sigmas=len(sigmas),
                                      noise_reach=noise_reach, glass="glass" in [*lats, args.noise_lattice]),
                 _budget(args), "the lattice study", "ask for fewer realisations, sigmas or h0/dx values")
     print("sphsym: lattice sums (convergence)", file=sys.stderr)
@@ -676,7 +682,7 @@ def _table(args: argparse.Namespace) -> int:
     per_point = len(args.convention.split(","))
     cells = points * len(args.quantity.split(",")) * per_point
     integrated = points * per_point * sum(q.strip() in ("Ez", "Ezcorr") for q in args.quantity.split(","))
-    cost.within(cost.table_seconds(cells, digits, family=setting is None or setting.parameters == ("omega",),
+    _hold(cost.table_seconds(cells, digits, family=setting is None or setting.parameters == ("omega",),
                                    quadrature=integrated), _budget(args),
                 f"a table of {cells} values at {digits} digits", "ask for fewer points or digits")
     if args.omega:
@@ -734,7 +740,7 @@ def _value(args: argparse.Namespace) -> int:
     budget = _budget(args)
     digits = inputs.digits_value(args.digits)
     family = not args.scene
-    cost.within(cost.value_seconds(digits, args.method or "auto", family=family), budget,
+    _hold(cost.value_seconds(digits, args.method or "auto", family=family), budget,
                 f"{args.quantity} at {digits} digits by {args.method or 'auto'}",
                 "ask for fewer digits" + (" or the default method (auto)" if args.method else ""))
     result = None
@@ -772,7 +778,7 @@ def _roots(args: argparse.Namespace) -> int:
     digits = inputs.digits_value(args.digits)
     from sphsym.api import cost
 
-    cost.within(cost.roots_seconds(digits), _budget(args), f"the roots of dvx and dvz at {digits} digits",
+    _hold(cost.roots_seconds(digits), _budget(args), f"the roots of dvx and dvz at {digits} digits",
                 "ask for fewer digits")
     out = {name: roots(name, digits=digits, setting=setting) for name in ("dvx", "dvz")}
     if args.json:
