@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import tomllib
@@ -38,6 +39,18 @@ def built(checks, tmp_path_factory):
 def test_committed_report_tex_is_current(built):
     _, text, _ = built
     assert (REPORTS / "report.tex").read_text() == text, "reports/report.tex is stale: run bash scripts/check.sh"
+
+
+def test_the_stamp_is_the_hash_of_the_text_it_stamps(built):
+    """The stamp is a hash of what the report shows: put the placeholder back and it hashes to
+    itself; change one shown character and it moves. (No commit or date is part of it, so a
+    refactor that changes no result needs no regeneration.)"""
+    _, text, _ = built
+    found = re.findall(r"inputs \\texttt\{([0-9a-f]{16})\}", text)
+    assert len(found) == 1, found
+    blank = text.replace(found[0], document.STAMP_PLACEHOLDER)
+    assert document.stamp(blank) == found[0]
+    assert document.stamp(blank.replace("Findings, ranked", "Findings, ranked.")) != found[0]
 
 
 def test_committed_figures_and_pdf_exist(built):
