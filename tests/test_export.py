@@ -111,10 +111,10 @@ def _reference_pieces(profile: str, shape: str, conv: str):
 
     fixed = kernel_for(setting, {k: Fraction(v) for k, v in values.items()}).setting
     f = sp.Function("f")
-    grads = [gradient(fixed.shape_object, fixed.convention, k, fixed.profile) for k in range(3)]
+    grads = [gradient(fixed.shape, fixed.convention, k, fixed.profile) for k in range(3)]
     pieces = [sp.lambdify((*X, h0), [g.replace(f, sp.Lambda(q, poly)).doit() for g in grads], "mpmath", cse=True)
               for poly, _ in fixed.profile.pieces]
-    argument = sp.lambdify((*X, h0), sp.sqrt(sum(c**2 for c in X)) / h_cartesian(fixed.shape_object), "mpmath")
+    argument = sp.lambdify((*X, h0), sp.sqrt(sum(c**2 for c in X)) / h_cartesian(fixed.shape), "mpmath")
     return pieces, argument, [sp.Rational(u) for _, u in fixed.profile.pieces]
 
 

@@ -23,7 +23,7 @@ from sphsym.errors import SphsymError
 from sphsym.evaluation.estimate import Estimate
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.profile import PROFILES
-from sphsym.model.setting import Setting, make_setting
+from sphsym.model.setting import Setting, make_setting, shape_of
 from sphsym.model.shape import PRESETS, custom, h0, theta
 
 G1 = Fraction(2, 3)  # gamma - 1 at the default gamma = 5/3
@@ -133,7 +133,7 @@ def shape_points(draw, reciprocal: bool):
         return f"exp({eps}*P{n})", shape, {"eps": eps}
     if kind == "paper-ellipsoid":
         w = draw(st.sampled_from(_RATIOS))
-        return f"paper-ellipsoid omega={w}", "paper-ellipsoid", {"omega": w}
+        return f"paper-ellipsoid omega={w}", shape_of("paper-ellipsoid"), {"omega": w}
     chi = [draw(st.sampled_from(_RATIOS)) for _ in range(3)]
     shape = PRESETS["triaxial"].build(dict(zip(("chi_x", "chi_y", "chi_z"), map(_r, chi))))
     return "triaxial " + ":".join(map(str, chi)), shape, {}

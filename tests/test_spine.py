@@ -71,3 +71,26 @@ def test_both_at_once_is_refused():
                  lambda: sphsym.values("dvx", [2.0], setting=s, convention="paper")):
         with pytest.raises(sphsym.InputError):
             call()
+
+
+@pytest.mark.parametrize("name", sorted(sphsym.SHAPES))
+def test_a_setting_holds_a_shape_always(name):
+    """Every shape name ``sphsym.SHAPES`` lists builds a Setting whose ``shape`` is a Shape (names
+    are parsed at the door, once); only the family's own Shape is a family, however it was
+    reached; a name handed to Setting itself is refused, not stored."""
+    from sphsym.model.setting import FAMILIES, Setting
+    from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, paper_ellipsoid
+
+    preset = PRESETS[name]
+    parameters = {p: ("30" if p in SIGNED_PARAMETERS else "3/2") for p in preset.parameters}
+    by_name = make_setting(shape=name) if preset.family else None
+    fixed = sphsym.model.setting.shape_of(name, parameters) if not preset.family else None
+    s = by_name or make_setting(shape=fixed)
+    assert isinstance(s.shape, Shape) and (s.shape_name == name or not preset.family)
+    assert s.family == (name if name in FAMILIES else None)
+    if preset.family:
+        assert make_setting(shape=paper_ellipsoid()).family == name  # the same ellipsoid built by hand
+        assert make_setting(shape=paper_ellipsoid(sp.Rational(3, 2))).family is None  # one member is not the family
+        assert s.parameters == ("omega",)
+    with pytest.raises(sphsym.InputError, match="must be a Shape"):
+        Setting(s.profile, name, s.convention)

@@ -72,7 +72,7 @@ def _source(setting: Setting, mode: str = "each") -> str:
     sum_i d_i^l dW/dx^k(d_i) into out[l, k] (3, 3) in the same pass, with no (N, 3) array."""
     from sphsym.derivation.cartesian import gradient, h_cartesian
 
-    profile, shape, conv = setting.profile, setting.shape_object, setting.convention
+    profile, shape, conv = setting.profile, setting.shape, setting.convention
     f = sp.Function("f")
     printer = _Printer({"fully_qualified_modules": True})
     x, y, z = X

@@ -67,20 +67,20 @@ class Point:
 
     @property
     def shape(self):
-        return self.setting.shape_object
+        return self.setting.shape
 
     @property
     def axisymmetric(self) -> bool:
         return self._once(("axisymmetric",), lambda: self.shape.is_axisymmetric)
 
     def _symbols(self) -> dict[sp.Symbol, sp.Rational]:
-        if isinstance(self.setting.shape, str):
+        if self.setting.family is not None:
             return {omega: _rational(self.values["omega"])}
         return {s: _rational(self.values[s.name]) for s in self.shape.params}
 
     def _derive_shape(self):
         """What :func:`~sphsym.derivation.store.derive` is keyed by: a family by name (None)."""
-        return None if isinstance(self.setting.shape, str) else self.shape
+        return None if self.setting.family is not None else self.shape
 
     def _once(self, key: tuple, build):
         if key not in self._memo:

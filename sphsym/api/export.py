@@ -195,7 +195,7 @@ def _as_quadratic_form(shape: Shape) -> Shape:
 
 def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
     """w(d, h0) and grad w(d, h0) of a setting whose shape has no free parameter left."""
-    shape, conv, profile = _as_quadratic_form(setting.shape_object), setting.convention, setting.profile
+    shape, conv, profile = _as_quadratic_form(setting.shape), setting.convention, setting.profile
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
     from sphsym.derivation.cartesian import h_cartesian
 

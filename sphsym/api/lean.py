@@ -70,7 +70,7 @@ def plan(name: str, axis: tuple[int, int] | None, setting: Any, method: str) -> 
     """The plan of ``name`` under ``setting``, or None where the general path must run: a
     method other than auto, a shape that is not a family in omega, an integrand the
     engine treats apart (zero, or depending on h_0), or no closed form."""
-    if axis is None or method != "auto" or not isinstance(setting.shape, str) or axis[0] != axis[1]:
+    if axis is None or method != "auto" or setting.family is None or axis[0] != axis[1]:
         return None
     key = (name, setting)
     try:

@@ -137,7 +137,7 @@ def kernel_for(setting: Setting, values: dict[str, Fraction] | None = None) -> K
     if missing:
         raise InputError(f"shape {setting.shape_name} needs {', '.join(missing)}; give "
                          + ", ".join(f"{m}=VALUE" for m in missing))
-    if isinstance(setting.shape, str):
+    if setting.family is not None:
         w = values["omega"]
         return kernel(str(sp.Rational(w.numerator, w.denominator)), setting.convention, setting.profile)
     shape = setting.shape
@@ -150,7 +150,7 @@ def kernel_for(setting: Setting, values: dict[str, Fraction] | None = None) -> K
 @lru_cache(maxsize=64)
 def _compiled(setting: Setting, k: int):
     """The piecewise gradient as one vectorised function (CSE'd lambdas per piece)."""
-    profile, shape, conv = setting.profile, setting.shape_object, setting.convention
+    profile, shape, conv = setting.profile, setting.shape, setting.convention
     grad = gradient(shape, conv, k, profile)
     f = sp.Function("f")
     from sphsym.api.compiled_kernel import with_profile
@@ -184,7 +184,7 @@ def _compiled(setting: Setting, k: int):
 
 def _support_mask(d: np.ndarray, ker: Kernel, h: float) -> np.ndarray:
     """Which offsets lie inside the kernel's support: |d| < support * h(d_hat) * h0."""
-    f = _h_function(ker.setting.shape_object)
+    f = _h_function(ker.setting.shape)
     r = np.sqrt(np.einsum("ij,ij->i", d, d))
     with np.errstate(all="ignore"):
         hh = np.asarray(f(d[:, 0], d[:, 1], d[:, 2]), dtype=float) * np.ones(len(d))

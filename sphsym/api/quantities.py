@@ -91,7 +91,7 @@ def integral(name: str, conv: Convention, setting: Setting | None = None) -> Der
     q = quantity(name)
     if q.axis is None:
         raise Unsupported(f"{name} is not an integral quantity; these are: {', '.join(integral_names())}")
-    if setting is not None and not isinstance(setting.shape, str):
+    if setting is not None and setting.family is None:
         raise Unsupported(f"{name}: closed forms in omega are derived for a family in omega; "
                           f"{setting.shape_name} is a fixed shape")
     # trusted: what this feeds (roots, limits, arrays, the stored program) has no check of its own
@@ -154,7 +154,7 @@ _ENTRIES = (
 QUANTITIES: dict[str, Quantity] = {q.name: q for q in _ENTRIES}
 #: Quantities by (family, component), as scenes name them.
 BY_FAMILY: dict[tuple[str, str | None], Quantity] = {(q.family, q.component): q for q in _ENTRIES}
-FAMILIES: tuple[str, ...] = tuple(dict.fromkeys(q.family for q in _ENTRIES))
+QUANTITY_FAMILIES: tuple[str, ...] = tuple(dict.fromkeys(q.family for q in _ENTRIES))
 
 
 def quantity(name: object) -> Quantity:
@@ -170,4 +170,4 @@ def integral_names() -> list[str]:
     return [n for n, q in QUANTITIES.items() if q.axis is not None]
 
 
-__all__ = ["BY_FAMILY", "FAMILIES", "QUANTITIES", "Quantity", "Request", "integral", "integral_names", "quantity"]
+__all__ = ["BY_FAMILY", "QUANTITY_FAMILIES", "QUANTITIES", "Quantity", "Request", "integral", "integral_names", "quantity"]

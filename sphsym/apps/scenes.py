@@ -50,7 +50,7 @@ from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
 from sphsym.model.profile import PROFILES, KernelProfile, from_pieces
-from sphsym.model.setting import Setting
+from sphsym.model.setting import Setting, shape_of
 from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, custom, from_tensor
 from sphsym.version import __version__
 
@@ -208,7 +208,7 @@ class Scene:
         expression keeps its parameters symbolic (SymPy cancels r/h only then), anything else
         is the fixed shape at the point."""
         if self.preset is not None and PRESETS[self.preset].family is not None:
-            return Setting(self.profile, PRESETS[self.preset].family, conv, self.gamma), dict(point)
+            return Setting(self.profile, shape_of(PRESETS[self.preset].family), conv, self.gamma), dict(point)
         if self.expression is not None:
             return Setting(self.profile, self.symbolic_shape, conv, self.gamma), dict(point)
         return Setting(self.profile, self.shape_at(point), conv, self.gamma), {}

@@ -5,17 +5,20 @@ h(theta, phi), the convention of the gradient and gamma -- as a frozen, hashable
 of exact parts, so that it is at once what users name, what functions take and what
 caches are keyed by.
 
-The shape is either a :class:`~sphsym.model.shape.Shape` (whose free parameters, if
-any, are given per evaluation point) or the name of a one-parameter family in
-:data:`FAMILIES`; a family is kept by name so that nothing is built (the paper's
-ellipsoid costs a trigsimp) until a derivation needs it, and the derivation cache can
-key it by that name.
+The shape is always a :class:`~sphsym.model.shape.Shape`, whose free parameters, if any,
+are given per evaluation point. A name (a family of :data:`FAMILIES` or a preset of
+``sphsym.SHAPES``) is parsed once, at the door (:func:`shape_of`); the family's Shape is
+built once per process (the paper's ellipsoid costs one trigsimp). Whether a setting's
+shape *is* a family in omega -- where the closed forms in omega, the lean certified path
+and the derivation cache's by-name key apply -- is :attr:`Setting.family`, decided by
+equality with the family's own Shape, so a user who builds the same ellipsoid gets the
+same answers by the same route.
 
 Examples
 --------
 >>> s = make_setting(profile="wendland-c2", convention="consistent")
->>> s.profile.name, s.shape, s.convention.name, s.gamma
-('wendland-c2', 'paper-ellipsoid', 'consistent', Fraction(5, 3))
+>>> s.profile.name, s.shape.name, s.family, s.convention.name, s.gamma
+('wendland-c2', 'paper-ellipsoid', 'paper-ellipsoid', 'consistent', Fraction(5, 3))
 """
 
 from __future__ import annotations
@@ -24,11 +27,15 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 from sphsym.errors import InputError
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention
 from sphsym.model.conventions import parse as parse_convention
+
+if TYPE_CHECKING:
+    from sphsym.model.shape import Shape
 
 #: Defaults of every command and function: the paper's own setting (Eq. 8 profile, the
 #: ellipsoid of Eqs. 13-15, the paper's reading of the gradient, gamma = 5/3).
@@ -58,8 +65,8 @@ class Setting:
     ----------
     profile : KernelProfile
         The radial profile f(q) (:data:`sphsym.model.profile.PROFILES` or a user's pieces).
-    shape : Shape or str
-        h(theta, phi); a string names a family of :data:`FAMILIES` in the parameter omega.
+    shape : Shape
+        h(theta, phi); a name (:func:`shape_of`) is parsed to its Shape at the door.
     convention : Convention
         How the gradient is taken (:mod:`sphsym.model.conventions`).
     gamma : Fraction
@@ -67,24 +74,31 @@ class Setting:
     """
 
     profile: object  # KernelProfile (kept untyped here: the model imports no SymPy until needed)
-    shape: object  # Shape | str
+    shape: Shape
     convention: Convention
     gamma: Fraction = DEFAULT_GAMMA
 
+    def __post_init__(self) -> None:
+        from sphsym.model.shape import Shape
+
+        if not isinstance(self.shape, Shape):  # a name belongs to shape_of, at the door; never stored
+            raise InputError(f"Setting.shape must be a Shape, not {type(self.shape).__name__}; "
+                             "use make_setting(shape=NAME) or sphsym.model.setting.shape_of(NAME)")
+
     @property
-    def shape_object(self):
-        """The Shape itself (a family is built on first use)."""
-        return FAMILIES[self.shape]() if isinstance(self.shape, str) else self.shape
+    def family(self) -> str | None:
+        """The name of the family of :data:`FAMILIES` this shape is (a family in omega: the
+        closed forms in omega apply), or None for any other shape."""
+        name = self.shape.name
+        return name if name in FAMILIES and self.shape == FAMILIES[name]() else None
 
     @property
     def shape_name(self) -> str:
-        return self.shape if isinstance(self.shape, str) else self.shape.name
+        return self.shape.name
 
     @property
     def parameters(self) -> tuple[str, ...]:
         """The shape's free parameters, given per evaluation point (omega for a family)."""
-        if isinstance(self.shape, str):
-            return ("omega",)
         return tuple(sorted(s.name for s in self.shape.params))
 
     def with_convention(self, convention: str | Convention) -> Setting:
@@ -110,17 +124,17 @@ def profile_of(profile: object):
                      "KernelProfile (sphsym.model.profile.from_pieces)")
 
 
-def shape_of(shape: object, parameters: dict | None = None):
-    """A family name of :data:`FAMILIES`, a shape preset of ``sphsym.SHAPES`` (its parameters in
-    ``parameters``, exact), or a Shape as it is."""
+def shape_of(shape: object, parameters: dict | None = None) -> Shape:
+    """The Shape of a family name of :data:`FAMILIES` (None: the default family), of a shape
+    preset of ``sphsym.SHAPES`` (its parameters in ``parameters``, exact), or a Shape as it is."""
     from sphsym.model.shape import PRESETS, Shape
 
     if shape is None:
-        return DEFAULT_SHAPE
+        shape = DEFAULT_SHAPE
     if isinstance(shape, Shape):
         return shape
     if isinstance(shape, str) and shape in FAMILIES:
-        return shape
+        return FAMILIES[shape]()
     if isinstance(shape, str) and shape in PRESETS:
         import sympy as sp
 
