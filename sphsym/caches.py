@@ -12,11 +12,13 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterator
 
-#: Module -> names of its plain memo dicts (module-level dicts holding derived results).
+#: Module -> names of its plain memos (module-level dicts and sets of what this process derived or asked).
 MEMOS: dict[str, tuple[str, ...]] = {
     "sphsym.derivation.store": ("_DISK", "_REDERIVED"),
     "sphsym.derivation.integrand": ("_DERIVED",),
-    "sphsym.api.values": ("_PREPARED",),
+    "sphsym.derivation.programs": ("_KEPT",),
+    "sphsym.api.values": ("_PREPARED", "_ASKED"),
+    "sphsym.api.lean": ("PLANS",),
     "sphsym.api.fast": ("_PROGRAMS", "_INTEGRANDS"),
     "sphsym.ledger.run": ("_COMPUTED",),
 }

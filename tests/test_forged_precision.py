@@ -90,6 +90,13 @@ def _forge(folder, namespace, mutate):
     return n
 
 
+def _without_programs(folder):
+    """Remove the stored programs, so that the value is taken from the (forged) derivation: a
+    process's first value of the paper's kernel asks the program first, and would never read it."""
+    for path in folder.glob(f"program-*{cache.SUFFIX}"):
+        path.unlink()
+
+
 def _eps_term(digits, half=False):
     """eps (omega - 1)^2 (or eps/2 of it) as serial's plain-data tree."""
     omega = ["Symbol", "omega", {"positive": True}]
@@ -143,6 +150,7 @@ def test_a_forged_derivation_certifies_no_wrong_digit(copy, truth, digits, consi
     if digits == 1000 and consistent:
         pytest.skip("one 1000-digit derivation case is enough (the form-only one)")
     assert _forge(copy, "derive", mutate) >= 1
+    _without_programs(copy)
     done = _run(_api("dvx", digits), copy)
     ok, shown = _encloses(done, truth["dvx"])
     assert ok, f"forged derivation certified {shown} at {digits} digits"

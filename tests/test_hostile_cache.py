@@ -236,6 +236,8 @@ def test_a_resigned_forged_program_changes_no_printed_digit(copy, warm, old, new
 
 def test_a_resigned_forged_derivation_changes_no_digit_of_the_api_value(copy, warm):
     assert _resign(copy, "derive", b'"a":{"sympy":["Integer","-4"]}', b'"a":{"sympy":["Integer","-5"]}') >= 1
+    for path in copy.glob("program-*"):  # else the first value is the stored program's and the derivation unread
+        path.unlink()
     done = _run(API_DVX, copy)
     assert done.returncode == 0, done.stderr
     assert done.stdout == warm[2]

@@ -62,7 +62,9 @@ def test_lean_at_high_precision(monkeypatch, digits):
 
 
 def test_the_lean_path_is_taken_and_the_estimate_is_made_only_when_read():
+    first = sphsym.value("dvz", "2", digits=20)  # a process's first may be the stored program's
     r = sphsym.value("dvz", "2", digits=20)
+    assert r == first
     assert not isinstance(r.source, sphsym.Estimate)  # the lean path left a maker, not Fractions
     est = r.estimate
     assert isinstance(est.mid, Fraction) and r.estimate is est  # made once

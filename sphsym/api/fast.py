@@ -2,9 +2,9 @@
 
 ``sphsym value dvz --omega 2`` should take well under half a second as a whole process,
 and SymPy's import alone is 0.25-0.45 s here.  When :func:`sphsym.api.values.value`
-evaluates an integral quantity (dvx, dvz) through its elementary form A + B L(s) (no
-cancelling pole), it also keeps that form as a plain-data program in the cache
-(:func:`remember`); :func:`value` then reads it back, builds it over arb
+derives an integral quantity (dvx, dvz) with an elementary form A + B L(s) (no
+cancelling pole), the derivation store keeps that form as a plain-data program in the cache
+(:mod:`sphsym.derivation.programs`); :func:`value` reads it back, builds it over arb
 (:mod:`sphsym.evaluation.program`) and runs the same certification, scaling and
 rendering as the SymPy path: the same operations in the same order, so the same ball
 and the same digits (tested against the SymPy path).  Anything else -- another
@@ -33,7 +33,8 @@ from typing import Any
 from flint import ctx
 
 from sphsym.api.result import Result, result_of
-from sphsym.derivation.cache import derived_here, discard_entry, store, stored, vouch
+from sphsym.derivation.cache import derived_here, discard_entry, stored
+from sphsym.derivation.programs import LAYOUT, PROGRAM, parts
 from sphsym.evaluation.estimate import to_arb
 from sphsym.evaluation.precision import GUARD_DIGITS, certified_form
 from sphsym.evaluation.program import Node, ProgramError, build, build_integrand, disagreement
@@ -46,49 +47,12 @@ from sphsym.model.setting import DEFAULT_CONVENTION, DEFAULT_GAMMA
 QUAD_CHECK_DIGITS = 300
 CHECK_GUARD_DIGITS = 10
 
-#: The cache namespace of programs and the layout of an entry (part of its key, so an entry
-#: written in another layout is a miss, never misread).
-PROGRAM = "program"
-LAYOUT = 2
 #: The u-integrand's integral at omega = 1 (the sphere) under every convention, without gamma - 1.
 AT_ONE = Fraction(-1)
 
-_REMEMBERED: set[tuple[str, str]] = set()
 #: Programs checked in this process: (form, kind) by (quantity, convention code).
 _PROGRAMS: dict[tuple[str, str], tuple[Node, str]] = {}
-
-
-def _parts(name: str, conv: Convention) -> tuple:
-    return (LAYOUT, name, conv.code)
-
-
-def remembered(name: str, conv: Convention) -> bool:
-    """Whether :func:`remember` has looked at this quantity in this process."""
-    return (name, conv.code) in _REMEMBERED
-
-
-def remember(name: str, conv: Convention, derivation: Any) -> None:
-    """Keep the derivation's A + B L(s), and the u-integrand it came from, as programs for
-    :func:`value`, if it has one without a pole (looked at once per process and quantity).
-    A stored entry that is not exactly this one (stale, forged) is replaced."""
-    if (name, conv.code) in _REMEMBERED:
-        return
-    _REMEMBERED.add((name, conv.code))
-    ef = derivation.elementary
-    if ef is None or ef.pole:
-        return
-    from sphsym.derivation.serial import Unencodable, encode
-    from sphsym.model.symbols import u
-
-    try:
-        data = {"tree": encode(ef.expr)["sympy"], "parameter": ef.param.name, "kind": ef.basis.kind,
-                "integrand": encode(derivation.integrand)["sympy"], "variable": u.name}
-    except Unencodable:
-        return
-    if stored(PROGRAM, _parts(name, conv)) != data:
-        store(PROGRAM, _parts(name, conv), data)
-    else:
-        vouch(PROGRAM, _parts(name, conv))  # what is stored is what this process derived
+_parts = parts
 
 
 def _decoded(entry: Any) -> tuple[Node, str, Any]:
@@ -155,7 +119,10 @@ def value(name: str, omega: object, *, gamma: object = None, digits: object = 30
             _PROGRAMS.pop((name, conv.code), None)
         if verdict != "inside":
             return None  # not confirmed (an exact value, a ball next to the integral's): the SymPy path
-    return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est.scaled(g - 1))
+    from sphsym.model.setting import make_setting  # a Result carries its setting (the paper's kernel)
+
+    return result_of(name, inputs.text(w), inputs.text(g), conv.name, d, est.scaled(g - 1),
+                     setting=make_setting(convention=conv, gamma=g))
 
 
 def _confirmed(name: str, conv: Convention, est: Any, omega: Fraction, digits: int) -> str:
@@ -196,5 +163,4 @@ def _integrand(axis: tuple[int, int], conv: Convention, integrand: Any, shape: A
     return known
 
 
-__all__ = ["AT_ONE", "DEFAULT_CONVENTION", "DEFAULT_GAMMA", "GUARD_DIGITS", "LAYOUT", "PROGRAM", "remember",
-           "remembered", "value"]
+__all__ = ["AT_ONE", "DEFAULT_CONVENTION", "DEFAULT_GAMMA", "GUARD_DIGITS", "LAYOUT", "PROGRAM", "value"]

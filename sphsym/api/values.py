@@ -94,25 +94,68 @@ class Prepared(NamedTuple):
     request: Request
     plan: lean.Plan | None  # the lean path's plan, None where the general path runs
     labels: tuple[str, str, str]  # omega, gamma and convention as the Result prints them
-    remember: bool  # whether the command line's fast path keeps this quantity's form
+    first: bool  # the paper's kernel, not yet asked in this process: a stored program may answer
     omega: Fraction | None  # the request's omega (read on every call)
 
 
 def prepare(q: Quantity, req: Request) -> Prepared:
     labels = ("-" if req.omega is None else inputs.text(req.omega), "-" if not q.uses_gamma else inputs.text(req.gamma),
               q.name[5:] if not q.uses_convention else req.convention.name)
-    remember = (q.axis is not None and req.method == "auto" and req.setting.profile == default_profile()
-                and req.setting.shape == "paper-ellipsoid")
-    return Prepared(q, req, lean.plan(q.name, q.axis, req.setting, req.method), labels, remember, req.omega)
+    first = (q.axis is not None and q.axis[0] == q.axis[1] and req.method == "auto"
+             and (q.name, req.convention.code) not in _ASKED and req.setting.family == "paper-ellipsoid"
+             and req.setting.profile == default_profile())
+    # The lean plan derives (SymPy); a first value of the paper's kernel asks the stored program
+    # first (fast.value), so the plan is made only if that does not answer (_first_value).
+    plan = None if first else lean.plan(q.name, q.axis, req.setting, req.method)
+    return Prepared(q, req, plan, labels, first, req.omega)
 
 
-@lru_cache(maxsize=256, typed=True)
-def _template(*options: object) -> Prepared | None:
+#: (quantity, convention code) of the paper's kernel whose first value this process has asked.
+_ASKED: set[tuple[str, str]] = set()
+
+
+def _first_value(q: Quantity, req: Request, omega: Fraction) -> Result | None:
+    """The process's first value of this quantity of the paper's kernel from its stored program
+    (:mod:`sphsym.api.fast`: no SymPy reduction; each value confirmed at its own point and
+    precision), or None; either way, later calls take the derivation's plan (the parsed calls
+    are forgotten, so they are parsed again with it)."""
+    _ASKED.add((q.name, req.convention.code))
+    _PREPARED.clear()
+    _template.cache_clear()
+    return fast.value(q.name, omega, gamma=req.setting.gamma, digits=req.digits, convention=req.convention)
+
+
+class Options(NamedTuple):
+    """The options of one :func:`value` call but omega and the shape's parameters, by name: what a
+    parsed call is remembered by (they hash; 1, 1.0 and True hash alike but are not accepted
+    alike, so the numeric options' types are part of the key)."""
+
+    name: object
+    gamma: object
+    digits: object
+    convention: object
+    method: object
+    profile: object
+    shape: object
+    setting: object
+
+    def types(self) -> tuple[type, ...]:
+        return tuple(type(x) for x in self)
+
+    def parse(self, omega: object, parameters: dict | None = None) -> Prepared:
+        """:func:`request` and :func:`prepare` of these options at ``omega``."""
+        return prepare(*request(self.name, omega, gamma=self.gamma, digits=self.digits,  # type: ignore[arg-type]
+                                convention=self.convention, method=self.method,  # type: ignore[arg-type]
+                                profile=self.profile, shape=self.shape, setting=self.setting,  # type: ignore[arg-type]
+                                parameters=parameters))
+
+
+@lru_cache(maxsize=256)
+def _template(options: Options, types: tuple[type, ...]) -> Prepared | None:
     """The parsed options but omega (parsed at omega = 1), for a quantity whose only point
     parameter is omega; None otherwise.  Errors come in :func:`request`'s order: the
     setting's before omega's."""
-    prepared = prepare(*request(options[0], 1, gamma=options[1], digits=options[2], convention=options[3],
-                                method=options[4], profile=options[5], shape=options[6], setting=options[7]))
+    prepared = options.parse(1)
     return prepared if tuple(k for k, _ in prepared.request.point) == ("omega",) else None
 
 
@@ -123,23 +166,20 @@ def _with_omega(t: Prepared, omega: object) -> Prepared:
     w = inputs.positive(omega, "omega")
     r = t.request
     return Prepared(t.quantity, Request(r.setting, (("omega", w),), r.digits, r.method), t.plan,
-                    (inputs.text(w), *t.labels[1:]), t.remember, w)
+                    (inputs.text(w), *t.labels[1:]), t.first, w)
 
 
-def _parse(*options: object) -> Prepared:
-    name, omega, *rest = options
+def _parse(options: Options, omega: object) -> Prepared:
     try:
-        t = _template(name, *rest)
+        t = _template(options, options.types())
     except SphsymError:
         t = None  # the full parse below raises the error the options deserve
     if t is not None:
         return _with_omega(t, omega)
-    return prepare(*request(options[0], options[1], gamma=options[2], digits=options[3], convention=options[4],
-                            method=options[5], profile=options[6], shape=options[7], setting=options[8]))
+    return options.parse(omega)
 
 
-#: Prepared calls by their options and the types of the numeric ones (1, 1.0 and True hash
-#: alike but are not accepted alike); bounded, cleared when full.
+#: Prepared calls by their options, omega and the types of each; bounded, cleared when full.
 _PREPARED: dict[tuple, Prepared] = {}
 
 
@@ -148,6 +188,7 @@ def clear() -> None:
     profile's pieces, calls this; the next call parses and plans again)."""
     _PREPARED.clear()
     _template.cache_clear()
+    _ASKED.clear()
     lean.clear()
 
 
@@ -156,21 +197,22 @@ def _request(name: object, omega: object, gamma: object, digits: object, convent
     """:func:`request` and :func:`prepare`, remembered for options that hash (a repeated call
     parses nothing); an unhashable option (a dict of parameters, a list) is parsed each time."""
     if parameters is None:
-        key = (name, omega, gamma, digits, convention, method, profile, shape, setting, type(omega), type(gamma),
-               type(digits))
+        # The options, omega and all their types (Options.types), as one flat tuple: the hot path of a
+        # repeated call builds nothing else.
+        key = (name, gamma, digits, convention, method, profile, shape, setting, omega, type(omega), type(name),
+               type(gamma), type(digits), type(convention), type(method), type(profile), type(shape), type(setting))
         try:
             return _PREPARED[key]
         except KeyError:
             if len(_PREPARED) >= 4096:
                 _PREPARED.clear()
-            _PREPARED[key] = prepared = _parse(name, omega, gamma, digits, convention, method, profile,
-                                                        shape, setting)
+            options = Options(name, gamma, digits, convention, method, profile, shape, setting)
+            _PREPARED[key] = prepared = _parse(options, omega)
             return prepared
         except TypeError:
             pass
-    return prepare(*request(name, omega, gamma=gamma, digits=digits, convention=convention,  # type: ignore[arg-type]
-                            method=method, profile=profile, shape=shape, setting=setting,  # type: ignore[arg-type]
-                            parameters=parameters))
+    options = Options(name, gamma, digits, convention, method, profile, shape, setting)
+    return options.parse(omega, parameters)
 
 
 #: Extra guard digits tried, in turn, when the ball straddles a rounding boundary of the printed digits.
@@ -238,8 +280,13 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     >>> value("dvx", "2", digits=12, profile="wendland-c2").value
     '-2.21231127511'
     """
-    q, req, p, labels, remember, w = _request(quantity_name, omega, gamma, digits, convention, method, profile,
-                                              shape, setting, parameters)
+    q, req, p, labels, first, w = _request(quantity_name, omega, gamma, digits, convention, method, profile,
+                                           shape, setting, parameters)
+    if first:  # one route, three plans: the stored program, the lean plan, the general engine
+        answer = _first_value(q, req, w)
+        if answer is not None:
+            return answer
+        p = lean.plan(q.name, q.axis, req.setting, req.method)
     est: Estimate | lean.Ball | None = None
     rendered = None
     if p is not None:  # the lean path; None from it (a ball too wide) hands the request to the general one
@@ -255,8 +302,6 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
             est = q.evaluate(replace(req, digits=req.digits + guard))
             if rounds_uniquely(est, req.digits):
                 break
-    if remember and not fast.remembered(q.name, req.convention):
-        fast.remember(q.name, req.convention, integral(q.name, req.convention))  # for the command line's next start
     return result_of(q.name, *labels, req.digits, est, rendered=rendered, setting=req.setting)
 
 
@@ -280,8 +325,11 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
     if not items:
         return []
     options = dict(digits=digits, gamma=gamma, convention=convention, profile=profile, shape=shape, setting=setting)
-    q, req, p, labels, remember, _ = _request(quantity_name, items[0], gamma, digits, convention, None, profile,
-                                              shape, setting, None)
+    q, req, p, labels, first, _ = _request(quantity_name, items[0], gamma, digits, convention, None, profile,
+                                           shape, setting, None)
+    if first:  # a batch takes the derivation's plan at once (a stored program confirms value by value)
+        _ASKED.add((q.name, req.convention.code))
+        p = lean.plan(q.name, q.axis, req.setting, req.method)
     if p is None:
         return [value(quantity_name, w, **options) for w in items]
     ws = [inputs.positive(w, "omega") for w in items]  # every omega checked before any work
@@ -303,8 +351,6 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
         todo = again
     for i in general:
         out[i] = value(quantity_name, ws[i], **options)
-    if remember and not fast.remembered(q.name, req.convention):
-        fast.remember(q.name, req.convention, integral(q.name, req.convention))
     return out  # type: ignore[return-value]
 
 
@@ -349,7 +395,7 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
     if setting is not None:  # the setting's parts, never a default beside them
         if convention is not None or profile is not None or gamma is not None:
             raise InputError("give setting= or convention/profile/gamma, not both (the setting carries them)")
-        if setting.shape != "paper-ellipsoid":
+        if setting.family != "paper-ellipsoid":
             raise Unsupported(f"the double-precision path is the closed form in omega of the paper's family; shape "
                               f"{setting.shape_name} takes sphsym.value or values(..., digits=D)")
         convention, profile, gamma = setting.convention, setting.profile, setting.gamma

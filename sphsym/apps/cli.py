@@ -734,7 +734,7 @@ def _cache(args: argparse.Namespace) -> int:
 
 
 def _value(args: argparse.Namespace) -> int:
-    from sphsym.api import cost, fast
+    from sphsym.api import cost
 
     options = {"gamma": args.gamma, "digits": args.digits, "convention": args.convention, "method": args.method}
     budget = _budget(args)
@@ -743,17 +743,13 @@ def _value(args: argparse.Namespace) -> int:
     _hold(cost.value_seconds(digits, args.method or "auto", family=family), budget,
                 f"{args.quantity} at {digits} digits by {args.method or 'auto'}",
                 "ask for fewer digits" + (" or the default method (auto)" if args.method else ""))
-    result = None
-    if not args.scene and not args.profile:  # the paper's kernel: a stored program may answer without SymPy
-        result = fast.value(args.quantity, args.omega, **options)  # None: no stored program, take SymPy's path
-    if result is None:
-        from sphsym.api.values import value
+    from sphsym.api.values import value  # the one route (a stored program answers a first value without SymPy)
 
-        setting, point = _setting(args)
-        omega = args.omega
-        if setting is not None and "omega" in point:
-            omega = point.pop("omega")
-        result = value(args.quantity, omega, setting=setting, parameters=point or None, **options)
+    setting, point = _setting(args)
+    omega = args.omega
+    if setting is not None and "omega" in point:
+        omega = point.pop("omega")
+    result = value(args.quantity, omega, setting=setting, parameters=point or None, **options)
     if args.json:
         d = result.as_dict()
         print(json.dumps({k: d[k] for k in JSON_KEYS}))

@@ -19,6 +19,7 @@ from functools import lru_cache
 
 import sympy as sp
 
+from sphsym.derivation import programs
 from sphsym.derivation.cache import cached, derived_here, discard_entry, vouch
 from sphsym.derivation.closedform import (
     AsinhRatio,
@@ -89,7 +90,14 @@ def derive(k: int, l: int, conv: Convention, shape: Shape | None = None,
     d = Derivation(k, l, conv, integrand, cf, ef)
     if not built and not derived_here("derive", parts):
         _DISK[id(d)] = (d, (k, l, conv, shape, profile), parts)
+    elif _paper_kernel(shape, profile):
+        programs.keep(d)  # made here: the command line's next start may read it as a program
     return d
+
+
+def _paper_kernel(shape: Shape | None, profile: KernelProfile) -> bool:
+    """The kernel the command line's stored programs are of: the paper's family and profile."""
+    return shape is None and profile == monaghan_lattanzio()
 
 
 def _build(k: int, l: int, conv: Convention, shape: Shape | None, profile: KernelProfile) -> tuple:
@@ -134,9 +142,12 @@ def trusted(d: Derivation) -> Derivation:
     if (fresh.integrand, fresh.closed_form, fresh.elementary) == (d.integrand, d.closed_form, d.elementary):
         del _DISK[id(d)]
         vouch("derive", parts)
-        return d
-    discard(d, "it differs from the derivation made now")
-    _REDERIVED[id(d)] = fresh
+        fresh = d
+    else:
+        discard(d, "it differs from the derivation made now")
+        _REDERIVED[id(d)] = fresh
+    if _paper_kernel(shape, profile):
+        programs.keep(fresh)
     return fresh
 
 
