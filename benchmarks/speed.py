@@ -424,23 +424,22 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
             ours, _, _ = _time(lambda: value("dvz", w, digits=digits), 21)
             per.append(ours / bare)
         overhead.append((digits, statistics.median(per)))
-    low = max(o for d, o in overhead if d <= 50)
-    high = dict(overhead)[1000]
-    detail = ("; ".join(f"{d} digits: {o:.1f}x" for d, o in overhead)
-              + "; bare: the compiled A + B L(s) ball at the precision value's loop starts at (dvz, paper, the same "
-              "call the lean path makes). What is left is Python: parsing nothing (the options are remembered), "
-              "but the exact rounding to the printed decimal and the bound in integers (about 10 us), the "
-              "Result (about 5 us) and the ball's mantissa read out (about 4 us)")
-    out.append(Target("value overhead, 15-50 digits", "sphsym.value within 3x of the bare arb evaluation of the "
-                      "same form", f"{low:.1f}x (worst median over omega = 1e-12, 1/2, 2, 1e12)", low <= 3, detail))
-    out.append(Target("value overhead, 1000 digits", "sphsym.value within 2x of the bare arb evaluation",
-                      f"{high:.1f}x", high <= 2, detail))
+    by_digits = dict(overhead)
+    detail = ("; ".join(f"{d} digits: {o:.2f}x" for d, o in overhead)
+              + "; medians over omega = 1e-12, 1/2, 2, 1e12; bare: the compiled A + B L(s) ball at the precision "
+              "value's loop starts at (dvz, paper, the same call the lean path makes). What is left is Python: "
+              "parsing nothing (the options are remembered), but the exact rounding to the printed decimal and the "
+              "bound in integers, the exact scaling by gamma - 1, the Result and the ball's mantissa read out")
+    out.append(Target("value overhead, 50 digits", "sphsym.value within 2x of the bare arb evaluation of the "
+                      "same form", f"{by_digits[50]:.2f}x", by_digits[50] <= 2, detail))
+    out.append(Target("value overhead, 1000 digits", "sphsym.value within 1.5x of the bare arb evaluation",
+                      f"{by_digits[1000]:.2f}x", by_digits[1000] <= 1.5, detail))
     # 1b'. Certified values in bulk: one precision for the batch (sphsym.values(..., digits=D)).
     bulk = certified_bulk(n=200 if quick else 1000)
     worst_bulk = max(r for _, r, _, _ in bulk)
-    out.append(Target("certified values in bulk", "sphsym.values(q, omegas, digits=D) within 1.5x of bare arb per "
+    out.append(Target("certified values in bulk", "sphsym.values(q, omegas, digits=D) within 1.2x of bare arb per "
                       "value for >= 1000 values", f"{worst_bulk:.2f}x (worst over 15, 50, 1000 digits)",
-                      worst_bulk <= 1.5,
+                      worst_bulk <= 1.2,
                       "; ".join(f"{d} digits: {r:.2f}x ({ours * 1e6:.0f} us against {bare * 1e6:.0f} us per value)"
                                 for d, r, ours, bare in bulk)
                       + f"; dvz, {200 if quick else 1000} omegas in 0.5..1.5 (exact decimals); bare: the compiled "
@@ -512,11 +511,23 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                           "is SymPy's: the 75 checks derive every section's integrands, moments and closed forms "
                           "under ten conventions (simplify, integrate, series), spread over thousands of calls with "
                           "no single one dominating (profile in docs/benchmarks.md)"))
-    # 5b. The test suite: not run here (it takes longer than the rest of the bench together).
-    out.append(Target("test suite", "bash scripts/test.sh under 120 s CPU of pytest, no test weakened",
-                      "not measured by the bench", None,
-                      "the suite is timed by its own run (pytest --durations): see docs/benchmarks.md for the "
-                      "last measured time and where it goes"))
+    # 5b. The suite and the main command: timed by their own scripts (scripts/timing.sh), read here.
+    out += [recorded_target("test suite", "test-suite", "bash scripts/test.sh: pytest part under 180 s wall, no "
+                            "test weakened", 180),
+            recorded_target("main command", "main-command", "bash scripts/check.sh (setup excluded) under 4 min wall",
+                            240)]
+    # 5c. Commands a user waits on: show (warm cache), and a refusal before any SymPy work.
+    _child_cpu(["show", "eq20"], dict(os.environ))  # the derivation into the cache first
+    show_cpu, show_ok = _child_cpu(["show", "eq20"], dict(os.environ))
+    out.append(Target("show", "`sphsym show eq20` under 2 s CPU (cached derivations)",
+                      f"{show_cpu:.2f} s CPU" + ("" if show_ok else " (FAILED)"), show_ok and show_cpu < 2,
+                      "CPU of the child process, the second of two runs (the first fills the cache)"))
+    refusal_cpu, refusal_wall, refusal_status = refusal_time()
+    out.append(Target("refusal", "a 10,000-point phi-dependent scene over its budget refused in under 2 s",
+                      f"{refusal_wall:.2f} s wall, {refusal_cpu:.2f} s CPU (exit {refusal_status})",
+                      refusal_status == 2 and refusal_wall < 2,
+                      "sphsym run on a triaxial-ratios scene with a 100 x 100 grid of ratios (h depends on phi), "
+                      "--budget 1: the estimate comes before any SymPy work and the refusal is exit 2"))
     # 6. Particle sums: kernel-gradient evaluations per CPU second, and the default particle scene.
     from sphsym.apps.particles import throughput
 
@@ -542,11 +553,11 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     _say(progress, "kernel gradients against a hand-written numba loop")
     hand = against_hand_written(n=200_000 if quick else 2_000_000)
     worst = hand["worst"]
-    out.append(Target("compiled kernel", "sphsym.kernel_gradient within 1.5x of a hand-written numba loop of the "
+    out.append(Target("compiled kernel", "sphsym.kernel_gradient within 1.2x of a hand-written numba loop of the "
                       "same kernel (benchmarks/hand_kernel.py), for every profile and convention",
                       f"{hand['ratio']:.2f}x the hand-written loop's time (worst: {worst['profile']}, "
                       f"{worst['convention']}; {worst['ours_per_s']:.3g} against {worst['hand_per_s']:.3g} offsets/s, "
-                      "all three components)", hand["ratio"] <= 1.5,
+                      "all three components)", hand["ratio"] <= 1.2 and not hand["others"],
                       "; ".join(f"{c['profile']} {c['convention']}: {c['ratio']:.2f}x ({c['ours_per_s']:.3g}/s; numpy "
                                 f"path {c['numpy_per_s']:.3g}/s; fused sum of d^l dW/dx^k {c['fused_per_s']:.3g}/s; "
                                 f"max relative difference {c['max_rel_diff']:.1e})"
@@ -750,6 +761,48 @@ def certified_bulk(*, n: int = 1000) -> list[tuple[int, float, float, float]]:
         base = best_cpu(bare, 3) / m
         out.append((digits, ours / base, ours, base))
     return out
+
+
+#: Where scripts/timing.sh records what a whole run of scripts/test.sh or scripts/check.sh cost.
+TIMINGS = Path(__file__).resolve().parents[1] / "build" / "timings"
+
+
+def recorded_target(name: str, record: str, goal: str, limit_s: float) -> Target:
+    """A target read from the record its own script wrote (wall seconds against ``limit_s``); not
+    measured when there is none, or when the record is of another commit than this checkout's."""
+    path = TIMINGS / f"{record}.json"
+    try:
+        data = json.loads(path.read_text())
+        wall, cpu, status = float(data["wall_s"]), float(data["cpu_s"]), int(data["status"])
+        commit, date, load = str(data["commit"]), str(data["date"]), str(data.get("load", "?"))
+    except (OSError, ValueError, KeyError, TypeError):
+        return Target(name, goal, f"not measured (no {path.relative_to(path.parents[2])}: run the script first)", None,
+                      "scripts/timing.sh writes the record at the end of a whole run")
+    here = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True,
+                          cwd=TIMINGS.parents[1], check=False).stdout.strip()
+    stale = "" if commit == here else f" (of commit {commit}, not this checkout's {here or 'unknown'})"
+    return Target(name, goal, f"{wall:.0f} s wall, {cpu:.0f} s CPU" + stale + ("" if status == 0 else " (FAILED)"),
+                  status == 0 and wall < limit_s and not stale,
+                  f"recorded by scripts/timing.sh at {date}, load average {load} (1, 5, 15 min); CPU is every "
+                  "child process's (both pytest workers)")
+
+
+def refusal_time() -> tuple[float, float, int]:
+    """(CPU s, wall s, exit status) of ``sphsym run`` refusing a 10,000-point phi-dependent scene over
+    a 1 s budget."""
+    ratios = ", ".join(f'"{1 + k / 50}"' for k in range(100))
+    scene = ('name = "bench-refusal"\nconventions = ["chain-angular-ratio"]\ncomponents = ["x", "y", "z"]\n'
+             'quantities = ["dv"]\ndigits = 10\n[shape]\npreset = "triaxial-ratios"\n'
+             f"parameters = {{ ratio_y = [{ratios}], ratio_z = [{ratios}] }}\n")
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "refusal.toml"
+        path.write_text(scene)
+        before, t = os.times(), time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "sphsym", "run", str(path), "--budget", "1", "--out",
+                               str(Path(folder) / "out.csv")], check=False, capture_output=True)
+        wall, after = time.perf_counter() - t, os.times()
+    cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
+    return cpu, wall, done.returncode
 
 
 def _child_cpu(args: list[str], env: dict[str, str]) -> tuple[float, bool]:

@@ -5,6 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+source scripts/timing.sh
+timing_start
 # The regeneration is the long job the budget exists to refuse to users by default (600 s): here
 # every step may take as long as a loaded machine needs.
 budget=(--budget 7200)
@@ -37,3 +39,5 @@ done
 .venv/bin/sphsym conservation --out reports/conservation.csv --figure reports/conservation.png
 .venv/bin/sphsym lattice --scene scenes/particles.toml --out reports "${budget[@]}"
 .venv/bin/sphsym report --out reports
+# What the whole regeneration cost (setup excluded), for `sphsym bench`'s "main command" target.
+timing_record main-command 0

@@ -26,3 +26,23 @@ def test_mixed_omega_sample_covers_the_hard_places():
     assert w.min() < 1e-11 and w.max() > 1e11
     assert ((abs(w - 1) < 1e-6) & (w != 1)).sum() > 100
     assert (abs(w - 0.8641983782503758) < 1e-4).sum() > 100
+
+
+def test_a_recorded_run_is_read_only_for_its_own_commit(tmp_path, monkeypatch):
+    """The suite's and the main command's targets come from scripts/timing.sh's record: a missing,
+    malformed, failed or other-commit record never reads as met."""
+    import subprocess
+
+    speed = load()
+    monkeypatch.setattr(speed, "TIMINGS", tmp_path / "build" / "timings")
+    speed.TIMINGS.mkdir(parents=True)
+    assert speed.recorded_target("test suite", "test-suite", "g", 180).met is None  # no record
+    (speed.TIMINGS / "test-suite.json").write_text("{not json")
+    assert speed.recorded_target("test suite", "test-suite", "g", 180).met is None
+    monkeypatch.setattr(speed.subprocess, "run", lambda *a, **k: subprocess.CompletedProcess(a, 0, "abc123\n", ""))
+    record = {"name": "test-suite", "wall_s": 150.0, "cpu_s": 290.0, "status": 0, "commit": "abc123",
+              "date": "2026-12-21T08:00:00Z", "load": "1.0 1.0 1.0"}
+    for changed, met in (({}, True), ({"wall_s": 200.0}, False), ({"status": 1}, False), ({"commit": "other"}, False)):
+        (speed.TIMINGS / "test-suite.json").write_text(json.dumps({**record, **changed}))
+        target = speed.recorded_target("test suite", "test-suite", "g", 180)
+        assert target.met is met, (changed, target)
