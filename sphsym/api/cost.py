@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 from sphsym.errors import InputError
+from sphsym.model import inputs
 
 #: Seconds a command may take unless ``--budget`` says otherwise.
 DEFAULT_BUDGET = 600.0
@@ -29,16 +30,19 @@ QUADRATURE_METHODS = ("quad-arb", "quad-mpmath", "quad-mpmath-gl")
 
 
 def budget_value(text: str | float | None) -> float:
-    """``--budget`` as seconds: a positive decimal up to :data:`MAX_BUDGET`."""
+    """``--budget`` as seconds: a plain positive decimal up to :data:`MAX_BUDGET`, read exactly
+    (:func:`sphsym.model.inputs.exact`): ``float()`` alone would take ``1_0`` as 10, ``inf``
+    and ``nan``, which a user did not mean as a number of seconds."""
     if text is None:
         return DEFAULT_BUDGET
+    accepted = f"accepted: a plain decimal number of seconds, 0 < SECONDS <= {MAX_BUDGET:.0f} (e.g. --budget 600)"
     try:
-        seconds = float(text)
-    except (TypeError, ValueError):
-        raise InputError(f"--budget {str(text)[:40]!r} is not a number of seconds; give e.g. --budget 600") from None
-    if not math.isfinite(seconds) or seconds <= 0 or seconds > MAX_BUDGET:
-        raise InputError(f"--budget {str(text)[:40]} is out of range; accepted: 0 < SECONDS <= {MAX_BUDGET:.0f}")
-    return seconds
+        seconds = inputs.exact(text, "--budget")
+    except InputError:
+        raise InputError(f"--budget {inputs.short_input(text, 40)} is not a number of seconds; {accepted}") from None
+    if not 0 < seconds <= MAX_BUDGET:
+        raise InputError(f"--budget {inputs.short_input(text, 40)} is out of range; {accepted}")
+    return float(seconds)
 
 
 def value_seconds(digits: int, method: str | None = "auto", *, family: bool = True) -> float:

@@ -559,6 +559,8 @@ def _scene(args: argparse.Namespace) -> None:
     if unknown:
         raise inputs.InputError(f"scene {args.scene}: unknown keys {', '.join(sorted(unknown))}; "
                                 f"accepted: {', '.join(_SCENE_KEYS)}")
+    if "name" in particles:  # the same rule as every scene's names (sphsym.model.inputs.name)
+        inputs.name(particles["name"], f"scene {args.scene}: name")
     for key, attr in _SCENE_KEYS.items():
         if key in particles:
             v = particles[key]
@@ -647,8 +649,9 @@ def _table(args: argparse.Namespace) -> int:
     from sphsym.apps.tables import grid, table
 
     def count(text: str, what: str) -> int:
-        if len(text) > 8 or not text.isdigit():
-            raise inputs.InputError(f"{what} = {inputs.short_input(text)} is not an integer; give 2..1000000")
+        if len(text) > 8 or not (text.isascii() and text.isdigit()):  # int() would take 1_0, "²" and "١٢"
+            raise inputs.InputError(f"{what} = {inputs.short_input(text)} is not an integer; accepted: 2..1000000 "
+                                    "in the digits 0-9")
         return int(text)
 
     target = output(args.out, "--out")

@@ -244,29 +244,37 @@ PRESET_RANGE = (Fraction(1, 10**6), Fraction(10**6))
 MAX_SCENE_BYTES = 2**20
 
 
+#: The UTF-8 byte order mark some editors write first: stripped, as TOML readers that users know do.
+_BOM = b"\xef\xbb\xbf"
+
+
 def read_toml(path: str) -> dict:
     """A scene file's TOML as plain data; an unreadable or malformed file is one InputError.
 
-    Only a regular file of at most :data:`MAX_SCENE_BYTES` is read (``/dev/zero`` or a FIFO is
-    refused before any byte), opened non-blocking; invalid UTF-8 and nesting too deep for the
-    parser are input errors, not tracebacks."""
+    Only a regular file of at most :data:`MAX_SCENE_BYTES` is read (a folder, ``/dev/zero`` or a
+    FIFO is refused before any byte), opened non-blocking; a leading UTF-8 byte order mark is
+    dropped; invalid UTF-8 and nesting too deep for the parser are input errors, not tracebacks."""
     import os
     import stat
 
+    accepted = f"accepted: a scene file (TOML, .toml) of at most {MAX_SCENE_BYTES} bytes"
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as exc:
         raise InputError(f"cannot read scene {path}: {exc.strerror}") from None
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):  # checked on the descriptor, before a file object is made of it
+        os.close(fd)
+        what = "is a directory" if stat.S_ISDIR(st.st_mode) else "is not a regular file"
+        raise InputError(f"scene {path} {what}; {accepted}")
     with os.fdopen(fd, "rb") as fh:
-        st = os.fstat(fh.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise InputError(f"scene {path} is not a regular file; accepted: a TOML file of at most "
-                             f"{MAX_SCENE_BYTES} bytes")
         if st.st_size > MAX_SCENE_BYTES:
             raise InputError(f"scene {path} is {st.st_size} bytes; accepted: at most {MAX_SCENE_BYTES}")
         raw = fh.read(MAX_SCENE_BYTES + 1)
     if not raw.strip():
         raise InputError(f"scene {path} is empty; a scene names at least its [shape] or quantities (see README)")
+    if raw.startswith(_BOM):  # written by editors that mark UTF-8 so: not part of the TOML
+        raw = raw[len(_BOM):]
     try:
         return tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:
@@ -314,14 +322,18 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         v = data.get(key, default)
         if not isinstance(v, str):
             raise InputError(f"scene {path}: {key} must be a string")
-        # One printable line: a name reaches CSV comments, LaTeX and figure titles.
-        return inputs.label(v, f"scene {path}: {key}", max_length=200 if key == "name" else 2000)
+        # One printable line: a description reaches CSV comments, LaTeX and figure titles.
+        return inputs.label(v, f"scene {path}: {key}", max_length=2000)
 
+    # Every name the scene gives is checked here, at the door, before anything echoes it: it
+    # becomes a file name, a CSV column or cell, a LaTeX heading and a word of error lines.
+    scene_name = inputs.name(data.get("name", "scene"), f"scene {path}: name")
     given = data.get("profile", "monaghan-lattanzio")
     if isinstance(given, dict):  # a user's piecewise profile: [profile] name = ..., pieces = [[f, end], ...]
         if set(given) - {"name", "pieces"}:
             raise InputError(f"scene {path}: [profile] takes name and pieces")
-        profile = from_pieces(str(given.get("name", "user-profile")), given.get("pieces", []))
+        profile = from_pieces(inputs.name(given.get("name", "user-profile"), f"scene {path}: profile name"),
+                              given.get("pieces", []))
     elif isinstance(given, str) and given in PROFILES:
         profile = PROFILES[given]()
     else:
@@ -366,6 +378,8 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
                          f"{', '.join(PRESETS[preset].parameters) or 'none'}")
     axes = {}
     count = 1
+    for pname in params:
+        inputs.name(pname, f"scene {path}: parameter name", parameter=True)
     for name, given in params.items():
         values = given if isinstance(given, list) else [given]
         if not values or not all(isinstance(v, (str, int, float)) and not isinstance(v, bool) for v in values):
@@ -384,7 +398,7 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
                                  "(sphsym value takes any omega of the paper's family)")
     grid = tuple(dict(zip(axes, combo)) for combo in itertools.product(*axes.values())) or ({},)
     symbols = {n: sp.Symbol(n, real=True) for n in params} if expression is not None else {}
-    scene = Scene(text("name", "scene"), profile, tuple(parse(c) for c in convs),
+    scene = Scene(scene_name, profile, tuple(parse(c) for c in convs),
                   inputs.gamma_value(data.get("gamma", "5/3") if isinstance(data.get("gamma", "5/3"), str)
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols,

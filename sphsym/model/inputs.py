@@ -12,9 +12,12 @@ denominator.  Digits are the ASCII 0-9 and nothing else: Python's own ``int`` an
 ``Decimal`` also read ``1_000`` and Arabic-Indic digits, which a user who typed them
 did not mean as the number they become.
 
-User text that ends up in outputs (a scene's name or description) goes through
-:func:`label`: one printable line of bounded length, so it cannot start a line of a
-CSV comment block or a LaTeX file.
+User text that ends up in outputs (a scene's description) goes through :func:`label`: one
+printable line of bounded length, so it cannot start a line of a CSV comment block or a
+LaTeX file.  A *name* (a scene's, a ``[profile]``'s, a parameter's) is stricter,
+:func:`name`: it becomes a file name, a CSV column, a ``# scene:`` cell, a LaTeX heading
+and a word in error lines, so only letters, digits, ``-`` and ``_`` are accepted.  Every
+echo of user text in an error line goes through :func:`printable`.
 """
 
 from __future__ import annotations
@@ -58,7 +61,8 @@ def _huge(value: object) -> bool:
     return isinstance(value, int) and value.bit_length() > _MAX_BITS
 
 
-__all__ = ["InputError", "digits_value", "exact", "gamma_value", "label", "mpf_fraction", "positive", "short", "text"]
+__all__ = ["InputError", "digits_value", "exact", "gamma_value", "label", "mpf_fraction", "name", "positive",
+           "printable", "short", "text"]
 
 
 def exact(value: object, what: str) -> Fraction:
@@ -180,6 +184,40 @@ def label(text: object, what: str, *, max_length: int = 200) -> str:
         bad = next(ch for ch in text if not ch.isprintable())
         raise InputError(f"{what} = {short_input(text)} has the non-printable character {bad!r}; accepted: {accepted}")
     return text
+
+
+#: A name: a letter or digit, then letters, digits, '-' and '_' (ASCII), at most MAX_NAME in all.
+MAX_NAME = 64
+_NAME = re.compile(rf"[A-Za-z0-9][A-Za-z0-9_-]{{0,{MAX_NAME - 1}}}")
+#: A parameter's name is also a word of the shape's expression: an identifier.
+_PARAMETER = re.compile(rf"[A-Za-z_][A-Za-z0-9_]{{0,{MAX_NAME - 1}}}")
+NAME_ACCEPTED = f"letters, digits, '-', '_' (ASCII, at most {MAX_NAME}, starting with a letter or digit)"
+PARAMETER_ACCEPTED = f"an identifier: letters, digits, '_' (ASCII, at most {MAX_NAME}, not starting with a digit)"
+
+
+def name(given: object, what: str, *, parameter: bool = False) -> str:
+    """A name read from a file or an argument (a scene's, a ``[profile]``'s, a parameter's),
+    checked at the door: it is copied into file names, CSV headers and ``# scene:`` cells,
+    LaTeX and error lines, so only an identifier-like ASCII word is accepted (no control
+    character, no ``=``/``@`` a spreadsheet would run, no brace LaTeX would read).  The
+    refusal echoes the value escaped (:func:`short_input`: a repr, no raw control byte).
+
+    >>> name("wendland-c2", "scene name")
+    'wendland-c2'
+    """
+    pattern, accepted = (_PARAMETER, PARAMETER_ACCEPTED) if parameter else (_NAME, NAME_ACCEPTED)
+    if not isinstance(given, str):
+        raise InputError(f"{what} has type {type(given).__name__}; accepted: a string of {accepted}")
+    if not pattern.fullmatch(given):
+        raise InputError(f"{what} {short_input(given, 40)} is not accepted: {accepted}")
+    return given
+
+
+def printable(message: str) -> str:
+    """``message`` with every non-printable character escaped (``\\x1b``, ``\\n``): the one
+    helper every error line that echoes a user's path or text goes through, so no ESC clears
+    a screen and no line break forges a line."""
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in message)
 
 
 def text(x: Fraction) -> str:
