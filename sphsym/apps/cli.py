@@ -31,7 +31,7 @@ INTERNAL_ERROR = 70
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2, no usage dump
-        print(f"sphsym: {message}", file=sys.stderr)
+        print(f"sphsym: {inputs.printable(message)}", file=sys.stderr)  # an argument may hold an ESC
         raise SystemExit(2)
 
 
@@ -201,7 +201,7 @@ def _figure_option(p: argparse.ArgumentParser) -> None:
 
 
 def _figure_written(figure) -> None:
-    print(f"sphsym: wrote the figure {figure.given}", file=sys.stderr)
+    print(f"sphsym: wrote the figure {inputs.printable(str(figure.given))}", file=sys.stderr)
 
 
 def _budget_option(p: argparse.ArgumentParser) -> None:
@@ -311,13 +311,14 @@ def _report(args: argparse.Namespace) -> int:
     print("sphsym: writing report.tex", file=sys.stderr)
     tex_out.write(document.build(checks, reasons, figures, out))  # type: ignore[union-attr]
     for title, command in document.missing_sections(out):
-        print(f"sphsym: left out the section {title!r}: its input is not in {out}; write it with: {command}",
+        print(f"sphsym: left out the section {title!r}: its input is not in {inputs.printable(str(out))}; write it "
+              f"with: {command}",
               file=sys.stderr)
     if args.no_pdf:
-        print(f"wrote {out / 'report.tex'} and {len(figures)} figures")
+        print(f"wrote {inputs.printable(str(out / 'report.tex'))} and {len(figures)} figures")
         return 0
     done, message = document.compile_pdf(out / "report.tex")
-    print(f"sphsym: {message}", file=sys.stderr if not done else sys.stdout)
+    print(f"sphsym: {inputs.printable(message)}", file=sys.stderr if not done else sys.stdout)
     return 0 if done else 2
 
 
@@ -362,7 +363,7 @@ def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
     if not args.allow_code:
         raise inputs.InputError(f"scene {args.scene} names user code ([kernel] python = {code.describe()}); importing "
                                 "it runs it, so it runs only with --allow-code")
-    print(f"sphsym: running user code: {code.describe()}", file=sys.stderr)
+    print(f"sphsym: running user code: {inputs.printable(code.describe())}", file=sys.stderr)
     spec = importlib.util.spec_from_file_location(f"sphsym_user_kernel_{abs(hash(code.module))}", code.module)
     module = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
     try:
@@ -509,7 +510,7 @@ def _run(args: argparse.Namespace) -> int:
         scenes.check_outputs(scene, where)
         rows = scenes.compute(scene)
         for path in scenes.write_outputs(scene, rows, where, command):
-            print(f"wrote {path}", file=sys.stderr)
+            print(f"wrote {inputs.printable(str(path))}", file=sys.stderr)
         return _missing(rows)
     extra = sorted(set(scene.outputs) - {"table"})
     if extra:
@@ -518,11 +519,6 @@ def _run(args: argparse.Namespace) -> int:
     rows = scenes.compute(scene)
     target.write(scenes.csv_text(scene, rows, command))
     return _missing(rows)
-
-
-def _printable(text: str) -> str:
-    """``text`` with control characters escaped (a name from a file must not clear a screen)."""
-    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in text)
 
 
 def _missing(rows: list[dict]) -> int:
@@ -538,7 +534,7 @@ def _missing(rows: list[dict]) -> int:
                        "momentum", "estimate"))
     print(f"sphsym: {len(missing)} requested value{'s' * (len(missing) > 1)} missing, written blank with the "
           f"reason (first: {first['quantity']}{first['component']} under {first['convention']}"
-          f"{' at ' + where if where else ''}: {_printable(str(first['method'])[:100])})", file=sys.stderr)
+          f"{' at ' + where if where else ''}: {inputs.printable(str(first['method'])[:100])})", file=sys.stderr)
     return 3
 
 
@@ -874,21 +870,24 @@ def _dispatch(args: argparse.Namespace) -> int:
         if sys.stdout is None:  # started with stdout closed (>&-): every command writes to it
             raise inputs.InputError("cannot write stdout: it is closed; give >/dev/null to discard the output")
         _use_scheduler(args)
+        from sphsym.api import cache
+
+        cache.cache_dir()  # a relative $SPHSYM_CACHE_DIR is refused now, before any work
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
                 "lattice": _lattice, "run": _run, "profiles": _profiles,
                 "check-kernel": _check_kernel, "conservation": _conservation,
                 "export-kernel": _export_kernel}[args.command](args)
     except SphsymError as err:  # bad input, unsupported option (2) or not certified (3)
-        print(f"sphsym: {_printable(str(err))}", file=sys.stderr)  # a name from a file may hold an ESC
+        print(f"sphsym: {inputs.printable(str(err))}", file=sys.stderr)  # a name from a file may hold an ESC
         return err.exit_status
     except BudgetExceeded as err:  # the budget ran out while working (4): what was finished is said
         deadline.stop()
-        print(f"sphsym: {err}", file=sys.stderr)
+        print(f"sphsym: {inputs.printable(str(err))}", file=sys.stderr)
         return err.exit_status
     except OSError as err:  # an output that cannot be written
         target = err.filename or _named_output(args)
-        print(f"sphsym: cannot write {target}: {err.strerror or err}", file=sys.stderr)
+        print(f"sphsym: cannot write {inputs.printable(str(target))}: {err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("sphsym: interrupted", file=sys.stderr)
@@ -896,7 +895,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     except Exception as err:  # noqa: BLE001 - a bug: still one line, and a status that says so
         if args.debug:
             traceback.print_exc()
-        print(f"sphsym: internal error ({type(err).__name__}: {str(err)[:200]}); this is a bug: please report it "
+        print(f"sphsym: internal error ({type(err).__name__}: {inputs.printable(str(err)[:200])}); this is a bug: please report it "
               "with the command that caused it (rerun with --debug for the traceback)", file=sys.stderr)
         return INTERNAL_ERROR
 

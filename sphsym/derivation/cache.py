@@ -59,6 +59,9 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, TypeVar
 
+from sphsym.errors import InputError
+from sphsym.model.inputs import printable
+
 # serial (SymPy) is imported where entries are encoded or decoded: the plain-data entries
 # below are read by the fast command-line path without SymPy.
 
@@ -96,12 +99,17 @@ def cache_dir() -> Path | None:
     """The configured folder (trusted or not); None when the cache is off.
 
     A relative ``XDG_CACHE_HOME`` is ignored, as the XDG specification requires: it would
-    make the cache depend on the working directory.
+    make the cache depend on the working directory.  A relative ``SPHSYM_CACHE_DIR`` is
+    refused (an InputError, one line and exit status 2 on the command line) for the same
+    reason: the user named it, so ignoring it silently would hide the mistake.
     """
     env = os.environ.get("SPHSYM_CACHE_DIR")
     if env == "off":
         return None
     if env:
+        if not os.path.isabs(env):
+            raise InputError(f"SPHSYM_CACHE_DIR={printable(env)} is a relative path (the cache would "
+                             "depend on the working folder); accepted: an absolute path, or 'off'")
         return Path(env)
     xdg = os.environ.get("XDG_CACHE_HOME", "")
     base = xdg if os.path.isabs(xdg) else os.path.join(os.path.expanduser("~"), ".cache")
@@ -115,7 +123,7 @@ def _private(st: os.stat_result) -> bool:
 def _warn(folder: Path, why: str) -> None:
     if str(folder) not in _warned:
         _warned.add(str(folder))
-        print(f"sphsym: cache folder {folder} {why}; computing without a cache "
+        print(f"sphsym: cache folder {printable(str(folder))} {why}; computing without a cache "
               "(set SPHSYM_CACHE_DIR to a private folder, or to 'off')", file=sys.stderr)
 
 
