@@ -69,7 +69,7 @@ def test_an_over_long_scene_output_is_refused_before_the_work(tmp_path, capsys):
 REFUSED = ["h0*abs(cos(theta))", "h0*sin(theta)**2", "h0*(cos(theta) - 0.5)**2", "h0*sqrt(cos(theta))",
            "h0*abs(cos(theta)*sin(phi))", "h0/cos(theta)**2", "h0*(1 - cos(theta))"]
 ACCEPTED = ["h0*(1 + cos(theta)**2)", "h0*(1.0001 + cos(theta))", "h0*(2 + sin(8*theta)*cos(7*phi))",
-            "h0*(0.01 + abs(cos(theta)*sin(phi)))", "h0*exp(cos(theta))"]
+            "h0*(0.01 + abs(sin(theta)*sin(phi)))", "h0*exp(cos(theta))"]  # continuous at the poles (issue 29)
 
 
 def _scene(tmp_path: Path, h: str) -> Path:

@@ -431,10 +431,12 @@ def _number_text(value: object, what: str, path: str) -> str:
 
 
 def _check_positive(path: str, scene: Scene) -> None:
-    """h(theta, phi) > 0 and finite in every direction at every grid point (h0 = 1), proved by
+    """h(theta, phi) one function on the sphere
+    (:func:`~sphsym.evaluation.positivity.single_valued_problem`), and > 0 and finite in every
+    direction at every grid point (h0 = 1), proved by
     interval arithmetic (:func:`~sphsym.evaluation.positivity.prove_positive`): a kernel with
     h <= 0 somewhere is no kernel, and a sampled check misses zeros between its samples."""
-    from sphsym.api import prove_positive
+    from sphsym.api import prove_positive, single_valued_problem
     from sphsym.model.shape import h0
 
     h = scene.symbolic_shape.h.subs(h0, 1)
@@ -448,6 +450,12 @@ def _check_positive(path: str, scene: Scene) -> None:
             raise InputError(f"scene {path}: h is not proved positive and finite in every direction"
                              f"{' at ' + at if at else ''}{direction}: {result.why}; accepted: a shape with "
                              "h > 0 everywhere")
+        # And one function on the sphere: phi = 0 and 2 pi are one meridian, each pole one direction.
+        problem = single_valued_problem(h.subs(values))
+        if problem is not None:
+            at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
+            raise InputError(f"scene {path}: h is not continuous on the sphere{' at ' + at if at else ''}: {problem}; "
+                             "accepted: h 2 pi-periodic in phi and independent of phi at theta = 0 and pi")
 
 
 _SUFFIXES = {"table": (".csv",), "figure": (".png", ".pdf"), "report": (".tex",)}

@@ -167,4 +167,52 @@ def prove_positive(h: sp.Expr) -> Positivity:
     return Positivity(True, boxes)
 
 
-__all__ = ["MAX_BOXES", "Positivity", "prove_positive"]
+#: Sample points of a seam or a pole (k pi / SEAM_SAMPLES, k = 1 .. SEAM_SAMPLES - 1, and the ends)
+#: and the working precision there: one point where the two sides' balls are disjoint proves a jump.
+SEAM_SAMPLES, SEAM_PREC = 13, 128
+
+
+def single_valued_problem(h: sp.Expr) -> str | None:
+    """Why h(theta, phi) is not one function on the sphere, or None when it is.
+
+    The angles cover the sphere with two seams: phi = 0 and phi = 2 pi name the same
+    meridian, so h(theta, 2 pi) must equal h(theta, 0) for every theta (``h0*(1 + phi)``
+    jumps by 2 pi h0 there); and theta = 0, theta = pi are single points, so h there must not
+    depend on phi (``h0*(2 + cos(phi))`` takes every value from 1 to 3 at the pole).  Each
+    difference is first reduced by SymPy (exact: ``cos(phi)`` at 2 pi is 1); one that is not
+    0 is evaluated in interval arithmetic at sample points, and a ball that excludes 0 proves
+    the jump; a difference neither reduced to 0 by ``simplify`` nor shown non-zero is
+    reported as not proved (refused rather than taken on faith).
+
+    >>> single_valued_problem(1 + sp.sin(theta) * sp.cos(phi)) is None
+    True
+    >>> print(single_valued_problem(1 + phi))  # doctest: +ELLIPSIS
+    h(theta, phi = 2 pi) differs from h(theta, phi = 0)...
+    """
+    if phi not in h.free_symbols:
+        return None
+    seams = [(h.subs(phi, 2 * sp.pi) - h.subs(phi, 0), theta, sp.pi,
+              "h(theta, phi = 2 pi) differs from h(theta, phi = 0) (phi = 0 and 2 pi are one meridian)"),
+             (h.subs(theta, 0) - h.subs({theta: 0, phi: 0}), phi, 2 * sp.pi,
+              "h at the pole theta = 0 depends on phi (the pole is one direction)"),
+             (h.subs(theta, sp.pi) - h.subs({theta: sp.pi, phi: 0}), phi, 2 * sp.pi,
+              "h at the pole theta = pi depends on phi (the pole is one direction)")]
+    for difference, variable, top, what in seams:
+        if difference == 0:
+            continue
+        with ctx.workprec(SEAM_PREC):
+            for k in range(SEAM_SAMPLES + 1):
+                at = arb.pi() * (2 if top != sp.pi else 1) * k / SEAM_SAMPLES
+                try:
+                    ball = _ball(difference, {variable: at})
+                except (_NoEnclosure, ZeroDivisionError, ValueError):
+                    continue
+                if ball.is_finite() and (ball > 0 or ball < 0):
+                    size = float(abs(ball).mid())
+                    return f"{what}: at {variable} = {float(at.mid()):.4g} they differ by {size:.3g} h0"
+        if sp.simplify(difference) != 0:
+            return f"{what}: not proved equal (SymPy does not reduce their difference to 0)"
+    return None
+
+
+__all__ = ["MAX_BOXES", "Positivity", "prove_positive", "single_valued_problem"]

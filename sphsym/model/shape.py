@@ -191,6 +191,12 @@ def custom(name: str, h: sp.Expr, params: dict[sp.Symbol, str] | None = None) ->
     return Shape(name, h, params or {})
 
 
+#: A leading minor of a tensor counts as positive only above 10^-MINOR_DIGITS, decided to
+#: MINOR_DIGITS + 10 digits: a minor this small (diag(1, 1, 1e-100)) is a support 1e100 h_0
+#: long, beyond what the integrals resolve, and an algebraic one may be 0 in disguise.
+MINOR_DIGITS = 50
+
+
 def from_tensor(matrix: sp.Matrix, name: str = "tensor") -> Shape:
     """h(x_hat) = h_0 / |G x_hat| for a symmetric positive-definite smoothing tensor G (ASPH).
 
@@ -206,15 +212,20 @@ def from_tensor(matrix: sp.Matrix, name: str = "tensor") -> Shape:
     if any(sp.simplify(g[i, j] - g[j, i]) != 0 for i in range(3) for j in range(i + 1, 3)):
         raise ShapeError("tensor is not symmetric (G[i][j] != G[j][i]); accepted: a symmetric positive-definite "
                          "3 x 3 matrix")
+    accepted = (f"accepted: a symmetric positive-definite 3 x 3 matrix whose leading minors exceed "
+                f"1e-{MINOR_DIGITS}")
     for n in (1, 2, 3):
-        minor = sp.nsimplify(g[:n, :n].det()) if g[:n, :n].det().is_Rational else sp.simplify(g[:n, :n].det())
-        positive = minor.is_positive
-        if positive is None:  # an algebraic number SymPy cannot sign: 60 digits decide it, or refuse
-            value = sp.N(minor, 60)
-            positive = bool(value > 10**-50) if value.is_real else False
-        if not positive:
-            raise ShapeError(f"tensor is not positive definite (its leading {n} x {n} minor is {minor}); accepted: "
-                             "a symmetric positive-definite 3 x 3 matrix")
+        det = g[:n, :n].det()
+        # An exact rational stays as it is (nsimplify turned 1e-100 into 0 and said "minor is 0").
+        minor = det if det.is_Rational else sp.simplify(det)
+        value = sp.N(minor, MINOR_DIGITS + 10)  # 60 digits decide what SymPy cannot sign exactly
+        if minor.is_positive is False or (minor.is_Rational and minor <= 0) or (value.is_real and value <= 0):
+            raise ShapeError(f"tensor is not positive definite (its leading {n} x {n} minor is "
+                             f"{sp.N(minor, 6) if not minor.is_Rational else minor}); {accepted}")
+        if not (value.is_real and value > sp.Rational(1, 10**MINOR_DIGITS)):
+            raise ShapeError(f"tensor is not positive definite to the precision used (its leading {n} x {n} minor "
+                             f"is {sp.N(value, 6)}, not above 1e-{MINOR_DIGITS}: minors are decided to "
+                             f"{MINOR_DIGITS + 10} digits); {accepted}")
     xhat = sp.Matrix(UNIT)
     quad = sp.trigsimp(sp.expand((xhat.T * (g.T * g) * xhat)[0, 0]))
     return Shape(name, h0 / sp.sqrt(quad), {}, h0**3 / sp.Abs(g.det()))
