@@ -235,6 +235,31 @@ def centre_for(offset: str, seed: int) -> np.ndarray:
     raise InputError(f"unknown offset {offset!r}; accepted: origin, random")
 
 
+def check_reaches(ker: Kernel, ratios, *, lattices=(), positions: dict[str, np.ndarray] | None = None,
+                  offset: str = "origin", seed: int = 0) -> None:
+    """Refuse, before any sum, an h0/dx at which the kernel's support holds no neighbour of the
+    particle: the sum is then 0 (``--h-ratios 1e-300`` gave sum 0 and order nan with exit 0),
+    which says nothing about the kernel.  The support grows with h0/dx, so the smallest ratio
+    decides; the accepted bound said is the one this lattice needs (its nearest neighbour over
+    the support's widest extent, a necessary condition)."""
+    h = min(ratios)
+    centre = centre_for(offset, seed)
+    sets: dict[str, np.ndarray | None] = {lat: None for lat in lattices}
+    sets.update(positions or {})
+    for name, given in sets.items():
+        pts = points(name, h * ker.reach + 1, seed=seed) if given is None else given
+        d = neighbours(pts, centre, h * ker.reach)
+        if len(d) and np.any(_support_mask(d, ker, h)):
+            continue
+        others = pts - centre
+        r = np.sqrt(np.einsum("ij,ij->i", others, others))
+        nearest = float(np.min(r[r > 1e-12])) if np.any(r > 1e-12) else float("inf")
+        raise InputError(f"h0/dx = {h:.3g}: the kernel's support ({ker.reach:.3g} h0 at its widest) holds no "
+                         f"neighbour of the particle on {name}, so its sum is 0 and measures nothing; accepted: "
+                         f"h0/dx at which the support holds a neighbour, up to 64 (here at least "
+                         f"{nearest / ker.reach:.3g}: the nearest neighbour is {nearest:.3g} dx away)")
+
+
 # --- Convergence -----------------------------------------------------------------------
 
 def convergence(*, lattices=LATTICES, conventions=APPLICABLE, omega: str = "2", ratios=H_RATIOS,
@@ -575,4 +600,4 @@ def setting_sums(setting: Setting, values: dict[str, Fraction], *, components: t
     return rows
 
 
-__all__ += ["kernel_gradient", "read_positions", "setting_sums"]
+__all__ += ["check_reaches", "kernel_gradient", "read_positions", "setting_sums"]

@@ -601,7 +601,7 @@ def _lattice(args: argparse.Namespace) -> int:
     convs = (list(particles.APPLICABLE) if args.convention == "chain"
              else [particles.kernel(args.omega, c.strip()).convention for c in args.convention.split(",")])
     ratios = numbers(args.h_ratios, "h0/dx", positive=True, most=64)
-    sigmas = numbers(args.sigma, "sigma", positive=False, most=10)
+    sigmas = numbers(args.sigma, "sigma", positive=True, most=10)  # sigma 0: no noise to measure (the ratio was 0/0)
     noise_h = numbers(args.noise_h, "noise h0/dx", positive=True, most=64)[0]
     if not args.realisations.isascii() or not args.realisations.isdigit() or not 2 <= int(args.realisations) <= 10_000:
         raise inputs.InputError(f"realisations = {inputs.short_input(args.realisations)}; give 2..10000")
@@ -610,6 +610,11 @@ def _lattice(args: argparse.Namespace) -> int:
     # Both studies' memory is checked before either starts (the noise study's was found only after the first).
     check_memory(max(ratios) * particles.kernel(args.omega, convs[0], args.profile).reach + 1)
     check_memory(noise_h * max(particles.kernel(x, "consistent").reach for x in particles.NOISE_OMEGAS) + 1)
+    # Every h0/dx must let the kernel reach a neighbour, or its sum is 0 and measures nothing.
+    particles.check_reaches(particles.kernel(args.omega, convs[0], args.profile), ratios, lattices=lats,
+                            offset=args.offset)
+    particles.check_reaches(min((particles.kernel(x, "consistent") for x in particles.NOISE_OMEGAS),
+                                key=lambda k: k.reach), [noise_h], lattices=[args.noise_lattice])
     from sphsym.api import cost
 
     reaches = [r * particles.kernel(args.omega, c, args.profile).reach for c in convs for r in ratios] * len(lats)

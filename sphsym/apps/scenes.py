@@ -417,7 +417,27 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         _check_positive(path, scene)
     if tensor is not None:
         scene.tensor_shape  # parse and check G now (symmetric, positive definite), before any work
+    if scene.particles is not None:
+        _check_reaches(path, scene)
     return scene
+
+
+def _check_reaches(path: str, scene: Scene) -> None:
+    """[particles] h_ratios must let every kernel of the scene reach a neighbour (else its sum is
+    0 and measures nothing): checked at every point and convention now, before any work."""
+    from sphsym.api.particles import check_reaches, kernel_for, read_positions
+
+    spec = scene.particles
+    positions = {Path(p).name: read_positions(p) for p in spec.positions}
+    for point in scene.grid:
+        for conv in scene.conventions:
+            if conv.is_vector_field:  # the others get no particle sum
+                setting, values = scene.setting(conv, point)
+                try:
+                    check_reaches(kernel_for(setting, values), spec.h_ratios, lattices=spec.lattices,
+                                  positions=positions, offset=spec.offset)
+                except InputError as exc:
+                    raise InputError(f"scene {path}: particles.h_ratios: {exc}") from None
 
 
 def _number_text(value: object, what: str, path: str) -> str:
