@@ -457,9 +457,10 @@ def compile_pdf(tex_path: Path) -> tuple[bool, str]:
         _copy_inputs(tex_path.parent, Path(work), (".pdf", ".png"), skip="report.pdf")
         shutil.copyfile(tex_path, Path(work) / "report.tex")
         scenes = tex_path.parent / "scenes"
-        if scenes.is_dir():  # the scenes' sections and figures (sphsym run --out reports/scenes)
+        if scenes.is_dir():  # the scenes' figures (sphsym run --out reports/scenes); their .tex sections are
+            # never \input (sections.py sets each scene from its table), so none is copied where TeX could read it
             (Path(work) / "scenes").mkdir()
-            _copy_inputs(scenes, Path(work) / "scenes", (".tex", ".png", ".pdf"))
+            _copy_inputs(scenes, Path(work) / "scenes", (".png", ".pdf"))
         kernels = tex_path.parent / "kernels"
         if kernels.is_dir():  # the kernel scenes' consistency figures (sphsym check-kernel --out)
             (Path(work) / "kernels").mkdir()

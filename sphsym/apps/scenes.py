@@ -417,7 +417,7 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         _check_positive(path, scene)
     if tensor is not None:
         scene.tensor_shape  # parse and check G now (symmetric, positive definite), before any work
-    if scene.particles is not None:
+    if scene.particles is not None and scene.user_kernel is None:  # a user's kernel is summed as it is
         _check_reaches(path, scene)
     return scene
 
