@@ -41,13 +41,14 @@ parameters = {{ omega = ["2"] }}
 # --- 16: a terminal that cannot encode Unicode ------------------------------------------
 
 def test_ascii_terminal_gets_escapes_not_an_internal_error(tmp_path):
-    """PYTHONIOENCODING=ascii: a non-ASCII scene name is printed escaped (exit 0), never
-    an internal error (70) from the strict encoder."""
+    """PYTHONIOENCODING=ascii: a non-ASCII scene name is echoed escaped, never an internal
+    error (70) from the strict encoder.  Since issue 29 a name is ASCII letters, digits, - and
+    _ (it becomes a file name LaTeX includes), so it is the refusal that is escaped (exit 2)."""
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE.format(name='"caf\\u00e9"', description='"\\u2026"'), encoding="utf-8")
     done = _sphsym("run", str(scene), "--explain", cwd=tmp_path, PYTHONIOENCODING="ascii")
-    assert done.returncode == 0, done.stderr
-    assert "caf\\xe9" in done.stdout
+    assert done.returncode == 2, done.stderr
+    assert "caf\\xe9" in done.stderr and done.stderr.count("\n") == 1
 
 
 def _fig():

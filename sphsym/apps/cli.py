@@ -555,8 +555,9 @@ def _scene(args: argparse.Namespace) -> None:
     if unknown:
         raise inputs.InputError(f"scene {args.scene}: unknown keys {', '.join(sorted(unknown))}; "
                                 f"accepted: {', '.join(_SCENE_KEYS)}")
-    if "name" in particles:  # the same rule as every scene's names (sphsym.model.inputs.name)
-        inputs.name(particles["name"], f"scene {args.scene}: name")
+    for table in {id(data): data, id(particles): particles}.values():  # the rule of every scene's names
+        if "name" in table:
+            inputs.name(table["name"], f"scene {args.scene}: name")
     for key, attr in _SCENE_KEYS.items():
         if key in particles:
             v = particles[key]
