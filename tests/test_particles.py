@@ -67,7 +67,8 @@ def test_reciprocal_conventions_are_not_applicable():
     (["--h-ratios", "0"], "accepted: numbers > 0"),
     (["--h-ratios", "1,-2"], "accepted: numbers > 0"),
     (["--lattice", "hcp"], "unknown lattice"),
-    (["--sigma", "-0.1"], "accepted: numbers >= 0"),
+    (["--sigma", "-0.1"], "accepted: numbers > 0"),
+    (["--sigma", "0"], "accepted: numbers > 0"),  # no noise to measure: the ratio was 0/0 (issue 29)
     (["--convention", "paper"], "not a vector field"),
     (["--h-ratios", "60"], "GiB"),
     (["--realisations", "1"], "realisations"),
