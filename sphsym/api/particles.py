@@ -237,15 +237,11 @@ def centre_for(offset: str, seed: int) -> np.ndarray:
 
 def check_reaches(ker: Kernel, ratios, *, lattices=(), positions: dict[str, np.ndarray] | None = None,
                   offset: str = "origin", seed: int = 0) -> None:
-    """Refuse, before any sum, an h0/dx at which the kernel's support holds no neighbour of the
-    particle: the sum is then 0 (``--h-ratios 1e-300`` gave sum 0 and order nan with exit 0),
-    which says nothing about the kernel.  The support grows with h0/dx, so the smallest ratio
-    decides; the accepted bound said is the one this lattice needs (its nearest neighbour over
-    the support's widest extent, a necessary condition)."""
-    h = min(ratios)
-    centre = centre_for(offset, seed)
-    sets: dict[str, np.ndarray | None] = {lat: None for lat in lattices}
-    sets.update(positions or {})
+    """Refuse, before any sum, an h0/dx at which the kernel's support holds no neighbour (the sum
+    is then 0: ``--h-ratios 1e-300`` gave order nan, exit 0).  The support grows with h0/dx, so
+    the smallest decides; the bound said is the nearest neighbour over the widest extent."""
+    h, centre = min(ratios), centre_for(offset, seed)
+    sets: dict[str, np.ndarray | None] = {lat: None for lat in lattices} | (positions or {})
     for name, given in sets.items():
         pts = points(name, h * ker.reach + 1, seed=seed) if given is None else given
         d = neighbours(pts, centre, h * ker.reach)
