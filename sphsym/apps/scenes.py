@@ -244,29 +244,37 @@ PRESET_RANGE = (Fraction(1, 10**6), Fraction(10**6))
 MAX_SCENE_BYTES = 2**20
 
 
+#: The UTF-8 byte order mark some editors write first: stripped, as TOML readers that users know do.
+_BOM = b"\xef\xbb\xbf"
+
+
 def read_toml(path: str) -> dict:
     """A scene file's TOML as plain data; an unreadable or malformed file is one InputError.
 
-    Only a regular file of at most :data:`MAX_SCENE_BYTES` is read (``/dev/zero`` or a FIFO is
-    refused before any byte), opened non-blocking; invalid UTF-8 and nesting too deep for the
-    parser are input errors, not tracebacks."""
+    Only a regular file of at most :data:`MAX_SCENE_BYTES` is read (a folder, ``/dev/zero`` or a
+    FIFO is refused before any byte), opened non-blocking; a leading UTF-8 byte order mark is
+    dropped; invalid UTF-8 and nesting too deep for the parser are input errors, not tracebacks."""
     import os
     import stat
 
+    accepted = f"accepted: a scene file (TOML, .toml) of at most {MAX_SCENE_BYTES} bytes"
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except OSError as exc:
         raise InputError(f"cannot read scene {path}: {exc.strerror}") from None
+    st = os.fstat(fd)
+    if not stat.S_ISREG(st.st_mode):  # checked on the descriptor, before a file object is made of it
+        os.close(fd)
+        what = "is a directory" if stat.S_ISDIR(st.st_mode) else "is not a regular file"
+        raise InputError(f"scene {path} {what}; {accepted}")
     with os.fdopen(fd, "rb") as fh:
-        st = os.fstat(fh.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise InputError(f"scene {path} is not a regular file; accepted: a TOML file of at most "
-                             f"{MAX_SCENE_BYTES} bytes")
         if st.st_size > MAX_SCENE_BYTES:
             raise InputError(f"scene {path} is {st.st_size} bytes; accepted: at most {MAX_SCENE_BYTES}")
         raw = fh.read(MAX_SCENE_BYTES + 1)
     if not raw.strip():
         raise InputError(f"scene {path} is empty; a scene names at least its [shape] or quantities (see README)")
+    if raw.startswith(_BOM):  # written by editors that mark UTF-8 so: not part of the TOML
+        raw = raw[len(_BOM):]
     try:
         return tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError as exc:
@@ -314,14 +322,18 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         v = data.get(key, default)
         if not isinstance(v, str):
             raise InputError(f"scene {path}: {key} must be a string")
-        # One printable line: a name reaches CSV comments, LaTeX and figure titles.
-        return inputs.label(v, f"scene {path}: {key}", max_length=200 if key == "name" else 2000)
+        # One printable line: a description reaches CSV comments, LaTeX and figure titles.
+        return inputs.label(v, f"scene {path}: {key}", max_length=2000)
 
+    # Every name the scene gives is checked here, at the door, before anything echoes it: it
+    # becomes a file name, a CSV column or cell, a LaTeX heading and a word of error lines.
+    scene_name = inputs.name(data.get("name", "scene"), f"scene {path}: name")
     given = data.get("profile", "monaghan-lattanzio")
     if isinstance(given, dict):  # a user's piecewise profile: [profile] name = ..., pieces = [[f, end], ...]
         if set(given) - {"name", "pieces"}:
             raise InputError(f"scene {path}: [profile] takes name and pieces")
-        profile = from_pieces(str(given.get("name", "user-profile")), given.get("pieces", []))
+        profile = from_pieces(inputs.name(given.get("name", "user-profile"), f"scene {path}: profile name"),
+                              given.get("pieces", []))
     elif isinstance(given, str) and given in PROFILES:
         profile = PROFILES[given]()
     else:
@@ -366,6 +378,8 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
                          f"{', '.join(PRESETS[preset].parameters) or 'none'}")
     axes = {}
     count = 1
+    for pname in params:
+        inputs.name(pname, f"scene {path}: parameter name", parameter=True)
     for name, given in params.items():
         values = given if isinstance(given, list) else [given]
         if not values or not all(isinstance(v, (str, int, float)) and not isinstance(v, bool) for v in values):
@@ -384,7 +398,7 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
                                  "(sphsym value takes any omega of the paper's family)")
     grid = tuple(dict(zip(axes, combo)) for combo in itertools.product(*axes.values())) or ({},)
     symbols = {n: sp.Symbol(n, real=True) for n in params} if expression is not None else {}
-    scene = Scene(text("name", "scene"), profile, tuple(parse(c) for c in convs),
+    scene = Scene(scene_name, profile, tuple(parse(c) for c in convs),
                   inputs.gamma_value(data.get("gamma", "5/3") if isinstance(data.get("gamma", "5/3"), str)
                                      else str(data["gamma"])),
                   tuple(components), digits, preset, expression, grid, symbols,
@@ -403,7 +417,27 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         _check_positive(path, scene)
     if tensor is not None:
         scene.tensor_shape  # parse and check G now (symmetric, positive definite), before any work
+    if scene.particles is not None and scene.user_kernel is None:  # a user's kernel is summed as it is
+        _check_reaches(path, scene)
     return scene
+
+
+def _check_reaches(path: str, scene: Scene) -> None:
+    """[particles] h_ratios must let every kernel of the scene reach a neighbour (else its sum is
+    0 and measures nothing): checked at every point and convention now, before any work."""
+    from sphsym.api.particles import check_reaches, kernel_for, read_positions
+
+    spec = scene.particles
+    positions = {Path(p).name: read_positions(p) for p in spec.positions}
+    for point in scene.grid:
+        for conv in scene.conventions:
+            if conv.is_vector_field:  # the others get no particle sum
+                setting, values = scene.setting(conv, point)
+                try:
+                    check_reaches(kernel_for(setting, values), spec.h_ratios, lattices=spec.lattices,
+                                  positions=positions, offset=spec.offset)
+                except InputError as exc:
+                    raise InputError(f"scene {path}: particles.h_ratios: {exc}") from None
 
 
 def _number_text(value: object, what: str, path: str) -> str:
@@ -417,10 +451,12 @@ def _number_text(value: object, what: str, path: str) -> str:
 
 
 def _check_positive(path: str, scene: Scene) -> None:
-    """h(theta, phi) > 0 and finite in every direction at every grid point (h0 = 1), proved by
+    """h(theta, phi) one function on the sphere
+    (:func:`~sphsym.evaluation.positivity.single_valued_problem`), and > 0 and finite in every
+    direction at every grid point (h0 = 1), proved by
     interval arithmetic (:func:`~sphsym.evaluation.positivity.prove_positive`): a kernel with
     h <= 0 somewhere is no kernel, and a sampled check misses zeros between its samples."""
-    from sphsym.api import prove_positive
+    from sphsym.api import prove_positive, single_valued_problem
     from sphsym.model.shape import h0
 
     h = scene.symbolic_shape.h.subs(h0, 1)
@@ -434,6 +470,12 @@ def _check_positive(path: str, scene: Scene) -> None:
             raise InputError(f"scene {path}: h is not proved positive and finite in every direction"
                              f"{' at ' + at if at else ''}{direction}: {result.why}; accepted: a shape with "
                              "h > 0 everywhere")
+        # And one function on the sphere: phi = 0 and 2 pi are one meridian, each pole one direction.
+        problem = single_valued_problem(h.subs(values))
+        if problem is not None:
+            at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
+            raise InputError(f"scene {path}: h is not continuous on the sphere{' at ' + at if at else ''}: {problem}; "
+                             "accepted: h 2 pi-periodic in phi and independent of phi at theta = 0 and pi")
 
 
 _SUFFIXES = {"table": (".csv",), "figure": (".png", ".pdf"), "report": (".tex",)}
