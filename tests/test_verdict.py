@@ -107,6 +107,19 @@ def test_asph_user_code_works_and_each_break_names_its_defect(g, profile):
     assert zero.names == ("zero gradient",) and zero.exit_status == 1
 
 
+def test_a_working_kernel_with_a_kink_is_not_failed_by_a_lucky_error_estimate():
+    """A truncated Gaussian on a turned G: the product rule's error oscillates with its node count
+    (the truncation is a kink on an ellipsoid), and the half-size rule once agreed with the fine one
+    to 7e-8 while first.zz was off by 3.5e-6, so a working kernel was failed (first-order
+    consistency). The estimate now takes two coarser rules."""
+    ry = sp.Matrix([[Fraction(3, 5), 0, Fraction(4, 5)], [0, 1, 0], [-Fraction(4, 5), 0, Fraction(3, 5)]])
+    rz = sp.Matrix([[Fraction(3, 5), -Fraction(4, 5), 0], [Fraction(4, 5), Fraction(3, 5), 0], [0, 0, 1]])
+    r = rz * ry
+    g = np.array((r * sp.diag(Fraction(1, 2), Fraction(2, 3), Fraction(2, 3)) * r.T).tolist(), dtype=float)
+    v = check_user_kernel(_asph(g, "gaussian-truncated"), lattices=(), ratios=())
+    assert v.ok, v.defects
+
+
 @settings(max_examples=1, deadline=None)
 @given(g=tensors(), profile=st.sampled_from(["monaghan-lattanzio", "wendland-c2"]))
 def test_asph_built_in_under_det_works_and_volume_names_normalisation(g, profile):

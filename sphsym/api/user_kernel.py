@@ -121,8 +121,14 @@ def continuum_moments(kernel: UserKernel, *, h0: float = 1.0, n_r: int = 256, n_
                 out[f"first.{a}{b}"] = float(np.sum(weight * d[:, k] * g[:, l]))
         return out
 
-    fine, coarse = rule(n_r, n_u, n_phi), rule(n_r // 2, n_u // 2, n_phi // 2)
-    return {k: (fine[k], abs(fine[k] - coarse[k]) + 1e-15 * max(1.0, abs(fine[k]))) for k in fine}
+    # The error is estimated against two coarser rules, not one: where the integrand has a kink (a
+    # profile's piece edge or truncation on an ellipsoidal support) the error oscillates with the
+    # node count, and one coarser rule can agree with the fine one by chance (a truncated Gaussian
+    # on a turned G: |fine - half| = 7e-8 while the error is 3.5e-6; with the 3/4 rule beside it
+    # the estimate covers it).
+    fine = rule(n_r, n_u, n_phi)
+    others = [rule(n_r * 3 // 4, n_u * 3 // 4, n_phi * 3 // 4), rule(n_r // 2, n_u // 2, n_phi // 2)]
+    return {k: (fine[k], max(abs(fine[k] - o[k]) for o in others) + 1e-15 * max(1.0, abs(fine[k]))) for k in fine}
 
 
 def first_order_digits(entry: dict) -> float:
