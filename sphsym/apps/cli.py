@@ -20,6 +20,7 @@ from pathlib import Path
 
 import sphsym.deadline as deadline
 from sphsym.api.result import JSON_KEYS, PAPER_PROFILE
+from sphsym.apps import options
 from sphsym.apps.outputs import companion, folder, output, outputs
 from sphsym.errors import BudgetExceeded, SphsymError
 from sphsym.model import inputs
@@ -78,11 +79,14 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     _budget_option(r)
 
     c = sub.add_parser("check", help="run every equation check of the ledger")
-    c.add_argument("--json", metavar="FILE", help="also write the checks as a JSON list (- for stdout)")
-    c.add_argument("--markdown", metavar="FILE", help="also write the checks as a Markdown table (- for stdout)")
+    options.json_flag(c, "the checks (a list; the summary goes to stderr)")
+    c.add_argument("--out", action="append", metavar="FILE", help="also write the checks to FILE (repeatable): JSON "
+                   "for .json, Markdown for .md, the text table for .txt, or as --format says")
+    c.add_argument("--format", choices=("text", "json", "markdown"), help="of the one --out FILE, or of standard "
+                   "output without --out (default text)")
+    c.add_argument("--markdown", metavar="FILE", help=argparse.SUPPRESS)  # deprecated: --out FILE.md
     c.add_argument("--quiet", action="store_true", help="print only the summary")
-    c.add_argument("--recompute", action="store_true",
-                   help="recompute every check instead of reusing stored results for unchanged inputs")
+    options.gone(c, "--recompute", "check recomputes every check on every run; drop it")
     with_omega = ", ".join(n for n, e in QUANTITIES.items() if e is None or e.needs_omega)
     t = sub.add_parser("table", help="a certified reference table (CSV or JSON, with metadata)")
     t.add_argument("--quantity", default="dvx,dvz", help=f"comma-separated, from {with_omega} (default dvx,dvz)")
@@ -97,10 +101,9 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     t.add_argument("--convention", default="paper", help="comma-separated: paper (default), consistent or J-N-G; "
                    "'chain' for the four chain-rule conventions")
     t.add_argument("--gamma", help="adiabatic index for dvx and dvz (default 5/3)")
-    t.add_argument("--format", default="csv", choices=["csv", "json"], help="csv (default) or json")
     t.add_argument("--roots-and-limits", action="store_true",
                    help="instead: every convention's roots and limits of dvx and dvz as JSON (--digits applies)")
-    t.add_argument("--out", default="-", help="output file (default - : standard output)")
+    options.table_options(t, ("csv", "json"), "output file (default: standard output)")
     _setting_options(t)
     _budget_option(t)
     _scheduler_option(t)
@@ -108,7 +111,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     rp = sub.add_parser("report", help="the derivation as LaTeX and PDF, with the paper's figures redrawn")
     rp.add_argument("--out", default="reports", help="folder for report.tex, report.pdf and the figures "
                     "(default reports)")
-    rp.add_argument("--recompute", action="store_true", help="recompute every check instead of reusing stored ones")
+    options.gone(rp, "--recompute", "report runs every check once, on every run; drop it")
     rp.add_argument("--no-pdf", action="store_true", help="write report.tex and the figures only")
 
     sh = sub.add_parser("show", help="one ledger entry: printed and derived forms, conventions, verdicts")
@@ -116,17 +119,20 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     sh.add_argument("--latex", action="store_true", help="LaTeX ready to paste instead of plain text")
 
     rn = sub.add_parser("run", help="compute exactly what a scene file (TOML) asks for")
-    rn.add_argument("scene", help="the scene file (see README: Scenes)")
+    options.scene_argument(rn, required=True, what="the scene file (docs/scenes.md)")
     rn.add_argument("--explain", action="store_true", help="print the plan without computing")
-    rn.add_argument("--out", default="-", help="a folder: the scene's table, figure and report section are written "
-                    "there; or a CSV file, or - for standard output (default)")
+    options.table_options(rn, ("csv", "json"), "a folder: the scene's table, figure and report section are written "
+                          "there; or a table file (default: the table on standard output, its figure and report "
+                          "section skipped, said on stderr)")
     _budget_option(rn)
     _scheduler_option(rn)
 
     ck = sub.add_parser("check-kernel", help="does the kernel work? normalisation, int grad W and F^kl of a scene's "
                         "kernel, with the verdict; exit 0 when it works, 1 when it does not, 2 for bad input")
-    ck.add_argument("scene", help="the scene file (its profile, shape, conventions, grid and digits)")
-    ck.add_argument("--out", default="-", help="CSV file for the moments (default - : the verdict table only)")
+    options.scene_argument(ck, required=True, what="the scene file (its profile, shape, conventions, grid and digits)")
+    options.table_options(ck, ("csv", "json"), "file for the moments; the verdict table stays on standard output "
+                          "(default: the verdict table only; - or --format/--json: the moments on standard output "
+                          "instead of the verdict table)", "the moments")
     _figure_option(ck)
     ck.add_argument("--allow-code", action="store_true", help="let a scene's [kernel] python = \"MODULE:FUNCTION\" "
                     "run: importing the user's module runs its code")
@@ -135,11 +141,12 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
                         "its own kernel, for each symmetrisation codes use")
     cs.add_argument("--lattice", default="glass", help="sc, bcc, fcc or glass (default glass)")
     cs.add_argument("--seed", default="0", help="seed of the tensor field (default 0)")
-    cs.add_argument("--out", default="-", help="CSV file (default - : standard output)")
+    options.table_options(cs, ("csv", "json"), "output file (default: standard output)")
     _figure_option(cs)
 
     ek = sub.add_parser("export-kernel", help="w and grad w of a kernel as C, Fortran or numba source, with its verdict")
-    ek.add_argument("scene", nargs="?", help="a scene file (its profile, shape and first convention; one grid point)")
+    options.scene_argument(ek, required=False, what="a scene file (its profile, shape and first convention; one "
+                           "grid point)")
     ek.add_argument("--profile", help="kernel profile (default monaghan-lattanzio)")
     ek.add_argument("--shape", help="sphere or paper-ellipsoid (with --omega); tensors and rotations by a scene")
     ek.add_argument("--omega", help="axis ratio of paper-ellipsoid (exact decimal)")
@@ -150,12 +157,11 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     ek.add_argument("--with-test", action="store_true", help="append a main/program printing w, grad w at offsets")
 
     pf = sub.add_parser("profiles", help="which results depend on the kernel profile, computed for every profile")
-    pf.add_argument("--out", default="-", help="CSV file (default - : standard output)")
+    options.table_options(pf, ("csv", "json"), "output file (default: standard output)")
 
     la = sub.add_parser("lattice", help="the continuum results tested by SPH sums over particle lattices")
-    la.add_argument("scene_file", nargs="?", metavar="SCENE.toml",
-                    help="a particle scene (TOML), as `run SCENE` takes one; the same as --scene")
-    la.add_argument("--scene", metavar="FILE.toml", help="read the options below from a particle scene (TOML)")
+    options.scene_argument(la, required=False, what="a particle scene (TOML): the options below from its [particles]")
+    options.json_flag(la, "the summary (lattice.json's content; the files are written as without it)")
     la.add_argument("--lattice", default="sc,bcc,fcc,glass", help="comma-separated: sc, bcc, fcc, glass")
     la.add_argument("--convention", default="chain", help="comma-separated chain-rule conventions, or 'chain' for all "
                     "four (the reciprocal ones are not vector fields)")
@@ -179,7 +185,7 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
     b.add_argument("--quick", action="store_true", help="8-50 digits, two omega, no check timing (about a minute)")
     b.add_argument("--out", help="folder for bench.md, bench.json and bench-pareto.png (default: reports for the "
                    "full run; --quick needs --out, so it never overwrites the committed full-run reports)")
-    b.add_argument("--json", metavar="FILE", help="write the rows as JSON here instead of OUT/bench.json")
+    options.json_flag(b, "the rows (bench.json's content) instead of the Markdown tables")
     # --debug is a global option, but people put it where they put every other option: after
     # the command.  SUPPRESS leaves the global value alone when it is not given there.
     for command in sub.choices.values():
@@ -190,8 +196,8 @@ def _parser(full_help: bool = True) -> argparse.ArgumentParser:
 def _setting_options(p: argparse.ArgumentParser) -> None:
     """The setting's options, the same for every command that takes a kernel."""
     p.add_argument("--profile", help="kernel profile (default monaghan-lattanzio; see sphsym profiles)")
-    p.add_argument("--scene", metavar="FILE.toml", help="take the profile, shape, convention and gamma from a scene "
-                   "file; the command's own options replace the scene's grid")
+    options.scene_argument(p, required=False, what="take the profile, shape, convention and gamma from a scene "
+                           "file; the command's own options replace the scene's grid")
 
 
 def _figure_option(p: argparse.ArgumentParser) -> None:
@@ -284,14 +290,14 @@ def _bench(args: argparse.Namespace) -> int:
     if args.quick and args.out is None:
         raise inputs.InputError("bench --quick needs --out FOLDER (the full run alone writes reports/)")
     out = folder(args.out or "reports")
-    md, js, _ = outputs((out / "bench.md", "bench.md"), (args.json or out / "bench.json", "--json"),
+    md, js, _ = outputs((out / "bench.md", "bench.md"), (out / "bench.json", "bench.json"),
                         (out / "bench-pareto.png", "plot"))
     bench = load()
     report = bench.run(quick=args.quick)
     md.write(bench.markdown(report))  # type: ignore[union-attr]
     js.write(bench.to_json(report))  # type: ignore[union-attr]
     plotted = bench.pareto_plot(report, out / "bench-pareto.png")
-    print(bench.markdown(report))
+    print(bench.to_json(report) if args.json else bench.markdown(report), end="" if args.json else "\n")
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
     return 0
@@ -304,7 +310,7 @@ def _report(args: argparse.Namespace) -> int:
 
     out = folder(args.out, "--out")
     (tex_out,) = outputs((out / "report.tex", "report.tex"))
-    checks = ledger.run(reuse=not args.recompute)
+    checks = ledger.run()
     reasons = {k: v.get("reason", "") for k, v in ledger.recorded().items()}
     print("sphsym: drawing the figures", file=sys.stderr)
     figures = all_figures(out)
@@ -328,14 +334,17 @@ def _check_kernel(args: argparse.Namespace) -> int:
     from sphsym.apps import scenes
 
     scene = scenes.load(args.scene)
-    target = output(args.out, "--out")
+    fmt = options.table_format(args, ("csv", "json"))
+    machine = options.machine_stdout(args)  # the moments on stdout, in place of the verdict table
+    target = output(args.out or "-", "--out")
     if scene.user_kernel is not None:
         if args.figure not in (None, "none"):
             raise inputs.InputError("--figure: a scene with user code ([kernel]) gets no figure; drop --figure")
-        return _check_user_kernel(args, scene, target)
+        return _check_user_kernel(args, scene, target, fmt, machine)
     figure = companion(target, args.figure)  # the consistency figure beside the table, checked now
     checked = scenes.kernel_check(scene)
-    print(scenes.summary_text(scenes.verdict_summary(checked)))
+    if not machine:
+        print(scenes.summary_text(scenes.verdict_summary(checked)))
     for line in scenes.defect_lines(checked):
         print(f"sphsym: {line}", file=sys.stderr)
     if figure is not None:  # the consistency figure beside the table
@@ -344,12 +353,13 @@ def _check_kernel(args: argparse.Namespace) -> int:
         consistency_figure(scenes.verdict_rows(checked),
                            f"{scene.name}: distance from $F=-I$, $N=1$, $\\int\\nabla W=0$", Path(figure.given))
         _figure_written(figure)
-    if args.out != "-":
-        target.write(scenes.kernel_check_csv(scene, checked, " ".join(["sphsym", *_without_out(args.argv)])))
+    if machine or args.out is not None:
+        text = scenes.kernel_check_csv(scene, checked, " ".join(["sphsym", *_without_out(args.argv)]))
+        target.write(options.json_of_csv(text) if fmt == "json" else text)
     return max(v.exit_status for _, _, v in checked)
 
 
-def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
+def _check_user_kernel(args: argparse.Namespace, scene, target, fmt: str, machine: bool) -> int:
     """The user's kernel code through the same verdict: imported only with --allow-code, from the
     file the scene names beside it (no search path), and said so on stderr."""
     import importlib.util
@@ -381,16 +391,18 @@ def _check_user_kernel(args: argparse.Namespace, scene, target) -> int:
     kernel = UserKernel(Path(code.module).stem, functions[0], functions[1], code.reach)
     spec_p = scene.particles or scenes.Particles(("fcc",), (2.0, 4.0, 8.0))
     verdict = check_user_kernel(kernel, lattices=spec_p.lattices, ratios=spec_p.h_ratios, offset=spec_p.offset)
-    print(scenes.summary_text([{"lattice": r.lattice, "h0_dx": format(r.h0_dx, "g"),
+    table = scenes.summary_text([{"lattice": r.lattice, "h0_dx": format(r.h0_dx, "g"),
                                 "N": format(r.normalisation, ".10f") if r.normalisation is not None else "-",
                                 "max |sum grad W|": format(max(abs(x) for x in r.zeroth), ".2e"),
                                 "F = -I to digits": format(_digits(r.error), ".1f"),
-                                "corrected": format(_digits(r.corrected_error), ".1f")} for r in verdict.lattices]))
-    print(f"verdict: {verdict.summary}")
+                                "corrected": format(_digits(r.corrected_error), ".1f")} for r in verdict.lattices])
+    if not machine:
+        print(f"{table}\nverdict: {verdict.summary}")
     for line in scenes.defect_lines([({}, kernel.name, verdict)]):
         print(f"sphsym: {line}", file=sys.stderr)
-    if args.out != "-":
-        target.write(scenes.user_kernel_csv(scene, verdict, " ".join(["sphsym", *_without_out(args.argv)])))
+    if machine or args.out is not None:
+        text = scenes.user_kernel_csv(scene, verdict, " ".join(["sphsym", *_without_out(args.argv)]))
+        target.write(options.json_of_csv(text) if fmt == "json" else text)
     return verdict.exit_status
 
 
@@ -410,7 +422,8 @@ def _conservation(args: argparse.Namespace) -> int:
         raise inputs.InputError(f"unknown lattice {args.lattice!r}; accepted: {', '.join(LATTICES)}")
     if not args.seed.isascii() or not args.seed.isdigit() or len(args.seed) > 9:
         raise inputs.InputError(f"seed = {inputs.short_input(args.seed)}; accepted: an integer 0..999999999")
-    target = output(args.out, "--out")
+    fmt = options.table_format(args, ("csv", "json"))
+    target = output(args.out or "-", "--out")
     figure = companion(target, args.figure)  # against h0/dx and the anisotropy, checked now
     rows = measure(lattice=args.lattice, seed=int(args.seed))
     if figure is not None:
@@ -429,16 +442,19 @@ def _conservation(args: argparse.Namespace) -> int:
               "conserves angular", "pair_defect"]
     body = [[r["form"], r["dh/dx terms"], r["particles"], r["pairs"], f"{r['linear']:.3e}", conserves(r["linear"]),
              f"{r['angular']:.3e}", conserves(r["angular"]), f"{r['pair_defect']:.3e}"] for r in rows]
-    target.write(commented_csv(meta, header, body))
+    text = commented_csv(meta, header, body)
+    target.write(options.json_of_csv(text) if fmt == "json" else text)
     return 0
 
 
 def _profiles(args: argparse.Namespace) -> int:
     from sphsym.apps import profile_dependence
 
-    target = output(args.out, "--out")
+    fmt = options.table_format(args, ("csv", "json"))
+    target = output(args.out or "-", "--out")
     rows = profile_dependence.table()
-    target.write(profile_dependence.csv_text(rows, " ".join(["sphsym", *_without_out(args.argv)])))
+    text = profile_dependence.csv_text(rows, " ".join(["sphsym", *_without_out(args.argv)]))
+    target.write(options.json_of_csv(text) if fmt == "json" else text)
     return 0
 
 
@@ -448,9 +464,8 @@ def _show(args: argparse.Namespace) -> int:
 
     known = ledger.recorded()
     if args.id not in known:  # refused before any check runs: the ledger names every id
-        close = [i for i in known if i.startswith(args.id.split(".")[0])][:8]
-        raise inputs.InputError(f"unknown ledger id {inputs.short_input(args.id)}; accepted: ids from sphsym check"
-                                + (f", e.g. {', '.join(close)}" if close else ""))
+        raise inputs.InputError(f"unknown ledger id {inputs.short_input(args.id)}; accepted: "
+                                f"{options.id_ranges(list(known))}")
     c, _ = ledger.find(args.id)
     if c is None:
         raise inputs.InputError(f"ledger id {args.id!r} is recorded but no check produced it; run sphsym check")
@@ -483,6 +498,8 @@ def _without_out(argv: list[str]) -> list[str]:
     for a in argv:
         if skip:
             skip = False
+        elif a == "--scene" or a.startswith("--scene="):  # recorded as the positional SCENE it is the same as
+            out += [a[len("--scene="):]] if "=" in a else []
         elif a in _NOT_RECORDED:
             skip = True
         elif not a.startswith(tuple(f"{o}=" for o in _NOT_RECORDED)):
@@ -504,7 +521,11 @@ def _run(args: argparse.Namespace) -> int:
     _hold(scenes.estimated_seconds(scene), _budget(args), f"scene {scene.name}",
                 "ask for fewer grid points, conventions or digits (sphsym run SCENE --explain shows the plan)")
     command = " ".join(["sphsym", *_without_out(args.argv)])
-    if args.out != "-" and os.path.isdir(args.out):
+    fmt = options.table_format(args, ("csv", "json"))
+    if args.out not in (None, "-") and os.path.isdir(args.out):
+        if args.format or args.json:
+            raise inputs.InputError(f"--out {args.out} is a folder: the scene's own files go there (its table as "
+                                    "CSV); --format and --json apply to a table file or standard output")
         where = folder(args.out, "--out")
         scenes.check_outputs(scene, where)
         rows = scenes.compute(scene)
@@ -512,11 +533,14 @@ def _run(args: argparse.Namespace) -> int:
             print(f"wrote {path}", file=sys.stderr)
         return _missing(rows)
     extra = sorted(set(scene.outputs) - {"table"})
-    if extra:
+    if extra and args.out is not None:
         raise inputs.InputError(f"scene {args.scene} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
-    target = output(args.out, "--out")
+    target = output(args.out or "-", "--out")
     rows = scenes.compute(scene)
-    target.write(scenes.csv_text(scene, rows, command))
+    text = scenes.csv_text(scene, rows, command)
+    target.write(options.json_of_csv(text) if fmt == "json" else text)
+    if extra:
+        print(f"sphsym: skipped the scene's {' and '.join(extra)} (written only with --out FOLDER)", file=sys.stderr)
     return _missing(rows)
 
 
@@ -572,10 +596,6 @@ def _lattice(args: argparse.Namespace) -> int:
     from sphsym.apps.figures import lattice_convergence, lattice_noise
     from sphsym.apps.lattices import LATTICES
 
-    if args.scene_file is not None:
-        if args.scene is not None:
-            raise inputs.InputError("give the scene once: lattice SCENE.toml or lattice --scene SCENE.toml")
-        args.scene = args.scene_file
     if args.scene:
         _scene(args)
     out = folder(args.out, "--out")
@@ -637,9 +657,13 @@ def _lattice(args: argparse.Namespace) -> int:
     files[2].write(json.dumps({"metadata": meta, **summary}, indent=1) + "\n")  # type: ignore[union-attr]
     lattice_convergence(conv_rows, out)
     lattice_noise(noise_rows, out)
-    for e in summary["convergence"]:
+    if args.json:
+        print(json.dumps({"metadata": meta, **summary}, indent=1))
+        return 0
+    for e in summary["convergence"]:  # an order the fit does not support in brackets, as in the README
         print(f"{e['lattice']:6} {e['convention']:20} " + "  ".join(
-            f"dv{a}: continuum {e[a]['continuum']:.6f} sum {e[a]['sum']:.6f} order {e[a]['order']:.2f}" for a in "xz"))
+            f"dv{a}: continuum {e[a]['continuum']:.6f} sum {e[a]['sum']:.6f} order {particles.order_text(e[a])}"
+            for a in "xz"))
     return 0
 
 
@@ -651,8 +675,11 @@ def _table(args: argparse.Namespace) -> int:
             raise inputs.InputError(f"{what} = {inputs.short_input(text)} is not an integer; give 2..1000000")
         return int(text)
 
-    target = output(args.out, "--out")
+    fmt = options.table_format(args, ("csv", "json"))
+    target = output(args.out or "-", "--out")
     if args.roots_and_limits:
+        if args.format == "csv":
+            raise inputs.InputError("--roots-and-limits writes JSON; drop --format csv (or give a .json --out file)")
         from sphsym.apps.tables import roots_and_limits
 
         target.write(roots_and_limits(inputs.digits_value(args.digits)))
@@ -694,7 +721,7 @@ def _table(args: argparse.Namespace) -> int:
         omegas = grid(args.omega_min or "0.5", args.omega_max or "2", points)
     text = table([q.strip() for q in args.quantity.split(",")], omegas, digits=digits,
                  convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma or "5/3",
-                 fmt=args.format,
+                 fmt=fmt,
                  command=" ".join(["sphsym", *_without_out(args.argv)]), setting=setting)
     target.write(text)
     return 0
@@ -796,16 +823,41 @@ def _check(args: argparse.Namespace) -> int:
     from sphsym.apps.report import markdown_table, summary, text_table
     from sphsym.ledger import run as ledger
 
-    as_json, as_markdown = outputs((args.json, "--json"), (args.markdown, "--markdown"))
-    checks = ledger.run(reuse=not args.recompute)
-    if as_json:
-        as_json.write(json.dumps([c.as_dict() for c in checks], indent=2) + "\n")
-    if as_markdown:
-        as_markdown.write("# sphsym check\n\n" + markdown_table(checks) + "\n")
-    if not args.quiet:
-        print(text_table(checks))
+    files = list(args.out or [])
+    if args.markdown:
+        options.deprecated(f"--markdown {args.markdown}", f"--out {args.markdown}")
+        files.append(args.markdown)
+    if args.format and len(files) > 1:
+        raise inputs.InputError(f"--format {args.format} names the format of one --out FILE; with several, each "
+                                "takes its format from its suffix (.json, .md, .txt)")
+    if args.json and (files or args.format not in (None, "json")):
+        raise inputs.InputError("--json prints the checks as JSON on standard output; to write a file give --out "
+                                "FILE.json (and drop --format)")
+    targets = outputs(*((f, "--out") for f in files))
+    formats = [args.format or next((k for k in ("json", "markdown", "text") if os.path.splitext(f)[1].lower() in
+                                    options.FORMATS[k]), None) for f in files]
+    for f, k in zip(files, formats):
+        if k is None:
+            raise inputs.InputError(f"--out {f}: no format for its suffix; name it .json, .md or .txt, or give "
+                                    "--format json|markdown|text")
+    stdout_format = "json" if args.json else (args.format if not files and args.format else "text")
+    checks = ledger.run()
+
+    def rendered(fmt: str) -> str:
+        if fmt == "json":
+            return json.dumps([c.as_dict() for c in checks], indent=2) + "\n"
+        if fmt == "markdown":
+            return "# sphsym check\n\n" + markdown_table(checks) + "\n"
+        return text_table(checks) + "\n"
+
+    for target, fmt in zip(targets, formats):
+        target.write(rendered(fmt))  # type: ignore[union-attr]
     problems = ledger.failures(checks)
-    print(f"{summary(checks)}; {len(problems)} problems")
+    if stdout_format != "text":
+        sys.stdout.write(rendered(stdout_format))
+    elif not args.quiet:
+        print(text_table(checks))
+    print(f"{summary(checks)}; {len(problems)} problems", file=sys.stdout if stdout_format == "text" else sys.stderr)
     for p in problems:
         print(f"PROBLEM {p}", file=sys.stderr)
     return 1 if problems else 0
@@ -870,6 +922,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     try:
         if sys.stdout is None:  # started with stdout closed (>&-): every command writes to it
             raise inputs.InputError("cannot write stdout: it is closed; give >/dev/null to discard the output")
+        options.one_scene(args)
         _use_scheduler(args)
         return {"value": _value, "roots": _roots, "check": _check, "bench": _bench,
                 "cache": _cache, "table": _table, "report": _report, "show": _show,
