@@ -700,10 +700,10 @@ def scene_ratios() -> list[tuple[str, float, float]]:
 
 
 def scene_time() -> tuple[float, bool]:
-    """CPU time (this process's children) of ``sphsym lattice --scene scenes/particles.toml``."""
+    """CPU time (this process's children) of ``sphsym lattice scenes/particles.toml``."""
     scene = Path(__file__).resolve().parents[1] / "scenes" / "particles.toml"
     with tempfile.TemporaryDirectory() as folder:
-        return _child_cpu(["lattice", "--scene", str(scene), "--out", folder], dict(os.environ))
+        return _child_cpu(["lattice", str(scene), "--out", folder], dict(os.environ))
 
 
 def _interpreter_wall(env: dict[str, str]) -> float:

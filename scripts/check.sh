@@ -8,7 +8,7 @@ bash scripts/setup.sh
 # The regeneration is the long job the budget exists to refuse to users by default (600 s): here
 # every step may take as long as a loaded machine needs.
 budget=(--budget 7200)
-.venv/bin/sphsym check --recompute --json reports/check.json --markdown reports/check.md
+.venv/bin/sphsym check --out reports/check.json --out reports/check.md
 .venv/bin/sphsym table --points 1000 --digits 50 --out reports/table-paper-50digits.csv "${budget[@]}"
 # The default reference tables (reports/tables/): the grid of Figs. 1-2, the extremes, roots and limits.
 mkdir -p reports/tables
@@ -35,5 +35,5 @@ for scene in kernel-paper-ellipsoid kernel-triaxial kernel-rotated-tensor kernel
   [ "$status" -le 1 ] || exit "$status"
 done
 .venv/bin/sphsym conservation --out reports/conservation.csv --figure reports/conservation.png
-.venv/bin/sphsym lattice --scene scenes/particles.toml --out reports "${budget[@]}"
+.venv/bin/sphsym lattice scenes/particles.toml --out reports "${budget[@]}"
 .venv/bin/sphsym report --out reports

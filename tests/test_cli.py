@@ -34,7 +34,7 @@ def test_value_json_has_the_documented_keys():
     (["value", "dvx", "--omega", "1", "--digits", "0"], "out of range"),
     (["value", "dvx", "--omega", "1", "--digits", "9999"], "out of range"),
     (["roots", "--convention", "nope"], "unknown convention"),
-    (["check", "--json", "/no/such/folder/x.json"], "does not exist"),
+    (["check", "--out", "/no/such/folder/x.json"], "does not exist"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, fragment, capsys):
     # In process: the same main() that the console script calls (one subprocess test covers python -m sphsym).
@@ -77,7 +77,7 @@ def test_check_writes_json_and_markdown_with_both_verdicts(checks, tmp_path, cap
     """In process, after the session's ledger run stored its groups: check reads them, prints
     both verdicts and writes the same rows as JSON and markdown."""
     out, md = tmp_path / "check.json", tmp_path / "check.md"
-    assert main(["check", "--json", str(out), "--markdown", str(md)]) == 0
+    assert main(["check", "--out", str(out), "--out", str(md)]) == 0
     printed = capsys.readouterr().out
     assert "step" in printed.splitlines()[0] and "exact" in printed.splitlines()[0]
     assert f"{len(checks)} checks: step " in printed and "; 0 problems" in printed

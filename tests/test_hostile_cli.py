@@ -68,8 +68,8 @@ def test_device_node_is_not_replaced(tmp_path):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["check", "--json", "{tmp}"], "is a folder"),
-    (["check", "--json", "{tmp}/a.json", "--markdown", "{tmp}/a.json"], "same file"),
+    (["check", "--out", "{tmp}"], "is a folder"),
+    (["check", "--out", "{tmp}/a.json", "--out", "{tmp}/a.json"], "same file"),
     ([*TABLE, "--out", "/proc/x"], "cannot write /proc/x"),
     ([*TABLE, "--out", "{tmp}/missing/x.csv"], "does not exist"),
     (["bench", "--quick"], "needs --out"),
@@ -92,7 +92,7 @@ def test_read_only_filesystem_fails_before_the_checks(tmp_path, capsys, monkeypa
         raise OSError(errno.EROFS, "Read-only file system")
 
     monkeypatch.setattr(outputs.tempfile, "mkstemp", refuse)
-    assert main(["check", "--json", str(tmp_path / "c.json")]) == 2
+    assert main(["check", "--out", str(tmp_path / "c.json")]) == 2
     assert "Read-only file system" in _one_line(capsys)
     assert not (tmp_path / "c.json").exists()
 

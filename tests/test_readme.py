@@ -73,8 +73,8 @@ def test_readme_scene_example_is_what_the_commands_print(capsys):
     explain = capsys.readouterr().out
     assert main(["run", path]) == 0
     output = capsys.readouterr().out.replace(path, "scenes/wendland-triaxial.toml")
-    assert ("$ sphsym run scenes/wendland-triaxial.toml --explain\n" + explain) in shown
-    assert ("$ sphsym run scenes/wendland-triaxial.toml\n" + output) in shown
+    assert ("$ .venv/bin/sphsym run scenes/wendland-triaxial.toml --explain\n" + explain) in shown
+    assert ("$ .venv/bin/sphsym run scenes/wendland-triaxial.toml\n" + output) in shown
 
 
 def test_readme_speed_tables_are_the_committed_bench_run():
@@ -177,7 +177,7 @@ def test_every_command_example_parses():
         except SystemExit:
             pytest.fail(f"{page}: {line!r} does not parse")
         commands.add(args.command)
-    shown = re.findall(r"^\$ sphsym ([\w-]+)", "\n".join(_fenced(README, "text")), flags=re.M)
+    shown = re.findall(r"^\$ \.venv/bin/sphsym ([\w-]+)", "\n".join(_fenced(README, "text")), flags=re.M)
     sub = next(a for a in parser._actions if a.dest == "command")
     assert set(sub.choices) <= commands | set(shown)  # the tour has an example of every command
 
@@ -199,7 +199,7 @@ def test_shown_output_is_what_the_command_prints(page, command, output, capsys):
     from sphsym.apps.cli import main
 
     words = shlex.split(command)
-    assert words[0] == "sphsym", (page, command)
+    assert words[0] == ".venv/bin/sphsym", (page, command)  # pastes as it is after the README's two commands
     main(words[1:])
     printed = capsys.readouterr()
     assert printed.out + printed.err == output, (page, command)

@@ -49,7 +49,7 @@ def _speed(reports: Path) -> list[str]:
 #: The sections built from other commands' outputs: (title, the file it reads, the command that
 #: writes it into the report's folder).  A section whose file is absent is left out, and said so.
 OPTIONAL_SECTIONS = (
-    ("Particle sums", "lattice.json", "sphsym lattice --scene scenes/particles.toml --out DIR"),
+    ("Particle sums", "lattice.json", "sphsym lattice scenes/particles.toml --out DIR"),
     ("Which results depend on the kernel profile", "profile-dependence.csv", "sphsym profiles --out DIR/profile-dependence.csv"),
     ("Scenes", "scenes", "sphsym run scenes/fig2.toml --out DIR/scenes (each scene)"),
     ("Does the kernel work?", "conservation.csv", "sphsym conservation --out DIR/conservation.csv"),

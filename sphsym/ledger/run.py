@@ -102,7 +102,7 @@ def run(*, progress: bool | None = None, reuse: bool = True, workers: int = 1) -
     independent route to check it by other than running it again.  What makes a rerun
     quick is the cache of the derivations the checks use, each checked against
     acb.integral before use.  With ``reuse`` a group already computed in this process is
-    taken again (the report after the checks, the tests); ``--recompute`` redoes it.
+    taken again (the report after the checks, the tests); ``reuse=False`` redoes it.
     With ``workers`` > 1 the groups still to compute run on that many processes, each
     group's evidence computed by the worker that returns it (the rows are the same).
     """
