@@ -18,17 +18,39 @@ if ! .venv/bin/python -m pip install --disable-pip-version-check -e '.[test,benc
   tail -n 30 "$log" >&2
   exit 1
 fi
-# TeX for the report's PDF (Debian's packages): installed when running as root with apt,
-# otherwise one line says how; without it sphsym report still writes report.tex.
-if ! command -v pdflatex >/dev/null 2>&1 || ! command -v pdftotext >/dev/null 2>&1; then
+# TeX for the report's PDF (Debian's packages): pdflatex, pdftotext, and every file the report
+# loads -- each .sty of the \usepackage lines in sphsym/apps (scripts/tex_packages.py lists them
+# with the Debian package of each), looked up with kpsewhich, so a partial TeX install is named
+# here and not by pdflatex at the end of the main command.  Installed when running as root with
+# apt; otherwise one line per missing file says which package brings it (without them
+# sphsym report still writes report.tex).
+tex_missing() {  # stdout: the Debian packages still needed; stderr: what each brings
+  local need=()
+  command -v pdflatex >/dev/null 2>&1 || need+=(texlive-latex-base)
+  command -v pdftotext >/dev/null 2>&1 || need+=(poppler-utils)
+  if command -v kpsewhich >/dev/null 2>&1; then
+    while read -r file package; do
+      if ! kpsewhich "$file" >/dev/null 2>&1; then
+        echo "setup: TeX: $file is missing (Debian package $package)" >&2
+        need+=("$package")
+      fi
+    done < <(.venv/bin/python scripts/tex_packages.py)
+  else  # no TeX to ask: every package the report's files come from
+    while read -r _ package; do need+=("$package"); done < <(.venv/bin/python scripts/tex_packages.py)
+  fi
+  if [ "${#need[@]}" -gt 0 ]; then printf '%s\n' "${need[@]}" | sort -u | tr '\n' ' '; fi
+}
+tex_needed=$(tex_missing 2>/dev/null)
+if [ -n "$tex_needed" ]; then
   if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-    echo "setup: installing TeX and poppler-utils from Debian's packages (log: $log)" >&2
-    if ! { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
-           texlive-latex-recommended lmodern latexmk poppler-utils; } >>"$log" 2>&1; then
-      echo "setup: apt-get failed (see $log); the report will be written as .tex only" >&2
-    fi
-  else
-    echo "setup: no pdflatex; for the report's PDF run (as root) apt-get install texlive-latex-recommended latexmk poppler-utils" >&2
+    echo "setup: installing TeX packages from Debian ($tex_needed; log: $log)" >&2
+    # shellcheck disable=SC2086 # one word per package
+    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $tex_needed; } >>"$log" 2>&1 ||
+      echo "setup: apt-get failed (see $log)" >&2
+  fi
+  tex_needed=$(tex_missing)  # what is still missing, each file named on stderr
+  if [ -n "$tex_needed" ]; then
+    echo "setup: the report's PDF needs (as root) apt-get install ${tex_needed% }; without it sphsym report writes report.tex only" >&2
   fi
 fi
 # gfortran for the exported Fortran kernel's tests (tests/test_export.py skips them, saying why, without it).
