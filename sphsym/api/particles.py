@@ -21,6 +21,7 @@ applicable.  Neighbours come from ``scipy.spatial.cKDTree``.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from collections.abc import Callable
@@ -273,20 +274,32 @@ def fitted_order(rows: list[dict], *, from_ratio: float = 2.0) -> float:
 #: A fitted order is reported as meaningful only from this many points, positive, and with an
 #: rms residual in log(error) below this (a factor of about 1.6): else the error does not follow a power.
 MIN_FIT_POINTS, MAX_FIT_RESIDUAL = 3, 0.5
+#: Decimals of a fitted order and its residual as written (lattice.json, the README's table).
+FIT_DECIMALS = 2
 
 
 def order_fit(rows: list[dict], *, from_ratio: float = 2.0) -> dict:
     """The fitted order with what it rests on: points, rms residual of log(error), and whether it
-    is meaningful (enough points, p > 0, a power law within the residual bound)."""
-    pts = [(np.log(r["h0_dx"]), np.log(r["error"])) for r in rows if r["h0_dx"] >= from_ratio and r["error"] > 0]
+    is meaningful (enough points, p > 0, a power law within the residual bound).
+
+    The least-squares line is solved exactly (Fractions of the float logs: no summation order, no
+    BLAS thread count can move a digit, so lattice.json is the same bytes on every run), and the
+    order and residual are rounded to the 2 decimals they mean (a residual up to 0.5 in log|error|
+    leaves the order uncertain in its first decimal already); the verdict is taken on what is shown."""
+    pts = [(Fraction(math.log(r["h0_dx"])), Fraction(math.log(r["error"]))) for r in rows
+           if r["h0_dx"] >= from_ratio and r["error"] > 0]
     if len(pts) < 2:
         return {"order": float("nan"), "points": len(pts), "residual": float("nan"), "meaningful": False}
-    x, y = np.array(pts).T
-    slope, intercept = np.polyfit(x, y, 1)
-    residual = float(np.sqrt(np.mean((y - (slope * x + intercept)) ** 2)))
-    order = float(-slope)
-    return {"order": order, "points": len(pts), "residual": residual,
-            "meaningful": len(pts) >= MIN_FIT_POINTS and order > 0 and residual <= MAX_FIT_RESIDUAL}
+    n = len(pts)
+    sx, sy = sum(x for x, _ in pts), sum(y for _, y in pts)
+    sxx, sxy = sum(x * x for x, _ in pts), sum(x * y for x, y in pts)
+    slope = (n * sxy - sx * sy) / (n * sxx - sx * sx)
+    intercept = (sy - slope * sx) / n
+    mean_square = sum((y - (slope * x + intercept)) ** 2 for x, y in pts) / n
+    order = float(round(-slope, FIT_DECIMALS))
+    residual = float(round(Fraction(math.sqrt(mean_square)), FIT_DECIMALS))
+    return {"order": order, "points": n, "residual": residual,
+            "meaningful": n >= MIN_FIT_POINTS and order > 0 and residual <= MAX_FIT_RESIDUAL}
 
 
 # --- Noise -----------------------------------------------------------------------------
