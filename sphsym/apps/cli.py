@@ -533,7 +533,7 @@ def _run(args: argparse.Namespace) -> int:
             print(f"wrote {path}", file=sys.stderr)
         return _missing(rows)
     extra = sorted(set(scene.outputs) - {"table"})
-    if extra and args.out is not None:
+    if extra and args.out not in (None, "-"):
         raise inputs.InputError(f"scene {args.scene} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
     target = output(args.out or "-", "--out")
     rows = scenes.compute(scene)

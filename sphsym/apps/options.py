@@ -46,7 +46,7 @@ def one_scene(args: argparse.Namespace) -> None:
 
 
 def json_flag(p: argparse.ArgumentParser, what: str) -> None:
-    p.add_argument("--json", action="store_true", help=f"print {what} as JSON on standard output (nothing else there)")
+    p.add_argument("--json", action="store_true", help=f"JSON on standard output, nothing else there: {what}")
 
 
 def table_options(p: argparse.ArgumentParser, formats: tuple[str, ...], out_help: str, what: str = "the table") -> None:
