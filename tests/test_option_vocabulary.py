@@ -242,3 +242,11 @@ def test_check_kernel_keeps_one_format_on_stdout(tmp_path, capsys):
     assert machine.startswith("# generator") and "verdict" not in machine.split("\n", 1)[0]
     _, beside, _ = _run(capsys, [*argv, "--out", str(tmp_path / "k.csv")])
     assert beside == human and (tmp_path / "k.csv").read_text().startswith("# generator")
+
+
+def test_lattice_brackets_an_order_the_fit_does_not_support(tmp_path, capsys):
+    """Two points from h0/dx = 2 on (the scene's 2, 3): too few for an order, so it is printed in
+    brackets, as the README's table prints it."""
+    status, out, err = _run(capsys, _argv("lattice", tmp_path))
+    assert status == 0, err
+    assert re.search(r"order \((-?[0-9.]+|nan)\)", out) and not re.search(r"order [0-9]", out), out
