@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The main job: set up, then run every equation check (reports/check.{json,md}), write the
-# 50-digit reference table and the default tables, run the particle scene, and regenerate the
-# report (reports/report.{tex,pdf}, figures).
+# The main job: set up, then write the 50-digit reference table and the default tables, run the
+# scenes and the particle study, and regenerate the report (reports/report.{tex,pdf}, figures),
+# whose run of every equation check also writes reports/check.{json,md}.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -10,7 +10,6 @@ timing_start
 # The regeneration is the long job the budget exists to refuse to users by default (600 s): here
 # every step may take as long as a loaded machine needs.
 budget=(--budget 7200)
-.venv/bin/sphsym check --out reports/check.json --out reports/check.md
 .venv/bin/sphsym table --points 1000 --digits 50 --out reports/table-paper-50digits.csv "${budget[@]}"
 # The default reference tables (reports/tables/): the grid of Figs. 1-2, the extremes, roots and limits.
 mkdir -p reports/tables
@@ -38,6 +37,8 @@ for scene in kernel-paper-ellipsoid kernel-triaxial kernel-rotated-tensor kernel
 done
 .venv/bin/sphsym conservation --out reports/conservation.csv --figure reports/conservation.png
 .venv/bin/sphsym lattice scenes/particles.toml --out reports "${budget[@]}"
+# The report runs every equation check once and writes reports/check.{json,md} beside report.{tex,pdf}
+# (what `sphsym check --out reports/check.json --out reports/check.md` writes).
 .venv/bin/sphsym report --out reports
 # What the whole regeneration cost (setup excluded), for `sphsym bench`'s "main command" target.
 timing_record main-command 0

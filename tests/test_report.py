@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -51,6 +52,19 @@ def test_the_stamp_is_the_hash_of_the_text_it_stamps(built):
     blank = text.replace(found[0], document.STAMP_PLACEHOLDER)
     assert document.stamp(blank) == found[0]
     assert document.stamp(blank.replace("Findings, ranked", "Findings, ranked.")) != found[0]
+
+
+def test_a_report_whose_checks_have_a_problem_exits_1_after_writing_everything(tmp_path, monkeypatch):
+    """The main command runs the checks once, in the report: a check with a problem is a verdict
+    (exit 1, the PROBLEM named on stderr), with the report and the check record still written."""
+    from sphsym.apps import figures
+    from sphsym.ledger import run as ledger
+
+    monkeypatch.setattr(ledger, "run", lambda **_: [])
+    monkeypatch.setattr(ledger, "failures", lambda checks: ["eq99: a problem made up for this test"])
+    monkeypatch.setattr(figures, "all_figures", lambda out: [])
+    assert main(["report", "--out", str(tmp_path), "--no-pdf"]) == 1
+    assert (tmp_path / "report.tex").is_file() and json.loads((tmp_path / "check.json").read_text()) == []
 
 
 def test_committed_figures_and_pdf_exist(built):
@@ -173,10 +187,14 @@ def test_report_into_an_empty_folder_compiles(tmp_path, monkeypatch, capsys):
     for c, section in zip(made, ("section3", "section4"), strict=True):
         c.section = section
     monkeypatch.setattr(ledger, "run", lambda **_: made)
+    monkeypatch.setattr(ledger, "failures", lambda checks: [])  # hand-made: no verdicts in ledger.toml
     monkeypatch.setattr(figures, "all_figures", lambda out: [])
     out = tmp_path / "new"
     out.mkdir()  # an empty folder: no lattice, scenes, kernels, conservation or bench inputs
     assert main(["report", "--out", str(out)]) == 0, capsys.readouterr().err
+    # The checks it reports, beside it, as `sphsym check --out` writes them.
+    assert [c["id"] for c in json.loads((out / "check.json").read_text())] == ["eq15", "claim.S_singular"]
+    assert (out / "check.md").read_text().startswith("# sphsym check")
     tex = (out / "report.tex").read_text()
     assert not [ch for ch in tex if ord(ch) < 32 and ch != "\n"], "a control character in report.tex"
     pdf = subprocess.run(["pdftotext", str(out / "report.pdf"), "-"], capture_output=True, text=True, check=True).stdout

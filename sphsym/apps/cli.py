@@ -309,8 +309,16 @@ def _report(args: argparse.Namespace) -> int:
     from sphsym.ledger import run as ledger
 
     out = folder(args.out, "--out")
-    (tex_out,) = outputs((out / "report.tex", "report.tex"))
+    # The checks the report shows are written beside it as `sphsym check --out` writes them: the
+    # main command runs them once, in the process that reports them, not once per command.
+    tex_out, json_out, md_out = outputs((out / "report.tex", "report.tex"), (out / "check.json", "check.json"),
+                                        (out / "check.md", "check.md"))
     checks = ledger.run()
+    json_out.write(_checks_rendered(checks, "json"))  # type: ignore[union-attr]
+    md_out.write(_checks_rendered(checks, "markdown"))  # type: ignore[union-attr]
+    problems = ledger.failures(checks)
+    for p in problems:
+        print(f"PROBLEM {p}", file=sys.stderr)
     reasons = {k: v.get("reason", "") for k, v in ledger.recorded().items()}
     print("sphsym: drawing the figures", file=sys.stderr)
     figures = all_figures(out)
@@ -321,11 +329,11 @@ def _report(args: argparse.Namespace) -> int:
               f"with: {command}",
               file=sys.stderr)
     if args.no_pdf:
-        print(f"wrote {inputs.printable(str(out / 'report.tex'))} and {len(figures)} figures")
-        return 0
+        print(f"wrote {inputs.printable(str(out / 'report.tex'))}, check.json, check.md and {len(figures)} figures")
+        return 1 if problems else 0
     done, message = document.compile_pdf(out / "report.tex")
     print(f"sphsym: {inputs.printable(message)}", file=sys.stderr if not done else sys.stdout)
-    return 0 if done else 2
+    return 2 if not done else 1 if problems else 0
 
 
 def _check_kernel(args: argparse.Namespace) -> int:
@@ -820,8 +828,19 @@ def _roots(args: argparse.Namespace) -> int:
     return 0
 
 
+def _checks_rendered(checks: list, fmt: str) -> str:
+    """The checks as ``sphsym check`` writes them in ``fmt`` (json, markdown or text)."""
+    from sphsym.apps.report import markdown_table, text_table
+
+    if fmt == "json":
+        return json.dumps([c.as_dict() for c in checks], indent=2) + "\n"
+    if fmt == "markdown":
+        return "# sphsym check\n\n" + markdown_table(checks) + "\n"
+    return text_table(checks) + "\n"
+
+
 def _check(args: argparse.Namespace) -> int:
-    from sphsym.apps.report import markdown_table, summary, text_table
+    from sphsym.apps.report import summary, text_table
     from sphsym.ledger import run as ledger
 
     files = list(args.out or [])
@@ -843,19 +862,11 @@ def _check(args: argparse.Namespace) -> int:
                                     "--format json|markdown|text")
     stdout_format = "json" if args.json else (args.format if not files and args.format else "text")
     checks = ledger.run()
-
-    def rendered(fmt: str) -> str:
-        if fmt == "json":
-            return json.dumps([c.as_dict() for c in checks], indent=2) + "\n"
-        if fmt == "markdown":
-            return "# sphsym check\n\n" + markdown_table(checks) + "\n"
-        return text_table(checks) + "\n"
-
     for target, fmt in zip(targets, formats):
-        target.write(rendered(fmt))  # type: ignore[union-attr]
+        target.write(_checks_rendered(checks, fmt))  # type: ignore[union-attr]
     problems = ledger.failures(checks)
     if stdout_format != "text":
-        sys.stdout.write(rendered(stdout_format))
+        sys.stdout.write(_checks_rendered(checks, stdout_format))
     elif not args.quiet:
         print(text_table(checks))
     print(f"{summary(checks)}; {len(problems)} problems", file=sys.stdout if stdout_format == "text" else sys.stderr)
