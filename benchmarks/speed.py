@@ -40,7 +40,7 @@ from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
 from sphsym.evaluation.estimate import to_arb
 from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
-from sphsym.model.conventions import parse
+from sphsym.model.conventions import ALL, parse
 from sphsym.model.shape import omega as omega_symbol
 from sphsym.model.shape import paper_ellipsoid, theta
 
@@ -562,10 +562,11 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
                                 f"path {c['numpy_per_s']:.3g}/s; fused sum of d^l dW/dx^k {c['fused_per_s']:.3g}/s; "
                                 f"max relative difference {c['max_rel_diff']:.1e})"
                                 for c in hand["cases"])
-                      + f"; paper ellipsoid omega = 2, {hand['n']} offsets. No hand-written loop for the other "
-                      "conventions; against the numpy path: "
-                      + ", ".join(f"{o['convention']} {o['ours_per_s']:.3g}/s vs {o['numpy_per_s']:.3g}/s"
-                                  for o in hand["others"])))
+                      + f"; paper ellipsoid omega = 2, {hand['n']} offsets, each convention against its own "
+                      "hand loop (chain-volume-* and chain-det-*, ratio or full, are one field on this shape, det G = 1: one loop)"
+                      + ("" if not hand["others"] else "; no hand-written loop, against the numpy path: "
+                         + ", ".join(f"{o['convention']} {o['ours_per_s']:.3g}/s vs {o['numpy_per_s']:.3g}/s"
+                                     for o in hand["others"]))))
     _say(progress, "the exported C kernel against the hand-written numba loop")
     exported = exported_against_hand_written(n=200_000 if quick else 2_000_000)
     if exported is not None:
@@ -596,7 +597,7 @@ def exported_against_hand_written(*, n: int = 2_000_000, omega: str = "2", repea
     rng, cases = np.random.default_rng(1), []
     pointer = ctypes.POINTER(ctypes.c_double)
     with tempfile.TemporaryDirectory() as tmp:
-        for profile, conv in HAND_CASES:
+        for profile, conv in ((p, c) for p, c in HAND_CASES if c == "chain-volume-full"):
             source = Path(tmp) / f"{profile}.c"
             source.write_text(export_kernel(make_setting(profile=profile, convention=conv), "c", values={"omega": omega}))
             subprocess.run(["cc", "-O2", "-shared", "-fPIC", "-o", str(source.with_suffix(".so")), str(source), "-lm"],
@@ -618,17 +619,22 @@ def exported_against_hand_written(*, n: int = 2_000_000, omega: str = "2", repea
     return {"n": n, "cases": cases, "ratio": max(c["ratio"] for c in cases)}
 
 
-#: The (profile, convention) pairs timed against a hand-written loop: the hand loops exist for
-#: chain-volume-full (benchmarks/hand_kernel.py), as an ASPH code writes it.
-HAND_CASES = (("monaghan-lattanzio", "chain-volume-full"), ("wendland-c2", "chain-volume-full"))
-#: Conventions timed against the numpy path only (no hand-written loop of theirs).
-OTHER_CONVENTIONS = ("consistent", "chain-angular-full", "chain-volume-ratio")
+#: The (profile, convention) pairs timed against a hand-written loop: every vector-field
+#: convention (jacobian chain) for the cubic spline and Wendland C2, each against its own loop in
+#: benchmarks/hand_kernel.py (volume and det, ratio and full, are one field on the paper's
+#: ellipsoid, det G = 1: one loop serves those four).
+HAND_CASES = tuple((profile, c.code) for c in ALL if c.is_vector_field
+                   for profile in ("monaghan-lattanzio", "wendland-c2"))
+#: Conventions timed against the numpy path only (no hand-written loop of theirs): none.
+OTHER_CONVENTIONS: tuple[str, ...] = ()
 
 
 def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int = 3) -> dict:
-    """CPU time of sphsym's compiled gradient against benchmarks/hand_kernel.py on the same offsets,
-    per profile (both compiled before timing; best of ``repeats``), and against the numpy path
-    for the other conventions."""
+    """CPU time of sphsym's compiled gradient against its own hand-written loop
+    (benchmarks/hand_kernel.py) on the same offsets, per profile and convention (both compiled
+    before timing; best of ``repeats``, the two interleaved so that a load spike hits both), with
+    the numpy path and the fused moment sum beside it; the other conventions (none now) against
+    the numpy path alone."""
     from sphsym.benchmarks import hand_kernel
 
     from sphsym.api.compiled_kernel import gradients, moment_sums
@@ -642,11 +648,13 @@ def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int =
         d = rng.uniform(-2.2 * ker.reach, 2.2 * ker.reach, size=(n, 3))
         gradients(ker.setting, d[:8], 1.0)
         moment_sums(ker.setting, d[:8], 1.0)
-        hand_kernel.gradients(d[:8], w, 1.0, profile)
-        ours = best_cpu(lambda: gradients(ker.setting, d, 1.0), repeats)
-        hand = best_cpu(lambda: hand_kernel.gradients(d, w, 1.0, profile), repeats)
+        hand_kernel.gradients(d[:8], w, 1.0, profile, conv)
+        ours = hand = float("inf")
+        for _ in range(repeats):
+            ours = min(ours, best_cpu(lambda: gradients(ker.setting, d, 1.0), 1))
+            hand = min(hand, best_cpu(lambda: hand_kernel.gradients(d, w, 1.0, profile, conv), 1))
         numpy_path = best_cpu(lambda: [_numpy_component(ker, d, k) for k in range(3)], repeats)
-        a, b = gradients(ker.setting, d, 1.0), hand_kernel.gradients(d, w, 1.0, profile)
+        a, b = gradients(ker.setting, d, 1.0), hand_kernel.gradients(d, w, 1.0, profile, conv)
         ok = np.isfinite(a) & np.isfinite(b)
         diff = float(np.max(np.abs(a[ok] - b[ok])) / max(np.max(np.abs(b[ok])), 1e-300))
         fused = best_cpu(lambda: moment_sums(ker.setting, d, 1.0), repeats)
