@@ -86,12 +86,16 @@ def _source(setting: Setting, mode: str = "each") -> str:
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
     argument = rr / h_cartesian(shape)
     qq = sp.Symbol("qq", nonnegative=True)
-    grads = [gradient(shape, conv, k, profile).xreplace({argument: qq}) for k in range(3)]
+    form = _quadratic_form(shape)
+    grads = [gradient(shape, conv, k, profile) for k in range(3)]
+    if form is not None:  # an ellipsoid or a smoothing tensor: r/h = sqrt(P(d))/h0, P a quadratic form
+        grads, argument = [_in_quadratic_form(g, form) for g in grads], sp.sqrt(form[1]) / h0
+    grads = [g.xreplace({argument: qq}) for g in grads]
     pieces = [[with_profile(g, f, poly, dpoly) for g in grads] for poly, dpoly, _ in profile.evaluation_pieces]
     # One CSE over qq and every piece's three components: what they share (|d|, the square
     # root of the shape's quadratic form) is computed once, before the branch, as a hand-written
     # loop has it; what one piece alone uses stays in its branch.
-    subs, reduced = sp.cse([_argument(shape), *(c for comps in pieces for c in comps)],
+    subs, reduced = sp.cse([_argument(shape) if form is None else argument, *(c for comps in pieces for c in comps)],
                            symbols=sp.numbered_symbols("t"))
     owners = _owners(subs, reduced)
     placed = {"qq": [], "shared": [], **{j: [] for j in range(len(pieces))}}
@@ -102,9 +106,9 @@ def _source(setting: Setting, mode: str = "each") -> str:
         placed[where][-1] = f"{sym} = {placed[where][-1]}"
     lines += [f"        {line}" for line in placed["qq"]]
     lines += [f"        qq = {printer.doprint(reduced[0])}",
-              # "not <" sends a NaN qq (the offset 0, where r/h is 0/0) to zero, as the numpy path does:
-              # the gradient of an even kernel at its own centre.
-              f"        if not qq < {float(profile.support)!r}:",
+              # "not 0 < qq <" sends the offset 0 (qq NaN, r/h = 0/0, or 0 where r cancelled) to zero, as
+              # the numpy path does: the gradient of an even kernel at its own centre.
+              f"        if not 0.0 < qq < {float(profile.support)!r}:",
               *(["            out[i, 0] = 0.0", "            out[i, 1] = 0.0", "            out[i, 2] = 0.0"]
                 if each else []),
               "            continue"]
@@ -155,6 +159,48 @@ def _owners(subs: list[tuple[sp.Symbol, sp.Expr]], reduced: list[sp.Expr]) -> di
         for dep in expr.free_symbols & owners.keys():
             owners[dep] |= owners[sym]
     return owners
+
+
+def _quadratic_form(shape) -> tuple[sp.Expr, sp.Expr] | None:
+    """(S^2, P) when (h0/h)^2 = S^2 = P(d)/r^2 with P a quadratic form in x, y, z (an ellipsoid,
+    a smoothing tensor: h = h0/|G d_hat|, P = |G d|^2), else None."""
+    from sphsym.derivation.cartesian import h_cartesian
+
+    squared = sp.cancel((h0 / h_cartesian(shape)) ** 2)
+    form = sp.expand(sp.cancel(squared * (X[0] ** 2 + X[1] ** 2 + X[2] ** 2)))
+    if form.free_symbols - set(X) or not form.is_polynomial(*X) or sp.Poly(form, *X).total_degree() != 2:
+        return None
+    return squared, form
+
+
+def _in_quadratic_form(expr: sp.Expr, form: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
+    """``expr`` with every half-integer power of S^2 = P/r^2 written as one of P over one of r,
+    and the coefficient of each f(.) and f'(.) reduced: a rational function of x, y, z and the
+    two roots s = sqrt(P) = |G d|, r = |d|, cancelled with s^2 = P and r^2 = x^2 + y^2 + z^2.
+    r leaves where it can (for the volume and det normalisations entirely: grad q =
+    G^2 d/(h0 |G d|)), and what remains is products of |G d|, r and d, as a hand-written loop
+    has them.  Exact rewriting: the same function, fewer square roots and divisions."""
+    squared, quad = form
+    rr2 = X[0] ** 2 + X[1] ** 2 + X[2] ** 2
+    expr = expr.replace(lambda e: e.is_Pow and e.exp.is_Rational and e.exp.q == 2 and e.base.has(*X)
+                        and sp.cancel(e.base / squared).is_number,
+                        lambda e: sp.cancel(e.base / squared) ** e.exp * quad ** e.exp * rr2 ** (-e.exp))
+    f = sp.Function("f")
+    terms = {t: sp.Dummy(f"profile{i}") for i, t in enumerate([*expr.atoms(sp.Subs), *expr.atoms(f)])}
+    s, r = sp.Dummy("s", positive=True), sp.Dummy("r", positive=True)
+    roots = {s: quad, r: rr2}
+    linear = expr.xreplace(terms).replace(lambda e: e.is_Pow and e.base in (quad, rr2) and e.exp.is_Rational,
+                                          lambda e: (s if e.base == quad else r) ** (2 * e.exp))
+    if not linear.is_rational_function(*X, s, r, *terms.values()) or linear.subs({t: 0 for t in terms.values()}) != 0:
+        return expr  # a root this rewriting does not know, or a term free of the profile: keep it as it is
+
+    def reduced(e: sp.Expr) -> sp.Expr:
+        num, den = sp.fraction(sp.cancel(e))
+        num, den = (sp.Add(*(c * sp.Mul(*(roots[v] ** (k // 2) * v ** (k % 2) for v, k in zip((s, r), m, strict=True)))
+                             for m, c in sp.Poly(part, s, r).terms())) for part in (num, den))
+        return sp.factor(sp.cancel(num / den)).xreplace({s: sp.sqrt(quad), r: sp.sqrt(rr2)})
+
+    return sp.Add(*(reduced(linear.diff(symbol)) * term for term, symbol in terms.items()))
 
 
 def _argument(shape) -> sp.Expr:
