@@ -650,7 +650,7 @@ def against_hand_written(*, n: int = 2_000_000, omega: str = "2", repeats: int =
         moment_sums(ker.setting, d[:8], 1.0)
         hand_kernel.gradients(d[:8], w, 1.0, profile, conv)
         ours = hand = float("inf")
-        for _ in range(repeats):
+        for _ in range(5 * repeats):  # 15 ms a call: cheap rounds, and the least of many is the loop's own time
             ours = min(ours, best_cpu(lambda: gradients(ker.setting, d, 1.0), 1))
             hand = min(hand, best_cpu(lambda: hand_kernel.gradients(d, w, 1.0, profile, conv), 1))
         numpy_path = best_cpu(lambda: [_numpy_component(ker, d, k) for k in range(3)], repeats)
