@@ -1,7 +1,8 @@
 """The particle kernel gradient compiled from its symbolic source (numba).
 
 The gradient dW/dx^k of a setting (profile x shape x convention) is derived by SymPy in
-x, y, z (:func:`sphsym.derivation.cartesian.gradient`), each profile piece substituted, the
+x, y, z (:func:`sphsym.derivation.cartesian.gradient`), rewritten exactly in |G d| and |d| where
+the shape is a quadratic form (:func:`_in_quadratic_form`), each profile piece substituted, the
 three components of each piece reduced by one common-subexpression pass, and printed by
 SymPy's Python code printer into one loop over the offsets: for each offset, r, h(d_hat),
 q = r/h, the piece that holds q, and the three components at once.  No text from a user
