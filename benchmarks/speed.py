@@ -771,13 +771,15 @@ def certified_bulk(*, n: int = 1000) -> list[tuple[int, float, float, float]]:
     return out
 
 
+#: What a recorded run depends on: a record is current while none of these changed since its commit.
+RECORDED_SOURCES = ("sphsym", "tests", "scripts", "benchmarks", "derivations", "scenes", "examples", "pyproject.toml")
 #: Where scripts/timing.sh records what a whole run of scripts/test.sh or scripts/check.sh cost.
 TIMINGS = Path(__file__).resolve().parents[1] / "build" / "timings"
 
 
 def recorded_target(name: str, record: str, goal: str, limit_s: float) -> Target:
     """A target read from the record its own script wrote (wall seconds against ``limit_s``); not
-    measured when there is none, or when the record is of another commit than this checkout's."""
+    measured when there is none, and not met when the sources changed since the record's commit."""
     path = TIMINGS / f"{record}.json"
     try:
         data = json.loads(path.read_text())
@@ -786,9 +788,11 @@ def recorded_target(name: str, record: str, goal: str, limit_s: float) -> Target
     except (OSError, ValueError, KeyError, TypeError):
         return Target(name, goal, f"not measured (no {path.relative_to(path.parents[2])}: run the script first)", None,
                       "scripts/timing.sh writes the record at the end of a whole run")
-    here = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True,
-                          cwd=TIMINGS.parents[1], check=False).stdout.strip()
-    stale = "" if commit == here else f" (of commit {commit}, not this checkout's {here or 'unknown'})"
+    # Current when no file the run depends on differs between its commit and this checkout (a
+    # commit of regenerated reports after the run does not make it stale).
+    same = subprocess.run(["git", "diff", "--quiet", commit, "--", *RECORDED_SOURCES], capture_output=True,
+                          cwd=TIMINGS.parents[1], check=False).returncode == 0
+    stale = "" if same else f" (of commit {commit}, whose sources differ from this checkout's)"
     return Target(name, goal, f"{wall:.0f} s wall, {cpu:.0f} s CPU" + stale + ("" if status == 0 else " (FAILED)"),
                   status == 0 and wall < limit_s and not stale,
                   f"recorded by scripts/timing.sh at {date}, load average {load} (1, 5, 15 min); CPU is every "

@@ -39,7 +39,9 @@ def test_a_recorded_run_is_read_only_for_its_own_commit(tmp_path, monkeypatch):
     assert speed.recorded_target("test suite", "test-suite", "g", 180).met is None  # no record
     (speed.TIMINGS / "test-suite.json").write_text("{not json")
     assert speed.recorded_target("test suite", "test-suite", "g", 180).met is None
-    monkeypatch.setattr(speed.subprocess, "run", lambda *a, **k: subprocess.CompletedProcess(a, 0, "abc123\n", ""))
+    # git diff --quiet COMMIT: 0 (the same sources) for the record's own commit, 1 for another.
+    monkeypatch.setattr(speed.subprocess, "run",
+                        lambda args, **k: subprocess.CompletedProcess(args, 0 if "abc123" in args else 1, "", ""))
     record = {"name": "test-suite", "wall_s": 150.0, "cpu_s": 290.0, "status": 0, "commit": "abc123",
               "date": "2026-12-21T08:00:00Z", "load": "1.0 1.0 1.0"}
     for changed, met in (({}, True), ({"wall_s": 200.0}, False), ({"status": 1}, False), ({"commit": "other"}, False)):
