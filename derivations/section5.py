@@ -78,7 +78,8 @@ def check_eq30():
     xj = sp.symbols("x_j y_j z_j", real=True)
     hh, dh = sp.symbols("h g", positive=True)
     for averaged, cid, what in ((False, "claim.pair_symmetric", "Eq. 30 with h_i = h_j, dh_i = dh_j"),
-                                (True, "claim.eq33_conserves", "Eq. 33 (h and dh/dx averaged)")):
+                                (True, "claim.eq33_conserves.position", "Eq. 33 (h and dh/dx averaged), dh/dx read "
+                                 "as a gradient in position (Eq. 31: the same at both ends of the pair)")):
         hi, hj, dhi, dhj = (hh, hh, dh, dh) if not averaged else sp.symbols("h_i h_j g_i g_j", positive=True)
         a = _pair_term(xi, xj, hi, hj, dhi, dhj, averaged)
         b = _pair_term(xj, xi, hj, hi, dhj, dhi, averaged)
@@ -98,7 +99,40 @@ def check_eq30():
                       f"cancel unless ∂h/∂xᵏ = 0 ({antisym.describe()}). The paper's 'dv_ij = dv_ji' is "
                       f"the wrong condition: conservation needs dv_ij = -dv_ji."),
         ))
+    out.append(_eq33_directional(xi, xj))
     return out
+
+
+def _eq33_directional(xi, xj) -> Check:
+    """Eq. 33 with dh/dx read as Eq. 9 reads it: h = h_0 s(x_hat) a function of the pair's direction
+    (here the paper's ellipsoid, each particle with its own h_0), differentiated along x_i for the
+    force on i and along x_j for the force on j.  Then h is even and dh/dx odd under i <-> j."""
+    w, a0, b0 = sp.symbols("omega h_0i h_0j", positive=True)
+
+    def h_of(d, scale):  # the paper's ellipsoid (Eqs. 13-15) in the direction of d
+        r2 = sum(c**2 for c in d)
+        return scale / sp.sqrt((w * (d[0]**2 + d[1]**2) + d[2]**2 / w**2) / r2)
+
+    def term(x, y, full=False):  # the force on the particle at x from the one at y
+        d = [p - q for p, q in zip(x, y)]
+        hx, hy = h_of(d, a0 if x is xi else b0), h_of(d, b0 if x is xi else a0)
+        return _pair_term(x, y, hx, hy, sp.diff(hx, x[2]), sp.diff(hy, x[2]), True, full=full)
+
+    step, exact = equal(term(xi, xj) + term(xj, xi), sp.Integer(0)), equal(
+        term(xi, xj, True) + term(xj, xi, True), sp.Integer(0))
+    return Check(
+        id="claim.eq33_conserves.direction", equation="Eq. 33",
+        paper="averaging h and dh/dx conserves the momentum",
+        derived={"paper": "dv_ij + dv_ji factor: " + step.describe(),
+                 "consistent": "dv_ij + dv_ji factor, with the normalisation's derivative: " + exact.describe()},
+        step_ok=step.equal, exact_ok=exact.equal,
+        evidence=("Eq. 33 (h and dh/dx averaged), dh/dx read as Eq. 9 reads it: h = h_0 s(x_hat) of the pair's "
+                  "direction (the paper's ellipsoid, h_0 per particle), differentiated along the particle's own "
+                  "position. s is even and ds/dx odd under i <-> j, so every term of the pair factor is odd and "
+                  f"the forces cancel ({step.describe()}; with the normalisation's derivative {exact.describe()}). "
+                  "The verdict depends on the reading: as a gradient in position (claim.eq33_conserves.position) "
+                  "r dh/dx is even and they do not."),
+    )
 
 
 def check_eq31_35():
