@@ -377,10 +377,12 @@ QUANTITY_WORDS = {"dv": ("adiabatic acceleration (Eqs. 20-21)", "dv/dt (u = C = 
 AXIS_WORDS = {"omega": "omega (axis ratio)"}
 
 
-def _pole_breaks(points: list[tuple[float, float]], signs: list[tuple[float, float]] | None) -> list[float]:
+def _pole_breaks(points: list[tuple[float, float]], signs: list[tuple[float, float]] | None
+                 ) -> list[tuple[float, float, float]]:
     """Where a curve crosses a pole between two grid points: S = dv_sphere/dv changes sign only
     through one (dv_sphere never vanishes), and |S_zz| E_z has one where dv_z changes sign.
-    The pole is placed where the reciprocal, interpolated linearly, vanishes."""
+    Each is (where the reciprocal, interpolated linearly, vanishes: only to break the curve there;
+    the two grid points that bracket it: all the grid certifies)."""
     source = signs if signs is not None else points
     out = []
     for (x0, y0), (x1, y1) in zip(source, source[1:]):
@@ -390,7 +392,7 @@ def _pole_breaks(points: list[tuple[float, float]], signs: list[tuple[float, flo
             r0, r1 = 1 / y0, 1 / y1
         else:  # dv itself vanishes there
             r0, r1 = y0, y1
-        out.append(x0 + (x1 - x0) * r0 / (r0 - r1))
+        out.append((x0 + (x1 - x0) * r0 / (r0 - r1), x0, x1))
     return out
 
 
@@ -427,7 +429,7 @@ def _draw_rows(make: type, rows: list[dict], axis: str, title: str) -> MplFigure
             i = variants.index(key[1:])
             pts = sorted((float(r[axis]), float(r["value"])) for r in sel
                          if (r["convention"], *(r[k] for k in others)) == key)
-            poles: list[float] = []
+            poles: list[tuple[float, float, float]] = []
             if quantity == "S":
                 poles = _pole_breaks(pts, None)
             elif quantity == "Ezcorr":
@@ -435,17 +437,17 @@ def _draw_rows(make: type, rows: list[dict], axis: str, title: str) -> MplFigure
                             if r["quantity"] == "dv" and r["component"] == comp
                             and (r["convention"], *(r[k] for k in others)) == key)
                 poles = _pole_breaks(pts, dv) if dv else []
-            xs, ys = _with_breaks(pts, poles)
+            xs, ys = _with_breaks(pts, [p for p, _, _ in poles])
             label = key[0] + "".join(f", {k} = {v}" for k, v in zip(others, key[1:]))
             (handle,) = ax.plot(xs, ys, marker="os^v"[conventions.index(key[0]) % 4], ms=3, lw=1,
                                 ls=("-", "--", ":", "-.")[conventions.index(key[0]) % 4], color=f"C{i % 10}",
                                 label=label)
             legend.setdefault(label, handle)
-            for p in poles:
+            for p, lo, hi in poles:  # the bracket the grid gives, shaded, not a location it does not certify
                 if round(p, 3) not in marked:
                     marked.add(round(p, 3))
-                    ax.axvline(p, color="0.5", lw=0.8, ls=(0, (1, 2)))
-                    ax.annotate(f"pole near {p:.3g}", (p, 1), xycoords=("data", "axes fraction"), fontsize=6,
+                    ax.axvspan(lo, hi, color="0.92", lw=0, zorder=0)
+                    ax.annotate(f"pole in ({lo:g}, {hi:g})", (hi, 1), xycoords=("data", "axes fraction"), fontsize=6,
                                 rotation=90, va="top", ha="right", color="0.35")
         if marked:  # a pole: the y range of the values away from it, so the rest stays readable
             span = (max(xs_all) - min(xs_all)) or 1.0
