@@ -15,7 +15,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from flint import arb, ctx
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from strategies import examples, omegas, thorough
 
@@ -92,13 +92,13 @@ def test_next_to_the_roots_and_one(name):
     assert worst <= 1.0, (worst, where)
 
 
-_FORMS = [c.name for c in ALL if integral("dvx", c).elementary is not None]
-
-
 @settings(max_examples=examples(80), deadline=None)
 @given(w=st.one_of(omegas(low=-99, high=99), omegas(low=-6, high=6)), name=st.sampled_from(["dvx", "dvz"]),
-       convention=st.sampled_from(_FORMS))
+       convention=st.sampled_from([c.name for c in ALL]))
 def test_any_convention_within_one_ulp(w, name, convention):
+    # Every convention with an A + B L form (today all of them, tests/test_elementary.py): asked
+    # here, not at import, so that collecting the module (on every xdist worker) derives nothing.
+    assume(integral(name, parse(convention)).elementary is not None)
     x = float(w)
     got = values(name, np.array([x]), convention=convention)
     assert ulp_error(float(got.value[0]), _reference(name, convention)(x)) <= 1.0

@@ -161,20 +161,29 @@ class Integrand:
 
     # -- phi reduced, then u = cos(theta) -------------------------------------------
     @_memoised
-    def reduced(self, k: int | str, l: int | str) -> sp.Expr:
-        """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta."""
+    def _phi_integrated(self, k: int | str, l: int | str) -> sp.Expr:
+        """sin(theta) int_0^2pi A_kl dphi for an axisymmetric shape, as integrated (not simplified)."""
         if not self.shape.is_axisymmetric:
             raise Unsupported(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
         a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
-        reduced = sp.integrate(a, (phi, 0, 2 * sp.pi))
-        return sp.simplify(sp.sin(theta) * reduced)
+        return sp.sin(theta) * sp.integrate(a, (phi, 0, 2 * sp.pi))
+
+    @_memoised
+    def reduced(self, k: int | str, l: int | str) -> sp.Expr:
+        """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta, simplified (the
+        form the sections print and compare)."""
+        return sp.simplify(self._phi_integrated(k, l))
 
     @_memoised
     def in_u(self, k: int | str, l: int | str) -> sp.Expr:
         """g(theta)/sin(theta) in u = cos(theta): result = int_{-1}^{1} (this) du."""
+        # From the phi integral as integrated, not from ``reduced``: the steps below (expand,
+        # cancel, factor) bring it to the same rational form in u without ``simplify``, which
+        # was over half of a derivation's time (the forms are equal for every convention,
+        # shape and profile tried; tests/test_elementary.py compares the two routes).
         # expand_trig first: cos(2 theta) and the like are not matched by the substitution below,
         # and a theta left behind would reach the quadrature as an unbound variable.
-        g = sp.expand(sp.cancel(sp.expand_trig(self.reduced(k, l)) / sp.sin(theta)))
+        g = sp.expand(sp.cancel(sp.expand_trig(self._phi_integrated(k, l)) / sp.sin(theta)))
         g = g.subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)
         if g.has(theta):
             g = sp.expand_trig(g.subs(theta, sp.acos(u)))
