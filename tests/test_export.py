@@ -27,6 +27,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import thorough
 
 from sphsym.api import export
 from sphsym.api.export import export_kernel
@@ -192,9 +193,20 @@ def _assert_close(got: np.ndarray, reference: tuple[np.ndarray, np.ndarray], wha
     assert np.all(got[outside] == 0.0), f"{what}: nonzero gradient outside the support"
 
 
-@pytest.mark.parametrize("conv", CONVENTIONS)
-@pytest.mark.parametrize("shape", list(SHAPES))
-@pytest.mark.parametrize("profile", list(PROFILES))
+def _fixed_cases() -> list[tuple[str, str, str]]:
+    """(profile, shape, convention) for the fixed-shape C test. Under the "thorough" hypothesis
+    profile every one of the 6 x 3 x 5; in the suite a covering design of 30 in which every
+    profile meets every convention once and every shape at least once, and every shape meets
+    every convention twice (shape number (profile + convention) mod 3): each pair of the three
+    factors is exported, compiled and scored, at a third of the cost (the export is 2-10 s of
+    SymPy per case; issue 28)."""
+    profiles, shapes = list(PROFILES), list(SHAPES)
+    if thorough():
+        return [(p, s, c) for p in profiles for s in shapes for c in CONVENTIONS]
+    return [(p, shapes[(i + j) % len(shapes)], c) for i, p in enumerate(profiles) for j, c in enumerate(CONVENTIONS)]
+
+
+@pytest.mark.parametrize("profile, shape, conv", _fixed_cases())
 def test_c_fixed_shape_agrees_with_reference(profile: str, shape: str, conv: str, tmp_path: Path) -> None:
     setting, values = _setting(profile, shape, conv)
     lib = _build_c(export_kernel(setting, "c", values=values), tmp_path)
