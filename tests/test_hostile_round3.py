@@ -70,36 +70,20 @@ def test_help_names_the_figure():
         assert done.returncode == 0 and "--figure" in done.stdout and ".png" in done.stdout
 
 
-def _two_conventions(folder: Path) -> Path:
-    """The committed kernel-triaxial scene under two of its four conventions, chain-volume-full
-    (which fails its verdict, on purpose) and chain-det-full (which passes): the outputs are what
-    these tests check, and half the scene's work gives the same exit status and both kinds of row."""
-    text = SCENE.read_text()
-    line = next(ln for ln in text.splitlines() if ln.startswith("conventions = "))
-    assert '"chain-volume-full"' in line and '"chain-det-full"' in line
-    path = folder / "scene" / SCENE.name
-    path.parent.mkdir()
-    path.write_text(text.replace(line, 'conventions = ["chain-volume-full", "chain-det-full"]'))
-    return path
-
-
 def test_a_device_output_gets_no_figure_and_figure_none_writes_none(tmp_path):
     """--out /dev/null used to fail after all the work ("cannot write /dev/null.png")."""
     # Exit 1: the scene's chain-volume-full fails its verdict (on purpose); the outputs are what is tested.
-    scene = _two_conventions(tmp_path)
-    done = _sphsym("check-kernel", scene, "--out", "/dev/null")
+    done = _sphsym("check-kernel", SCENE, "--out", "/dev/null")
     assert done.returncode == 1, done.stderr
     assert "figure" not in done.stderr
-    out = tmp_path / "out"
-    out.mkdir()
-    done = _sphsym("check-kernel", scene, "--out", out / "k.csv", "--figure", "none")
+    done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", "none")
     assert done.returncode == 1, done.stderr
-    assert sorted(p.name for p in out.iterdir()) == ["k.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["k.csv"]
 
 
 def test_the_figure_written_is_named_on_stderr_and_a_named_one_is_replaced(tmp_path):
     (tmp_path / "k.png").write_bytes(b"old figure")
-    done = _sphsym("check-kernel", _two_conventions(tmp_path), "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
+    done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
     assert done.returncode == 1, done.stderr  # the verdict of the scene's failing convention
     assert f"wrote the figure {tmp_path / 'k.png'}" in done.stderr
     assert (tmp_path / "k.png").read_bytes().startswith(b"\x89PNG")
