@@ -178,9 +178,10 @@ class Integrand:
     def in_u(self, k: int | str, l: int | str) -> sp.Expr:
         """g(theta)/sin(theta) in u = cos(theta): result = int_{-1}^{1} (this) du."""
         # From the phi integral as integrated, not from ``reduced``: the steps below (expand,
-        # cancel, factor) bring it to the same rational form in u without ``simplify``, which
-        # was over half of a derivation's time (the forms are equal for every convention,
-        # shape and profile tried; tests/test_elementary.py compares the two routes).
+        # cancel, factor) bring it to the same rational form in u without ``simplify`` (the same
+        # tree for every convention, shape and profile tried; tests/test_integrand_route.py
+        # compares the two routes). Measured: the 24 derivations dvx, dvz x 12 conventions
+        # 17.8 -> 13.0 s CPU, a cold ledger run 79 -> 70 s, its evidence unchanged.
         # expand_trig first: cos(2 theta) and the like are not matched by the substitution below,
         # and a theta left behind would reach the quadrature as an unbound variable.
         g = sp.expand(sp.cancel(sp.expand_trig(self._phi_integrated(k, l)) / sp.sin(theta)))
