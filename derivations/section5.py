@@ -126,9 +126,9 @@ def _eq33_directional(xi, xj) -> Check:
         derived={"paper": "dv_ij + dv_ji factor: " + step.describe(),
                  "consistent": "dv_ij + dv_ji factor, with the normalisation's derivative: " + exact.describe()},
         step_ok=step.equal, exact_ok=exact.equal,
-        evidence=("Eq. 33 (h and dh/dx averaged), dh/dx read as Eq. 9 reads it: h = h_0 s(x_hat) of the pair's "
-                  "direction (the paper's ellipsoid, h_0 per particle), differentiated along the particle's own "
-                  "position. s is even and ds/dx odd under i <-> j, so every term of the pair factor is odd and "
+        evidence=("Eq. 33 (h and dh/dx averaged), dh/dx read as Eq. 9 reads it: h = h₀ s(x̂) of the pair's "
+                  "direction (the paper's ellipsoid, h₀ per particle), differentiated along the particle's own "
+                  "position. s is even and ds/dx odd under i ↔ j, so every term of the pair factor is odd and "
                   f"the forces cancel ({step.describe()}; with the normalisation's derivative {exact.describe()}). "
                   "The verdict depends on the reading: as a gradient in position (claim.eq33_conserves.position) "
                   "r dh/dx is even and they do not."),

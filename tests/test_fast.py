@@ -21,7 +21,15 @@ POINTS = ["1", "2", "0.5", "1e-300", "1e300", "0.86", "1.36", "0.8601", "1.00000
 @pytest.mark.parametrize("name", ["dvx", "dvz"])
 @pytest.mark.parametrize("convention", ["paper", "consistent", "chain-volume-full", "reciprocal-angular-full"])
 def test_the_fast_path_is_the_sympy_path(name, convention):
-    value(name, "2", convention=convention)  # the SymPy path stores the program
+    # What the derivation store keeps when it derives, kept now (an earlier test in this process may
+    # have derived it under another cache folder, where its program went).
+    from sphsym.api.quantities import integral
+    from sphsym.derivation import programs
+    from sphsym.model.conventions import parse
+
+    programs.clear()
+    fast._PROGRAMS.clear()
+    programs.keep(integral(name, parse(convention)))
     for omega in POINTS:
         for digits, gamma in ((1, None), (15, "7/5"), (30, None), (200, "1.4"), (5000, None)):  # derived here: every digit
             slow = value(name, omega, digits=digits, gamma=gamma, convention=convention)

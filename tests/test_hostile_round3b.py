@@ -236,7 +236,7 @@ def test_a_relative_cache_folder_is_refused_before_the_work(tmp_path, monkeypatc
 def test_an_unknown_argument_with_an_escape_is_echoed_escaped(capsys):
     """Before: argparse's "unrecognized arguments: " line carried the raw ESC."""
     with pytest.raises(SystemExit) as stop:  # argparse's refusal leaves main() by SystemExit(2)
-        main(["value", "dvx", "\u001b[2J\u001b]0;owned\u0007"])
+        main(["value", "dvx", "scene.toml", "\u001b[2J\u001b]0;owned\u0007"])  # one positional too many
     err = capsys.readouterr().err
     assert stop.value.code == 2 and err.count("\n") == 1 and "\u001b" not in err and "\\x1b[2J" in err, repr(err)
 

@@ -27,7 +27,8 @@ def _blocks(kind: str) -> list[str]:
     return re.findall(rf"```{kind}\n(.*?)```", PAGE, flags=re.S)
 
 
-COMMANDS = [line for block in _blocks("sh") for line in block.splitlines() if line.strip()]
+COMMANDS = [line for block in _blocks("sh") for line in block.splitlines()
+            if line.strip() and not line.lstrip().startswith("#")]  # "# slow: ..." marks a block, it is no command
 
 
 def test_every_command_is_promised_something():
