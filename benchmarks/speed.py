@@ -679,9 +679,21 @@ def _numpy_component(ker, d: np.ndarray, k: int) -> np.ndarray:
     return _compiled(ker.setting, k)(d, 1.0)
 
 
+def _takes(scene, conv) -> bool:
+    """Whether the scene's shape takes convention ``conv`` (its normalisation's cube exists)."""
+    from sphsym.errors import SphsymError
+
+    try:
+        setting, _ = scene.setting(conv, scene.grid[0])
+        conv.normalisation_cube(setting.shape)
+    except SphsymError:
+        return False
+    return True
+
+
 def scene_ratios() -> list[tuple[str, float, float]]:
     """(scene, CPU seconds of sphsym run's computation, of "everything at the default digits":
-    all 8 conventions, all three components, every quantity, 30 digits) for every shipped
+    every convention the shape takes, all three components, every quantity, 30 digits) for every shipped
     scene, both cold (disk cache off, in-memory derivations cleared), one core."""
     from dataclasses import replace
 
@@ -700,8 +712,9 @@ def scene_ratios() -> list[tuple[str, float, float]]:
             if path.name == "particles.toml":
                 continue
             scene = scenes.load(str(path))
-            everything = replace(scene, conventions=tuple(ALL), components=("x", "y", "z"), digits=30,
-                                 quantities=tuple(scenes.SCENE_QUANTITIES))
+            # Every convention the scene's shape takes (the det normalisation needs <h^3> in closed form).
+            everything = replace(scene, conventions=tuple(c for c in ALL if _takes(scene, c)), components=("x", "y", "z"),
+                                 digits=30, quantities=tuple(scenes.SCENE_QUANTITIES))
             times = []
             for s in (scene, everything):
                 for cache in (derive, noise.contribution, engine._sphere_integral, engine._sphere_noise_moment):
