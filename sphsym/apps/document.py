@@ -412,7 +412,9 @@ def build(checks: list[Check], reasons: dict[str, str], figures: list[Figure], r
         lines.append(r"\clearpage")
     lines += [*_figures(figures), *_ledger_table(checks), *_references(), *_particles(reports), *_kernels(reports),
               *_scenes(reports), *_speed(reports), *_left_out(reports), *_appendix(),
-              r"\phantomsection\addcontentsline{toc}{section}{\refname}",
+              # A page of its own: a contents line written before the heading names the page before a
+              # break that the heading then falls after (the contents said 39, the page was 40).
+              r"\clearpage\phantomsection\addcontentsline{toc}{section}{\refname}",
               r"\begin{thebibliography}{1}", r"\bibitem{selhammar} " + CITATION, r"\end{thebibliography}",
               r"\end{document}", ""]
     text = "\n".join(lines)
