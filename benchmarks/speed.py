@@ -544,7 +544,8 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
         _say(progress, "scenes against computing everything")
         ratios = scene_ratios()
         worst = min(everything / mine for _, mine, everything in ratios)
-        out.append(Target("scenes", "a scene computes only what it asks for (time against everything at 30 digits)",
+        out.append(Target("scenes", "a scene computes only what it asks for (time against everything at 30 digits; "
+                          "13 for a phi-dependent shape, the most its 2-D rule certifies)",
                           f"{worst:.1f}x less work (least saving over the shipped scenes)", worst > 1,
                           "; ".join(f"{n}: {m:.1f} s against {e:.1f} s CPU" for n, m, e in ratios)))
     out.append(Target("particles", ">= 2e7 kernel-gradient evaluations per second on one core",
@@ -694,13 +695,19 @@ def _takes(scene, conv) -> bool:
 def scene_ratios() -> list[tuple[str, float, float]]:
     """(scene, CPU seconds of sphsym run's computation, of "everything at the default digits":
     every convention the shape takes, all three components, every quantity, 30 digits) for every shipped
-    scene, both cold (disk cache off, in-memory derivations cleared), one core."""
+    scene, both cold (disk cache off, in-memory derivations and quadrature nodes cleared), one core.
+
+    A shape that depends on phi is computed by the double-precision 2-D rule, which certifies at most
+    DOUBLE_DIGITS (13) digits: its "everything" is at those digits, since at 30 every value is refused
+    before any work and "everything" would be no work at all (it measured 3.3 s against the kernel
+    scene's 6.2 s: the symbolic set-up only)."""
     from dataclasses import replace
 
     from sphsym.api import engine
-    from sphsym.apps import scenes
+    from sphsym.api import scene as scenes
     from sphsym.derivation import noise
     from sphsym.derivation.store import derive
+    from sphsym.evaluation import quadrature
     from sphsym.model.conventions import ALL
 
     out = []
@@ -713,11 +720,13 @@ def scene_ratios() -> list[tuple[str, float, float]]:
                 continue
             scene = scenes.load(str(path))
             # Every convention the scene's shape takes (the det normalisation needs <h^3> in closed form).
+            digits = 30 if scene.shape_at(scene.grid[0]).is_axisymmetric else quadrature.DOUBLE_DIGITS
             everything = replace(scene, conventions=tuple(c for c in ALL if _takes(scene, c)), components=("x", "y", "z"),
-                                 digits=30, quantities=tuple(scenes.SCENE_QUANTITIES))
+                                 digits=digits, quantities=tuple(scenes.SCENE_QUANTITIES))
             times = []
             for s in (scene, everything):
-                for cache in (derive, noise.contribution, engine._sphere_integral, engine._sphere_noise_moment):
+                for cache in (derive, noise.contribution, engine._sphere_integral, engine._sphere_noise_moment,
+                              quadrature._gauss_legendre):
                     cache.cache_clear()
                 t = time.process_time()
                 scenes.compute(s, workers=1)

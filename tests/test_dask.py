@@ -6,7 +6,7 @@ import pytest
 
 distributed = pytest.importorskip("distributed")
 
-from sphsym.apps import scenes  # noqa: E402
+from sphsym.api import scene as scenes  # noqa: E402
 from sphsym.apps.cli import main  # noqa: E402
 from sphsym.executor import SCHEDULER_ENV, DaskExecutor, pool  # noqa: E402
 

@@ -141,7 +141,7 @@ def _slow(*args, **kwargs):
 @pytest.mark.parametrize("argv, module, name", [
     (["value", "dvx", "--omega", "2", "--method", "quad-arb"], "sphsym.evaluation.methods", "quad_arb"),
     (["table", "--quantity", "dvx", "--omega", "2,3"], "sphsym.apps.tables", "_rows"),
-    (["run", str(ROOT / "scenes" / "fig2.toml")], "sphsym.apps.scenes", "_point_rows"),
+    (["run", str(ROOT / "scenes" / "fig2.toml")], "sphsym.api.scene", "_point_rows"),
     (["lattice", "--lattice", "sc", "--h-ratios", "2", "--convention", "chain-volume-full", "--realisations", "2",
       "--sigma", "0.01"], "sphsym.api.particles", "_realisation"),
 ], ids=["value", "table", "run", "lattice"])

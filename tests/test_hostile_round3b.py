@@ -80,7 +80,7 @@ def test_a_particle_scene_name_is_checked_too(tmp_path, capsys):
 
 @pytest.mark.parametrize("name", ["wendland-c2", "fig_2", "a", "Scene-3_b", "x" * 64])
 def test_plain_names_are_kept(name):
-    from sphsym.apps import scenes
+    from sphsym.api import scene as scenes
     from sphsym.model import inputs
 
     assert inputs.name(name, "scene name") == name

@@ -3,7 +3,6 @@ sum, convergence to the arb-certified continuum value, and one-line errors."""
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
@@ -11,8 +10,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from sphsym.api.scene_file import lattice_options
 from sphsym.apps import particles
-from sphsym.apps.cli import _scene, main
+from sphsym.apps.cli import main
 from sphsym.apps.lattices import points
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,9 +114,8 @@ def test_the_scene_is_taken_as_run_takes_it_positional_or_by_flag(tmp_path, caps
 
 
 def test_shipped_scene_parses():
-    ns = argparse.Namespace(scene=str(ROOT / "scenes" / "particles.toml"))
-    _scene(ns)
-    assert ns.lattice and ns.h_ratios
+    given = lattice_options(str(ROOT / "scenes" / "particles.toml"))
+    assert given["lattice"] and given["h_ratios"]
 
 
 def test_readme_states_the_committed_particle_results():

@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from strategies import examples
 
-from sphsym.apps import scenes
+from sphsym.api import scene as scenes
 from sphsym.apps.cli import main
 from sphsym.errors import InputError
 from sphsym.model.expressions import parse
@@ -398,7 +398,7 @@ def test_a_figure_scene_needs_a_folder(tmp_path, capsys):
 
 
 def test_unknown_quantities_are_named(tmp_path, capsys):
-    from sphsym.apps.scenes import SCENE_QUANTITIES
+    from sphsym.api.scene import SCENE_QUANTITIES
 
     _refused('quantities = ["dv", "noise"]', "quantities must be a list from " + ", ".join(SCENE_QUANTITIES),
              tmp_path, capsys)

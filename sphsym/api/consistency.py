@@ -25,7 +25,9 @@ from sphsym.evaluation.estimate import Estimate
 AXES = "xyz"
 
 
-def _within(est: Estimate, target: Fraction) -> bool:
+def within(est: Estimate, target: Fraction) -> bool:
+    """Whether ``est`` is ``target`` to its own bound (ten times an estimated error): the one slack rule of
+    every verdict, the scenes' "momentum satisfied" included."""
     slack = 1 if est.rigorous else 10
     return abs(Fraction(est.mid) - target) <= slack * Fraction(est.radius)
 
@@ -40,18 +42,18 @@ class Verdict:
 
     @property
     def normalised(self) -> bool:
-        return _within(self.normalisation, Fraction(1))
+        return within(self.normalisation, Fraction(1))
 
     @property
     def zeroth_order(self) -> bool | None:
         """None where the convention defines no int grad W (the reciprocal Jacobian)."""
         if not self.zeroth:
             return None
-        return all(_within(e, Fraction(0)) for e in self.zeroth.values())
+        return all(within(e, Fraction(0)) for e in self.zeroth.values())
 
     @property
     def first_order(self) -> bool:
-        return all(_within(e, Fraction(-1 if c[0] == c[1] else 0)) for c, e in self.first.items())
+        return all(within(e, Fraction(-1 if c[0] == c[1] else 0)) for c, e in self.first.items())
 
     @property
     def defect(self) -> str:
@@ -59,7 +61,7 @@ class Verdict:
         if self.first_order:
             return "none"
         n = Fraction(self.normalisation.mid)
-        scaled = all(_within(e, -n if c[0] == c[1] else Fraction(0)) or _close(e, -n if c[0] == c[1] else Fraction(0),
+        scaled = all(within(e, -n if c[0] == c[1] else Fraction(0)) or _close(e, -n if c[0] == c[1] else Fraction(0),
                                                                                  self.normalisation)
                      for c, e in self.first.items())
         return "normalisation" if scaled else "gradient"

@@ -341,7 +341,7 @@ def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
     Parameters
     ----------
     rows : list of dict
-        A scene's rows (:func:`sphsym.apps.scenes.compute`): the parameters, convention,
+        A scene's rows (:func:`sphsym.api.scene.compute`): the parameters, convention,
         component, quantity and value of each.
     axis : str
         The parameter drawn on the x axis.

@@ -1,7 +1,7 @@
 """The notebook face: a scene run from a dict or a file, its rows as typed records.
 
 :func:`run_scene` checks a scene exactly as ``sphsym run`` does (the dict is read by
-:func:`sphsym.apps.scenes.load_data`, nothing is written to disk) and returns a
+:func:`sphsym.api.scene.load_data`, nothing is written to disk) and returns a
 :class:`SceneResult`: typed :class:`Row` records, ``.to_pandas()`` (pandas is the optional
 extra ``sphsym[notebook]``), an HTML table for Jupyter and ``.figure()``, a matplotlib
 Figure that Jupyter shows inline.
@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from sphsym.api import Estimate
+from sphsym.api import scene as scenes
 from sphsym.api.result import html_number, html_table
-from sphsym.apps import scenes
 from sphsym.errors import InputError
 
 if TYPE_CHECKING:
@@ -225,7 +225,7 @@ def run_scene(scene: Mapping | str | Path, *, workers: int | None = None) -> Sce
     scene : dict, str or Path
         The scene's keys, or the path of a scene file.
     workers : int, optional
-        Processes for a large grid (default: every core), as :func:`sphsym.apps.scenes.compute`.
+        Processes for a large grid (default: every core), as :func:`sphsym.api.scene.compute`.
 
     Returns
     -------

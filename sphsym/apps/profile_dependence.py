@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from sphsym.apps.scenes import Scene, compute
+from sphsym.api.scene import Scene, compute
 from sphsym.executor import pool
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES

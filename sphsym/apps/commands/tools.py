@@ -1,0 +1,51 @@
+"""``sphsym bench``, ``cache`` and ``profiles``: the benchmark runner, the disk cache, the profile table."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from sphsym.api import cache
+from sphsym.apps import options, profile_dependence
+from sphsym.apps.bench import load
+from sphsym.apps.commands.common import recorded_command
+from sphsym.apps.outputs import folder, output, outputs
+from sphsym.model import inputs
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    if args.quick and args.out is None:
+        raise inputs.InputError("bench --quick needs --out FOLDER (the full run alone writes reports/)")
+    out = folder(args.out or "reports")
+    md, js, _ = outputs((out / "bench.md", "bench.md"), (out / "bench.json", "bench.json"),
+                        (out / "bench-pareto.png", "plot"))
+    bench = load()
+    report = bench.run(quick=args.quick)
+    md.write(bench.markdown(report))  # type: ignore[union-attr]
+    js.write(bench.to_json(report))  # type: ignore[union-attr]
+    plotted = bench.pareto_plot(report, out / "bench-pareto.png")
+    print(bench.to_json(report) if args.json else bench.markdown(report), end="" if args.json else "\n")
+    if not plotted:
+        print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
+    return 0
+
+
+def cache_command(args: argparse.Namespace) -> int:
+    if args.action == "path":
+        print(cache.cache_dir() or "disabled (SPHSYM_CACHE_DIR=off)")
+        return 0
+    try:
+        n = cache.clear()
+    except OSError as exc:
+        raise inputs.InputError(f"cannot clear the cache: {exc.strerror or exc} ({exc.filename})") from None
+    print(f"removed {n} cached entries from {cache.cache_dir()}")
+    return 0
+
+
+def profiles_command(args: argparse.Namespace) -> int:
+    fmt = options.table_format(args, ("csv", "json"))
+    target = output(args.out or "-", "--out")
+    rows = profile_dependence.table()
+    text = profile_dependence.csv_text(rows, recorded_command(args))
+    target.write(options.json_of_csv(text) if fmt == "json" else text)
+    return 0
