@@ -241,7 +241,7 @@ COMMANDS = {
     "run": ("run", "run_command"), "check-kernel": ("kernels", "check_kernel_command"),
     "export-kernel": ("kernels", "export_kernel_command"), "conservation": ("kernels", "conservation_command"),
     "lattice": ("lattice", "lattice_command"), "profiles": ("tools", "profiles_command"),
-    "bench": ("tools", "bench_command"), "cache": ("tools", "cache_command"),
+    "bench": ("tools", "bench_command"), "cache": ("cache", "cache_command"),
 }
 
 

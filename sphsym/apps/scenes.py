@@ -28,7 +28,6 @@ def _description(family: str) -> str:
         family, SCENE_QUANTITIES[family].description)
 
 
-
 def verdict_rows(checked: list[tuple[dict[str, str], str, KernelVerdict]]) -> list[dict]:
     """One row per moment of every verdict (the CSV body and the consistency figure's input)."""
     rows = []
@@ -128,7 +127,6 @@ def csv_text(scene: Scene, rows: list[dict], command: str) -> str:
         header[len(scene.grid[0]) + 3:len(scene.grid[0]) + 3] = ["lattice", "h0_dx"]
         header.append("continuum")
     return commented_csv(meta, header, [[r.get(k, "") for k in header] for r in rows])
-
 
 
 def report_section(scene: Scene, rows: list[dict], figure: str | None) -> str:

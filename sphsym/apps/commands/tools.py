@@ -1,11 +1,10 @@
-"""``sphsym bench``, ``cache`` and ``profiles``: the benchmark runner, the disk cache, the profile table."""
+"""``sphsym bench`` and ``profiles``: the benchmark runner and the profile table."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from sphsym.api import cache
 from sphsym.apps import options, profile_dependence
 from sphsym.apps.bench import load
 from sphsym.apps.commands.common import recorded_command
@@ -27,18 +26,6 @@ def bench_command(args: argparse.Namespace) -> int:
     print(bench.to_json(report) if args.json else bench.markdown(report), end="" if args.json else "\n")
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
-    return 0
-
-
-def cache_command(args: argparse.Namespace) -> int:
-    if args.action == "path":
-        print(cache.cache_dir() or "disabled (SPHSYM_CACHE_DIR=off)")
-        return 0
-    try:
-        n = cache.clear()
-    except OSError as exc:
-        raise inputs.InputError(f"cannot clear the cache: {exc.strerror or exc} ({exc.filename})") from None
-    print(f"removed {n} cached entries from {cache.cache_dir()}")
     return 0
 
 
