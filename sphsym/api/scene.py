@@ -63,7 +63,7 @@ from sphsym.api.scene_file import (
 from sphsym.api.verdict import KernelVerdict, check_setting
 from sphsym.derivation.twobody import cartesian_check
 from sphsym.errors import InputError, NotCertified, Unsupported
-from sphsym.evaluation.estimate import render
+from sphsym.evaluation import estimate
 from sphsym.evaluation.positivity import prove_positive, single_valued_problem
 from sphsym.evaluation.quadrature import PRODUCT_GRIDS
 from sphsym.executor import distributed, pool
@@ -491,7 +491,7 @@ def _pair_rows(scene: Scene) -> list[dict]:
     for q in (e for e in QUANTITIES.values() if e.family == "eq32"):
         variant = q.component
         est = q.compute(Point(setting, {}, scene.digits))
-        text, bound, _ = render(est, scene.digits)
+        text, bound, _ = estimate.render(est, scene.digits)
         method = est.method
         if not variant.endswith("delta-xhat"):
             cart = cartesian_check(variant, profile=scene.profile)
@@ -543,7 +543,7 @@ def _point_rows(task: tuple[Scene, int]) -> list[dict]:
                     if q.axisymmetric_only and not at.axisymmetric:
                         raise NotApplicable(f"not applicable: {family} is defined for an axisymmetric shape")
                     est = q.compute(at)
-                    text, bound, _ = render(est, scene.digits)
+                    text, bound, _ = estimate.render(est, scene.digits)
                     row.update(value=text, error_bound=bound, method=est.method, rigorous=est.rigorous, estimate=est)
                     target = _consistent_value(family, comp, g1)
                     if target is not None:

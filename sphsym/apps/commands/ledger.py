@@ -7,8 +7,7 @@ import json
 import os
 import sys
 
-from sphsym.apps import document, options
-from sphsym.apps.figures import all_figures
+from sphsym.apps import document, figures, options
 from sphsym.apps.outputs import folder, outputs
 from sphsym.apps.report import markdown_table, summary, text_table
 from sphsym.ledger import run as ledger
@@ -71,15 +70,15 @@ def report_command(args: argparse.Namespace) -> int:
         print(f"PROBLEM {p}", file=sys.stderr)
     reasons = {k: v.get("reason", "") for k, v in ledger.recorded().items()}
     print("sphsym: drawing the figures", file=sys.stderr)
-    figures = all_figures(out)
+    drawn = figures.all_figures(out)
     print("sphsym: writing report.tex", file=sys.stderr)
-    tex_out.write(document.build(checks, reasons, figures, out))  # type: ignore[union-attr]
+    tex_out.write(document.build(checks, reasons, drawn, out))  # type: ignore[union-attr]
     for title, command in document.missing_sections(out):
         print(f"sphsym: left out the section {title!r}: its input is not in {inputs.printable(str(out))}; write it "
               f"with: {command}",
               file=sys.stderr)
     if args.no_pdf:
-        print(f"wrote {inputs.printable(str(out / 'report.tex'))}, check.json, check.md and {len(figures)} figures")
+        print(f"wrote {inputs.printable(str(out / 'report.tex'))}, check.json, check.md and {len(drawn)} figures")
         return 1 if problems else 0
     done, message = document.compile_pdf(out / "report.tex")
     print(f"sphsym: {inputs.printable(message)}", file=sys.stderr if not done else sys.stdout)

@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sphsym.apps import options, profile_dependence
-from sphsym.apps.bench import load
+from sphsym.apps import bench, options, profile_dependence
 from sphsym.apps.commands.common import recorded_command
 from sphsym.apps.outputs import folder, output, outputs
 from sphsym.model import inputs
@@ -18,12 +17,12 @@ def bench_command(args: argparse.Namespace) -> int:
     out = folder(args.out or "reports")
     md, js, _ = outputs((out / "bench.md", "bench.md"), (out / "bench.json", "bench.json"),
                         (out / "bench-pareto.png", "plot"))
-    bench = load()
-    report = bench.run(quick=args.quick)
-    md.write(bench.markdown(report))  # type: ignore[union-attr]
-    js.write(bench.to_json(report))  # type: ignore[union-attr]
-    plotted = bench.pareto_plot(report, out / "bench-pareto.png")
-    print(bench.to_json(report) if args.json else bench.markdown(report), end="" if args.json else "\n")
+    runner = bench.load()  # benchmarks/, through sphsym.apps.bench (a test replaces it)
+    report = runner.run(quick=args.quick)
+    md.write(runner.markdown(report))  # type: ignore[union-attr]
+    js.write(runner.to_json(report))  # type: ignore[union-attr]
+    plotted = runner.pareto_plot(report, out / "bench-pareto.png")
+    print(runner.to_json(report) if args.json else runner.markdown(report), end="" if args.json else "\n")
     if not plotted:
         print("sphsym: matplotlib is not installed; no Pareto plot (pip install 'sphsym[bench]')", file=sys.stderr)
     return 0
