@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import ClassVar
 
 import mpmath
@@ -127,24 +128,53 @@ class Line:
     shown: sp.Basic | None = None
 
 
-def _phi_integrated_equal(a: sp.Expr, b: sp.Expr, samples: int = 4) -> bool:
-    """int_0^2pi a dphi == int_0^2pi b dphi numerically at random theta, omega, gamma, h0."""
+_PHI_SYMBOLS = (theta, phi, omega, gamma, h0)
+
+
+@lru_cache(maxsize=64)
+def _phi_points(samples: int) -> tuple[tuple[float, tuple[float, float, float]], ...]:
+    """The random (theta, (omega, gamma, h0)) points of :func:`_phi_integrated_equal` (seed 11):
+    the same for every pair compared, so each side's integrals are done once per process."""
     import random
 
-    syms = (theta, phi, omega, gamma, h0)
-    fa = compile_expr(a, syms, "mpmath")
-    fb = compile_expr(b, syms, "mpmath")
     rng = random.Random(11)
+    points = []
+    for _ in range(samples):
+        t = rng.uniform(0.1, 3.0)
+        points.append((t, tuple(rng.uniform(0.4, 2.5) for _ in range(3))))
+    return tuple(points)
+
+
+@lru_cache(maxsize=256)
+def _mpmath_of(expr: sp.Expr):
+    return compile_expr(expr, _PHI_SYMBOLS, "mpmath")
+
+
+@lru_cache(maxsize=4096)
+def _phi_integral(expr: sp.Expr, point: tuple[float, tuple[float, float, float]]) -> mpmath.mpf | None:
+    """int_0^2pi expr dphi at ``point`` (30 digits, mpmath tanh-sinh on four quarters); None
+    where the integrand cannot be evaluated there.  A printed line is compared with three
+    readings and a reading with every line of its stage: each integral is done once."""
+    f = _mpmath_of(expr)
     with mpmath.workdps(30):
-        for _ in range(samples):
-            t = mpmath.mpf(rng.uniform(0.1, 3.0))
-            rest = [mpmath.mpf(rng.uniform(0.4, 2.5)) for _ in range(3)]
-            try:
-                ia = mpmath.quad(lambda p: fa(t, p, *rest), [0, mpmath.pi / 2, mpmath.pi,
-                                                              3 * mpmath.pi / 2, 2 * mpmath.pi])
-                ib = mpmath.quad(lambda p: fb(t, p, *rest), [0, mpmath.pi / 2, mpmath.pi,
-                                                              3 * mpmath.pi / 2, 2 * mpmath.pi])
-            except (ZeroDivisionError, ValueError):
+        t = mpmath.mpf(point[0])
+        rest = [mpmath.mpf(x) for x in point[1]]
+        try:
+            return mpmath.quad(lambda p: f(t, p, *rest), [0, mpmath.pi / 2, mpmath.pi,
+                                                          3 * mpmath.pi / 2, 2 * mpmath.pi])
+        except (ZeroDivisionError, ValueError):
+            return None
+
+
+def _phi_integrated_equal(a: sp.Expr, b: sp.Expr, samples: int = 4) -> bool:
+    """int_0^2pi a dphi == int_0^2pi b dphi numerically at random theta, omega, gamma, h0."""
+    with mpmath.workdps(30):
+        for point in _phi_points(samples):
+            ia = _phi_integral(a, point)
+            if ia is None:
+                return False
+            ib = _phi_integral(b, point)
+            if ib is None:
                 return False
             if not mpmath.isfinite(ia) or abs(ia - ib) > mpmath.mpf(10) ** -15 * max(1, abs(ib)):
                 return False

@@ -129,10 +129,11 @@ def derived_forms() -> dict[str, dict[str, sp.Expr]]:
     out: dict[str, dict[str, sp.Expr]] = {"eq17": {"all": shape.h}, "eq18": {"all": sp.diff(shape.h, theta)}}
     for eq, lines, k in (("eq20", EQ20, 0), ("eq21", EQ21, 2)):
         refs = _references(k)
+        # Every line of a stage is shown beside the same references: each simplified once.
+        simplified = [{n: sp.simplify(r[stage]) for n, r in refs.items() if n != "paper"} for stage in (0, 1)]
         for line in lines:
-            stage = 0 if line.stage == "theta-phi" else 1
-            out[f"{eq}.{line.label}"] = {n: sp.simplify(r[stage]) for n, r in refs.items() if n != "paper"}
-        out[eq] = {n: sp.simplify(r[1]) for n, r in refs.items() if n != "paper"}
+            out[f"{eq}.{line.label}"] = dict(simplified[0 if line.stage == "theta-phi" else 1])
+        out[eq] = dict(simplified[1])
     return out
 
 

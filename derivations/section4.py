@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fractions import Fraction
+from functools import lru_cache
 
 import mpmath
 import sympy as sp
@@ -113,8 +114,11 @@ PRINTED.update({
 EZCORR_INDEFINITE_AT = "1.36"
 
 
+@lru_cache(maxsize=4096)
 def _numeric(expr: sp.Expr, w: str, t: str = "0.7") -> mpmath.mpf:
     """Value at omega = w (and theta = t where theta is free), gamma = 5/3, h_0 = 1, 30 digits.
+    Kept per process: a chain compares each line with the same derived target at the same
+    points, and its evidence prints both again.
 
     Each printed Integral is done by mpmath tanh-sinh on the compiled integrand (SymPy's
     own N() of an Integral re-evaluates the expression tree at every node: minutes).

@@ -61,13 +61,17 @@ _PLAIN_NAME = PLAIN_NAME
 
 
 @lru_cache(maxsize=1)  # derived_forms simplifies: once per process for the report and show
-def forms() -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
-    """Printed equations and engine-derived forms by ledger id, from ``derivations/``."""
+def forms(section: str | None = None) -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
+    """Printed equations and engine-derived forms by ledger id, from ``derivations/``: of every
+    section, or of ``section`` alone ("section3": what ``sphsym show`` of one of its ids needs;
+    each section's derived forms cost seconds of SymPy)."""
     from sphsym.ledger.run import SECTIONS
 
     printed: dict[str, sp.Basic] = {}
     derived: dict[str, dict[str, sp.Basic]] = {}
     for name in SECTIONS:
+        if section is not None and name.rsplit(".", 1)[1] != section:
+            continue
         module = importlib.import_module(name)
         printed.update(getattr(module, "PRINTED", {}))
         if hasattr(module, "derived_forms"):

@@ -9,6 +9,7 @@ moves a verdict fails ``sphsym check``.
 from __future__ import annotations
 
 import importlib
+import re
 import tomllib
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -125,14 +126,45 @@ def run(*, progress: bool | None = None, reuse: bool = True, workers: int = 1) -
     return checks
 
 
+def _tokens(text: str) -> set[str]:
+    """The words of a check id or a group name, each cut to its first four letters ("roots" and
+    "root_x" share "root", "limits" and "limit_x_0" share "limi")."""
+    return {w[:4] for w in re.split(r"[._-]", text.lower()) if w and not w.isdigit()}
+
+
+def _equations(text: str) -> set[int]:
+    """The equation numbers a name covers: "eq20.line1" -> {20}, "eq28-29" -> {28, 29}."""
+    m = re.match(r"eq(\d+)(?:-(\d+))?(?:$|[.])", text)
+    if not m:
+        return set()
+    first = int(m.group(1))
+    return set(range(first, int(m.group(2) or first) + 1))
+
+
+def likely_groups(check_id: str, names: list[str]) -> list[str]:
+    """The groups whose names say they produce ``check_id`` (an equation number in the group's
+    range, or a word shared with a claim's name), best first.  A hint read from names only:
+    ``find`` runs these first and falls back to the others, so a wrong hint costs time, never
+    a wrong row."""
+    equations = _equations(check_id)
+    words = _tokens(check_id.removeprefix("claim.")) - {"line"}
+    by_equation = [n for n in names if equations and equations & _equations(n.split(".", 1)[1])]
+    by_word = [n for n in names if n not in by_equation and words & _tokens(n.split(".", 1)[1])]
+    return by_equation + by_word
+
+
 def find(check_id: str) -> tuple[Check | None, list[str]]:
-    """(the check with ``check_id``, the ids seen): groups run in order until it appears, so
-    ``sphsym show`` computes only what comes before its entry, not the whole ledger."""
+    """(the check with ``check_id``, the ids seen): the groups whose names say they produce it
+    run first (:func:`likely_groups`), then the others in order until it appears, so
+    ``sphsym show eq20`` computes the group of Eq. 20 (its evidence in this process, as the
+    trust rule asks), not the ledger before it."""
     record = recorded()
     seen: list[str] = []
-    for name, factory in check_factories():
+    factories = dict(check_factories())
+    hinted = likely_groups(check_id, list(factories))
+    for name in hinted + [n for n in factories if n not in hinted]:
         if name not in _COMPUTED:
-            _COMPUTED[name] = list(factory())
+            _COMPUTED[name] = list(factories[name]())
         for c in _COMPUTED[name]:
             c.recorded = recorded_pair(record.get(c.id))
             c.section = name.split(".")[0]
