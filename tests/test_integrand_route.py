@@ -54,3 +54,32 @@ def test_in_u_without_simplify_is_the_simplified_route(shape, convention, profil
     assert not [e for e in calls if isinstance(e, sp.Basic) and e.has(theta, u)]
     assert fast == _simplified_route(integ, k, l)
     assert not fast.has(theta) and (fast == 0) == (k != l)  # an off-diagonal moment of an even shape is 0
+
+
+_PHI_SHAPES = ("paper-ellipsoid", "sphere", "legendre-p4")
+
+
+@pytest.mark.parametrize("shape", _PHI_SHAPES)
+def test_phi_integral_term_by_term_is_sympys_integrate(shape):
+    """``phi_integral`` (each phi-dependent factor integrated once) gives the very tree of
+    ``sp.integrate`` over phi, for every convention that applies to the shape and every pair
+    (k, l) (diagonal; off-diagonal where the convention is a vector field; a phi-free sum such as
+    k = l = z)."""
+    from sphsym.model.conventions import ALL, ConventionError
+    from sphsym.model.shape import phi
+
+    compared = 0
+    for convention in ALL:
+        integ = Integrand(_shape(shape), convention)
+        pairs = ((0, 0), (1, 1), (2, 2), (0, 2), (2, 0)) if convention.is_vector_field else ((0, 0), (1, 1), (2, 2))
+        for k, l in pairs:  # the reciprocal reading is singular off the diagonal
+            try:
+                a = sp.expand(sp.cancel(sp.expand_trig(integ.angular(k, l))))
+            except ConventionError:  # the det normalisation of a shape without <h^3> in closed form
+                continue
+            assert integrand.phi_integral(a) == sp.integrate(a, (phi, 0, 2 * sp.pi)), (convention.code, k, l)
+            compared += 1
+    assert compared >= 8 * 3  # the det normalisation refuses legendre-p4
+    x = sp.Symbol("x")
+    mixed = sp.expand((1 + x * sp.cos(phi)) ** 2 * (2 + sp.sin(phi) ** 2))  # phi-free and phi terms together
+    assert integrand.phi_integral(mixed) == sp.integrate(mixed, (phi, 0, 2 * sp.pi))

@@ -13,7 +13,7 @@ u = cos(theta), which leaves a function of u on [-1, 1].
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import sympy as sp
 
@@ -69,6 +69,26 @@ def _memoised(method):
 def clear() -> None:
     """Forget every derived form (tests that swap a profile's pieces in place call this)."""
     _DERIVED.clear()
+
+
+@lru_cache(maxsize=256)
+def _phi_integral_of_factor(factor: sp.Expr) -> sp.Expr:
+    """int_0^2pi factor dphi of one phi-dependent factor (cos(phi)**2, sin(phi)**2 ...), by SymPy."""
+    return sp.integrate(factor, (phi, 0, 2 * sp.pi))
+
+
+def phi_integral(expanded: sp.Expr) -> sp.Expr:
+    """int_0^2pi dphi of an expanded sum, term by term: each term's phi-dependent factor is
+    integrated by SymPy once per process (three such factors for every shape and convention of
+    the ledger), its phi-free coefficient multiplied back.  The same tree as
+    ``sp.integrate(expanded, (phi, 0, 2 pi))`` (SymPy too splits the sum and pulls out the
+    coefficients; tests/test_integrand_route.py compares the two over shapes and conventions)
+    at a fiftieth of the cost: SymPy's integrate re-derives the same antiderivative per term."""
+    if not expanded.has(phi):
+        return 2 * sp.pi * expanded  # as SymPy gives it: the constant times the interval, not expanded
+    return sp.Add(*(coeff * _phi_integral_of_factor(factor)
+                    for coeff, factor in (term.as_independent(phi, as_Add=False)
+                                          for term in sp.Add.make_args(expanded))))
 
 
 @dataclass(frozen=True)
@@ -166,7 +186,7 @@ class Integrand:
         if not self.shape.is_axisymmetric:
             raise Unsupported(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
         a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
-        return sp.sin(theta) * sp.integrate(a, (phi, 0, 2 * sp.pi))
+        return sp.sin(theta) * phi_integral(a)
 
     @_memoised
     def reduced(self, k: int | str, l: int | str) -> sp.Expr:
