@@ -77,6 +77,15 @@ def _compiled(shape: Shape, conv: Convention, k: int, profile: KernelProfile):
     return pieces, hfun
 
 
+@lru_cache(maxsize=16)
+def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """numpy's Gauss-Legendre nodes and weights of degree ``n``, once per process and read-only:
+    ``leggauss(400)`` is an eigenvalue problem of 0.2 s, and a ledger run asks it eight times."""
+    nodes, weights = np.polynomial.legendre.leggauss(n)
+    nodes.flags.writeable = weights.flags.writeable = False
+    return nodes, weights
+
+
 def moment(shape: Shape, conv: Convention, k: int, l: int, *,
            profile: KernelProfile | None = None, n_r: int = 8, n_u: int = 400,
            n_phi: int = 64) -> float:
@@ -88,10 +97,10 @@ def moment(shape: Shape, conv: Convention, k: int, l: int, *,
     """
     profile = profile or monaghan_lattanzio()
     pieces, hfun = _compiled(shape, conv, k, profile)
-    gu, wu = np.polynomial.legendre.leggauss(n_u)
+    gu, wu = _gauss_legendre(n_u)
     ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
     wph = np.full(n_phi, 2 * np.pi / n_phi)
-    gr, wr = np.polynomial.legendre.leggauss(n_r)
+    gr, wr = _gauss_legendre(n_r)
     U, P = np.meshgrid(gu, ph, indexing="ij")
     WU = np.outer(wu, wph)
     S = np.sqrt(1 - U**2)

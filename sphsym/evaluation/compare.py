@@ -12,6 +12,7 @@ from __future__ import annotations
 import random
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import lru_cache
 
 import mpmath
 import sympy as sp
@@ -68,18 +69,15 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
     symbols = tuple(sorted(diff.free_symbols | lhs.free_symbols | rhs.free_symbols, key=str))
     rng = random.Random(seed)
     limits = {**DEFAULT_RANGES, **(ranges or {})}
-    f = compile_expr(lhs, symbols, "mpmath")
-    g = compile_expr(rhs, symbols, "mpmath")
+    points = [{s.name: rng.uniform(*limits.get(s.name, (0.3, 3.0))) for s in symbols} for _ in range(samples)]
     worst = 0.0
     witness = None
     ok = True
     with mpmath.workdps(40):
-        for _ in range(samples):
-            point = {s.name: rng.uniform(*limits.get(s.name, (0.3, 3.0))) for s in symbols}
-            args = [mpmath.mpf(point[s.name]) for s in symbols]
-            try:
-                a, b = f(*args), g(*args)
-            except (ZeroDivisionError, ValueError):
+        for point in points:
+            at = tuple(point[s.name] for s in symbols)
+            a, b = _value_at(lhs, symbols, at), _value_at(rhs, symbols, at)
+            if a is None or b is None:
                 continue
             scale = max(abs(a), abs(b), mpmath.mpf(1))
             d = float(abs(a - b) / scale)
@@ -94,6 +92,24 @@ def equal(lhs: sp.Expr, rhs: sp.Expr, *, samples: int = 12, seed: int = 7,
     if symbolic and ok:
         sym = cached("simplify", (diff,), lambda: _simplifies_to_zero(diff))
     return Comparison(sym, ok, samples, worst, witness if not ok else None, attempted=symbolic and ok, rtol=rtol)
+
+
+@lru_cache(maxsize=256)
+def _compiled(expr: sp.Expr, symbols: tuple[sp.Symbol, ...]):
+    return compile_expr(expr, symbols, "mpmath")
+
+
+@lru_cache(maxsize=16384)
+def _value_at(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], at: tuple[float, ...]) -> mpmath.mpf | None:
+    """``expr`` at the point ``at`` (40 digits, mpmath); None where it cannot be evaluated there.
+    Kept per process: a chain compares each printed line with three readings, and each reading
+    with every line, at the same seeded points (the same symbols give the same points)."""
+    f = _compiled(expr, symbols)  # an expression no backend evaluates is an error, not a skipped point
+    with mpmath.workdps(40):
+        try:
+            return f(*(mpmath.mpf(x) for x in at))
+        except (ZeroDivisionError, ValueError):
+            return None
 
 
 def _simplifies_to_zero(diff: sp.Expr) -> bool | None:
