@@ -123,11 +123,16 @@ PRINTED = {
 }
 
 
-def derived_forms() -> dict[str, dict[str, sp.Expr]]:
-    """What the engine derives for the printed lines of Eqs. 17-21, by reading."""
+def derived_forms(check_id: str | None = None) -> dict[str, dict[str, sp.Expr]]:
+    """What the engine derives for the printed lines of Eqs. 17-21, by reading; with
+    ``check_id`` ("eq20.line3"), Eq. 20's or Eq. 21's alone when the id is one of theirs
+    (``sphsym show``: the other equation's references cost seconds of SymPy)."""
     shape = paper_ellipsoid()
     out: dict[str, dict[str, sp.Expr]] = {"eq17": {"all": shape.h}, "eq18": {"all": sp.diff(shape.h, theta)}}
+    wanted = (check_id or "").split(".")[0]
     for eq, lines, k in (("eq20", EQ20, 0), ("eq21", EQ21, 2)):
+        if wanted in ("eq20", "eq21") and eq != wanted:
+            continue
         refs = _references(k)
         # Every line of a stage is shown beside the same references: each simplified once.
         simplified = [{n: sp.simplify(r[stage]) for n, r in refs.items() if n != "paper"} for stage in (0, 1)]

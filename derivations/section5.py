@@ -8,12 +8,12 @@ import sympy as sp
 
 from sphsym.api.checks import Check, say
 from sphsym.derivation import cartesian
-from sphsym.derivation.integrand import Integrand
+from sphsym.derivation.integrand import Integrand, phi_integral
 from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
 from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES
-from sphsym.model.shape import custom, h0, phi, pythagorean_rotation, rotated, theta
+from sphsym.model.shape import custom, h0, pythagorean_rotation, rotated, theta
 
 from ._helpers import gamma
 
@@ -239,7 +239,7 @@ def _zeroth_and_first(shape, name):
     integ = Integrand(shape, parse(name))
     out = []
     for l in (None, 2):
-        a = sp.integrate(sp.expand(integ.angular(2, l)), (phi, 0, 2 * sp.pi))
+        a = phi_integral(sp.expand(integ.angular(2, l)))  # sp.integrate over phi, term by term
         f = sp.lambdify(theta, (a * sp.sin(theta)).subs(h0, 1), "mpmath")
         with mpmath.workdps(20):
             out.append(mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi]))

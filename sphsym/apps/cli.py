@@ -478,7 +478,7 @@ def _show(args: argparse.Namespace) -> int:
     c, _ = ledger.find(args.id)
     if c is None:
         raise inputs.InputError(f"ledger id {args.id!r} is recorded but no check produced it; run sphsym check")
-    printed, derived = document.forms(c.section)
+    printed, derived = document.forms(c.section, c.id)
     reason = ledger.recorded().get(c.id, {}).get("reason", "")
     if args.latex:
         print("\n".join(document.entry(c, reason, printed.get(c.id), derived.get(c.id, {}), display="multline*")))

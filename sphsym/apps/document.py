@@ -61,10 +61,12 @@ _PLAIN_NAME = PLAIN_NAME
 
 
 @lru_cache(maxsize=1)  # derived_forms simplifies: once per process for the report and show
-def forms(section: str | None = None) -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
+def forms(section: str | None = None, check_id: str | None = None) -> tuple[dict[str, sp.Basic],
+                                                                           dict[str, dict[str, sp.Basic]]]:
     """Printed equations and engine-derived forms by ledger id, from ``derivations/``: of every
     section, or of ``section`` alone ("section3": what ``sphsym show`` of one of its ids needs;
-    each section's derived forms cost seconds of SymPy)."""
+    each section's derived forms cost seconds of SymPy), and there at least those of
+    ``check_id`` (a section may leave out what that id does not show)."""
     from sphsym.ledger.run import SECTIONS
 
     printed: dict[str, sp.Basic] = {}
@@ -75,7 +77,7 @@ def forms(section: str | None = None) -> tuple[dict[str, sp.Basic], dict[str, di
         module = importlib.import_module(name)
         printed.update(getattr(module, "PRINTED", {}))
         if hasattr(module, "derived_forms"):
-            derived.update(module.derived_forms())
+            derived.update(module.derived_forms(check_id) if check_id is not None else module.derived_forms())
     return printed, derived
 
 
