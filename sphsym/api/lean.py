@@ -33,7 +33,7 @@ from typing import Any, NamedTuple
 
 from flint import arb, ctx, fmpq, fmpz
 
-from sphsym.evaluation.estimate import SMALL_BITS, Estimate, _coprime
+from sphsym.evaluation.estimate import SMALL_BITS, Estimate, _coprime, _render_common
 from sphsym.evaluation.precision import GUARD_DIGITS, bits
 
 
@@ -132,7 +132,7 @@ def _scaled(ball: Any, p: Plan, method: str) -> Ball:
     """The ball times gamma - 1, exactly: mid = man 2^e p/q and radius = rman 2^re p/q over one
     denominator q 2^-min(e, re), so rounding works on three integers."""
     man, exp = ball.mid().man_exp()
-    rman, rexp = ball.rad().mid().man_exp()
+    rman, rexp = ball.rad().man_exp()  # the radius ball is exact: its own midpoint
     exp, rexp = int(exp), int(rexp)
     low = min(exp, rexp)
     if man.bit_length() < SMALL_BITS and abs(low) < SMALL_BITS:  # short: Python ints, each operation cheaper
@@ -146,6 +146,22 @@ def _scaled(ball: Any, p: Plan, method: str) -> Ball:
     else:
         den = den << -low
     return Ball((mn, den, rn, den), method)
+
+
+def rendered(p: Plan, omega: Fraction, digits: int, printed: int) -> tuple[Ball, tuple[str, str] | None] | None:
+    """:func:`estimate` at ``digits`` and, when every point of its ball rounds to one
+    ``printed``-digit decimal that its radius certifies, that decimal and its bound
+    (:func:`sphsym.evaluation.estimate.render_if_unique`, one denominator); None when the ball
+    is too wide (the general path's precision loop takes over)."""
+    f, method = _form(p, omega)
+    goal = _goal(digits)
+    with ctx.workprec(goal + 30):
+        ball = f(arb(fmpq(omega.numerator, omega.denominator)))
+    if not ball.is_finite() or ball.rel_accuracy_bits() < goal:
+        return None
+    b = _scaled(ball, p, method)
+    mn, den, rn, _ = b.parts
+    return b, (None if mn == 0 or rn == 0 else _render_common(mn, rn, den, printed))
 
 
 def _fraction(num: Any, den: Any) -> Fraction:
@@ -168,17 +184,30 @@ def estimate(p: Plan, omega: Fraction, digits: int) -> Ball | None:
 
 def estimates(p: Plan, omegas: Sequence[Fraction], digits: int) -> list[Ball | None]:
     """:func:`estimate` at every omega, with the working precision set once for the batch."""
+    return [None if got is None else got[0] for got in renders(p, omegas, digits, None)]
+
+
+def renders(p: Plan, omegas: Sequence[Fraction], digits: int,
+            printed: int | None) -> list[tuple[Ball, tuple[str, str] | None] | None]:
+    """:func:`rendered` at every omega (no rendering with ``printed`` None): one working
+    precision, one goal and, for a form that does not change with omega, one form for the
+    whole batch; per omega only the evaluation, the exact scaling and one rounding."""
     goal = _goal(digits)
-    out: list[Ball | None] = []
+    out: list[tuple[Ball, tuple[str, str] | None] | None] = []
+    append = out.append
     forms = [_form(p, w) for w in omegas] if p.pole or p.elementary is None else None
     f, method = (p.elementary, p.elementary_method) if forms is None else (None, "")
     with ctx.workprec(goal + 30):
         for i, w in enumerate(omegas):
             if forms is not None:
                 f, method = forms[i]
-            ball = f(_arb(w))
-            ok = ball.is_finite() and ball.rel_accuracy_bits() >= goal
-            out.append(_scaled(ball, p, method) if ok else None)
+            ball = f(arb(fmpq(w.numerator, w.denominator)))
+            if not ball.is_finite() or ball.rel_accuracy_bits() < goal:
+                append(None)
+                continue
+            b = _scaled(ball, p, method)
+            mn, den, rn, _ = b.parts
+            append((b, None if printed is None or mn == 0 or rn == 0 else _render_common(mn, rn, den, printed)))
     return out
 
 
@@ -192,4 +221,4 @@ def _arb(omega: Fraction) -> Any:
     return arb(fmpq(omega.numerator, omega.denominator))
 
 
-__all__ = ["PLANS", "Ball", "Plan", "clear", "estimate", "estimates", "plan"]
+__all__ = ["PLANS", "Ball", "Plan", "clear", "estimate", "estimates", "plan", "rendered", "renders"]

@@ -140,6 +140,24 @@ def result_of(quantity: str, omega: str, gamma: str, convention: str, digits: in
     return result
 
 
+def result_template(quantity: str, gamma: str, convention: str, digits: int, setting: Any) -> dict:
+    """What every Result of one parsed request shares (:func:`lean_result` fills in the rest)."""
+    return dict(quantity=quantity, gamma=gamma, convention=convention, digits=digits, bound="relative",
+                rigorous=True, correctly_rounded=True, setting=setting,
+                profile=PAPER_PROFILE if setting is None else setting.profile.name)
+
+
+def lean_result(template: dict, omega: str, value: str, error_bound: str, est: Any) -> Result:
+    """The Result :func:`result_of` makes of a lean Ball whose rendering is already decided
+    (``rendered``): the request's shared fields copied at once, four set per value."""
+    result = object.__new__(Result)
+    d = result.__dict__
+    d.update(template)
+    d["omega"], d["value"], d["error_bound"], d["method"], d["source"] = omega, value, error_bound, est.method, \
+        est.to_estimate
+    return result
+
+
 #: The quantity families' symbols (``dv`` with component ``x`` is ``dv_x``).
 _FAMILY_LATEX = {"dv": r"\mathrm{dv}", "S": "S", "Ez": "E", "zeroth": r"\mathrm{zeroth}", "first": r"\mathrm{first}",
                  "normalisation": r"\mathrm{N}", "eq32": r"K_{32}"}
@@ -247,5 +265,5 @@ def html_table(header: list[str], rows: list[list[object]], *, raw: bool = False
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
-__all__ = ["JSON_KEYS", "Result", "html_number", "html_table", "latex_number", "latex_text", "quantity_latex",
-           "result_of"]
+__all__ = ["JSON_KEYS", "Result", "html_number", "html_table", "latex_number", "latex_text", "lean_result",
+           "quantity_latex", "result_of", "result_template"]

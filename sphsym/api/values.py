@@ -16,10 +16,10 @@ import numpy as np
 
 from sphsym.api import fast, lean
 from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quantity
-from sphsym.api.result import Result, result_of
+from sphsym.api.result import Result, lean_result, result_of, result_template
 from sphsym.errors import InputError, SphsymError, Unsupported
 from sphsym.evaluation.double import closed_form_double
-from sphsym.evaluation.estimate import Estimate, render_if_unique, rounds_uniquely, unique_parts
+from sphsym.evaluation.estimate import Estimate, rounds_uniquely, unique_parts
 from sphsym.evaluation.methods import method as lookup_method
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
@@ -96,6 +96,7 @@ class Prepared(NamedTuple):
     labels: tuple[str, str, str]  # omega, gamma and convention as the Result prints them
     first: bool  # the paper's kernel, not yet asked in this process: a stored program may answer
     omega: Fraction | None  # the request's omega (read on every call)
+    template: dict  # the fields every lean Result of this request shares (result.lean_result)
 
 
 def prepare(q: Quantity, req: Request) -> Prepared:
@@ -107,7 +108,8 @@ def prepare(q: Quantity, req: Request) -> Prepared:
     # The lean plan derives (SymPy); a first value of the paper's kernel asks the stored program
     # first (fast.value), so the plan is made only if that does not answer (_first_value).
     plan = None if first else lean.plan(q.name, q.axis, req.setting, req.method)
-    return Prepared(q, req, plan, labels, first, req.omega)
+    return Prepared(q, req, plan, labels, first, req.omega,
+                    result_template(q.name, labels[1], labels[2], req.digits, req.setting))
 
 
 #: (quantity, convention code) of the paper's kernel whose first value this process has asked.
@@ -166,7 +168,7 @@ def _with_omega(t: Prepared, omega: object) -> Prepared:
     w = inputs.positive(omega, "omega")
     r = t.request
     return Prepared(t.quantity, Request(r.setting, (("omega", w),), r.digits, r.method), t.plan,
-                    (inputs.text(w), *t.labels[1:]), t.first, w)
+                    (inputs.text(w), *t.labels[1:]), t.first, w, t.template)
 
 
 def _parse(options: Options, omega: object) -> Prepared:
@@ -280,29 +282,32 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
     >>> value("dvx", "2", digits=12, profile="wendland-c2").value
     '-2.21231127511'
     """
-    q, req, p, labels, first, w = _request(quantity_name, omega, gamma, digits, convention, method, profile,
-                                           shape, setting, parameters)
+    q, req, p, labels, first, w, template = _request(quantity_name, omega, gamma, digits, convention, method, profile,
+                                                     shape, setting, parameters)
     if first:  # one route, three plans: the stored program, the lean plan, the general engine
         answer = _first_value(q, req, w)
         if answer is not None:
             return answer
         p = lean.plan(q.name, q.axis, req.setting, req.method)
     est: Estimate | lean.Ball | None = None
-    rendered = None
     if p is not None:  # the lean path; None from it (a ball too wide) hands the request to the general one
+        printed = req.digits
         for guard in ROUNDING_GUARDS:
-            est = lean.estimate(p, w, req.digits + guard)
-            if est is None:
+            got = lean.rendered(p, w, printed + guard, printed)
+            if got is None:
+                est = None
                 break
-            rendered = render_if_unique(*est.parts, req.digits)
-            if rendered is not None or unique_parts(*est.parts, "relative", req.digits):
-                break  # (the second test: a carry into a new digit, which the one-pass renderer leaves)
+            est, text = got
+            if text is not None:  # every point rounds to this decimal: the Result at once
+                return lean_result(template, labels[0], text[0], text[1], est)
+            if unique_parts(*est.parts, "relative", printed):
+                break  # (a carry into a new digit, which the one-pass renderer leaves to render_parts)
     if est is None:
         for guard in ROUNDING_GUARDS:
             est = q.evaluate(replace(req, digits=req.digits + guard))
             if rounds_uniquely(est, req.digits):
                 break
-    return result_of(q.name, *labels, req.digits, est, rendered=rendered, setting=req.setting)
+    return result_of(q.name, *labels, req.digits, est, setting=req.setting)
 
 
 def certified_values(quantity_name: str, omegas: object, *, digits: object = 30, gamma: object = None,
@@ -325,8 +330,8 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
     if not items:
         return []
     options = dict(digits=digits, gamma=gamma, convention=convention, profile=profile, shape=shape, setting=setting)
-    q, req, p, labels, first, _ = _request(quantity_name, items[0], gamma, digits, convention, None, profile,
-                                           shape, setting, None)
+    q, req, p, labels, first, _, template = _request(quantity_name, items[0], gamma, digits, convention, None, profile,
+                                                     shape, setting, None)
     if first:  # a batch takes the derivation's plan at once (a stored program confirms value by value)
         _ASKED.add((q.name, req.convention.code))
         p = lean.plan(q.name, q.axis, req.setting, req.method)
@@ -335,19 +340,20 @@ def certified_values(quantity_name: str, omegas: object, *, digits: object = 30,
     ws = [inputs.positive(w, "omega") for w in items]  # every omega checked before any work
     out: list[Result | None] = [None] * len(ws)
     todo, general = list(range(len(ws))), []
+    printed, omega_text, last = req.digits, inputs.text, ROUNDING_GUARDS[-1]
     for guard in ROUNDING_GUARDS:
         again = []
-        for i, ball in zip(todo, lean.estimates(p, [ws[i] for i in todo], req.digits + guard)):
-            if ball is None:
+        for i, got in zip(todo, lean.renders(p, [ws[i] for i in todo], printed + guard, printed)):
+            if got is None:
                 general.append(i)
                 continue
-            rendered = render_if_unique(*ball.parts, req.digits)
-            if rendered is None and guard != ROUNDING_GUARDS[-1] and not unique_parts(*ball.parts, "relative",
-                                                                                       req.digits):
+            ball, text = got
+            if text is not None:
+                out[i] = lean_result(template, omega_text(ws[i]), text[0], text[1], ball)
+            elif guard != last and not unique_parts(*ball.parts, "relative", printed):
                 again.append(i)
-                continue
-            out[i] = result_of(q.name, inputs.text(ws[i]), *labels[1:], req.digits, ball, rendered=rendered,
-                               setting=req.setting)
+            else:
+                out[i] = result_of(q.name, omega_text(ws[i]), *labels[1:], printed, ball, setting=req.setting)
         todo = again
     for i in general:
         out[i] = value(quantity_name, ws[i], **options)

@@ -11,6 +11,7 @@ Nothing here reads the caller's global mpmath or arb precision.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from decimal import Decimal
 from fractions import Fraction
@@ -197,6 +198,8 @@ def _ge_power10(num: int, den: int, k: int) -> bool:
 #: costs about 0.4 us of wrapping, a Python one 0.1 us); above it FLINT's quasi-linear
 #: multiplication and division win (Python's division is quadratic).
 SMALL_BITS = 2000
+#: log10(2), to guess a decimal scale from bit lengths (the guess is then settled exactly).
+_LOG10_2 = 0.30102999566398120
 
 
 @lru_cache(maxsize=512)
@@ -251,17 +254,34 @@ def round_up(x: Fraction, digits: int = 2) -> str:
 
 
 def _round_up(num: int, den: int, digits: int = 2) -> str:
+    """num/den >= 0 rounded up to ``digits`` significant digits, in E notation ("0" for zero)."""
     if num == 0:
         return "0"
-    e = _floor_log10(num, den)
-    k = e - digits + 1
-    n = -((-num) // (den * _pow10(k))) if k >= 0 else -((-num * _pow10(-k)) // den)  # ceiling
-    if n >= _pow10(digits):  # 9.99 -> 10.0: one more digit before the point
-        e += 1
-        k += 1
-        n = -((-num) // (den * _pow10(k))) if k >= 0 else -((-num * _pow10(-k)) // den)
-    text = str(n)
-    return f"{text[0]}.{text[1:]}E{'+' if e >= 0 else '-'}{abs(e):02d}"
+    mantissa, e = _round_up_parts(num, den, digits)
+    return f"{mantissa[0]}.{mantissa[1:]}E{'+' if e >= 0 else '-'}{abs(e):02d}"
+
+
+def _round_up_parts(num: Any, den: Any, digits: int) -> tuple[str, int]:
+    """(the ``digits`` digits, the decimal exponent of the first) of num/den > 0 rounded up: the
+    scale is guessed from the bit lengths and settled by the quotient itself (one division
+    when the guess is right), so every path's bound is this one exact rounding."""
+    low, high = _pow10(digits - 1), _pow10(digits)
+    k = math.floor((num.bit_length() - den.bit_length()) * _LOG10_2) - digits + 1
+    for _ in range(6):
+        n, rem = divmod(num, den * _pow10(k)) if k >= 0 else divmod(num * _pow10(-k), den)
+        if n < low:
+            k -= 1
+        elif n >= high:
+            k += 1
+        else:
+            break
+    else:  # pragma: no cover - the guess is within two of the scale
+        raise ArithmeticError("round_up: no scale found")
+    if rem:
+        n += 1
+        if n == high:  # 9.95 -> 10: one more digit before the point
+            n, k = low, k + 1
+    return str(n), k + digits - 1
 
 
 def rounds_uniquely(est: Estimate, digits: int) -> bool:
@@ -354,30 +374,53 @@ def _render_common(mn: Any, rn: Any, den: Any, digits: int) -> tuple[str, str] |
     integer operations as it takes: the lean path's balls come this way, and at 15 digits
     every Python-level operation saved is a few percent of the arb evaluation.
 
-    On magnitudes (half-even rounding is odd-symmetric): the ball's ends a - rn and a + rn
-    are rounded at the scale k of the lower end; if they give one n below 10**digits, the
-    midpoint (between them) gives that n at that k too, which is what render_parts prints.
-    A carry into a new leading digit, or ends that round apart, answer None.
+    On magnitudes (half-even rounding is odd-symmetric), at a scale 10**k guessed from the bit
+    lengths and moved by one until it is right: the lower end a - rn must have ``digits``
+    digits at that scale (else the scale is too coarse, or the lower end carries, which
+    :func:`render_parts` handles and this declines), the midpoint is rounded half-even to n
+    by one division, and both ends must fall in n's rounding cell (a tie only where it goes
+    to an even n).  Then both ends round to n at the scale their own leading digit gives,
+    which is what :func:`unique_parts` asks and :func:`render_parts` prints.  A carry, ends that
+    round apart or fewer certified digits answer None.
     """
     a = mn if mn > 0 else -mn
     lower = a - rn
-    if lower <= 0 or a < 2 * rn * _pow10(digits - 1):  # straddles zero, or fewer digits certified
+    pow10 = _pow10
+    low_n = pow10(digits - 1)
+    if lower <= 0 or a < 2 * rn * low_n:  # straddles zero, or fewer digits certified
         return None
-    k = _floor_log10(lower, den) - digits + 1
-    if k >= 0:
-        scale_den, scale_num = den * _pow10(k), 1
+    high_n = pow10(digits)
+    k = math.floor((a.bit_length() - den.bit_length()) * _LOG10_2) - digits + 1  # within one or two of the scale
+    for _ in range(4):
+        if k >= 0:
+            d, x, r = den * pow10(k), a, rn
+        else:
+            s = pow10(-k)
+            d, x, r = den, a * s, rn * s
+        n, rem = divmod(x, d)
+        t = 2 * rem  # twice the offset x - n d, rounding half-even next
+        if t > d or (t == d and n & 1):
+            n += 1
+            t -= 2 * d
+        # The lower end x - r = n d + t/2 - r must have ``digits`` digits at this scale; for n above
+        # 10**(digits - 1) that holds whenever the ball fits n's cell (checked below).
+        if n < low_n or (n == low_n and t < 2 * r):  # a finer scale
+            k -= 1
+            continue
+        if n >= high_n:  # a coarser scale (the ends then carry or round apart: declined there)
+            k += 1
+            continue
+        below, above = t - 2 * r + d, d - t - 2 * r  # twice the room to the cell's ends
+        if below < 0 or above < 0 or ((below == 0 or above == 0) and n & 1):
+            return None
+        break
     else:
-        scale_den, scale_num = den, _pow10(-k)
-    n = _round_half_even(lower * scale_num, scale_den)
-    if n >= _pow10(digits) or n != _round_half_even((a + rn) * scale_num, scale_den):
         return None
-    # |printed - mid| + rad over the denominator den 10**-k (k < 0) or den (k >= 0).
-    if k >= 0:
-        diff = abs(n * _pow10(k) * den - a) + rn
-        bound = _round_up(diff, den)
-    else:
-        diff = abs(n * den - a * scale_num) + rn * scale_num
-        bound = _round_up(diff, den * scale_num)
+    # |printed - mid| + rad = (|t| / 2 + r) / d in units of 10**k: rounded up in those units, the
+    # exponent moved by k (no product with 10**-k at the full length).
+    mantissa, exponent = _round_up_parts(t + 2 * r if t >= 0 else 2 * r - t, 2 * d, 2)
+    exponent += k
+    bound = f"{mantissa[0]}.{mantissa[1:]}E{'+' if exponent >= 0 else '-'}{abs(exponent):02d}"
     body = str(n)  # once: at 1000 digits the decimal conversion is a tenth of the arb evaluation
     text = _fixed_body("" if mn > 0 else "-", body, k) if -6 <= k + len(body) - 1 < digits else \
         _scientific(n if mn > 0 else -n, k)

@@ -139,7 +139,7 @@ def mpf_fraction(value: Any) -> Fraction:
 
 def positive(value: object, what: str) -> Fraction:
     x = exact(value, what)
-    if x <= 0:
+    if x.numerator <= 0:  # (on the numerator: a Fraction comparison costs ten times as much, per omega of a batch)
         raise InputError(f"{what} = {short(x)} is not positive; give a number > 0")
     return x
 
@@ -222,21 +222,22 @@ def printable(message: str) -> str:
 
 def text(x: Fraction) -> str:
     """A short exact spelling of a rational: a terminating decimal where there is one."""
-    if x.denominator == 1:
-        return str(x.numerator)
-    d = x.denominator
+    num, d = x.numerator, x.denominator
+    if d == 1:
+        return str(num)
     twos = (d & -d).bit_length() - 1
-    d >>= twos
+    odd = d >> twos
     fives = 0
-    while d % 5 == 0:
-        d //= 5
+    while odd % 5 == 0:
+        odd //= 5
         fives += 1
-    if d == 1:  # x = n / (2^a 5^b): exactly max(a, b) decimals, the last one nonzero (x is reduced)
+    if odd == 1:  # x = n / (2^a 5^b): exactly max(a, b) decimals, the last one nonzero (x is reduced)
         places = max(twos, fives)
-        scaled = abs(x.numerator) * (10**places // x.denominator)
-        whole, frac = divmod(scaled, 10**places)
-        return f"{'-' if x < 0 else ''}{whole}.{frac:0{places}d}"
-    return f"{x.numerator}/{x.denominator}"
+        digits = str(abs(num) * (10**places // d))
+        if len(digits) <= places:
+            digits = "0" * (places + 1 - len(digits)) + digits
+        return f"{'-' if num < 0 else ''}{digits[:-places]}.{digits[-places:]}"
+    return f"{num}/{d}"
 
 
 def short(x: Fraction, width: int = 24) -> str:
