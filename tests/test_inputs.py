@@ -3,6 +3,8 @@ from fractions import Fraction
 
 import mpmath
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from sphsym.model import inputs
 
@@ -31,3 +33,24 @@ def test_digits_range(bad):
 def test_text_is_exact():
     assert inputs.text(Fraction(5, 3)) == "5/3"
     assert inputs.text(Fraction(7, 10)) == "0.7"
+
+
+@given(num=st.integers(-10**30, 10**30).filter(bool), twos=st.integers(0, 60), fives=st.integers(0, 60),
+       odd=st.sampled_from((1, 3, 7, 21)))
+def test_text_spells_the_rational_exactly(num, twos, fives, odd):
+    """inputs.text is a decimal with no trailing zero where the reduced denominator is 2^a 5^b, else p/q;
+    either way it reads back as the same rational."""
+    x = Fraction(num, 2**twos * 5**fives * odd)
+    spelled = inputs.text(x)
+    assert inputs.exact(spelled, "x") == x
+    terminating = (x.denominator & -x.denominator) * 5 ** _fives(x.denominator) == x.denominator
+    assert ("/" in spelled) == (not terminating)
+    if terminating and "." in spelled:
+        assert not spelled.endswith("0")
+
+
+def _fives(d: int) -> int:
+    count = 0
+    while d % 5 == 0:
+        d, count = d // 5, count + 1
+    return count

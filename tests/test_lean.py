@@ -137,3 +137,37 @@ def test_a_rounding_that_carries_into_a_new_digit_is_taken_as_the_general_path_t
     # 0.968... at 1 digit is "1": the one-pass renderer declines the carry; the ball is unique all the same
     fast, slow = sphsym.value(name, omega, digits=digits), _general(monkeypatch, name, omega, digits=digits)
     assert _fields(fast) == _fields(slow) and fast.estimate == slow.estimate
+
+
+@given(num=st.integers(1, 10**80), den=st.integers(1, 10**80), digits=st.integers(1, 4))
+def test_the_bound_is_the_exact_ceiling_to_its_digits(num, den, digits):
+    """round_up (every path's bound; its scale is guessed from bit lengths) is the least decimal of
+    ``digits`` significant digits at or above num/den."""
+    from decimal import Decimal
+
+    from sphsym.evaluation.estimate import round_up
+
+    text = round_up(Fraction(num, den), digits)
+    mantissa, _, exponent = text.partition("E")
+    assert len(mantissa.replace(".", "")) == digits and mantissa[0] != "0"
+    up = Fraction(Decimal(text))
+    step = Fraction(10) ** (int(exponent) - digits + 1)
+    below = up - (step / 10 if mantissa.replace(".", "") == "1" + "0" * (digits - 1) else step)  # the next one down
+    assert below < Fraction(num, den) <= up
+
+
+@given(n=st.integers(1, 10**20), k=st.integers(-30, 5), half=st.sampled_from((0, 1, -1)), r=st.integers(1, 5),
+       digits=st.integers(1, 20), twos=st.integers(0, 40), wide=st.booleans())
+def test_balls_on_the_edges_of_a_rounding_cell_are_rendered_as_render_parts_renders_them(n, k, half, r, digits, twos,
+                                                                                          wide):
+    """Midpoints on a tie (n + 1/2) 10**k and ends exactly on a cell's edge: the one-pass renderer
+    answers only what render_parts prints of a ball unique_parts calls unique (half-even ties)."""
+    from sphsym.evaluation.estimate import unique_parts
+
+    den = 2 * 10 ** max(0, -k) * 2**twos
+    a = (2 * n + half) * 10 ** max(0, k) * 2**twos  # a / den = (n + half / 2) 10**k
+    rn = r * 2**twos * 10 ** max(0, -k) if wide else r
+    got = render_if_unique(a, den, rn, den, digits)
+    if got is not None:
+        assert unique_parts(a, den, rn, den, "relative", digits)
+        assert got == render_parts(a, den, rn, den, "relative", digits)[:2]
