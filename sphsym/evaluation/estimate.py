@@ -15,7 +15,6 @@ import math
 from dataclasses import dataclass, replace
 from decimal import Decimal
 from fractions import Fraction
-from functools import lru_cache
 from typing import Any
 
 from flint import arb, fmpq, fmpz
@@ -202,11 +201,20 @@ SMALL_BITS = 2000
 _LOG10_2 = 0.30102999566398120
 
 
-@lru_cache(maxsize=512)
+#: The powers of ten made so far (:func:`_pow10`); the renderers read it directly (a dict lookup
+#: is a third of a cached call's cost, and a 15-digit rendering needs half a dozen powers).
+_POWERS: dict[int, Any] = {}
+
+
 def _pow10(k: int) -> Any:
     """10**k, kept (rendering D digits needs the same few powers again and again): a Python
     int while it is small, else an fmpz (the two mix exactly)."""
-    return 10**k if k * 3.33 < SMALL_BITS else fmpz(10) ** k
+    power = _POWERS.get(k)
+    if power is None:
+        if len(_POWERS) >= 1024:
+            _POWERS.clear()
+        power = _POWERS[k] = 10**k if k * 3.33 < SMALL_BITS else fmpz(10) ** k
+    return power
 
 
 def _round_half_even(num: int, den: int) -> int:
@@ -265,10 +273,14 @@ def _round_up_parts(num: Any, den: Any, digits: int) -> tuple[str, int]:
     """(the ``digits`` digits, the decimal exponent of the first) of num/den > 0 rounded up: the
     scale is guessed from the bit lengths and settled by the quotient itself (one division
     when the guess is right), so every path's bound is this one exact rounding."""
-    low, high = _pow10(digits - 1), _pow10(digits)
+    powers = _POWERS
+    low, high = powers.get(digits - 1) or _pow10(digits - 1), powers.get(digits) or _pow10(digits)
     k = math.floor((num.bit_length() - den.bit_length()) * _LOG10_2) - digits + 1
     for _ in range(6):
-        n, rem = divmod(num, den * _pow10(k)) if k >= 0 else divmod(num * _pow10(-k), den)
+        if k >= 0:
+            n, rem = divmod(num, den * (powers.get(k) or _pow10(k)))
+        else:
+            n, rem = divmod(num * (powers.get(-k) or _pow10(-k)), den)
         if n < low:
             k -= 1
         elif n >= high:
@@ -385,17 +397,17 @@ def _render_common(mn: Any, rn: Any, den: Any, digits: int) -> tuple[str, str] |
     """
     a = mn if mn > 0 else -mn
     lower = a - rn
-    pow10 = _pow10
-    low_n = pow10(digits - 1)
+    powers = _POWERS
+    low_n = powers.get(digits - 1) or _pow10(digits - 1)
     if lower <= 0 or a < 2 * rn * low_n:  # straddles zero, or fewer digits certified
         return None
-    high_n = pow10(digits)
+    high_n = powers.get(digits) or _pow10(digits)
     k = math.floor((a.bit_length() - den.bit_length()) * _LOG10_2) - digits + 1  # within one or two of the scale
     for _ in range(4):
         if k >= 0:
-            d, x, r = den * pow10(k), a, rn
+            d, x, r = den * (powers.get(k) or _pow10(k)), a, rn
         else:
-            s = pow10(-k)
+            s = powers.get(-k) or _pow10(-k)
             d, x, r = den, a * s, rn * s
         n, rem = divmod(x, d)
         t = 2 * rem  # twice the offset x - n d, rounding half-even next
