@@ -171,3 +171,22 @@ def test_balls_on_the_edges_of_a_rounding_cell_are_rendered_as_render_parts_rend
     if got is not None:
         assert unique_parts(a, den, rn, den, "relative", digits)
         assert got == render_parts(a, den, rn, den, "relative", digits)[:2]
+
+
+@settings(max_examples=examples(60), deadline=None)
+@given(a=st.integers(10**600, 10**1100), rn=st.integers(1, 10**12), den=st.integers(10**600, 10**1100),
+       digits=st.integers(1, 400), long=st.booleans(), sign=st.sampled_from((1, -1)))
+def test_long_balls_render_as_render_parts(a, rn, den, digits, long, sign):
+    """Past SMALL_BITS (the 1000-digit values) the scale is guessed from the leading bits and the
+    integers may be fmpz: the renderer still answers only what render_parts prints of a unique ball."""
+    from flint import fmpz
+
+    from sphsym.evaluation.estimate import unique_parts
+
+    parts = (sign * a, den, rn, den)
+    if long:
+        parts = tuple(fmpz(x) for x in parts)
+    got = render_if_unique(*parts, digits)
+    if got is not None:
+        assert unique_parts(*parts, "relative", digits)
+        assert got == render_parts(*parts, "relative", digits)[:2]

@@ -201,6 +201,19 @@ SMALL_BITS = 2000
 _LOG10_2 = 0.30102999566398120
 
 
+def _scale_guess(num: Any, den: Any) -> int:
+    """floor(log10(num/den)) for num, den > 0, or one or two off: for long integers from the
+    leading 60 bits of each (one off only next to a power of ten; the callers settle it exactly),
+    since a bit-length guess alone is one off about half the time and each miss costs a product
+    and a division at the full length."""
+    ln, ld = num.bit_length(), den.bit_length()
+    if ln < SMALL_BITS:  # short: the extra division would cost more than the miss it saves
+        return math.floor((ln - ld) * _LOG10_2)
+    top_num = int(num >> (ln - 60)) if ln > 60 else int(num) << (60 - ln)
+    top_den = int(den >> (ld - 60)) if ld > 60 else int(den) << (60 - ld)
+    return math.floor(math.log10(top_num / top_den) + (ln - ld) * _LOG10_2)
+
+
 #: The powers of ten made so far (:func:`_pow10`); the renderers read it directly (a dict lookup
 #: is a third of a cached call's cost, and a 15-digit rendering needs half a dozen powers).
 _POWERS: dict[int, Any] = {}
@@ -275,7 +288,7 @@ def _round_up_parts(num: Any, den: Any, digits: int) -> tuple[str, int]:
     when the guess is right), so every path's bound is this one exact rounding."""
     powers = _POWERS
     low, high = powers.get(digits - 1) or _pow10(digits - 1), powers.get(digits) or _pow10(digits)
-    k = math.floor((num.bit_length() - den.bit_length()) * _LOG10_2) - digits + 1
+    k = _scale_guess(num, den) - digits + 1
     for _ in range(6):
         if k >= 0:
             n, rem = divmod(num, den * (powers.get(k) or _pow10(k)))
@@ -402,7 +415,7 @@ def _render_common(mn: Any, rn: Any, den: Any, digits: int) -> tuple[str, str] |
     if lower <= 0 or a < 2 * rn * low_n:  # straddles zero, or fewer digits certified
         return None
     high_n = powers.get(digits) or _pow10(digits)
-    k = math.floor((a.bit_length() - den.bit_length()) * _LOG10_2) - digits + 1  # within one or two of the scale
+    k = _scale_guess(a, den) - digits + 1  # the midpoint's scale, or one off
     for _ in range(4):
         if k >= 0:
             d, x, r = den * (powers.get(k) or _pow10(k)), a, rn
