@@ -75,3 +75,16 @@ def test_registry_names_are_the_profiles_own_names():
     from sphsym.model.profile import PROFILES
 
     assert all(make().name == name for name, make in PROFILES.items())
+
+
+def test_the_normalisation_needs_no_simplify_for_a_rational_moment():
+    """kappa = 1/(4 pi m_2) is built without sp.simplify where m_2 is rational (simplify's first call
+    imports sympy.physics.units, 0.2-0.4 s of a start); it is the expression simplify gives, for
+    every profile."""
+    import sympy as sp
+
+    from sphsym.model.profile import PROFILES
+
+    for make in PROFILES.values():
+        p = make()
+        assert sp.srepr(p.normalisation) == sp.srepr(sp.simplify(1 / (4 * sp.pi * p.moment(2))))

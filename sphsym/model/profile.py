@@ -81,8 +81,14 @@ class KernelProfile:
 
     @cached_property
     def normalisation(self) -> sp.Expr:
-        """kappa with w = kappa f(r/h) / h**3 normalised for a sphere: 1/(4 pi m_2)."""
-        return sp.simplify(1 / (4 * sp.pi * self.moment(2)))
+        """kappa with w = kappa f(r/h) / h**3 normalised for a sphere: 1/(4 pi m_2).
+
+        A rational m_2 (every polynomial profile) gives the canonical c/pi without ``simplify``,
+        whose first call imports sympy.physics.units (0.2-0.4 s of every process's start)."""
+        m2 = self.moment(2)
+        if m2.is_Rational:
+            return 1 / (4 * sp.pi * m2)
+        return sp.simplify(1 / (4 * sp.pi * m2))
 
     def is_continuous(self) -> bool:
         """True when f is continuous and vanishes at the edge of its support.
