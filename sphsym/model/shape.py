@@ -23,7 +23,20 @@ AXES = ("x", "y", "z")
 
 @lru_cache(maxsize=256)
 def _axisymmetric(h: sp.Expr) -> bool:
-    return phi not in h.free_symbols or sp.simplify(sp.diff(h, phi)) == 0
+    """dh/dphi == 0 identically. A nonzero value at one point refutes it, so a few 30-digit
+    samples come first (a rotated tensor's simplify took tens of seconds to say no); only an
+    h that passes them is proved by simplify."""
+    if phi not in h.free_symbols:
+        return True
+    slope = sp.diff(h, phi)
+    rng = random.Random(11)
+    for _ in range(4):
+        point = {theta: rng.uniform(0.05, 3.1), phi: rng.uniform(0, 6.28), h0: 1}
+        point.update({s: rng.uniform(0.3, 3.0) for s in slope.free_symbols - {theta, phi, h0}})
+        at = slope.evalf(30, subs=point)
+        if at.is_number and at.is_finite and abs(complex(at)) > 1e-20 * max(1.0, abs(complex(h.evalf(30, subs=point)))):
+            return False
+    return sp.simplify(slope) == 0
 
 
 class ShapeError(InputError):
