@@ -10,6 +10,7 @@ import sys
 from fractions import Fraction
 from pathlib import Path
 
+import inprocess
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,8 +20,7 @@ def _check(scene: Path, tmp_path: Path, status: int = 1) -> tuple[str, dict]:
     """check-kernel's table and CSV rows; ``status`` 1 when a convention of the scene fails (every
     shipped scene has one), 0 when all work."""
     out = tmp_path / f"{scene.stem}.csv"
-    done = subprocess.run([sys.executable, "-m", "sphsym", "check-kernel", str(scene), "--out", str(out)],
-                          capture_output=True, text=True, timeout=900)
+    done = inprocess.sphsym("check-kernel", scene, "--out", out)  # in this process: the outputs are the subject
     assert done.returncode == status, done.stderr
     rows = list(csv.DictReader(io.StringIO("".join(ln for ln in out.read_text().splitlines(True)
                                                      if not ln.startswith("#")))))

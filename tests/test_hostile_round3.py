@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from inprocess import sphsym as _inproc  # the command in this process: its outputs are the subject
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = ROOT / "scenes" / "kernel-triaxial.toml"
@@ -33,7 +34,7 @@ COMMANDS = [("conservation", "--lattice", "sc"), ("check-kernel", SCENE)]
 @pytest.mark.parametrize("command", COMMANDS, ids=["conservation", "check-kernel"])
 def test_an_existing_figure_the_user_did_not_name_is_refused_before_the_work(tmp_path, command):
     (tmp_path / "notes.png").write_bytes(b"the user's own file")
-    err = _one_line(_sphsym(*command, "--out", tmp_path / "notes.txt"))
+    err = _one_line(_inproc(*command, "--out", tmp_path / "notes.txt"))
     assert "notes.png" in err and "--figure" in err
     assert (tmp_path / "notes.png").read_bytes() == b"the user's own file"
     assert not (tmp_path / "notes.txt").exists()
@@ -44,46 +45,46 @@ def test_a_read_only_named_figure_is_refused_before_the_work(tmp_path, command):
     ro = tmp_path / "ro.png"
     ro.write_bytes(b"keep")
     ro.chmod(0o444)
-    err = _one_line(_sphsym(*command, "--out", tmp_path / "t.csv", "--figure", ro))
+    err = _one_line(_inproc(*command, "--out", tmp_path / "t.csv", "--figure", ro))
     assert "ro.png" in err and "read-only" in err
     assert not (tmp_path / "t.csv").exists() and ro.read_bytes() == b"keep"
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=["conservation", "check-kernel"])
 def test_a_table_named_like_its_figure_is_refused(tmp_path, command):
-    err = _one_line(_sphsym(*command, "--out", tmp_path / "t.png"))
+    err = _one_line(_inproc(*command, "--out", tmp_path / "t.png"))
     assert "same file" in err
     assert not (tmp_path / "t.png").exists()
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=["conservation", "check-kernel"])
 def test_a_figure_in_a_missing_folder_or_on_stdout_is_refused(tmp_path, command):
-    err = _one_line(_sphsym(*command, "--out", tmp_path / "t.csv", "--figure", tmp_path / "no" / "f.png"))
+    err = _one_line(_inproc(*command, "--out", tmp_path / "t.csv", "--figure", tmp_path / "no" / "f.png"))
     assert "does not exist" in err
-    _one_line(_sphsym(*command, "--out", tmp_path / "t.csv", "--figure", "-"))
+    _one_line(_inproc(*command, "--out", tmp_path / "t.csv", "--figure", "-"))
     assert not (tmp_path / "t.csv").exists()
 
 
 def test_help_names_the_figure():
     for command in ("conservation", "check-kernel"):
-        done = _sphsym(command, "--help")
+        done = _inproc(command, "--help")
         assert done.returncode == 0 and "--figure" in done.stdout and ".png" in done.stdout
 
 
 def test_a_device_output_gets_no_figure_and_figure_none_writes_none(tmp_path):
     """--out /dev/null used to fail after all the work ("cannot write /dev/null.png")."""
     # Exit 1: the scene's chain-volume-full fails its verdict (on purpose); the outputs are what is tested.
-    done = _sphsym("check-kernel", SCENE, "--out", "/dev/null")
+    done = _inproc("check-kernel", SCENE, "--out", "/dev/null")
     assert done.returncode == 1, done.stderr
     assert "figure" not in done.stderr
-    done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", "none")
+    done = _inproc("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", "none")
     assert done.returncode == 1, done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["k.csv"]
 
 
 def test_the_figure_written_is_named_on_stderr_and_a_named_one_is_replaced(tmp_path):
     (tmp_path / "k.png").write_bytes(b"old figure")
-    done = _sphsym("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
+    done = _inproc("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
     assert done.returncode == 1, done.stderr  # the verdict of the scene's failing convention
     assert f"wrote the figure {tmp_path / 'k.png'}" in done.stderr
     assert (tmp_path / "k.png").read_bytes().startswith(b"\x89PNG")
@@ -172,7 +173,7 @@ def test_every_budgeted_command_stops_at_its_budget_in_process(argv, module, nam
 
 
 def test_help_and_docs_name_exit_status_4():
-    done = _sphsym("--help")
+    done = _inproc("--help")
     assert "4 the --budget ran out" in done.stdout
     assert "status 4" in (ROOT / "docs" / "trust.md").read_text()
 
@@ -261,7 +262,7 @@ def test_a_scene_name_cannot_plant_a_formula_cell(tmp_path):
     scene.write_text('name = "x,=HYPERLINK(\\"http://example.invalid\\")"\nconventions = ["paper"]\n'
                      'components = ["x"]\nquantities = ["dv"]\ndigits = 10\n[shape]\npreset = "paper-ellipsoid"\n'
                      'parameters = { omega = ["2"] }\n')
-    done = _sphsym("run", scene, "--out", tmp_path / "x.csv")
+    done = _inproc("run", scene, "--out", tmp_path / "x.csv")
     assert done.returncode in (0, 2), done.stderr
     if done.returncode == 0:
         text = (tmp_path / "x.csv").read_text()
@@ -278,6 +279,6 @@ def test_cells_with_formulas_and_control_characters_are_neutralised():
 
 
 def test_an_escape_in_an_echoed_name_reaches_stderr_escaped(tmp_path):
-    done = _sphsym("run", tmp_path / "bad\u001b[2J.toml")
+    done = _inproc("run", tmp_path / "bad\u001b[2J.toml")
     err = _one_line(done)
     assert "\u001b" not in err and "\\x1b" in err

@@ -6,9 +6,9 @@ from __future__ import annotations
 import csv
 import io
 import subprocess
-import sys
 from pathlib import Path
 
+import inprocess
 import numpy as np
 import pytest
 
@@ -31,8 +31,7 @@ parameters = {{ omega = "2" }}
 def _run(tmp_path: Path, particles: str) -> subprocess.CompletedProcess:
     path = tmp_path / "scene.toml"
     path.write_text(SCENE.format(particles=particles))
-    return subprocess.run([sys.executable, "-m", "sphsym", "run", str(path)], capture_output=True, text=True,
-                          timeout=600)
+    return inprocess.sphsym("run", path)  # in this process (tests/inprocess.py): the rows are the subject
 
 
 def _rows(text: str) -> list[dict]:

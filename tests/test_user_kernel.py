@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import inprocess
 import numpy as np
 import pytest
 
@@ -17,7 +18,7 @@ SCENE = ROOT / "examples" / "user-kernel.toml"
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sphsym", *args], capture_output=True, text=True, timeout=600)
+    return inprocess.sphsym(*args)  # in this process (tests/inprocess.py): the verdict is the subject
 
 
 def test_the_example_is_first_order_consistent_to_four_digits_on_fcc():

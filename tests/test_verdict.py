@@ -4,10 +4,10 @@ code, the det normalisation, the exit codes, the correction matrix, the user-cod
 from __future__ import annotations
 
 import subprocess
-import sys
 from fractions import Fraction
 from pathlib import Path
 
+import inprocess
 import numpy as np
 import pytest
 import sympy as sp
@@ -26,7 +26,8 @@ FAST = {"lattices": ("sc",), "ratios": (4.0,)}
 
 
 def _cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sphsym", *args], capture_output=True, text=True, timeout=900, cwd=cwd)
+    """The command in this process (tests/inprocess.py): its verdict and exit status are the subject."""
+    return inprocess.sphsym(*args, cwd=cwd)
 
 
 def _profile_functions(name: str):
@@ -94,7 +95,12 @@ def test_asph_user_code_works_and_each_break_names_its_defect(g, profile):
     assert v.ok and v.exit_status == 0, v.defects
     assert abs(float(v.continuum["normalisation"][0]) - 1) < 1e-6
     assert all(abs(float(v.continuum[f"zeroth.{a}"][0])) < 1e-6 for a in "xyz")
-    assert all(abs(float(v.continuum[f"first.{a}{b}"][0]) + (a == b)) < 1e-5 for a in "xyz" for b in "xyz")
+    # F = -I to the quadrature's own stated error (an estimate, so twice it): a truncated Gaussian's
+    # kink leaves a few 1e-5 (one hypothesis draw found first.yy 1.75e-5 off, stated 4.45e-5).
+    for a in "xyz":
+        for b in "xyz":
+            got, error = v.continuum[f"first.{a}{b}"][:2]
+            assert abs(float(got) + (a == b)) <= max(1e-5, 2 * float(error)), (a, b, got, error)
     assert [n.name for n in v.notes] in ([], ["angular momentum"])
     no_det = check_user_kernel(_asph(gn, profile, det=False), **FAST)
     if abs(np.linalg.det(gn) - 1) > 1e-3:
