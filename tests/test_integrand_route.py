@@ -83,3 +83,9 @@ def test_phi_integral_term_by_term_is_sympys_integrate(shape):
     x = sp.Symbol("x")
     mixed = sp.expand((1 + x * sp.cos(phi)) ** 2 * (2 + sp.sin(phi) ** 2))  # phi-free and phi terms together
     assert integrand.phi_integral(mixed) == sp.integrate(mixed, (phi, 0, 2 * sp.pi))
+    # |cos theta| in a shape (tests/test_hostile_round3's slow scene): SymPy's integrate turns the
+    # Abs into a Piecewise that the acb translation reads; term by term kept the Abs (no acb translation).
+    from sphsym.model.symbols import theta
+
+    kinked = sp.Abs(sp.cos(theta)) * sp.cos(phi) ** 2 / (1 + sp.Abs(sp.cos(theta)))
+    assert integrand.phi_integral(kinked) == sp.integrate(kinked, (phi, 0, 2 * sp.pi))

@@ -84,6 +84,10 @@ def phi_integral(expanded: sp.Expr) -> sp.Expr:
     ``sp.integrate(expanded, (phi, 0, 2 pi))`` (SymPy too splits the sum and pulls out the
     coefficients; tests/test_integrand_route.py compares the two over shapes and conventions)
     at a fiftieth of the cost: SymPy's integrate re-derives the same antiderivative per term."""
+    if expanded.atoms(sp.Function) - expanded.atoms(sp.sin, sp.cos) or expanded.has(sp.Piecewise):
+        # Abs, sign, Piecewise, exp ...: SymPy's integrate rewrites them (Abs(cos theta) into a
+        # Piecewise the acb translation reads), so the term-by-term tree would not be its tree.
+        return sp.integrate(expanded, (phi, 0, 2 * sp.pi))
     if not expanded.has(phi):
         return 2 * sp.pi * expanded  # as SymPy gives it: the constant times the interval, not expanded
     return sp.Add(*(coeff * _phi_integral_of_factor(factor)
