@@ -15,7 +15,7 @@ from sphsym.derivation import cartesian
 from sphsym.derivation.integrand import Integrand, r
 from sphsym.evaluation.compare import equal
 from sphsym.evaluation.quadrature import sphere_product_rule
-from sphsym.model.conventions import ALL, PRESETS, ConventionError, parse
+from sphsym.model.conventions import ALL, CONVENTIONS, ConventionError, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.shape import (
     AXES,
@@ -313,7 +313,7 @@ def check_spherical_and_iff():
     checks = [Check(
         id="claim.spherical", equation="text after Eq. 11",
         paper="spherical kernel: dvᵏ/dt = -(γ−1) Cᵏ",
-        derived={c: "-(γ−1) Cᵏ" for c in PRESETS},
+        derived={c: "-(γ−1) Cᵏ" for c in CONVENTIONS},
         step_ok=ok, exact_ok=ok,
         evidence="SymPy double integral equals -1 for k = x, z under " + ", ".join(rows)
                  + "; the paper ellipsoid at ω = 1 is checked numerically in claim.omega1",
@@ -405,13 +405,13 @@ def _check_iff() -> Check:
     exact_p4 = [sp.simplify(sp.integrate(sp.integrate(sp.expand(integ.angular(k, k)) * sp.sin(theta),
                                                       (phi, 0, 2 * sp.pi)), (theta, 0, sp.pi)))
                 for k in (0, 2)]
-    printed, full = hits["chain-angular-ratio"], hits[PRESETS["consistent"].code]
+    printed, full = hits["chain-angular-ratio"], hits[CONVENTIONS["consistent"].code]
     return Check(
         id="claim.iff", equation="text after Eq. 11",
         paper="Eq. 11 satisfies the momentum equation if and only if ∂h/∂xᵏ = 0",
         derived={conv: "-(γ−1)Cᵏ for " + (", ".join(found) or "none of the non-spherical shapes")
                  for conv, found in hits.items()} | {name: ", ".join(hits[c.code]) or "none"
-                                                     for name, c in PRESETS.items()},
+                                                     for name, c in CONVENTIONS.items()},
         # 'Only if' holds when no shape with dh/dx^k != 0 gives -(gamma-1)C^k.
         step_ok=not printed, exact_ok=not full,
         evidence=(f"Counterexamples to 'only if' (∂h/∂xᵏ ≠ 0, M_kl = -δₖₗ to 1e-10): Eq. 11 as printed "

@@ -20,7 +20,7 @@ _FACE = {
     "Result": "sphsym.api.result", "value": "sphsym.api.values", "values": "sphsym.api.values",
     "InputError": "sphsym.errors", "NotCertified": "sphsym.errors", "SphsymError": "sphsym.errors",
     "Unsupported": "sphsym.errors", "Estimate": "sphsym.evaluation.estimate", "METHODS": "sphsym.evaluation.methods",
-    "PRESETS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
+    "CONVENTIONS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
     "Setting": "sphsym.model.setting", "make_setting": "sphsym.model.setting", "PROFILES": "sphsym.model.profile",
     "SHAPES": "sphsym.model.shape", "run_scene": "sphsym.apps.notebook", "SceneResult": "sphsym.apps.notebook",
     "kernel_gradient": "sphsym.api.particles", "check_kernel": "sphsym.api.verdict",
@@ -40,7 +40,7 @@ def __dir__() -> list[str]:
     return sorted({*__all__, *(n for n in globals() if n.startswith("__") and n.endswith("__"))})
 
 
-__all__ = ["METHODS", "PRESETS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
+__all__ = ["CONVENTIONS", "METHODS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
            "KernelVerdict", "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported",
            "UserKernel", "__version__", "cache_entries", "check_kernel", "clear_caches", "export_kernel",
            "kernel_gradient", "limits", "make_setting", "roots", "run_scene", "value", "values"]

@@ -135,16 +135,16 @@ def test_links_point_at_files_that_exist():
 
 
 def test_conventions_are_defined_once_before_use_with_one_name_each():
-    from sphsym.model.conventions import ALL, PRESETS
+    from sphsym.model.conventions import ALL, CONVENTIONS
 
     table = _section(README, "Conventions")
     rows = {m[0]: m[1] for m in re.findall(r"^\| `([\w-]+)` \| (?:`([\w-]+)`)? ?\|", table, flags=re.M)}
     assert set(rows) == {c.code for c in ALL}  # every JACOBIAN-NORMALISATION-GRADIENT code
-    assert {alias: code for code, alias in rows.items() if alias} == {k: v.code for k, v in PRESETS.items()}
+    assert {alias: code for code, alias in rows.items() if alias} == {k: v.code for k, v in CONVENTIONS.items()}
     start = README.index("\n## Conventions\n")
     assert start < README.index("`consistent`") and start < README.index("chain-angular-ratio")
     rest = _without_generated(README.replace(table, ""))
-    for code in (v.code for v in PRESETS.values()):  # an aliased kernel is called by its alias elsewhere
+    for code in (v.code for v in CONVENTIONS.values()):  # an aliased kernel is called by its alias elsewhere
         assert code not in rest, code
 
 

@@ -228,10 +228,10 @@ def test_findings_are_ranked_by_how_far_each_error_carries():
 
 def test_the_appendix_lists_every_convention_of_the_registry():
     """From sphsym.model.conventions.ALL, not a typed list: a new switch value appears by itself."""
-    from sphsym.model.conventions import ALL, PRESETS
+    from sphsym.model.conventions import ALL, CONVENTIONS
 
     appendix = "\n".join(document._appendix())
     for c in ALL:
         assert f"\\texttt{{{document.tex(c.code)}}}" in appendix, c.code
-    for alias in PRESETS:
+    for alias in CONVENTIONS:
         assert f"& {alias} &" in appendix, alias

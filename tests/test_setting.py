@@ -24,7 +24,7 @@ from sphsym.evaluation.estimate import Estimate
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.profile import PROFILES
 from sphsym.model.setting import Setting, make_setting, shape_of
-from sphsym.model.shape import PRESETS, custom, h0, theta
+from sphsym.model.shape import SHAPES, custom, h0, theta
 
 G1 = Fraction(2, 3)  # gamma - 1 at the default gamma = 5/3
 
@@ -135,7 +135,7 @@ def shape_points(draw, reciprocal: bool):
         w = draw(st.sampled_from(_RATIOS))
         return f"paper-ellipsoid omega={w}", shape_of("paper-ellipsoid"), {"omega": w}
     chi = [draw(st.sampled_from(_RATIOS)) for _ in range(3)]
-    shape = PRESETS["triaxial"].build(dict(zip(("chi_x", "chi_y", "chi_z"), map(_r, chi))))
+    shape = SHAPES["triaxial"].build(dict(zip(("chi_x", "chi_y", "chi_z"), map(_r, chi))))
     return "triaxial " + ":".join(map(str, chi)), shape, {}
 
 
@@ -227,7 +227,7 @@ def test_bad_tensors_are_refused_in_one_line(tmp_path, capsys, tensor, fragment)
 
 def test_phi_dependent_shape_gives_its_digits_or_says_which(tmp_path, capsys):
     chi = {"chi_x": sp.Rational(1, 2), "chi_y": sp.Integer(1), "chi_z": sp.Integer(2)}
-    shape = PRESETS["triaxial"].build(chi)
+    shape = SHAPES["triaxial"].build(chi)
     setting = make_setting(shape=shape, convention="chain-angular-ratio")
     at = Point(setting, {}, digits=12)
     for k in (0,):  # dv_x (dv_z needs the 768 x 512 grid: 15 s more on a shared machine)

@@ -17,16 +17,16 @@ from sphsym.model.profile import PROFILES
 from sphsym.model.setting import make_setting
 from sphsym.model.shape import from_tensor, sphere
 
-SHAPES = {"family": "paper-ellipsoid", "sphere": sphere(),
+SHAPE_KINDS = {"family": "paper-ellipsoid", "sphere": sphere(),
           "tensor": from_tensor(sp.diag(sp.Rational(3, 2), sp.Rational(3, 2), sp.Rational(1, 2)))}
 OFFSETS = np.array([[0.3, -0.2, 0.5], [1.1, 0.4, -0.3], [-0.6, 0.9, 0.2]])
 
 
 @settings(max_examples=12, deadline=None)
-@given(profile=st.sampled_from(sorted(PROFILES)), kind=st.sampled_from(sorted(SHAPES)),
+@given(profile=st.sampled_from(sorted(PROFILES)), kind=st.sampled_from(sorted(SHAPE_KINDS)),
        conv=st.sampled_from(ALL), gamma=st.sampled_from(["5/3", "7/5"]))
 def test_every_public_function_takes_the_setting(profile, kind, conv, gamma):
-    shape = SHAPES[kind]
+    shape = SHAPE_KINDS[kind]
     s = make_setting(profile=profile, shape=shape, convention=conv, gamma=gamma)
     loose = {"profile": profile, "shape": shape, "convention": conv, "gamma": gamma}
     omega = "2" if kind == "family" else None
@@ -79,9 +79,9 @@ def test_a_setting_holds_a_shape_always(name):
     are parsed at the door, once); only the family's own Shape is a family, however it was
     reached; a name handed to Setting itself is refused, not stored."""
     from sphsym.model.setting import FAMILIES, Setting
-    from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, paper_ellipsoid
+    from sphsym.model.shape import SHAPES, SIGNED_PARAMETERS, Shape, paper_ellipsoid
 
-    preset = PRESETS[name]
+    preset = SHAPES[name]
     parameters = {p: ("30" if p in SIGNED_PARAMETERS else "3/2") for p in preset.parameters}
     by_name = make_setting(shape=name) if preset.family else None
     fixed = sphsym.model.setting.shape_of(name, parameters) if not preset.family else None

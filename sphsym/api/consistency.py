@@ -21,8 +21,7 @@ from fractions import Fraction
 from sphsym.api.engine import Point
 from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.estimate import Estimate
-
-AXES = "xyz"
+from sphsym.model.shape import AXES, AXIS_INDEX
 
 
 def _within(est: Estimate, target: Fraction) -> bool:
@@ -71,17 +70,16 @@ def _close(e: Estimate, target: Fraction, n: Estimate) -> bool:
     return abs(Fraction(e.mid) - target) <= slack * (Fraction(e.radius) + Fraction(n.radius))
 
 
-def verdict(point: Point, components: str = AXES) -> Verdict:
+def verdict(point: Point, components: tuple[str, ...] | str = AXES) -> Verdict:
     """N, int grad W and F^kl over ``components`` at ``point``, each computed once (Point's memo).
 
     Under the reciprocal Jacobian only the diagonal F^kk exist (its 'gradient' is no vector
     field): the verdict is then made on those, and the zeroth order is not applicable."""
-    idx = {a: i for i, a in enumerate(AXES)}
     diagonal_only = not point.setting.convention.is_vector_field
-    zeroth = {} if diagonal_only else {a: point.gradient_integral(idx[a]) for a in components}
+    zeroth = {} if diagonal_only else {a: point.gradient_integral(AXIS_INDEX[a]) for a in components}
     pairs = [(a, b) for a in components for b in components if a == b or not diagonal_only]
     # F^kl = int x^k dW/dx^l, component "kl": Point.first takes (gradient axis, position axis).
-    return Verdict(point.normalisation(), zeroth, {a + b: point.first(idx[b], idx[a]) for a, b in pairs})
+    return Verdict(point.normalisation(), zeroth, {a + b: point.first(AXIS_INDEX[b], AXIS_INDEX[a]) for a, b in pairs})
 
 
 def summary_row(v: Verdict) -> dict[str, str]:

@@ -43,14 +43,13 @@ from sphsym.model import inputs
 from sphsym.model.conventions import ALL, Convention, parse
 from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.setting import DEFAULT_GAMMA, Setting, profile_of
-from sphsym.model.shape import h0, paper_ellipsoid
+from sphsym.model.shape import AXIS_INDEX, h0, paper_ellipsoid
 from sphsym.model.symbols import X, phi, theta
 
 APPLICABLE = tuple(c for c in ALL if c.is_vector_field)
 NOT_APPLICABLE = tuple(c for c in ALL if not c.is_vector_field)
 H_RATIOS = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 11.0, 16.0)
-AXES = {"x": 0, "z": 2}
-AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+TABLE_AXES = ("x", "z")
 CHUNK = 1 << 15
 #: Offsets from which a gradient goes through the compiled loop (below, numpy is quicker than a compilation).
 COMPILED_FROM = 200_000
@@ -266,7 +265,7 @@ def convergence(*, lattices=LATTICES, conventions=APPLICABLE, omega: str = "2", 
         if not h > 0:
             raise InputError(f"h0/dx = {h} must be > 0")
     kers = [kernel(omega, c, profile) for c in conventions]
-    cont = {(c.code, a): continuum(a, omega, c, profile=profile) for c in conventions for a in AXES}
+    cont = {(c.code, a): continuum(a, omega, c, profile=profile) for c in conventions for a in TABLE_AXES}
     rows = []
     for lat in lattices:
         reach = max(ratios) * kers[0].reach
@@ -278,7 +277,7 @@ def convergence(*, lattices=LATTICES, conventions=APPLICABLE, omega: str = "2", 
             # Neighbours inside the kernel's support (q < its end), not the search sphere around it.
             inside = int(np.count_nonzero(_support_mask(d, kers[0], h)))
             for ker in kers:
-                for axis in AXES:
+                for axis in TABLE_AXES:
                     s = momentum_sum(d, ker, axis, h)
                     ref = cont[(ker.convention.code, axis)]
                     rows.append({"lattice": lat, "offset": offset, "convention": ker.convention.code, "axis": axis,
@@ -496,7 +495,7 @@ def summary(conv_rows: list[dict], noise_rows: list[dict]) -> dict:
     keys = dict.fromkeys((r["lattice"], r["convention"]) for r in conv_rows)
     for lat, conv in keys:
         entry = {"lattice": lat, "convention": conv}
-        for axis in AXES:
+        for axis in TABLE_AXES:
             sel = [r for r in conv_rows if (r["lattice"], r["convention"], r["axis"]) == (lat, conv, axis)]
             last = max(sel, key=lambda r: r["h0_dx"])
             fit = order_fit(sel)

@@ -25,6 +25,7 @@ from sphsym.evaluation.estimate import Estimate
 from sphsym.evaluation.methods import METHODS
 from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting
+from sphsym.model.shape import AXES
 
 
 @dataclass(frozen=True)
@@ -131,13 +132,12 @@ def _pair_term(variant: str) -> Callable[[Point], Estimate]:
 
 
 _INTEGRAL_METHODS = tuple(METHODS)
-_AXES = "xyz"
 _ENTRIES = (
     *(Quantity(f"dv{a}", f"dv_{a}/dt with C_{a} = 1 (Eqs. 20-21): -(gamma-1) when the momentum equation holds",
                _dv(k), "dv", a, uses_gamma=True, methods=_INTEGRAL_METHODS, axis=(k, k), vectorised=(a != "y"))
-      for k, a in enumerate(_AXES)),
+      for k, a in enumerate(AXES)),
     *(Quantity(f"S{a}{a}", f"naive scaling S^{a}{a} = dv_{a}|sphere / dv_{a} (Eq. 22), same profile and convention",
-               _scaling(k), "S", a) for k, a in enumerate(_AXES)),
+               _scaling(k), "S", a) for k, a in enumerate(AXES)),
     Quantity("Ez", "noise E_z relative to a sphere (Eq. 29) from the per-volume I_z of Eq. 25",
              Point.Ez, "Ez", "z", axisymmetric_only=True),
     Quantity("Ezcorr", "corrected noise |S_zz| E_z (Eq. 28), a magnitude", Point.Ezcorr, "Ezcorr",
@@ -145,9 +145,9 @@ _ENTRIES = (
     Quantity("normalisation", "N = int W d^3x: 1 for a normalised kernel", Point.normalisation, "normalisation",
              None, needs_omega=True),
     *(Quantity(f"zeroth.{a}", f"int dW/dx^{a} d^3x: 0 for a zeroth-order consistent gradient", _zeroth(k), "zeroth", a)
-      for k, a in enumerate(_AXES)),
+      for k, a in enumerate(AXES)),
     *(Quantity(f"first.{a}{b}", f"F^{a}{b} = int x^{a} dW/dx^{b} d^3x: -delta for a first-order consistent gradient",
-               _first(l, k), "first", f"{a}{b}") for k, a in enumerate(_AXES) for l, b in enumerate(_AXES)),
+               _first(l, k), "first", f"{a}{b}") for k, a in enumerate(AXES) for l, b in enumerate(AXES)),
     *(Quantity(f"eq32.{v}", f"Eq. 32 coefficient K of (gamma-1) u G_k/h_0^2 under the reading {v}", _pair_term(v),
                "eq32", v, needs_omega=False, uses_convention=False, per_point=False) for v in VARIANTS),
 )

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from sphsym.evaluation.estimate import Estimate, render, render_parts
+from sphsym.model.setting import DEFAULT_GAMMA
 
 #: The keys of ``sphsym value --json``, in order.
 JSON_KEYS = ("quantity", "omega", "gamma", "convention", "profile", "digits", "value", "error_bound", "method",
@@ -93,7 +94,7 @@ class Result:
         $\mathrm{dv}_{x}(\omega=2) = -2.21231127511 \pm ...\times10^{-12}\quad\text{(paper; ...; rigorous)}$
         """
         where = rf"(\omega={latex_number(self.omega)})" if self.omega else ""
-        if self.gamma and self.gamma != "5/3":
+        if self.gamma and self.gamma != str(DEFAULT_GAMMA):
             where = where[:-1] + rf", \gamma={latex_number(self.gamma)})" if where else rf"(\gamma={latex_number(self.gamma)})"
         bound = r"\ \text{(exact)}" if self.bound == "exact" else rf" \pm {latex_number(self.error_bound)}"
         note = latex_text(f"({self.convention}; {self.method}; {self._status()})")

@@ -28,8 +28,7 @@ from sphsym.api.lattices import points
 from sphsym.api.particles import centre_for, neighbours
 from sphsym.errors import InputError
 from sphsym.model import inputs
-
-AXES = "xyz"
+from sphsym.model.shape import AXES
 
 
 class UserCodeError(InputError):

@@ -40,8 +40,8 @@ from sphsym.api.user_kernel import UserKernel, continuum_moments
 from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.estimate import Estimate, render
 from sphsym.model.setting import Setting
+from sphsym.model.shape import AXES
 
-AXES = "xyz"
 #: Every defect a verdict can name, in the order a fix should take them.
 DEFECTS = ("zero gradient", "truncated", "normalisation", "gradient", "first-order consistency", "linear momentum")
 #: Measured and reported; not a failure (see the module docstring).
@@ -292,7 +292,7 @@ def check_user_kernel(kernel: UserKernel, *, lattices: tuple[str, ...] = DEFAULT
 
 
 def check_setting(setting: Setting, values: dict[str, Fraction] | None = None, *, digits: int = 10,
-                  components: str = AXES, lattices: tuple[str, ...] = DEFAULT_LATTICES,
+                  components: tuple[str, ...] | str = AXES, lattices: tuple[str, ...] = DEFAULT_LATTICES,
                   ratios: tuple[float, ...] = DEFAULT_RATIOS, offset: str = "origin") -> KernelVerdict:
     """The verdict on a built-in setting at one point of its shape's parameters.
 

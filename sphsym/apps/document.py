@@ -44,6 +44,7 @@ from sphsym.derivations.section3 import ROOT_X as PRINTED_ROOT_X
 from sphsym.derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
 from sphsym.errors import SphsymError
 from sphsym.model.conventions import ALL, parse
+from sphsym.model.setting import DEFAULT_GAMMA
 from sphsym.version import __version__
 
 SECTION_TITLES = {
@@ -145,7 +146,7 @@ def _summary(checks: list[Check]) -> list[str]:
             r"\noindent\textbf{What holds under exact calculus:} " + ", ".join(rf"\texttt{{{tex(i)}}}" for i in holds)
             + r".\par\smallskip",
             r"\noindent\textbf{What does not:} " + ", ".join(rf"\texttt{{{tex(i)}}}" for i in fails) + r".\par",
-            r"\medskip\noindent The three readings side by side ($\gamma = 5/3$, $C = 1$; 12 digits, each certified by "
+            rf"\medskip\noindent The three readings side by side ($\gamma = {DEFAULT_GAMMA}$, $C = 1$; 12 digits, each certified by "
             r"arb): \emph{paper} is the printed Eqs.~20--21, \emph{chain-angular-ratio} the chain rule with Eq.~9's "
             r"$r/h$-only gradient, \emph{consistent} exact calculus.",
             r"\begin{center}\resizebox{\textwidth}{!}{\begin{tabular}{l" + "rr" * len(SUMMARY_READINGS) + r"}\toprule",
@@ -167,8 +168,8 @@ def _summary(checks: list[Check]) -> list[str]:
     lims = {q: limits(q, parse("paper")) for q in ("dvx", "dvz")}
     finite = [(q, lim) for q, ls in lims.items() for lim in ls if lim.leading is None]
     out.append(r"The printed equations tend to " + "; ".join(
-        rf"${math(lim.value * sp.Rational(2, 3))}$ for {q} as $\omega \to {_TO[lim.where]}$"
-        for q, lim in finite) + r" ($\gamma = 5/3$).")
+        rf"${math(lim.value * sp.Rational(DEFAULT_GAMMA - 1))}$ for {q} as $\omega \to {_TO[lim.where]}$"
+        for q, lim in finite) + rf" ($\gamma = {DEFAULT_GAMMA}$).")
     k_paper = coefficient("direction-ratio-delta-xhat").value
     k_exact = coefficient("position-full").value
     out.append(rf"The paper's two-body steps give the coefficient ${math(k_paper)}$ of Eq.~32; exact calculus gives "
@@ -201,7 +202,7 @@ def _ledger_table(checks: list[Check]) -> list[str]:
 
 def _references() -> list[str]:
     out = [r"\section{Reference values}",
-           r"Every value is certified by arb to 30 significant digits; the bound is beside it ($\gamma = 5/3$).",
+           rf"Every value is certified by arb to 30 significant digits; the bound is beside it ($\gamma = {DEFAULT_GAMMA}$).",
            r"{\footnotesize\begin{longtable}{lllp{0.42\textwidth}}\toprule quantity & convention & $\omega$ & "
            r"value ($\pm$ bound)\\"
            r"\midrule\endhead"]

@@ -92,12 +92,12 @@ def fig1(folder: Path) -> Figure:
             marks.append(f"{name} at omega = {r.value[:16]} (+/- {r.error_bound})")
         ax.axhline(0, color="0.7", lw=0.6)
         ax.set_xlabel(r"$\log_{10}\omega$")
-        ax.set_ylabel(label + r"  ($\gamma = 5/3$, $C = 1$)")
+        ax.set_ylabel(label + rf"  ($\gamma = {DEFAULT_GAMMA}$, $C = 1$)")
     axes[0].legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     _save(fig, folder, "fig1")
     plt.close(fig)
-    return Figure("fig1", "Fig. 1 redrawn: dv_x/dt (left) and dv_z/dt (right) against log omega, gamma = 5/3, C = 1. "
+    return Figure("fig1", f"Fig. 1 redrawn: dv_x/dt (left) and dv_z/dt (right) against log omega, gamma = {DEFAULT_GAMMA}, C = 1. "
                   "Solid: the printed Eqs. 20-21 (convention paper); dashed: the chain rule with the r/h-only gradient "
                   "(chain-angular-ratio); dotted: exact calculus (consistent), -(gamma-1) = -2/3 for every omega. "
                   "Curves by the double-precision closed form A + B L(s) (sphsym.values); the sign changes, marked, "
@@ -191,7 +191,7 @@ def wide(folder: Path) -> Figure:
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     _save(fig, folder, "fig-wide")
     plt.close(fig)
-    return Figure("fig-wide", say("dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
+    return Figure("fig-wide", say(f"dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = {DEFAULT_GAMMA}, C = 1; "
                                   "line styles as in Fig. 1. Dash-dotted blue: the leading asymptotes of the printed "
                                   "equations, taken by SymPy from the elementary closed form: ", joined("; ", rows), "."))
 

@@ -17,6 +17,7 @@ from sphsym.apps.scenes import Scene, compute
 from sphsym.executor import pool
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES
+from sphsym.model.setting import DEFAULT_GAMMA
 
 OMEGAS = (Fraction(1, 2), Fraction(2))
 #: The paper's quantities (the consistency moments of check-kernel are profile-free by construction).
@@ -28,7 +29,7 @@ COLUMNS = ("quantity", "component", "convention", "omega", "verdict", "lowest", 
 
 def _scene(profile_name: str) -> Scene:
     return Scene(f"profile-{profile_name}", PROFILES[profile_name](), tuple(parse(c) for c in CONVENTIONS),
-                 Fraction(5, 3), ("x", "z"), DIGITS, "paper-ellipsoid", None,
+                 DEFAULT_GAMMA, ("x", "z"), DIGITS, "paper-ellipsoid", None,
                  tuple({"omega": w} for w in OMEGAS), {}, PAPER_QUANTITIES)
 
 

@@ -51,7 +51,7 @@ from sphsym.model.conventions import Convention, parse
 from sphsym.model.expressions import parse as parse_expression
 from sphsym.model.profile import PROFILES, KernelProfile, from_pieces
 from sphsym.model.setting import Setting, shape_of
-from sphsym.model.shape import PRESETS, SIGNED_PARAMETERS, Shape, custom, from_tensor
+from sphsym.model.shape import AXES, SHAPES, SIGNED_PARAMETERS, Shape, custom, from_tensor
 from sphsym.version import __version__
 
 KEYS = {"name", "description", "profile", "conventions", "gamma", "components", "quantities", "digits", "shape",
@@ -65,7 +65,6 @@ OLD_PARTICLE_KEYS = {"lattice": "lattices", "conventions": "the scene's conventi
                      "sigmas": "sphsym lattice --scene (the noise study)", "realisations": "sphsym lattice --scene",
                      "noise_h": "sphsym lattice --scene", "noise_lattice": "sphsym lattice --scene"}
 OUTPUT_KEYS = {"table", "figure", "report"}
-AXES = {"x": 0, "y": 1, "z": 2}
 
 
 @dataclass(frozen=True)
@@ -188,7 +187,7 @@ class Scene:
     def shape_at(self, point: dict[str, Fraction]) -> Shape:
         values = {k: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
         if self.preset is not None:
-            return PRESETS[self.preset].build(values)
+            return SHAPES[self.preset].build(values)
         if self.tensor is not None:
             return self.tensor_shape
         return self.symbolic_shape.substitute({self.symbols[k]: v for k, v in values.items()})
@@ -207,8 +206,8 @@ class Scene:
         a preset with a family keeps its parameter symbolic (the closed form in omega), an
         expression keeps its parameters symbolic (SymPy cancels r/h only then), anything else
         is the fixed shape at the point."""
-        if self.preset is not None and PRESETS[self.preset].family is not None:
-            return Setting(self.profile, shape_of(PRESETS[self.preset].family), conv, self.gamma), dict(point)
+        if self.preset is not None and SHAPES[self.preset].family is not None:
+            return Setting(self.profile, shape_of(SHAPES[self.preset].family), conv, self.gamma), dict(point)
         if self.expression is not None:
             return Setting(self.profile, self.symbolic_shape, conv, self.gamma), dict(point)
         return Setting(self.profile, self.shape_at(point), conv, self.gamma), {}
@@ -368,14 +367,14 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
         if shape.get("parameters"):
             raise InputError(f"scene {path}: shape.tensor takes no parameters (give its entries as numbers)")
         tensor = tuple(tuple(_number_text(e, f"shape.tensor entry {e!r}", path) for e in r) for r in tensor)
-    if preset is not None and preset not in PRESETS:
-        raise InputError(f"scene {path}: unknown shape preset {preset!r}; accepted: {', '.join(PRESETS)}")
+    if preset is not None and preset not in SHAPES:
+        raise InputError(f"scene {path}: unknown shape preset {preset!r}; accepted: {', '.join(SHAPES)}")
     params = shape.get("parameters", {})
     if not isinstance(params, dict):
         raise InputError(f"scene {path}: shape.parameters must be a table")
-    if preset is not None and set(params) != set(PRESETS[preset].parameters):
+    if preset is not None and set(params) != set(SHAPES[preset].parameters):
         raise InputError(f"scene {path}: preset {preset} takes parameters "
-                         f"{', '.join(PRESETS[preset].parameters) or 'none'}")
+                         f"{', '.join(SHAPES[preset].parameters) or 'none'}")
     axes = {}
     count = 1
     for pname in params:

@@ -37,7 +37,7 @@ from sphsym.errors import SphsymError
 from sphsym.executor import distributed, pool
 from sphsym.model import inputs
 from sphsym.model.conventions import parse
-from sphsym.model.setting import Setting
+from sphsym.model.setting import DEFAULT_GAMMA, Setting
 from sphsym.progress import Progress
 from sphsym.version import __version__
 
@@ -119,7 +119,7 @@ def _row(task: tuple) -> list[str]:
 
 
 def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convention: str | list[str] = "paper",
-          gamma: str = "5/3", progress: bool | None = None, fmt: str = "csv", command: str | None = None,
+          gamma: str = str(DEFAULT_GAMMA), progress: bool | None = None, fmt: str = "csv", command: str | None = None,
           workers: int | None = None, setting: Setting | None = None) -> str:
     """The table as text (``fmt`` "csv" or "json"); see the module docstring."""
     conventions = [convention] if isinstance(convention, str) else list(convention)
@@ -251,7 +251,7 @@ def roots_and_limits(digits: int = 100) -> str:
     from sphsym.api.analysis import limits, roots
     from sphsym.model.conventions import ALL
 
-    out: dict = {"metadata": {"generator": f"sphsym {__version__}", "gamma": "5/3", "digits": str(digits),
+    out: dict = {"metadata": {"generator": f"sphsym {__version__}", "gamma": str(DEFAULT_GAMMA), "digits": str(digits),
                               "roots": "arb sign scan on 1e-6..1e6, arb bisection; value +/- error_bound",
                               "limits": "of the integral without (gamma - 1): exact (SymPy), leading term when "
                                         "divergent"}, "conventions": {}}

@@ -63,7 +63,7 @@ class Convention:
 
     @property
     def name(self) -> str:
-        for preset, conv in PRESETS.items():
+        for preset, conv in CONVENTIONS.items():
             if conv == self:
                 return preset
         return self.code
@@ -106,7 +106,7 @@ class Convention:
                           ("gradient", self.gradient)))
 
 
-PRESETS: dict[str, Convention] = {
+CONVENTIONS: dict[str, Convention] = {
     "paper": Convention("reciprocal", "angular", "ratio"),
     "consistent": Convention("chain", "angular", "full"),
 }
@@ -117,15 +117,15 @@ ALL: tuple[Convention, ...] = tuple(
 
 
 def accepted_names() -> list[str]:
-    return list(PRESETS) + [c.code for c in ALL]
+    return list(CONVENTIONS) + [c.code for c in ALL]
 
 
 def parse(name: str | Convention) -> Convention:
     """A preset name (``paper``, ``consistent``) or ``JACOBIAN-NORMALISATION-GRADIENT``."""
     if isinstance(name, Convention):
         return name
-    if name in PRESETS:
-        return PRESETS[name]
+    if name in CONVENTIONS:
+        return CONVENTIONS[name]
     parts = str(name).split("-")
     if len(parts) == 3:
         try:

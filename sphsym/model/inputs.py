@@ -147,7 +147,7 @@ def positive(value: object, what: str) -> Fraction:
 def gamma_value(value: object) -> Fraction:
     x = exact(value, "gamma")
     if x <= 1:
-        raise InputError(f"gamma = {value} must be > 1 (adiabatic index; the paper uses 5/3)")
+        raise InputError(f"gamma = {value} must be > 1 (the adiabatic index)")
     return x
 
 

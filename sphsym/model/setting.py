@@ -127,7 +127,7 @@ def profile_of(profile: object):
 def shape_of(shape: object, parameters: dict | None = None) -> Shape:
     """The Shape of a family name of :data:`FAMILIES` (None: the default family), of a shape
     preset of ``sphsym.SHAPES`` (its parameters in ``parameters``, exact), or a Shape as it is."""
-    from sphsym.model.shape import PRESETS, Shape
+    from sphsym.model.shape import SHAPES, Shape
 
     if shape is None:
         shape = DEFAULT_SHAPE
@@ -135,10 +135,10 @@ def shape_of(shape: object, parameters: dict | None = None) -> Shape:
         return shape
     if isinstance(shape, str) and shape in FAMILIES:
         return FAMILIES[shape]()
-    if isinstance(shape, str) and shape in PRESETS:
+    if isinstance(shape, str) and shape in SHAPES:
         import sympy as sp
 
-        preset, given = PRESETS[shape], dict(parameters or {})
+        preset, given = SHAPES[shape], dict(parameters or {})
         if set(given) != set(preset.parameters):
             raise InputError(f"shape preset {shape} takes parameters {', '.join(preset.parameters) or 'none'}; given "
                              f"{', '.join(sorted(given)) or 'none'}")

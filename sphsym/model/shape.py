@@ -19,6 +19,8 @@ from sphsym.model.symbols import h0, omega, phi, theta
 #: The radial unit vector in the paper's spherical coordinates (Eq. 4).
 UNIT = (sp.sin(theta) * sp.cos(phi), sp.sin(theta) * sp.sin(phi), sp.cos(theta))
 AXES = ("x", "y", "z")
+#: Each axis name's index in a position or gradient vector.
+AXIS_INDEX = {a: i for i, a in enumerate(AXES)}
 
 
 @lru_cache(maxsize=256)
@@ -260,7 +262,7 @@ def _rotated(v: dict[str, sp.Expr]) -> Shape:
 
 #: Shape presets (scenes' ``[shape] preset = NAME``, ``--shape NAME``); adding one is one entry.
 #: Parameters are positive axis ratios, except the Euler angles of ``rotated`` (degrees, any sign).
-PRESETS: dict[str, Preset] = {
+SHAPES: dict[str, Preset] = {
     "sphere": Preset((), lambda v: sphere(), "the sphere h = h0"),
     "paper-ellipsoid": Preset(("omega",), lambda v: paper_ellipsoid(v["omega"]),
                               "the paper's ellipsoid (Eqs. 13-15): chi_x = chi_y = omega^(-1/2), chi_z = omega",
@@ -274,5 +276,3 @@ PRESETS: dict[str, Preset] = {
 }
 #: Preset parameters that may be zero or negative (angles); every other one must be > 0.
 SIGNED_PARAMETERS = frozenset({"alpha", "beta", "gamma_euler"})
-#: The shape presets under the package face's name (``sphsym.SHAPES``).
-SHAPES = PRESETS
