@@ -4,7 +4,11 @@ Each cache is owned by the object it serves (an ``lru_cache`` on the function, a
 beside it); this module only finds them.  The function-level caches are found by walking the
 loaded ``sphsym`` modules (an ``lru_cache`` at module level, or on a class), so a new one is
 cleared without being listed here; the plain memo dicts are listed in :data:`MEMOS` by name.
-The disk cache is not touched (``sphsym cache clear`` empties it).
+The disk cache is not touched (``sphsym cache clear`` empties it), but what this process
+remembered of it (the entries it checked or built, hence trusted) is: after a clear, an entry is
+checked again as in a fresh process.  A ``cached_property`` belongs to its instance and goes with
+it.  ``tests/test_caches.py`` reads the source for every ``lru_cache`` and every module-level empty
+container, so a memo not found here fails a test.
 """
 
 from __future__ import annotations
@@ -14,12 +18,14 @@ from collections.abc import Iterator
 
 #: Module -> names of its plain memos (module-level dicts and sets of what this process derived or asked).
 MEMOS: dict[str, tuple[str, ...]] = {
+    "sphsym.derivation.cache": ("_verified", "_derived_here"),
     "sphsym.derivation.store": ("_DISK", "_REDERIVED"),
     "sphsym.derivation.integrand": ("_DERIVED",),
     "sphsym.derivation.programs": ("_KEPT",),
     "sphsym.api.values": ("_PREPARED", "_ASKED"),
     "sphsym.api.lean": ("PLANS",),
     "sphsym.api.fast": ("_PROGRAMS", "_INTEGRANDS"),
+    "sphsym.evaluation.pieces": ("_KERNELS",),
     "sphsym.ledger.run": ("_COMPUTED",),
 }
 

@@ -9,6 +9,7 @@ import sys
 
 import pytest
 
+import sphsym
 from sphsym.api import fast
 from sphsym.api.values import value
 from sphsym.derivation.cache import store
@@ -25,11 +26,11 @@ def test_the_fast_path_is_the_sympy_path(name, convention):
     # have derived it under another cache folder, where its program went).
     from sphsym.api.quantities import integral
     from sphsym.derivation import programs
+    from sphsym.derivation.store import trusted
     from sphsym.model.conventions import parse
 
-    programs.clear()
-    fast._PROGRAMS.clear()
-    programs.keep(integral(name, parse(convention)))
+    sphsym.clear_caches()  # no program nor derivation remembered from earlier tests in this process
+    programs.keep(trusted(integral(name, parse(convention))))  # derived (or re-derived) here
     for omega in POINTS:
         for digits, gamma in ((1, None), (15, "7/5"), (30, None), (200, "1.4"), (5000, None)):  # derived here: every digit
             slow = value(name, omega, digits=digits, gamma=gamma, convention=convention)
@@ -62,7 +63,7 @@ def test_a_forged_program_is_refused():
     from sphsym.model.conventions import parse
 
     conv = parse("chain-volume-ratio")
-    fast._PROGRAMS.clear()  # nothing remembered from earlier tests in this process
+    sphsym.clear_caches()  # nothing remembered from earlier tests in this process
     # Stored under the key the fast path reads (fast._parts), so the forged entries are what it finds.
     store("program", fast._parts("dvx", conv), {"tree": ["Function", "eval", [["Symbol", "omega", {}]]],
                                                 "parameter": "omega", "kind": "atan"})

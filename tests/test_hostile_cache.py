@@ -11,6 +11,7 @@ import stat
 import pytest
 import sympy as sp
 
+import sphsym
 from sphsym.derivation import cache, serial
 
 X = sp.Symbol("x", positive=True)
@@ -265,8 +266,7 @@ def test_the_program_is_checked_once_per_process(warm, monkeypatch):
     from sphsym.evaluation import program
 
     monkeypatch.setenv("SPHSYM_CACHE_DIR", str(warm[0]))
-    monkeypatch.setattr(fast, "_PROGRAMS", {})
-    monkeypatch.setattr(cache, "_verified", set())
+    sphsym.clear_caches()  # no program nor checked entry remembered: the process's first value
     calls = []
     real = program.disagreement
 

@@ -44,7 +44,7 @@ def _simplified_route(integ: Integrand, k: int, l: int) -> sp.Expr:
 @pytest.mark.parametrize("shape, convention, profile, k, l", CASES)
 def test_in_u_without_simplify_is_the_simplified_route(shape, convention, profile, k, l, monkeypatch):
     integ = Integrand(_shape(shape), parse(convention), monaghan_lattanzio() if profile == "ml" else wendland_c2())
-    monkeypatch.setattr(integrand, "_DERIVED", {})  # derived here, not read from another test's memo
+    integrand.clear()  # derived here, not read from another test's memo
     calls = []
     real = sp.simplify
     monkeypatch.setattr(sp, "simplify", lambda e, *a, **kw: calls.append(e) or real(e, *a, **kw))

@@ -39,7 +39,9 @@ def test_double_path_worst_case_is_the_measured_one():
 
 
 def test_readme_module_map_names_existing_modules():
-    for path in set(re.findall(r"`(sphsym/[\w/]+\.py)`", ARCHITECTURE)):
+    named = set(re.findall(r"`(sphsym/[\w/]+\.py)`", ARCHITECTURE))
+    assert len(named) > 20  # the map names the modules (an empty loop would assert nothing)
+    for path in named:
         assert (ROOT / path).is_file(), path
     for name in ("model", "derivation", "evaluation", "api", "ledger", "apps"):
         assert (ROOT / "sphsym" / name / "__init__.py").is_file()

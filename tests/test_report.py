@@ -77,6 +77,7 @@ def test_committed_figures_and_pdf_exist(built):
 
 def test_every_equation_of_the_ledger_is_in_the_tex(built, checks):
     _, text, _ = built
+    assert checks  # an empty ledger would pass the loop
     for c in checks:
         assert f"\\texttt{{{document.tex(c.id)}}} --- " in text, c.id
     for section in document.SECTION_TITLES.values():

@@ -66,7 +66,9 @@ def test_particle_rows_converge_to_the_scene_continuum(sums):
 
 def test_user_positions_give_the_lattice_sums(sums):
     """positions = "sc.npy" holding the same lattice gives the same sums, to the last bit."""
-    for r in (r for r in sums if r["lattice"] == "sc.npy"):
+    from_file = [r for r in sums if r["lattice"] == "sc.npy"]
+    assert len(from_file) == len([t for t in sums if t["lattice"] == "sc"]) > 0  # an empty loop would assert nothing
+    for r in from_file:
         twin = next(t for t in sums if t["lattice"] == "sc" and all(t[k] == r[k] for k in
                                                                       ("convention", "component", "h0_dx")))
         assert r["value"] == twin["value"]

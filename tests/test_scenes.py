@@ -99,11 +99,12 @@ def test_a_triaxial_scene_agrees_with_the_cartesian_route(tmp_path):
 
     rows = _run(tmp_path, (ROOT / "scenes" / "wendland-triaxial.toml").read_text())
     shape = triaxial(sp.Rational(1, 2), sp.Integer(1), sp.Integer(2))
-    for r in rows:
-        if r["convention"] == "consistent":
-            k = "xyz".index(r["component"])
-            cart = moment(shape, convention("consistent"), k, k, profile=wendland_c2(), n_u=300, n_phi=128)
-            assert abs(float(r["value"]) - 2 / 3 * cart) < 1e-6, r
+    consistent = [r for r in rows if r["convention"] == "consistent"]
+    assert consistent, rows  # an empty loop would assert nothing
+    for r in consistent:
+        k = "xyz".index(r["component"])
+        cart = moment(shape, convention("consistent"), k, k, profile=wendland_c2(), n_u=300, n_phi=128)
+        assert abs(float(r["value"]) - 2 / 3 * cart) < 1e-6, r
 
 
 def test_only_the_requested_components_are_computed(tmp_path, monkeypatch):
@@ -167,6 +168,7 @@ def test_a_user_profile_equal_to_eq8_reproduces_the_engine(tmp_path):
     rows = _run(tmp_path, 'conventions = ["chain-angular-ratio"]\ncomponents = ["z"]\ndigits = 15\n'
                           '[profile]\nname = "my-cubic"\npieces = [["1 - 1.5*q^2 + 0.75*q^3", "1"], ["0.25*(2 - q)^3", "2"]]\n'
                           '[shape]\npreset = "paper-ellipsoid"\nparameters = { omega = ["0.5", "2"] }\n')
+    assert sorted(r["omega"] for r in rows) == ["0.5", "2"]  # one row per omega: no empty loop
     for r in rows:
         assert r["value"] == value("dvz", r["omega"], convention="chain-angular-ratio", digits=15).value
 
@@ -203,7 +205,9 @@ def test_shipped_ellipsoid_scenes_match_the_python_api(name, tmp_path):
 
     text = (ROOT / "scenes" / f"{name}.toml").read_text()
     scene = scenes.load(str(ROOT / "scenes" / f"{name}.toml"))
-    for r in _run(tmp_path, text):
+    rows = _run(tmp_path, text)
+    assert rows, name  # an empty loop would assert nothing
+    for r in rows:
         expected = value("dv" + r["component"], r["omega"], convention=r["convention"], digits=scene.digits,
                          gamma=scene.gamma)
         assert abs(Fraction(r["value"]) - Fraction(expected.value)) <= Fraction(r["error_bound"]) + Fraction(
