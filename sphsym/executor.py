@@ -24,6 +24,8 @@ from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Executor  # ProcessPoolExecutor (multiprocessing, 30 ms) only in pool()
 from typing import Any
 
+from sphsym.errors import InputError
+
 _PR_SET_PDEATHSIG = 1
 _parent: int | None = None
 
@@ -34,7 +36,7 @@ def _die_with_parent(parent: int) -> None:
     _parent = parent
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
+            import ctypes  # lazy: 3 ms (-X importtime) on every start; only a pool worker asks
 
             libc = ctypes.CDLL(None, use_errno=True)
             libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
@@ -63,8 +65,6 @@ CONNECT_SECONDS = 2.0
 
 def parse_address(text: str, where: str) -> tuple[str, int]:
     """(host, port) of ``text``, which must be tcp://HOST:PORT; InputError naming ``where`` else."""
-    from sphsym.errors import InputError
-
     match = _ADDRESS.fullmatch(text)
     port = int(match.group("port")) if match else 0
     if not match or not 1 <= port <= 65535:
@@ -87,10 +87,6 @@ def scheduler() -> str | None:
 def reachable(address: str) -> None:
     """Refuse, within :data:`CONNECT_SECONDS`, a scheduler whose port does not answer (Dask's own
     client would wait 20 s and then print a traceback from its destructor)."""
-    import socket
-
-    from sphsym.errors import InputError
-
     host, port = parse_address(address, "the scheduler")
     try:
         socket.create_connection((host, port), timeout=CONNECT_SECONDS).close()
@@ -109,11 +105,9 @@ class DaskExecutor(Executor):
     task retried on another worker if its worker is lost."""
 
     def __init__(self, address: str) -> None:
-        from sphsym.errors import InputError
-
         reachable(address)
         try:
-            import distributed
+            import distributed  # lazy and optional: 2.2 s (-X importtime); only --scheduler asks
         except ImportError:
             raise InputError(f"a Dask scheduler is named ({address}) but dask.distributed is not installed; "
                              "install it with: pip install 'sphsym[dask]' (or unset SPHSYM_SCHEDULER)") from None
@@ -143,7 +137,7 @@ def _refused(address: str) -> str | None:
     """Why a tcp://HOST:PORT address refuses a connection, or None: a closed port answers at
     once, so it is told at once instead of after Client's 20 s of retries (a host that does
     not answer is left to Client's own timeout)."""
-    from urllib.parse import urlsplit
+    from urllib.parse import urlsplit  # lazy: 40 ms (-X importtime) on every start; only --scheduler asks
 
     if not address.startswith("tcp://"):
         return None
@@ -169,7 +163,7 @@ def pool(workers: int) -> Executor:
     address = scheduler()
     if address is not None:
         return DaskExecutor(address)
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import ProcessPoolExecutor  # lazy: 39 ms (-X importtime); only pool() asks
 
     class Pool(ProcessPoolExecutor):
         """Leaving its ``with`` block by an exception (the budget ran out, Ctrl-C, a failed task)

@@ -18,6 +18,9 @@ import html
 import re
 from dataclasses import dataclass, field
 
+from sphsym.api.result import html_table, latex_text
+from sphsym.errors import SphsymError
+
 VERDICTS = ("follows", "does-not-follow", "typo", "not-checkable")
 FOLLOWS, DOES_NOT_FOLLOW, TYPO, NOT_CHECKABLE = VERDICTS
 
@@ -71,7 +74,7 @@ class Prose(str):
 
 
 def _is_sympy(x: object) -> bool:
-    import sympy as sp
+    import sympy as sp  # lazy: 1.5 s (-X importtime); the ledger and apps.report import this module without SymPy
 
     return isinstance(x, sp.Basic | sp.MatrixBase)
 
@@ -145,8 +148,6 @@ class Check:
         >>> print(c._repr_latex_())
         $\text{eq16 (Eq. 16)}:\ h_{0}^{2} \omega\quad\text{step: follows; exact: follows}$
         """
-        from sphsym.api.result import latex_text
-
         head = latex_text(f"{self.id} ({self.equation})")
         verdicts = latex_text(f"step: {self.step}; exact: {self.exact}"
                               + ("" if self.crosscheck else "; methods disagree"))
@@ -161,8 +162,6 @@ class Check:
         >>> "&lt;b&gt;" in c._repr_html_() and "<b>" not in c._repr_html_()
         True
         """
-        from sphsym.api.result import html_table
-
         latex = _parsed_latex(self.paper)
         paper = f"\\({html.escape(latex)}\\)" if latex is not None else f"<code>{html.escape(self.paper)}</code>"
         derived = "<br>".join(f"{html.escape(str(k))}: <code>{html.escape(str(v))}</code>" for k, v in self.derived.items())
@@ -184,10 +183,9 @@ _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 def _parsed_latex(text: str) -> str | None:
     """``text`` (SymPy's or the paper's plain notation, sides joined by `` = ``) as LaTeX, parsed by
     the package's safe parser (nothing evaluated); None when a side does not parse."""
-    import sympy as sp
+    import sympy as sp  # lazy: 1.5 s (-X importtime), as above
 
-    from sphsym.errors import SphsymError
-    from sphsym.model.expressions import _LEGENDRE, CONSTANTS, FUNCTIONS, parse
+    from sphsym.model.expressions import _LEGENDRE, CONSTANTS, FUNCTIONS, parse  # lazy: imports SymPy
 
     sides = []
     for side in str(text).split(" = "):
@@ -211,8 +209,6 @@ def expression_latex(text: str) -> str:
     >>> print(expression_latex("h = h_0 (omega sin^2)"))
     \text{h = h\_0 (omega sin}\hat{}\text{2)}
     """
-    from sphsym.api.result import latex_text
-
     body, sep, note = str(text).partition("  [")
     latex = _parsed_latex(body)
     out = latex if latex is not None else latex_text(body)

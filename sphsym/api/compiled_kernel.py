@@ -29,6 +29,7 @@ import numpy as np
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
+from sphsym.derivation.cartesian import gradient, h_cartesian
 from sphsym.model.setting import Setting
 from sphsym.model.symbols import X, h0, q
 
@@ -71,8 +72,6 @@ def _source(setting: Setting, mode: str = "each") -> str:
     """The loop's source.  ``mode="each"``: ``_grad_all(d, h0, out)`` writes grad W of every
     offset into out (N, 3).  ``mode="sum"``: ``_moment_sums(d, h0, out)`` adds
     sum_i d_i^l dW/dx^k(d_i) into out[l, k] (3, 3) in the same pass, with no (N, 3) array."""
-    from sphsym.derivation.cartesian import gradient, h_cartesian
-
     profile, shape, conv = setting.profile, setting.shape, setting.convention
     f = sp.Function("f")
     printer = _Printer({"fully_qualified_modules": True})
@@ -165,8 +164,6 @@ def _owners(subs: list[tuple[sp.Symbol, sp.Expr]], reduced: list[sp.Expr]) -> di
 def _quadratic_form(shape) -> tuple[sp.Expr, sp.Expr] | None:
     """(S^2, P) when (h0/h)^2 = S^2 = P(d)/r^2 with P a quadratic form in x, y, z (an ellipsoid,
     a smoothing tensor: h = h0/|G d_hat|, P = |G d|^2), else None."""
-    from sphsym.derivation.cartesian import h_cartesian
-
     squared = sp.cancel((h0 / h_cartesian(shape)) ** 2)
     form = sp.expand(sp.cancel(squared * (X[0] ** 2 + X[1] ** 2 + X[2] ** 2)))
     if form.free_symbols - set(X) or not form.is_polynomial(*X) or sp.Poly(form, *X).total_degree() != 2:
@@ -207,8 +204,6 @@ def _in_quadratic_form(expr: sp.Expr, form: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
 def _argument(shape) -> sp.Expr:
     """q = r/h(d_hat) in x, y, z, simplified when that is cheap (for an ellipsoid r cancels:
     q = |G d|/h0, one square root, as a hand-written loop has it)."""
-    from sphsym.derivation.cartesian import h_cartesian
-
     argument = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2) / h_cartesian(shape)
     if sp.count_ops(argument) > 80:
         return argument
@@ -218,7 +213,7 @@ def _argument(shape) -> sp.Expr:
 
 def _numba():
     try:
-        import numba
+        import numba  # lazy and optional: 1.0 s (-X importtime); only a compiled gradient needs it
     except ImportError:  # numba is optional: the numpy path answers
         return None
     return numba

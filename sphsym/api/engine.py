@@ -28,15 +28,22 @@ from dataclasses import replace
 from fractions import Fraction
 from functools import lru_cache
 
+import mpmath
 import sympy as sp
+from flint import arb, ctx
 
+from sphsym.derivation import noise, store  # module attributes: read at call time (tests spy on them)
+from sphsym.derivation.integrand import Integrand
 from sphsym.errors import InputError, Unsupported
-from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.estimate import Estimate, from_arb, to_arb
+from sphsym.evaluation.methods import METHODS
 from sphsym.evaluation.precision import GUARD_DIGITS
+from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
+from sphsym.model import inputs
 from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting
 from sphsym.model.shape import h0, phi, sphere, theta
-from sphsym.model.symbols import omega
+from sphsym.model.symbols import omega, u
 
 
 class NotApplicable(Unsupported):
@@ -114,9 +121,6 @@ class Point:
         return self._once(("N",), self._normalisation)
 
     def _normalisation(self) -> Estimate:
-        from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
-        from sphsym.model.symbols import phi, u
-
         conv = self.setting.convention
         if conv.normalised_per_direction:
             return Estimate(Fraction(1), Fraction(0), "exact: kappa m_2 = 1/(4 pi) in every direction", True, "exact")
@@ -134,10 +138,6 @@ class Point:
         return quad_arb(in_u.subs(values), omega, Fraction(1), self.digits)
 
     def _integral(self, k: int, l: int | None) -> Estimate:
-        from sphsym.derivation.store import derive
-        from sphsym.evaluation.methods import METHODS
-        from sphsym.evaluation.quadrature import product_rule_2d, quad_arb
-
         conv, profile = self.setting.convention, self.setting.profile
         if not conv.is_vector_field and l != k:
             raise NotApplicable("not applicable: the reciprocal Jacobian (the printed Eqs. 20-21) gives the diagonal "
@@ -148,13 +148,12 @@ class Point:
                                     "convention)")
             if self.method != "auto":
                 raise Unsupported(f"method {self.method} needs an axisymmetric shape; this one depends on phi (auto)")
-            from sphsym.derivation.integrand import Integrand
 
             angular = Integrand(self.shape, conv, profile).angular(k, l).subs({**self._symbols(), h0: 1})
             if not _nonzero_somewhere(angular) and sp.simplify(angular) == 0:
                 return _exact_zero()
             return product_rule_2d(angular, self.digits - GUARD_DIGITS)
-        d = derive(k, l, conv, self._derive_shape(), profile)
+        d = store.derive(k, l, conv, self._derive_shape(), profile)
         if d.integrand == 0 or (l != k and _odd_in_u(d.integrand)):
             return _exact_zero()  # zero by symmetry, exactly (an off-diagonal or odd moment of an even shape)
         if d.integrand.has(h0) or l != k:  # int grad W scales as 1/h_0: the unit kernel (h_0 = 1) is reported
@@ -182,8 +181,6 @@ class Point:
         return self._once(("J",), self._noise_moment)
 
     def _noise_moment(self) -> Estimate:
-        from sphsym.derivation import noise
-
         iz = noise.contribution(self.shape, self.setting.convention, self.setting.profile)
         if self.family:
             return _theta_integral(iz**2, self.values["omega"], self.digits)
@@ -217,18 +214,12 @@ class Point:
         return self.integral(k, l)
 
     def where(self) -> str:
-        from sphsym.model import inputs
-
         return ", ".join(f"{k} = {inputs.short(v)}" for k, v in self.values.items()) or "this shape"
 
 
 def _pole_at_equator(integrand: sp.Expr) -> bool:
     """True when the u-integrand grows like 1/u at u = 0 (seen: the reciprocal reading of a shape
     with an odd term); then acb.integral would search for minutes before giving up."""
-    import mpmath
-
-    from sphsym.model.symbols import u
-
     f = sp.lambdify(u, integrand, "mpmath")
     with mpmath.workdps(80):
         try:
@@ -260,8 +251,6 @@ def _nonzero_somewhere(angular: sp.Expr) -> bool:
 
 def _odd_in_u(integrand: sp.Expr) -> bool:
     """g(-u) = -g(u) symbolically: its integral over [-1, 1] is exactly zero."""
-    from sphsym.model.symbols import u
-
     return sp.simplify(integrand.subs(u, -u) + integrand) == 0
 
 
@@ -271,31 +260,20 @@ def _exact_zero() -> Estimate:
 
 @lru_cache(maxsize=64)
 def _sphere_integral(profile, conv: Convention, k: int, digits: int) -> Estimate:
-    from sphsym.derivation.store import derive
-    from sphsym.evaluation.methods import METHODS
-
-    return METHODS["auto"](derive(k, k, conv, sphere(), profile), Fraction(1), digits)
+    return METHODS["auto"](store.derive(k, k, conv, sphere(), profile), Fraction(1), digits)
 
 
 @lru_cache(maxsize=64)
 def _sphere_noise_moment(profile, conv: Convention, digits: int) -> Estimate:
-    from sphsym.derivation import noise
-
     return _theta_integral(noise.contribution(sphere(), conv, profile) ** 2, Fraction(1), digits)
 
 
 def _theta_integral(expr: sp.Expr, w: Fraction, digits: int) -> Estimate:
-    from sphsym.evaluation.quadrature import quad_arb
-
     return quad_arb(expr.subs(h0, 1), omega, w, digits, var=theta, interval=(sp.Integer(0), sp.pi))
 
 
 def _sqrt_ratio(a: Estimate, b: Estimate) -> Estimate:
     """sqrt(a/b) as an arb ball from the two balls (rigorous when both are)."""
-    from flint import arb, ctx
-
-    from sphsym.evaluation.estimate import from_arb, to_arb
-
     def ball(e: Estimate) -> arb:
         return to_arb(Fraction(e.mid)) + arb(0, to_arb(Fraction(e.radius)))
 

@@ -40,12 +40,14 @@ from sympy.codegen.cfunctions import expm1
 
 from sphsym.api.compiled_kernel import _argument
 from sphsym.api.export_languages import G_NAMES, OFFSETS, TABLE, TEST_G, Lowered, Routine, _Constants
-from sphsym.derivation.cartesian import gradient, value
-from sphsym.errors import InputError
+from sphsym.api.particles import APPLICABLE, kernel_for
+from sphsym.api.verdict import check_setting
+from sphsym.derivation.cartesian import gradient, h_cartesian, value
+from sphsym.errors import InputError, SphsymError
 from sphsym.model.conventions import Convention
 from sphsym.model.profile import KernelProfile
 from sphsym.model.setting import Setting
-from sphsym.model.shape import UNIT, Shape
+from sphsym.model.shape import UNIT, Shape, sphere
 from sphsym.model.symbols import X, h0, phi, q, theta
 from sphsym.version import __version__, source_commit
 
@@ -197,7 +199,6 @@ def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
     """w(d, h0) and grad w(d, h0) of a setting whose shape has no free parameter left."""
     shape, conv, profile = _as_quadratic_form(setting.shape), setting.convention, setting.profile
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
-    from sphsym.derivation.cartesian import h_cartesian
 
     argument = rr / h_cartesian(shape)
     w = _tidy(_abstract(value(shape, conv, profile), argument))
@@ -286,9 +287,6 @@ def _verdict_lines(setting: Setting, values: dict[str, Fraction] | None = None) 
     """The :class:`~sphsym.api.verdict.KernelVerdict` of the exported setting in the header, or why it
     is not given.  The tensor form's verdict is that of the sphere under chain-det-full: y = G x maps
     W = det G kappa f(|G x|) to kappa f(|y|)."""
-    from sphsym.api.verdict import check_setting
-    from sphsym.errors import SphsymError
-
     try:
         v = check_setting(setting, dict(values or {}), digits=6, lattices=())
     except (SphsymError, ArithmeticError, ValueError) as exc:
@@ -300,8 +298,6 @@ def _verdict_lines(setting: Setting, values: dict[str, Fraction] | None = None) 
 
 def _fixed_setting(setting: Setting, values: dict[str, Fraction]) -> Setting:
     """The setting with its shape's parameters given (the paper's family at omega); chain only."""
-    from sphsym.api.particles import APPLICABLE, kernel_for
-
     if setting.convention not in APPLICABLE:
         raise InputError(f"convention {setting.convention.name} cannot be exported: the reciprocal-Jacobian "
                          f"gradient is not a vector field; accepted: {', '.join(c.code for c in APPLICABLE)}")
@@ -356,8 +352,6 @@ def export_kernel(setting: Setting, lang: str, *, tensor: bool = False, values: 
 
 
 def _sphere():
-    from sphsym.model.shape import sphere
-
     return sphere()
 
 

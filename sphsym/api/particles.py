@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -31,9 +32,11 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 import sympy as sp
+from numpy.lib import format as npy
 from scipy.spatial import cKDTree
 
 import sphsym.deadline as deadline
+from sphsym.api.compiled_kernel import gradients, moment_sums, with_profile
 from sphsym.api.lattices import LATTICES, points
 from sphsym.api.values import value
 from sphsym.derivation.cartesian import gradient, h_cartesian
@@ -42,7 +45,7 @@ from sphsym.executor import distributed, pool
 from sphsym.model import inputs
 from sphsym.model.conventions import ALL, Convention, parse
 from sphsym.model.profile import monaghan_lattanzio, q
-from sphsym.model.setting import DEFAULT_GAMMA, Setting, profile_of
+from sphsym.model.setting import DEFAULT_GAMMA, FAMILIES, Setting, make_setting, profile_of, shape_of
 from sphsym.model.shape import AXIS_INDEX, h0, paper_ellipsoid
 from sphsym.model.symbols import X, phi, theta
 
@@ -89,8 +92,6 @@ class Kernel:
         (:mod:`sphsym.api.compiled_kernel`, numba: about 10x the numpy path); small ones
         through numpy, where a compilation (about half a second) would not pay."""
         if len(d) >= COMPILED_FROM:
-            from sphsym.api.compiled_kernel import gradients
-
             out = gradients(self.setting, d, h)
             if out is not None:
                 return out[:, k]
@@ -98,8 +99,6 @@ class Kernel:
 
     def grads(self, d: np.ndarray, h: float) -> np.ndarray:
         """All three components at once, (N, 3): one pass of the compiled loop."""
-        from sphsym.api.compiled_kernel import gradients
-
         out = gradients(self.setting, d, h)
         return out if out is not None else np.stack([_compiled(self.setting, k)(d, h) for k in range(3)], axis=1)
 
@@ -153,7 +152,6 @@ def _compiled(setting: Setting, k: int):
     profile, shape, conv = setting.profile, setting.shape, setting.convention
     grad = gradient(shape, conv, k, profile)
     f = sp.Function("f")
-    from sphsym.api.compiled_kernel import with_profile
 
     pieces = [sp.lambdify((*X, h0), with_profile(grad, f, poly, dpoly), "numpy", cse=True)
               for poly, dpoly, _ in profile.evaluation_pieces]
@@ -208,7 +206,6 @@ def momentum_sum(d: np.ndarray, ker: Kernel, axis: str, h: float) -> float:
     """(gamma - 1) sum_j d^k dW/dx^k(d_j) with C^k = 1, u_i = 0, unit volume per particle."""
     k = AXIS_INDEX[axis]
     if len(d) >= COMPILED_FROM:  # the fused loop: sum d^k dW/dx^k in one pass, no gradient array
-        from sphsym.api.compiled_kernel import moment_sums
 
         m = moment_sums(ker.setting, d, h)
         if m is not None:
@@ -420,9 +417,6 @@ def kernel_gradient(*, profile: object = None, shape: object = None, convention:
     >>> bool(g[0, 0] < 0 and g[0, 1] == 0.0)
     True
     """
-    from sphsym.api.compiled_kernel import gradients
-    from sphsym.model.setting import FAMILIES, make_setting, shape_of
-
     if setting is not None:
         if profile is not None or shape is not None or convention is not None:
             raise InputError("give setting= or profile/shape/convention, not both (the setting carries them)")
@@ -524,8 +518,6 @@ def _check_npy_header(path: str, size: int) -> None:
     """Refuse a .npy by its header, before numpy allocates what the header claims (a forged
     shape (2**40, 3) asked for 24 TiB): N x 3 numbers, 1 <= N <= MAX_POSITIONS, and no more
     data claimed than the file holds."""
-    from numpy.lib import format as npy
-
     with open(path, "rb") as fh:
         version = npy.read_magic(fh)
         if version == (1, 0):
@@ -545,9 +537,6 @@ def read_positions(path: str) -> np.ndarray:
     """An N x 3 array of particle positions at unit number density from ``.npy`` (no pickles)
     or ``.csv`` (three numbers per line, ``#`` comments); refused unless a regular file of at most
     :data:`MAX_POSITION_BYTES` bytes holding finite numbers."""
-    import os
-    import stat
-
     try:
         st = os.stat(path)
     except OSError as exc:

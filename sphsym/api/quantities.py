@@ -21,7 +21,8 @@ from sphsym.api.engine import Point
 from sphsym.derivation.store import Derivation, derive, trusted
 from sphsym.derivation.twobody import VARIANTS, coefficient
 from sphsym.errors import InputError, Unsupported
-from sphsym.evaluation.estimate import Estimate
+from sphsym.evaluation.backends import compile_expr
+from sphsym.evaluation.estimate import Estimate, from_arb
 from sphsym.evaluation.methods import METHODS
 from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting
@@ -122,8 +123,6 @@ def _pair_term(variant: str) -> Callable[[Point], Estimate]:
         if c.is_Rational:
             return Estimate(Fraction(int(c.p), int(c.q)), Fraction(0), "exact rational (SymPy)", True, "exact")
         # A profile with transcendental moments (the truncated Gaussian): the closed form in arb.
-        from sphsym.evaluation.backends import compile_expr
-        from sphsym.evaluation.estimate import from_arb
 
         with ctx.workdps(at.digits + 20):
             return from_arb(compile_expr(c, (), "arb")(), "closed form (SymPy), arb")

@@ -34,6 +34,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from sphsym.api.consistency import verdict
+from sphsym.api.engine import Point
 from sphsym.api.lattices import points
 from sphsym.api.particles import centre_for, kernel_for, neighbours
 from sphsym.api.user_kernel import UserKernel, continuum_moments
@@ -306,9 +308,6 @@ def check_setting(setting: Setting, values: dict[str, Fraction] | None = None, *
     >>> check_setting(make_setting(convention="chain-det-full"), {"omega": Fraction(2)}, lattices=()).summary
     'works'
     """
-    from sphsym.api.consistency import verdict
-    from sphsym.api.engine import Point
-
     values = dict(values or {})
     where = ", ".join(f"{k} = {v}" for k, v in values.items()) or "fixed shape"
     label = f"{setting.describe()} ({where})"

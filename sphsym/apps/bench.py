@@ -14,7 +14,7 @@ from sphsym.errors import InputError
 
 def load() -> ModuleType:
     try:
-        from sphsym.benchmarks import speed
+        from sphsym.benchmarks import speed  # lazy: present in a source checkout only (the ImportError below)
     except ImportError:
         raise InputError("the benchmarks package is not installed; sphsym bench runs from a source checkout "
                          "(git clone, then pip install -e .)") from None

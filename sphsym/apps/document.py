@@ -16,6 +16,7 @@ import shutil
 import subprocess
 import tempfile
 from functools import lru_cache
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import sympy as sp
@@ -43,6 +44,7 @@ from sphsym.derivations._helpers import evaluated
 from sphsym.derivations.section3 import ROOT_X as PRINTED_ROOT_X
 from sphsym.derivations.section3 import ROOT_Z as PRINTED_ROOT_Z
 from sphsym.errors import SphsymError
+from sphsym.ledger.run import SECTIONS
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.setting import DEFAULT_GAMMA
 from sphsym.version import __version__
@@ -64,8 +66,6 @@ _PLAIN_NAME = PLAIN_NAME
 @lru_cache(maxsize=1)  # derived_forms simplifies: once per process for the report and show
 def forms() -> tuple[dict[str, sp.Basic], dict[str, dict[str, sp.Basic]]]:
     """Printed equations and engine-derived forms by ledger id, from ``derivations/``."""
-    from sphsym.ledger.run import SECTIONS
-
     printed: dict[str, sp.Basic] = {}
     derived: dict[str, dict[str, sp.Basic]] = {}
     for name in SECTIONS:
@@ -273,8 +273,6 @@ def stamp(text: str) -> str:
 
 
 def _versions() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
     out = []
     for name in ("sympy", "mpmath", "python-flint", "numpy", "scipy"):
         try:

@@ -26,7 +26,7 @@ from sphsym.model.setting import DEFAULT_GAMMA
 from sphsym.model.symbols import omega as omega_symbol
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure as MplFigure
+    from matplotlib.figure import Figure as MplFigure  # for the annotations only: no import at run time
 
 #: The paper's Fig. 1 and 2 setting.
 GAMMA = sp.Rational(DEFAULT_GAMMA.numerator, DEFAULT_GAMMA.denominator)  # the paper's, as Figs. 1-2 use it
@@ -61,10 +61,10 @@ def _save_one(fig, path: Path) -> None:
 
 
 def _pyplot():
-    import matplotlib
+    import matplotlib  # lazy: pyplot costs 2.0 s (-X importtime); sphsym.run_scene and the tables import this module
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # (the same: after the backend is chosen)
 
     plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "sphsym"})
     return plt
@@ -178,7 +178,7 @@ def wide(folder: Path) -> Figure:
         ax.set_yscale("symlog", linthresh=1.0)
         # Plain numbers near zero (-1, 0, 1, 10), powers of ten only beyond: "10^0" and "-10^0"
         # beside "0" were hard to read.
-        from matplotlib.ticker import FuncFormatter
+        from matplotlib.ticker import FuncFormatter  # lazy: matplotlib, as _pyplot
 
         ax.yaxis.set_major_formatter(FuncFormatter(
             lambda y, _: f"{y:g}" if abs(y) < 100 else rf"$\pm 10^{{{round(np.log10(abs(y)))}}}$".replace(
@@ -359,7 +359,7 @@ def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
     >>> len(figure_of_rows(rows, "omega", "dv").axes)
     1
     """
-    import matplotlib
+    import matplotlib  # lazy: matplotlib, as _pyplot
     from matplotlib.figure import Figure as MplFigure
 
     with matplotlib.rc_context({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3}):

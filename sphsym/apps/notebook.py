@@ -10,6 +10,7 @@ Figure that Jupyter shows inline.
 from __future__ import annotations
 
 import html
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -19,10 +20,11 @@ from typing import TYPE_CHECKING
 from sphsym.api import Estimate
 from sphsym.api.result import html_number, html_table
 from sphsym.apps import scenes
+from sphsym.apps.figures import figure_of_rows
 from sphsym.errors import InputError
 
 if TYPE_CHECKING:
-    import pandas
+    import pandas  # for the annotations only: no import at run time
     from matplotlib.figure import Figure
 
 #: Rows shown by :meth:`SceneResult._repr_html_` (the DataFrame has them all).
@@ -139,7 +141,7 @@ class SceneResult:
         [-0.666667, -0.666667, -0.666667, -0.666667]
         """
         try:
-            import pandas as pd
+            import pandas as pd  # lazy and optional: 1.8 s (-X importtime); only to_pandas() needs it
         except ImportError:
             raise InputError(PANDAS_MISSING) from None
         return pd.DataFrame([r.as_dict() for r in self.rows])
@@ -178,8 +180,6 @@ class SceneResult:
         >>> sphsym.run_scene(scene).figure().axes[0].get_xlabel()  # doctest: +SKIP
         'omega'
         """
-        from sphsym.apps.figures import figure_of_rows
-
         params = list(self.scene.grid[0])
         axis = axis if axis is not None else scenes.figure_axis(self.scene)
         if axis is None:
@@ -196,8 +196,6 @@ class SceneResult:
 def _inline_display(kind: type) -> None:
     """Inside IPython, let a Figure made without pyplot show as a PNG (as ``%matplotlib inline``
     does for pyplot's); a formatter the user registered is kept."""
-    import sys
-
     ipython = sys.modules.get("IPython")
     shell = ipython.get_ipython() if ipython is not None else None
     if shell is None:
@@ -208,7 +206,7 @@ def _inline_display(kind: type) -> None:
     try:
         png.lookup_by_type(kind)
     except KeyError:
-        from IPython.core.pylabtools import print_figure
+        from IPython.core.pylabtools import print_figure  # optional: inside IPython only
 
         png.for_type(kind, lambda fig: print_figure(fig, "png"))
 

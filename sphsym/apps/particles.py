@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from sphsym.api.particles import *  # noqa: F403 - the public names of the computation
 from sphsym.api.particles import __all__ as _computed
+from sphsym.apps.tables import commented_csv
 
 
 def order_text(axis_entry: dict) -> str:
@@ -40,8 +41,6 @@ def readme_block(summary: dict) -> str:
 
 
 def csv_text(rows: list[dict], meta: dict) -> str:
-    from sphsym.apps.tables import commented_csv
-
     return commented_csv(meta, list(rows[0]) if rows else [], [list(r.values()) for r in rows])
 
 

@@ -14,10 +14,12 @@ from __future__ import annotations
 from fractions import Fraction
 
 from sphsym.apps.scenes import Scene, compute
+from sphsym.apps.tables import commented_csv
 from sphsym.executor import pool
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES
 from sphsym.model.setting import DEFAULT_GAMMA
+from sphsym.version import __version__
 
 OMEGAS = (Fraction(1, 2), Fraction(2))
 #: The paper's quantities (the consistency moments of check-kernel are profile-free by construction).
@@ -80,9 +82,6 @@ def summary(rows: list[dict]) -> dict[str, str]:
 
 
 def csv_text(rows: list[dict], command: str) -> str:
-    from sphsym.apps.tables import commented_csv
-    from sphsym.version import __version__
-
     meta = {"generator": f"sphsym {__version__}", "command": command,
             "profiles": ", ".join(PROFILES), "digits": str(DIGITS),
             "verdict": "independent when the certified intervals of every profile share a point",

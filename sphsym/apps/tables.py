@@ -27,16 +27,19 @@ from decimal import Decimal
 from fractions import Fraction
 
 import mpmath
+import sympy as sp
 
 import sphsym.deadline as deadline
 from sphsym.api import round_significant, round_up, rounds_uniquely
+from sphsym.api.analysis import limits, roots
 from sphsym.api.quantities import QUANTITIES, quantity
 from sphsym.api.result import Result
 from sphsym.api.values import certified_values, value
 from sphsym.errors import SphsymError
 from sphsym.executor import distributed, pool
-from sphsym.model import inputs
+from sphsym.model import conventions, inputs
 from sphsym.model.conventions import parse
+from sphsym.model.profile import monaghan_lattanzio
 from sphsym.model.setting import DEFAULT_GAMMA, Setting
 from sphsym.progress import Progress
 from sphsym.version import __version__
@@ -164,8 +167,6 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
 
 def _metadata(rows: list[list[str]], conventions: list[str], gamma: str, digits: int, command: str | None,
               quantities: list[str], setting: Setting | None = None) -> dict:
-    from sphsym.model.profile import monaghan_lattanzio
-
     body = "\n".join(",".join(r) for r in rows).encode()
     return {
         "generator": f"sphsym {__version__}",
@@ -246,16 +247,11 @@ def _cell(value: object) -> object:
 def roots_and_limits(digits: int = 100) -> str:
     """Every convention's roots of dvx and dvz (arb-certified) and their limits as omega -> 0
     and oo (exact, from SymPy; finite ones also to ``digits`` digits), as JSON."""
-    import sympy as sp
-
-    from sphsym.api.analysis import limits, roots
-    from sphsym.model.conventions import ALL
-
     out: dict = {"metadata": {"generator": f"sphsym {__version__}", "gamma": str(DEFAULT_GAMMA), "digits": str(digits),
                               "roots": "arb sign scan on 1e-6..1e6, arb bisection; value +/- error_bound",
                               "limits": "of the integral without (gamma - 1): exact (SymPy), leading term when "
                                         "divergent"}, "conventions": {}}
-    for conv in ALL:
+    for conv in conventions.ALL:  # read at call time (a test narrows the registry)
         entry: dict = {"preset": conv.name, "roots": {}, "limits": {}}
         for name in ("dvx", "dvz"):
             entry["roots"][name] = [r.as_dict() for r in roots(name, conv, digits)]

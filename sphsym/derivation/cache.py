@@ -61,6 +61,7 @@ from typing import Any, TypeVar
 
 from sphsym.errors import InputError
 from sphsym.model.inputs import printable
+from sphsym.version import __version__
 
 # serial (SymPy) is imported where entries are encoded or decoded: the plain-data entries
 # below are read by the fast command-line path without SymPy.
@@ -249,8 +250,8 @@ def _library_versions(names: tuple[str, ...]) -> dict[str, str]:
                 found[name] = parts.group(2) if suffix == ".dist-info" else None
     asked = [n for n, v in found.items() if v is None]
     if asked:
-        from importlib.metadata import PackageNotFoundError
-        from importlib.metadata import version as metadata_version
+        from importlib.metadata import PackageNotFoundError  # lazy: 50 ms (-X importtime) at every start
+        from importlib.metadata import version as metadata_version  # (the same module)
 
         for n in asked:
             try:
@@ -278,8 +279,6 @@ def _source_hash(parts: tuple[str, ...], root: Path) -> str:
 
 def full_key(namespace: str, *parts: Any) -> str:
     """SHA-256 over the namespace, the package version, the engine's source and the inputs."""
-    from sphsym.version import __version__
-
     h = hashlib.sha256()
     for item in (namespace, __version__, source_hash(), *parts):
         h.update(_text(item).encode())
@@ -290,7 +289,7 @@ def full_key(namespace: str, *parts: Any) -> str:
 def _text(item: Any) -> str:
     """srepr for a SymPy object (SymPy imported only then), repr for anything else."""
     if type(item).__module__.split(".")[0] == "sympy":
-        import sympy as sp
+        import sympy as sp  # lazy: 1.5 s (-X importtime); the command line's stored programs need none
 
         if isinstance(item, sp.Basic):
             return sp.srepr(item)
@@ -338,7 +337,7 @@ def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None
             raise LookupError
         if types is None:
             return record["value"]
-        from sphsym.derivation.serial import decode
+        from sphsym.derivation.serial import decode  # lazy: serial imports SymPy (1.5 s)
 
         return decode(record["value"], types=types)
     except (ValueError, KeyError, RecursionError):  # serial.Undecodable is a ValueError
@@ -346,10 +345,8 @@ def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None
 
 
 def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any, *, plain: bool = False) -> None:
-    from sphsym.version import __version__
-
     if not plain:
-        from sphsym.derivation.serial import encode
+        from sphsym.derivation.serial import encode  # lazy: serial imports SymPy (1.5 s)
 
         value = encode(value)
     payload = json.dumps({"key": full, "version": __version__, "value": value},
@@ -442,7 +439,7 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
     value = build()
     _verified.add(full)  # built here: nothing to check
     _derived_here.add(full)
-    from sphsym.derivation.serial import Unencodable
+    from sphsym.derivation.serial import Unencodable  # lazy: serial imports SymPy (1.5 s)
 
     try:
         _write(folder, path, secret, full, value)

@@ -48,8 +48,8 @@ def keep(derivation: Any) -> None:
     ef = derivation.elementary
     if ef is None or ef.pole:
         return
-    from sphsym.derivation.serial import Unencodable, encode
-    from sphsym.model.symbols import u
+    from sphsym.derivation.serial import Unencodable, encode  # lazy: serial and symbols import SymPy (1.5 s,
+    from sphsym.model.symbols import u  # -X importtime); the command line's stored programs are read without it
 
     try:
         data = {"tree": encode(ef.expr)["sympy"], "parameter": ef.param.name, "kind": ef.basis.kind,

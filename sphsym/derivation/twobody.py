@@ -29,6 +29,7 @@ import sympy as sp
 from sphsym.errors import InputError, Unsupported
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
 from sphsym.model.symbols import h0
+from sphsym.model.symbols import q as qsym
 
 G = sp.symbols("G_x G_y G_z", real=True)
 X = sp.symbols("X_x X_y X_z", real=True)  # the unit vector x_hat as three Cartesian numbers
@@ -103,8 +104,6 @@ def coefficient(variant: str, profile: KernelProfile | None = None) -> Coefficie
 
 def _profile_numpy(profile: KernelProfile):
     """f(q) and f'(q) as numpy functions, from the profile's own pieces (not retyped)."""
-    from sphsym.model.symbols import q as qsym
-
     pieces = [(sp.lambdify(qsym, p, "numpy"), sp.lambdify(qsym, sp.diff(p, qsym), "numpy"), float(end))
               for p, end in profile.pieces]
 

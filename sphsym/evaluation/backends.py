@@ -36,7 +36,7 @@ Node = Callable[[Env], Any]
 
 def _scipy_special():
     """scipy.special, imported when a double-precision 2F1 or erf is first evaluated (0.14 s of import)."""
-    import scipy.special
+    import scipy.special  # lazy: 0.14-1.2 s (-X importtime); only a double-precision 2F1 or erf needs it
 
     return scipy.special
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from flint import arb, fmpq
+from flint import arb, ctx, fmpq
 
 
 def _branches(s: arb, coefficient: Callable[[int], fmpq], above: Callable, below: Callable) -> arb:
@@ -38,8 +38,6 @@ def arb_atan_ratio(s: arb) -> arb:
 
 def _series(t: arb, size: arb, coefficient: Callable[[int], fmpq]) -> arb:
     """sum_k c_k (-t)^k with |c_k| <= 1/(2k+1), and its tail as a ball (|t| < 2^-8)."""
-    from flint import ctx
-
     if size == 0:
         return arb(1)
     n = int(ctx.prec / max(1.0, -float(size.log().mid()) / math.log(2))) + 2

@@ -12,7 +12,7 @@ Nothing here reads the caller's global mpmath or arb precision.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from decimal import Decimal
+from decimal import Context, Decimal
 from fractions import Fraction
 from functools import lru_cache
 from typing import Any
@@ -103,7 +103,7 @@ def exact(x: object) -> Fraction:
     if isinstance(x, int | float):
         return Fraction(x)
     if type(x).__module__.startswith("mpmath"):  # mpmath is imported only by those who made one
-        import mpmath
+        import mpmath  # lazy: 0.2 s (-X importtime); the command line's first value makes no mpf
 
         if not mpmath.isfinite(x):
             raise ArithmeticError(f"{x} is not a finite number")
@@ -240,8 +240,6 @@ def _decimal(n: int, exponent: int) -> Decimal:
     """n * 10**exponent as an exact Decimal.  Decimal(int) reads the integer's digits directly
     (no str(), so Python's 4300-digit limit on int-to-str does not apply), and scaleb is exact
     in a context as wide as n."""
-    from decimal import Context
-
     return Decimal(n).scaleb(exponent, context=Context(prec=max(28, n.bit_length() // 3 + 10)))
 
 

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from flint import arb, ctx
 
+from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import exact, to_arb
 
 PIECES = 64
@@ -220,7 +221,7 @@ def _kernels() -> tuple[Callable, Callable] | None:
     if _KERNELS:
         return _KERNELS[0]
     try:
-        import numba
+        import numba  # lazy and optional: 1.0 s (-X importtime); only the double path's first call needs it
     except ImportError:
         _KERNELS.append(None)
         return None
@@ -299,8 +300,6 @@ def _kernels() -> tuple[Callable, Callable] | None:
 def for_form(cf: Any, ef: Any) -> Piecewise:
     """The piecewise fit of a closed form: its elementary form A + B L(s) in arb, the 2F1 form
     within 1/8 of omega = 1 where A and B have a pole that cancels."""
-    from sphsym.evaluation.closed import compiled
-
     fe = compiled(ef.expr, (ef.param,), "arb")
     f2 = compiled(cf.expr, (cf.param,), "arb")
 

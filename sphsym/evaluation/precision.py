@@ -16,6 +16,7 @@ from typing import Any
 import sphsym.deadline as deadline
 from sphsym.errors import NotCertified
 from sphsym.evaluation.estimate import Estimate, from_arb, radius_of
+from sphsym.model import inputs
 
 #: Guard digits every integral is evaluated with beyond what its caller prints (the engine, the lean
 #: and fast plans, scenes): ratios of integrals combine balls exactly, so nothing adds its own.
@@ -31,8 +32,6 @@ def certified_form(at: Callable[[int], Any], kind: str, omega: Fraction, digits:
                    max_bits: int | None = None) -> Estimate:
     """A closed form's ball ``at(prec)`` certified to ``digits`` digits, as an Estimate: the one
     path from a compiled closed form (SymPy's or a stored program) to a certified value."""
-    from sphsym.model import inputs
-
     ball, status = certify(at, digits=digits, absolute=absolute, cap_bits=max_bits,
                            what=lambda: f"closed form at omega = {inputs.short(omega)}")
     suffix = " (absolute bound)" if status == "absolute" else ""

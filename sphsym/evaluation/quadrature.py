@@ -10,15 +10,19 @@ from collections.abc import Callable
 from fractions import Fraction
 
 import mpmath
+import numpy as np
 import sympy as sp
 from flint import acb, arb, ctx
 
 import sphsym.deadline as deadline
+from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath, to_arb
 from sphsym.evaluation.precision import bits, certify
 from sphsym.model import inputs
+from sphsym.model.symbols import phi as _phi
+from sphsym.model.symbols import theta as _theta
 from sphsym.model.symbols import u
 
 
@@ -82,7 +86,6 @@ def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int,
     """
     stray = integrand.free_symbols - {var, param}
     if stray:  # a symbol left unbound would reach acb.integral as a KeyError inside its callback
-        from sphsym.errors import Unsupported
 
         raise Unsupported(f"the integrand still depends on {', '.join(sorted(map(str, stray)))}; give those "
                           "parameters values")
@@ -133,8 +136,6 @@ def sphere_product_rule(n_u: int = 96, n_phi: int = 64):
     """(theta, phi, weights) grids for int over the unit sphere of f(theta, phi) dOmega:
     Gauss-Legendre in u = cos(theta) times midpoints in phi (spectral for smooth periodic f).
     Double precision; its error is estimated by the caller (halving the grid)."""
-    import numpy as np
-
     gu, wu = np.polynomial.legendre.leggauss(n_u)
     ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
     T, P = np.meshgrid(np.arccos(gu), ph, indexing="ij")
@@ -163,12 +164,6 @@ def product_rule_2d(angular: sp.Expr, digits: int) -> Estimate:
     ``rigorous=False``), plus the double rounding of the sum.  When even the finest grid
     does not reach the digits, :class:`~sphsym.errors.NotCertified` says how many it gives.
     """
-    import numpy as np
-
-    from sphsym.errors import NotCertified
-    from sphsym.model.symbols import phi as _phi
-    from sphsym.model.symbols import theta as _theta
-
     if digits > DOUBLE_DIGITS:  # refused before any work: double precision cannot give them
         raise NotCertified(f"the 2-D product rule is in double precision: at most {DOUBLE_DIGITS} digits for a "
                            f"phi-dependent shape, not {digits}; ask for {DOUBLE_DIGITS} digits or fewer")

@@ -4,12 +4,16 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from fractions import Fraction
 
 import sympy as sp
 
 from sphsym.derivation.closedform import ClosedForm, ElementaryForm
+from sphsym.derivation.serial import Unencodable, encode
 from sphsym.derivation.store import set_verifier
-from sphsym.model.symbols import omega
+from sphsym.evaluation.closed import compiled
+from sphsym.evaluation.program import ProgramError, build_integrand, disagreement
+from sphsym.model.symbols import omega, u
 
 
 def disagreement_of_derivation(value: object, *, paper: bool, unit: bool) -> str | None:
@@ -23,12 +27,6 @@ def disagreement_of_derivation(value: object, *, paper: bool, unit: bool) -> str
     integrand there; that integrand is even in u, so [0, 1] is integrated and doubled.
     A value of the wrong shape is a miss.
     """
-    from fractions import Fraction
-
-    from sphsym.evaluation.closed import compiled
-    from sphsym.evaluation.program import disagreement
-    from sphsym.model.symbols import u
-
     if not (isinstance(value, tuple) and len(value) == 3 and isinstance(value[0], sp.Expr)
             and isinstance(value[1], ClosedForm | None) and isinstance(value[2], ElementaryForm | None)
             and (value[1] is not None or value[2] is None)):
@@ -49,11 +47,6 @@ def _integrand_program(integrand: sp.Expr) -> Callable:
     """The integrand for acb.integral: the plain-data program the command line's path also
     integrates (u-free parts evaluated once per omega: 5-10x faster than the backends'
     compiled expression), else, for what that program does not know, the compiled expression."""
-    from sphsym.derivation.serial import Unencodable, encode
-    from sphsym.evaluation.closed import compiled
-    from sphsym.evaluation.program import ProgramError, build_integrand
-    from sphsym.model.symbols import u
-
     try:
         return build_integrand(encode(integrand)["sympy"], u.name, omega.name)
     except (Unencodable, ProgramError):

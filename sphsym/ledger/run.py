@@ -8,12 +8,16 @@ moves a verdict fails ``sphsym check``.
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import tomllib
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
+import sphsym.derivations as derivations
 from sphsym.api.checks import Check
+from sphsym.derivation.cache import source_hash
+from sphsym.executor import pool
 from sphsym.progress import Progress
 
 SECTIONS = ("sphsym.derivations.section2", "sphsym.derivations.section3", "sphsym.derivations.section4",
@@ -21,8 +25,6 @@ SECTIONS = ("sphsym.derivations.section2", "sphsym.derivations.section3", "sphsy
 
 
 def ledger_path() -> Path:
-    import sphsym.derivations as derivations
-
     return Path(derivations.__file__).with_name("ledger.toml")
 
 
@@ -54,10 +56,6 @@ def check_factories() -> list[tuple[str, Callable[[], Iterable[Check]]]]:
 def _inputs_hash() -> str:
     """What a group of checks depends on: derivations/, the whole package and the libraries
     (kept for callers that key their own results by it; the groups themselves are not cached)."""
-    import hashlib
-
-    from sphsym.derivation.cache import source_hash
-
     h = hashlib.sha256()
     for path in sorted(ledger_path().parent.glob("*.py")):
         h.update(path.name.encode() + path.read_bytes())
@@ -85,8 +83,6 @@ def _group(name: str) -> tuple[str, list[Check]]:
 
 def _compute(names: list[str], workers: int, progress: bool | None) -> None:
     """Fill _COMPUTED for ``names`` on ``workers`` processes (the package's pool), the longest first."""
-    from sphsym.executor import pool
-
     order = sorted(names, key=lambda n: -_COST.get(n, 0))
     with Progress(len(order), "check", show=progress) as bar, pool(min(workers, len(order))) as executor:
         for i, (name, group) in enumerate(executor.map(_group, order), 1):

@@ -83,7 +83,7 @@ def exact(value: object, what: str) -> Fraction:
             raise InputError(f"{what} = {value} is not finite; give a positive finite number")
         return Fraction(value)
     if type(value).__module__.startswith("mpmath"):  # imported only by those who made an mpf
-        import mpmath
+        import mpmath  # lazy: 0.2 s (-X importtime); parsing a number needs none
 
         if not isinstance(value, mpmath.mpf):
             raise InputError(f"{what} has type {type(value).__name__}; give a str, int, float, Fraction, Decimal or "

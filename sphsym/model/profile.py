@@ -10,8 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
+import flint
+import numpy as np
 import sympy as sp
+from sympy.polys.polyerrors import BasePolynomialError
 
+from sphsym.errors import InputError
+from sphsym.model.expressions import parse
 from sphsym.model.symbols import q
 
 
@@ -103,8 +108,6 @@ def stable_form(poly: sp.Expr, lower: sp.Rational, upper: sp.Rational) -> sp.Exp
     The shifted variable is kept unevaluated, so no printer distributes a coefficient over it:
     the Wendland functions are then a power of (2 - q) times a well-conditioned factor, the quintic
     spline's middle piece (an irreducible quartic) a Horner form in 2 - q."""
-    import numpy as np
-
     poly = sp.expand(poly)
     if poly.is_number:
         return poly
@@ -250,8 +253,6 @@ def _needs(e: sp.Expr, arg: sp.Expr, need: str, lower: sp.Rational, upper: sp.Ra
 
 def _proof_failure(arg: sp.Expr, need: str, lower: sp.Rational, upper: sp.Rational) -> str | None:
     """None if ``arg`` is proven nonzero (positive) on [lower, upper]; else where it fails."""
-    from sympy.polys.polyerrors import BasePolynomialError
-
     try:
         poly = sp.Poly(arg, q, domain="QQ")
     except BasePolynomialError:  # not a polynomial with rational coefficients: interval arithmetic
@@ -271,8 +272,6 @@ def _proof_failure(arg: sp.Expr, need: str, lower: sp.Rational, upper: sp.Ration
 def _arb_failure(arg: sp.Expr, need: str, lower: sp.Rational, upper: sp.Rational) -> str | None:
     """Interval arithmetic (arb balls) over bisected subintervals of [lower, upper]: None when
     every subinterval's enclosure of ``arg`` excludes 0 (lies above 0 for "positive")."""
-    import flint
-
     todo = [(flint.fmpq(int(lower.p), int(lower.q)), flint.fmpq(int(upper.p), int(upper.q)))]
     steps, smallest = 0, (todo[0][1] - todo[0][0]) / 2**12
     while todo:
@@ -298,8 +297,6 @@ _ARB_FUNCTIONS = {sp.exp: "exp", sp.log: "log", sp.sin: "sin", sp.cos: "cos", sp
 
 def _arb_eval(e: sp.Expr, ball):  # noqa: ANN001, ANN202 -- flint.arb in and out (flint ships no type hints)
     """An arb enclosure of ``e`` for q in ``ball``, or None for an operation it does not know."""
-    import flint
-
     if e == q:
         return ball
     if e.is_Rational:
@@ -342,9 +339,6 @@ def from_pieces(name: str, pieces: list[tuple[str, str]]) -> KernelProfile:
     it is continuous, vanishes at the edge of its support
     (compact support) and has a positive normalisation integral.
     """
-    from sphsym.errors import InputError
-    from sphsym.model.expressions import parse
-
     if not isinstance(pieces, (list, tuple)) or not pieces or len(pieces) > 16:
         raise InputError(f"profile {name}: give 1..16 pieces as [expression in q, upper end]")
     out, last = [], sp.Integer(0)

@@ -35,7 +35,7 @@ from sphsym.model.conventions import Convention
 from sphsym.model.conventions import parse as parse_convention
 
 if TYPE_CHECKING:
-    from sphsym.model.shape import Shape
+    from sphsym.model.shape import Shape  # for the annotations only: no import at run time
 
 #: Defaults of every command and function: the paper's own setting (Eq. 8 profile, the
 #: ellipsoid of Eqs. 13-15, the paper's reading of the gradient, gamma = 5/3).
@@ -48,7 +48,7 @@ DEFAULT_GAMMA = Fraction(5, 3)
 @lru_cache(maxsize=1)
 def _paper_family():
     """Built once: Shape is immutable, and building it (SymPy) cost a fifth of a value."""
-    from sphsym.model.shape import paper_ellipsoid
+    from sphsym.model.shape import paper_ellipsoid  # lazy: shape imports SymPy (1.5 s, -X importtime)
 
     return paper_ellipsoid()
 
@@ -79,7 +79,7 @@ class Setting:
     gamma: Fraction = DEFAULT_GAMMA
 
     def __post_init__(self) -> None:
-        from sphsym.model.shape import Shape
+        from sphsym.model.shape import Shape  # lazy: shape imports SymPy; the command line's first value builds none
 
         if not isinstance(self.shape, Shape):  # a name belongs to shape_of, at the door; never stored
             raise InputError(f"Setting.shape must be a Shape, not {type(self.shape).__name__}; "
@@ -112,7 +112,7 @@ class Setting:
 
 def profile_of(profile: object):
     """A profile by name (:data:`~sphsym.model.profile.PROFILES`) or a KernelProfile as it is."""
-    from sphsym.model.profile import PROFILES, KernelProfile
+    from sphsym.model.profile import PROFILES, KernelProfile  # lazy: profile imports SymPy (1.5 s)
 
     if profile is None:
         profile = DEFAULT_PROFILE
@@ -127,7 +127,7 @@ def profile_of(profile: object):
 def shape_of(shape: object, parameters: dict | None = None) -> Shape:
     """The Shape of a family name of :data:`FAMILIES` (None: the default family), of a shape
     preset of ``sphsym.SHAPES`` (its parameters in ``parameters``, exact), or a Shape as it is."""
-    from sphsym.model.shape import SHAPES, Shape
+    from sphsym.model.shape import SHAPES, Shape  # lazy: shape imports SymPy (1.5 s)
 
     if shape is None:
         shape = DEFAULT_SHAPE
@@ -136,7 +136,7 @@ def shape_of(shape: object, parameters: dict | None = None) -> Shape:
     if isinstance(shape, str) and shape in FAMILIES:
         return FAMILIES[shape]()
     if isinstance(shape, str) and shape in SHAPES:
-        import sympy as sp
+        import sympy as sp  # lazy: 1.5 s (-X importtime), only for a preset's parameters
 
         preset, given = SHAPES[shape], dict(parameters or {})
         if set(given) != set(preset.parameters):
