@@ -416,7 +416,7 @@ def test_profile_dependence_is_measured_and_current(tmp_path, monkeypatch):
     its rows is computed on its own, so it must be the committed row, byte for byte."""
     from sphsym.apps import profile_dependence
 
-    monkeypatch.setattr(profile_dependence, "CONVENTIONS", ("paper",))
+    monkeypatch.setattr(profile_dependence, "COMPARED_CONVENTIONS", ("paper",))
     monkeypatch.setattr(profile_dependence, "OMEGAS", (Fraction(2),))
     out = tmp_path / "p.csv"
     assert main(["profiles", "--out", str(out)]) == 0

@@ -32,7 +32,7 @@ import mpmath
 import sympy as sp
 from flint import arb, ctx
 
-from sphsym.derivation import noise, store  # module attributes: read at call time (tests spy on them)
+from sphsym.derivation import store  # store.derive read at call time (tests spy on it)
 from sphsym.derivation.integrand import Integrand
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.estimate import Estimate, from_arb, to_arb
@@ -181,6 +181,8 @@ class Point:
         return self._once(("J",), self._noise_moment)
 
     def _noise_moment(self) -> Estimate:
+        from sphsym.derivation import noise  # lazy: 14 ms of SymPy at import (-X importtime); only E_z asks
+
         iz = noise.contribution(self.shape, self.setting.convention, self.setting.profile)
         if self.family:
             return _theta_integral(iz**2, self.values["omega"], self.digits)
@@ -265,6 +267,8 @@ def _sphere_integral(profile, conv: Convention, k: int, digits: int) -> Estimate
 
 @lru_cache(maxsize=64)
 def _sphere_noise_moment(profile, conv: Convention, digits: int) -> Estimate:
+    from sphsym.derivation import noise  # lazy: as in Point._noise_moment
+
     return _theta_integral(noise.contribution(sphere(), conv, profile) ** 2, Fraction(1), digits)
 
 

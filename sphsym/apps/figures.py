@@ -360,7 +360,7 @@ def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
     1
     """
     import matplotlib  # lazy: matplotlib, as _pyplot
-    from matplotlib.figure import Figure as MplFigure
+    from matplotlib.figure import Figure as MplFigure  # (the same)
 
     with matplotlib.rc_context({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3}):
         return _draw_rows(MplFigure, rows, axis, title)

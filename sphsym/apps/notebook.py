@@ -25,7 +25,7 @@ from sphsym.errors import InputError
 
 if TYPE_CHECKING:
     import pandas  # for the annotations only: no import at run time
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # (the same)
 
 #: Rows shown by :meth:`SceneResult._repr_html_` (the DataFrame has them all).
 HTML_ROWS = 20

@@ -24,13 +24,13 @@ from sphsym.version import __version__
 OMEGAS = (Fraction(1, 2), Fraction(2))
 #: The paper's quantities (the consistency moments of check-kernel are profile-free by construction).
 PAPER_QUANTITIES = ("dv", "S", "Ez", "Ezcorr", "eq32")
-CONVENTIONS = ("paper", "consistent")
+COMPARED_CONVENTIONS = ("paper", "consistent")
 DIGITS = 12
 COLUMNS = ("quantity", "component", "convention", "omega", "verdict", "lowest", "highest", "profiles")
 
 
 def _scene(profile_name: str) -> Scene:
-    return Scene(f"profile-{profile_name}", PROFILES[profile_name](), tuple(parse(c) for c in CONVENTIONS),
+    return Scene(f"profile-{profile_name}", PROFILES[profile_name](), tuple(parse(c) for c in COMPARED_CONVENTIONS),
                  DEFAULT_GAMMA, ("x", "z"), DIGITS, "paper-ellipsoid", None,
                  tuple({"omega": w} for w in OMEGAS), {}, PAPER_QUANTITIES)
 
