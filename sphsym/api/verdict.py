@@ -34,14 +34,16 @@ from fractions import Fraction
 
 import numpy as np
 
+from sphsym.api.consistency import verdict
+from sphsym.api.engine import Point
 from sphsym.api.lattices import points
 from sphsym.api.particles import centre_for, kernel_for, neighbours
 from sphsym.api.user_kernel import UserKernel, continuum_moments
 from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.estimate import Estimate, render
 from sphsym.model.setting import Setting
+from sphsym.model.shape import AXES
 
-AXES = "xyz"
 #: Every defect a verdict can name, in the order a fix should take them.
 DEFECTS = ("zero gradient", "truncated", "normalisation", "gradient", "first-order consistency", "linear momentum")
 #: Measured and reported; not a failure (see the module docstring).
@@ -292,7 +294,7 @@ def check_user_kernel(kernel: UserKernel, *, lattices: tuple[str, ...] = DEFAULT
 
 
 def check_setting(setting: Setting, values: dict[str, Fraction] | None = None, *, digits: int = 10,
-                  components: str = AXES, lattices: tuple[str, ...] = DEFAULT_LATTICES,
+                  components: tuple[str, ...] | str = AXES, lattices: tuple[str, ...] = DEFAULT_LATTICES,
                   ratios: tuple[float, ...] = DEFAULT_RATIOS, offset: str = "origin") -> KernelVerdict:
     """The verdict on a built-in setting at one point of its shape's parameters.
 
@@ -306,9 +308,6 @@ def check_setting(setting: Setting, values: dict[str, Fraction] | None = None, *
     >>> check_setting(make_setting(convention="chain-det-full"), {"omega": Fraction(2)}, lattices=()).summary
     'works'
     """
-    from sphsym.api.consistency import verdict
-    from sphsym.api.engine import Point
-
     values = dict(values or {})
     where = ", ".join(f"{k} = {v}" for k, v in values.items()) or "fixed shape"
     label = f"{setting.describe()} ({where})"

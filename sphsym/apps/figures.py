@@ -26,7 +26,7 @@ from sphsym.model.setting import DEFAULT_GAMMA
 from sphsym.model.symbols import omega as omega_symbol
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure as MplFigure
+    from matplotlib.figure import Figure as MplFigure  # for the annotations only: no import at run time
 
 #: The paper's Fig. 1 and 2 setting.
 GAMMA = sp.Rational(DEFAULT_GAMMA.numerator, DEFAULT_GAMMA.denominator)  # the paper's, as Figs. 1-2 use it
@@ -61,10 +61,10 @@ def _save_one(fig, path: Path) -> None:
 
 
 def _pyplot():
-    import matplotlib
+    import matplotlib  # lazy: pyplot costs 2.0 s (-X importtime); sphsym.run_scene and the tables import this module
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # (the same: after the backend is chosen)
 
     plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "sphsym"})
     return plt
@@ -92,12 +92,12 @@ def fig1(folder: Path) -> Figure:
             marks.append(f"{name} at omega = {r.value[:16]} (+/- {r.error_bound})")
         ax.axhline(0, color="0.7", lw=0.6)
         ax.set_xlabel(r"$\log_{10}\omega$")
-        ax.set_ylabel(label + r"  ($\gamma = 5/3$, $C = 1$)")
+        ax.set_ylabel(label + rf"  ($\gamma = {DEFAULT_GAMMA}$, $C = 1$)")
     axes[0].legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     _save(fig, folder, "fig1")
     plt.close(fig)
-    return Figure("fig1", "Fig. 1 redrawn: dv_x/dt (left) and dv_z/dt (right) against log omega, gamma = 5/3, C = 1. "
+    return Figure("fig1", f"Fig. 1 redrawn: dv_x/dt (left) and dv_z/dt (right) against log omega, gamma = {DEFAULT_GAMMA}, C = 1. "
                   "Solid: the printed Eqs. 20-21 (convention paper); dashed: the chain rule with the r/h-only gradient "
                   "(chain-angular-ratio); dotted: exact calculus (consistent), -(gamma-1) = -2/3 for every omega. "
                   "Curves by the double-precision closed form A + B L(s) (sphsym.values); the sign changes, marked, "
@@ -178,7 +178,7 @@ def wide(folder: Path) -> Figure:
         ax.set_yscale("symlog", linthresh=1.0)
         # Plain numbers near zero (-1, 0, 1, 10), powers of ten only beyond: "10^0" and "-10^0"
         # beside "0" were hard to read.
-        from matplotlib.ticker import FuncFormatter
+        from matplotlib.ticker import FuncFormatter  # lazy: matplotlib, as _pyplot
 
         ax.yaxis.set_major_formatter(FuncFormatter(
             lambda y, _: f"{y:g}" if abs(y) < 100 else rf"$\pm 10^{{{round(np.log10(abs(y)))}}}$".replace(
@@ -191,7 +191,7 @@ def wide(folder: Path) -> Figure:
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     _save(fig, folder, "fig-wide")
     plt.close(fig)
-    return Figure("fig-wide", say("dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = 5/3, C = 1; "
+    return Figure("fig-wide", say(f"dv_x/dt and dv_z/dt over 1e-6 <= omega <= 1e6 (symlog axis), gamma = {DEFAULT_GAMMA}, C = 1; "
                                   "line styles as in Fig. 1. Dash-dotted blue: the leading asymptotes of the printed "
                                   "equations, taken by SymPy from the elementary closed form: ", joined("; ", rows), "."))
 
@@ -359,8 +359,8 @@ def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
     >>> len(figure_of_rows(rows, "omega", "dv").axes)
     1
     """
-    import matplotlib
-    from matplotlib.figure import Figure as MplFigure
+    import matplotlib  # lazy: matplotlib, as _pyplot
+    from matplotlib.figure import Figure as MplFigure  # (the same)
 
     with matplotlib.rc_context({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3}):
         return _draw_rows(MplFigure, rows, axis, title)

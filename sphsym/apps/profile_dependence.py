@@ -14,21 +14,24 @@ from __future__ import annotations
 from fractions import Fraction
 
 from sphsym.api.scene import Scene, compute
+from sphsym.apps.tables import commented_csv
 from sphsym.executor import pool
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES
+from sphsym.model.setting import DEFAULT_GAMMA
+from sphsym.version import __version__
 
 OMEGAS = (Fraction(1, 2), Fraction(2))
 #: The paper's quantities (the consistency moments of check-kernel are profile-free by construction).
 PAPER_QUANTITIES = ("dv", "S", "Ez", "Ezcorr", "eq32")
-CONVENTIONS = ("paper", "consistent")
+COMPARED_CONVENTIONS = ("paper", "consistent")
 DIGITS = 12
 COLUMNS = ("quantity", "component", "convention", "omega", "verdict", "lowest", "highest", "profiles")
 
 
 def _scene(profile_name: str) -> Scene:
-    return Scene(f"profile-{profile_name}", PROFILES[profile_name](), tuple(parse(c) for c in CONVENTIONS),
-                 Fraction(5, 3), ("x", "z"), DIGITS, "paper-ellipsoid", None,
+    return Scene(f"profile-{profile_name}", PROFILES[profile_name](), tuple(parse(c) for c in COMPARED_CONVENTIONS),
+                 DEFAULT_GAMMA, ("x", "z"), DIGITS, "paper-ellipsoid", None,
                  tuple({"omega": w} for w in OMEGAS), {}, PAPER_QUANTITIES)
 
 
@@ -79,9 +82,6 @@ def summary(rows: list[dict]) -> dict[str, str]:
 
 
 def csv_text(rows: list[dict], command: str) -> str:
-    from sphsym.apps.tables import commented_csv
-    from sphsym.version import __version__
-
     meta = {"generator": f"sphsym {__version__}", "command": command,
             "profiles": ", ".join(PROFILES), "digits": str(DIGITS),
             "verdict": "independent when the certified intervals of every profile share a point",

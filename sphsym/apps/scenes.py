@@ -16,6 +16,7 @@ from sphsym.apps.outputs import atomic_write, outputs
 from sphsym.apps.tables import commented_csv
 from sphsym.apps.typeset import include_name, tex
 from sphsym.model import inputs
+from sphsym.model.shape import AXES
 from sphsym.version import __version__
 
 
@@ -108,10 +109,10 @@ def user_kernel_csv(scene: Scene, v: KernelVerdict, command: str) -> str:
     for r in v.lattices:
         if r.normalisation is not None:
             out.append([r.lattice, format(r.h0_dx, "g"), "normalisation", "", repr(r.normalisation), "", "particle sum"])
-        for k, a in enumerate("xyz"):
+        for k, a in enumerate(AXES):
             out.append([r.lattice, format(r.h0_dx, "g"), "zeroth", a, repr(r.zeroth[k]), "", "particle sum"])
-        for k, a in enumerate("xyz"):
-            for l, b in enumerate("xyz"):
+        for k, a in enumerate(AXES):
+            for l, b in enumerate(AXES):
                 out.append([r.lattice, format(r.h0_dx, "g"), "first", a + b, repr(r.first[k][l]), "", "particle sum"])
     return commented_csv(meta, ["lattice", "h0_dx", "quantity", "component", "value", "error_bound", "method"], out)
 
