@@ -26,6 +26,7 @@ MEMOS: dict[str, tuple[str, ...]] = {
     "sphsym.api.lean": ("PLANS",),
     "sphsym.api.fast": ("_PROGRAMS", "_INTEGRANDS"),
     "sphsym.evaluation.pieces": ("_KERNELS",),
+    "sphsym.evaluation.estimate": ("_POWERS",),
     "sphsym.ledger.run": ("_COMPUTED",),
 }
 
