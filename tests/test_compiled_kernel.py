@@ -88,3 +88,18 @@ def test_the_fused_moment_sum_is_the_sum_of_the_gradients(conv, profile):
     expect = np.einsum("il,ik->lk", d, np.nan_to_num(g))
     assert np.allclose(m, expect, rtol=1e-12, atol=1e-12 * np.abs(expect).max())
     assert abs(expect[2, 2]) > 0  # not a comparison of zeros
+
+
+def test_code_that_is_exec_d_or_sympified_never_comes_from_text():
+    """The compiled loop is exec'd from SymPy's printer: a function it cannot translate is refused,
+    not written out by name; the export's sympify calls take SymPy objects only (a string would be
+    parsed as Python by sympify without strict)."""
+    import sympy as sp
+
+    from sphsym.api import export
+    from sphsym.api.compiled_kernel import _Printer
+
+    with pytest.raises(ValueError, match="no translation"):
+        _Printer({"fully_qualified_modules": True}).doprint(sp.Function("evil")(sp.Symbol("x")))
+    with pytest.raises(sp.SympifyError):
+        export._edge_form("__import__('os').getcwd()")

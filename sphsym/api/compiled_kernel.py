@@ -54,6 +54,11 @@ class _Printer(PythonCodePrinter):
             return f"({prod})" if e > 0 else f"(1.0/({prod}))"
         return super()._print_Pow(expr, rational=rational)
 
+    def _print_not_supported(self, expr):
+        # A function the printer has no translation for would be written out by name into code that
+        # is exec'd: refused instead (the kernel's expressions are SymPy's, built from parsed input).
+        raise ValueError(f"no translation of {type(expr).__name__} in a kernel gradient")
+
     def _print_Symbol(self, expr):
         # Only the loop's own names can appear: x, y, z, h0 and the CSE temporaries t0, t1, ...
         name = {h0.name: "h0"}.get(expr.name, expr.name)

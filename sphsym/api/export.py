@@ -93,10 +93,10 @@ def _edge_form(expr: sp.Expr, interval: tuple[sp.Rational, sp.Rational] = (sp.In
     """A piece written to keep relative accuracy where it is small: a polynomial factored over
     the rationals, each linear factor as (1 + (a/b) q) and the rest in Horner form; exp(A) - c
     with c = exp(B) as exp(B) expm1(A - B), A - B factored."""
-    expr = sp.sympify(expr)
+    expr = sp.sympify(expr, strict=True)  # SymPy objects (or numbers) only: a string is refused, never parsed
     if expr.is_polynomial(q):
         coefficient, factors = sp.factor_list(sp.expand(expr), q)
-        out = sp.sympify(coefficient)
+        out = sp.sympify(coefficient, strict=True)
         for factor, power in factors:
             a, b = (sp.Poly(factor, q).all_coeffs() + [0])[:2] if sp.degree(factor, q) == 1 else (None, None)
             if a is not None and b != 0:
@@ -234,7 +234,7 @@ def lower(routine: Routine, constants: _Constants) -> Lowered:
     names = {h0: sp.Symbol("h0", positive=True)}
     n_out = len(routine.outputs[0])
     flat = [routine.argument, *(o for outs in routine.outputs for o in outs)]
-    flat = [constants.fold(sp.sympify(e).xreplace(names)) for e in flat]
+    flat = [constants.fold(sp.sympify(e, strict=True).xreplace(names)) for e in flat]
     subs, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t"), order="canonical")
     owners = _owners_any(subs, reduced, n_out)
     before, shared = [], []

@@ -120,7 +120,7 @@ def stable_form(poly: sp.Expr, lower: sp.Rational, upper: sp.Rational) -> sp.Exp
     coeff, factors = sp.factor_list(poly, q)
     grid = np.linspace(float(lower), float(upper), 257)
     t = sp.Symbol("t")
-    result = sp.sympify(coeff)
+    result = sp.sympify(coeff, strict=True)  # a SymPy number from factor_list; never text
     for factor, multiplicity in factors:
         candidates = []
         for origin, sign in ((None, 1), (upper, -1), (lower, 1)):  # t = q, upper - q, q - lower
