@@ -17,6 +17,8 @@ import numpy as np
 from sphsym.api import fast, lean
 from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quantity
 from sphsym.api.result import Result, lean_result, result_of, result_template
+from sphsym.api.results import Results
+from sphsym.derivation.store import Derivation
 from sphsym.errors import InputError, SphsymError, Unsupported
 from sphsym.evaluation.double import closed_form_double
 from sphsym.evaluation.estimate import Estimate, rounds_uniquely, unique_parts
@@ -366,12 +368,25 @@ PATHS = ("pieces", "direct")
 
 def values(quantity_name: str, omega: object, *, gamma: object = None,
            convention: str | Convention | None = None, path: str = "pieces", extended: bool = True,
-           profile: object = None, digits: int | None = None, setting: Setting | None = None) -> Estimate | list[Result]:
-    """dvx or dvz at every omega of an array, in double precision; with ``digits``, certified.
+           profile: object = None, digits: int | None = None, setting: Setting | None = None) -> Results:
+    """dvx or dvz at every omega of an array: a :class:`~sphsym.api.results.Results` on every path.
 
-    ``digits=D``: a list of certified Results, one per omega, each what :func:`value` gives
+    The Results is a sequence of :class:`Result` (one per omega, in C order: ``len``,
+    indexing, iteration, ``.to_pandas()``) with float array views ``.value`` and ``.error``
+    (and ``.omega``, ``.condition``, ``.method``) in the shape of ``omega``.
+
+    Reading of omega: a Python or numpy float is its exact binary value, on this path and on
+    :func:`value` alike (``values("dvz", [0.7])[0].omega`` is
+    ``0.6999999999999999555910790149937383830547332763671875``); a string, int, Fraction or
+    Decimal is exact as written.  ``digits=D`` evaluates that exact reading; the double paths
+    evaluate the nearest double to it (a string "0.7" is computed at the double 0.7, and its
+    entry's ``omega`` says so).
+
+    ``digits=D``: certified entries, each what :func:`value` gives at the same omega
     (:func:`certified_values`: one working precision for the batch, more only for the
-    entries that need it).  Without it, doubles:
+    entries that need it), ``rigorous=True``.  Without it, doubles, ``rigorous=False``: each
+    entry's bound is the path's estimate below, and an entry prints only the digits that
+    estimate supports:
 
     ``path="pieces"`` (default): the closed form as piecewise polynomials fitted to arb
     (:mod:`sphsym.evaluation.pieces`), zeros factored out, summed in double-double and
@@ -383,7 +398,10 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
     ``path="direct"``: A + B L(s) in numpy; ``error`` is an a-priori rounding estimate and
     ``condition`` says how much the final sum cancels.  Entries with a condition above 2
     are recomputed in ``np.longdouble`` (``extended=False`` skips that: faster, but the
-    error then grows with the condition).  Use :func:`value` for certified digits.
+    error then grows with the condition).  Use ``digits=D`` or :func:`value` for certified digits.
+
+    The arrays are held as computed; an entry's Result is made only when it is read, so
+    the double path costs what its arrays cost.
 
     Examples
     --------
@@ -392,12 +410,14 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
     >>> r = values("dvz", [1.0, 1.0])
     >>> [bool(abs(v + 2 / 3) < 1e-15) for v in r.value]
     [True, True]
+    >>> r[0].rigorous, values("dvz", ["1"], digits=6)[0].value
+    (False, '-0.666667')
     """
     if digits is not None:
         if path != "pieces" or not extended:
             raise InputError("path and extended choose a double-precision path; drop them with digits")
-        return certified_values(quantity_name, omega, digits=digits, gamma=gamma, convention=convention,
-                                profile=profile, setting=setting)
+        return Results.of(certified_values(quantity_name, omega, digits=digits, gamma=gamma, convention=convention,
+                                           profile=profile, setting=setting))
     if setting is not None:  # the setting's parts, never a default beside them
         if convention is not None or profile is not None or gamma is not None:
             raise InputError("give setting= or convention/profile/gamma, not both (the setting carries them)")
@@ -414,21 +434,30 @@ def values(quantity_name: str, omega: object, *, gamma: object = None,
     conv = _convention(q, convention)
     g = inputs.gamma_value(DEFAULT_GAMMA if gamma is None else gamma)
     w = _omega_array(omega)
-    d = integral(q.name, conv, make_setting(profile=profile, convention=conv))
+    s = make_setting(profile=profile, convention=conv)
+    d = integral(q.name, conv, s)
     if d.elementary is None:
         raise Unsupported(f"no double-precision path under {conv.name} (no A + B L form); use value()")
-    if path == "pieces":
-        from sphsym.evaluation.pieces import for_form
+    est = _pieces(d, w, g) if path == "pieces" else _direct(d, w, g, extended)
+    return Results.doubles(est, q.name, conv.name, g, replace(s, gamma=g))
 
-        flat = w.reshape(-1)
-        out = for_form(d.closed_form, d.elementary)(flat, g - 1) if flat.size else flat.copy()
-        missing = ~np.isfinite(out)
-        if missing.any():  # where no fit could be made: the direct path for those entries
-            out[missing] = values(quantity_name, flat[missing], gamma=gamma, convention=conv, path="direct",
-                                  profile=profile).value
-        out = out.reshape(w.shape)
-        return Estimate(out, np.spacing(np.abs(out)), "piecewise fit to arb, double-double sum (<= 1 ulp, measured)",
-                        False, omega=w)
+
+def _pieces(d: Derivation, w: np.ndarray, g: Fraction) -> Estimate:
+    """The default double path: the fitted pieces; the direct path where no fit could be made."""
+    from sphsym.evaluation.pieces import for_form  # lazy: the fits' machinery, only for this path
+
+    flat = w.reshape(-1)
+    out = for_form(d.closed_form, d.elementary)(flat, g - 1) if flat.size else flat.copy()
+    missing = ~np.isfinite(out)
+    if missing.any():
+        out[missing] = _direct(d, flat[missing], g, True).mid
+    out = out.reshape(w.shape)
+    return Estimate(out, np.spacing(np.abs(out)), "piecewise fit to arb, double-double sum (<= 1 ulp, measured)",
+                    False, omega=w)
+
+
+def _direct(d: Derivation, w: np.ndarray, g: Fraction, extended: bool) -> Estimate:
+    """A + B L(s) in numpy, scaled by gamma - 1, with the a-priori rounding estimate."""
     est = closed_form_double(d.elementary, w, extended=extended)
     p, den = (g - 1).numerator, (g - 1).denominator
     factor = p / den
@@ -458,4 +487,4 @@ def _omega_array(omega: object) -> np.ndarray:
     return w
 
 
-__all__ = ["certified_values", "clear", "request", "setting_for", "value", "values"]
+__all__ = ["Results", "certified_values", "clear", "request", "setting_for", "value", "values"]
