@@ -148,9 +148,12 @@ def test_non_ascii_digits_are_refused(capsys):
     assert "ASCII" in _one_line(capsys)
 
 
-@pytest.mark.parametrize("omega", [np.float64(0.5), np.float32(0.5), np.int64(2), np.float64(2.0)])
-def test_numpy_scalars_mean_what_they_print(omega):
-    assert Fraction(value("dvz", omega, digits=10).omega) == Fraction(str(omega))
+@pytest.mark.parametrize("omega", [np.float64(0.5), np.float32(0.5), np.int64(2), np.float64(2.0), np.float32(0.1),
+                                   np.float64(0.7)])
+def test_numpy_scalars_mean_their_exact_value(omega):
+    """A numpy float is its binary value (issue 26: the reading of the double path), an int its integer."""
+    exact = Fraction(int(omega)) if isinstance(omega, np.integer) else Fraction(*omega.as_integer_ratio())
+    assert Fraction(value("dvz", omega, digits=10).omega) == exact
 
 
 @pytest.mark.parametrize("call", [

@@ -2,6 +2,7 @@ from decimal import Decimal
 from fractions import Fraction
 
 import mpmath
+import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -9,9 +10,19 @@ from hypothesis import strategies as st
 from sphsym.model import inputs
 
 
-@pytest.mark.parametrize("given", ["0.7", 0.7, Decimal("0.7"), "7/10", Fraction(7, 10)])
+@pytest.mark.parametrize("given", ["0.7", Decimal("0.7"), "7/10", Fraction(7, 10)])
 def test_decimal_seven_tenths_is_exact(given):
     assert inputs.positive(given, "omega") == Fraction(7, 10)
+
+
+@pytest.mark.parametrize("given", [0.7, np.float64(0.7), np.float32(0.7), np.longdouble("0.7"), 1e-300])
+def test_a_float_is_its_binary_value(given):
+    """A float is the number the double paths compute with (issue 26), not its shortest repr:
+    0.7 is 3152519739159347 / 2**52, an np.float32 its own 24-bit value, a longdouble its 64-bit one."""
+    x = inputs.positive(given, "omega")
+    assert x == Fraction(*given.as_integer_ratio())
+    assert x.denominator & (x.denominator - 1) == 0  # a dyadic rational: what a binary float is
+    assert x != Fraction(str(given))  # not the decimal it prints
 
 
 def test_mpmath_number_is_exact_including_sign():

@@ -1,8 +1,9 @@
 """Exact parsing of user numbers: a string "0.7" means the decimal 0.7 exactly.
 
-Floats are read through their shortest repr (0.7 -> "0.7"), so ``omega=0.7`` and
-``omega="0.7"`` agree (numpy floats through their own shortest repr); ints, Fractions,
-Decimals and mpmath numbers are exact.  User input is never handed to ``eval`` or
+A float (Python's or numpy's) is its exact binary value: ``0.7`` is
+0.6999999999999999555910790149937383830547332763671875, the number a double-precision
+path computes with, so every path reads a float alike (``"0.7"`` is the decimal 0.7);
+strings, ints, Fractions, Decimals and mpmath numbers are exact as written.  User input is never handed to ``eval`` or
 ``sympify``.
 
 Accepted range (so that no input, however long, takes more than a moment to reject):
@@ -76,8 +77,9 @@ def exact(value: object, what: str) -> Fraction:
     if isinstance(value, float) or (type(value).__module__ == "numpy" and isinstance(value, Real)):
         if not math.isfinite(value):
             raise InputError(f"{what} = {value!r} is not finite; give a positive finite number")
-        # str, not repr: numpy 2 spells repr(np.float64(0.5)) "np.float64(0.5)"; str is the shortest repr.
-        return Fraction(Decimal(str(value)))
+        # The binary value itself (as_integer_ratio is exact for every numpy float, longdouble included):
+        # the double paths compute with it, so the certified ones read it too (issue 26).
+        return _bounded(Fraction(*value.as_integer_ratio()), value, what)
     if isinstance(value, Decimal):
         if not value.is_finite():
             raise InputError(f"{what} = {value} is not finite; give a positive finite number")
