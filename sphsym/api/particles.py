@@ -425,7 +425,7 @@ def kernel_gradient(*, profile: object = None, shape: object = None, convention:
         if isinstance(shape, str) and shape not in FAMILIES:  # a preset: its parameters build the fixed shape
             shape, parameters = shape_of(shape, parameters), None
         setting = make_setting(profile=profile, shape=shape, convention=convention or "consistent")
-    values = {k: inputs.exact(str(v), f"parameter {k}") for k, v in (parameters or {}).items()}
+    values = {k: inputs.exact(v, f"parameter {k}") for k, v in (parameters or {}).items()}  # as omega is read
     if omega is not None:
         values["omega"] = inputs.positive(omega, "omega")
     ker = kernel_for(setting, values)

@@ -235,7 +235,10 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
         ``Szz``, ``Ez``, ``Ezcorr`` or ``eq32.VARIANT`` (the first-order coefficient of
         Eq. 32 under a reading; it takes no omega and no convention).
     omega : str, int, float, Fraction, Decimal or mpmath.mpf
-        The axis ratio of the paper's family; the string "0.7" is the decimal 0.7 exactly.
+        The axis ratio of the paper's family; the string "0.7" is the decimal 0.7 exactly, a
+        float (Python's or numpy's) its exact binary value (0.7 is
+        0.6999999999999999555910790149937383830547332763671875), as on :func:`values`'s
+        double path, so a float gives the same number on every path.
     gamma : same types, > 1
         Adiabatic index, for dvx, dvy and dvz only; default exactly 5/3.
     digits : int
@@ -315,7 +318,8 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
 def certified_values(quantity_name: str, omegas: object, *, digits: object = 30, gamma: object = None,
                      convention: str | Convention | None = None, profile: object = None, shape: object = None,
                      setting: Setting | None = None) -> list[Result]:
-    """:func:`value` at every omega of a sequence, as a list of Results equal to ``value``'s.
+    """:func:`value` at every omega of a sequence, as a list of Results equal to ``value``'s
+    (a float omega its exact binary value, a string the decimal as written: :func:`value`'s reading).
 
     The options are parsed once; for dv_x and dv_z of a family in omega (the lean path,
     :mod:`sphsym.api.lean`) the whole batch is evaluated at one working precision, and

@@ -142,7 +142,7 @@ def shape_of(shape: object, parameters: dict | None = None) -> Shape:
         if set(given) != set(preset.parameters):
             raise InputError(f"shape preset {shape} takes parameters {', '.join(preset.parameters) or 'none'}; given "
                              f"{', '.join(sorted(given)) or 'none'}")
-        exact = {k: inputs.exact(str(v), f"parameter {k}") for k, v in given.items()}
+        exact = {k: inputs.exact(v, f"parameter {k}") for k, v in given.items()}  # a float: its binary value
         return preset.build({k: sp.Rational(v.numerator, v.denominator) for k, v in exact.items()})
     raise InputError(f"unknown shape {inputs.short_input(shape)}; accepted: {', '.join(FAMILIES)} (a family in "
                      "omega), a preset of sphsym.SHAPES, a Shape (sphsym.model.shape), or a scene file (--scene) "
