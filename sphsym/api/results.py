@@ -13,6 +13,7 @@ columns on both paths.
 from __future__ import annotations
 
 import html
+import math
 from collections.abc import Callable, Iterator, Sequence
 from fractions import Fraction
 from typing import TYPE_CHECKING, Any, overload
@@ -31,7 +32,7 @@ if TYPE_CHECKING:
 COLUMNS = (*JSON_KEYS, "value_float", "error_float")
 #: Entries shown by the Jupyter displays (``.to_pandas()`` has them all).
 SHOWN = 20
-#: Significant digits a double entry asks for; its bound decides how many are printed.
+#: Significant digits a double entry prints at most (:func:`supported_digits`: fewer where its bound says so).
 DOUBLE_DIGITS = 17
 PANDAS_MISSING = "pandas is not installed; pip install 'sphsym[notebook]'"
 
@@ -88,8 +89,8 @@ class Results(Sequence[Result]):
         def make(i: int) -> Result:
             v, e, w = float(flat_value[i]), float(flat_error[i]), float(flat_omega[i])
             entry = Estimate(Fraction(v), Fraction(e), est.method, False, "relative" if v else "absolute")
-            return result_of(quantity, inputs.text(Fraction(w)), gamma_text, convention, DOUBLE_DIGITS, entry,
-                             setting=setting)
+            return result_of(quantity, inputs.text(Fraction(w)), gamma_text, convention, supported_digits(v, e),
+                             entry, setting=setting)
 
         return cls(est.mid, est.radius, est.omega, est.method, False, condition=est.condition, make=make,
                    labels=(quantity, convention, gamma, setting))
@@ -188,6 +189,23 @@ class Results(Sequence[Result]):
         return caption + html_table(header, body, raw=True)
 
 
+def supported_digits(value: float, error: float) -> int:
+    """The significant digits of ``value`` whose last place, halved, still covers ``error``
+    (at most :data:`DOUBLE_DIGITS`, at least 1): a double entry prints no digit its estimate
+    does not support.  (:func:`~sphsym.evaluation.estimate.render` allows a radius up to
+    half the value's leading unit scaled to the last place, which for a certified ball far
+    below the last place never binds; a double's radius sits at the last place.)"""
+    if value == 0 or not math.isfinite(value) or not math.isfinite(error):
+        return DOUBLE_DIGITS
+    if error <= 0:
+        return DOUBLE_DIGITS
+    lead = math.floor(math.log10(abs(value)))
+    last = math.ceil(math.log10(2 * error))  # the last printed place: 10**last / 2 >= error
+    if Fraction(10) ** last < 2 * Fraction(error):  # log10 rounded across a power of ten
+        last += 1
+    return max(1, min(DOUBLE_DIGITS, lead - last + 1))
+
+
 def _float(text: str) -> float:
     """A printed decimal (or p/q) as the nearest double; NaN where there is none."""
     try:
@@ -201,4 +219,4 @@ def _record(r: Result) -> dict:
     return {**{k: d[k] for k in JSON_KEYS}, "value_float": _float(r.value), "error_float": _float(r.error_bound)}
 
 
-__all__ = ["COLUMNS", "Results"]
+__all__ = ["COLUMNS", "Results", "supported_digits"]
