@@ -59,25 +59,44 @@ class Results(Sequence[Result]):
     the entries in C order; ``numpy.asarray(results)`` is ``results.value``.
     """
 
-    __slots__ = ("_items", "_labels", "_make", "condition", "error", "method", "omega", "rigorous", "value")
+    __slots__ = ("_arrays", "_items", "_labels", "_make", "condition", "method", "rigorous")
     __hash__ = None  # type: ignore[assignment]  # equality is by entries; mutable arrays inside
 
-    def __init__(self, value: np.ndarray, error: np.ndarray, omega: np.ndarray, method: str, rigorous: bool, *,
+    def __init__(self, arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None, method: str, rigorous: bool, *,
                  condition: np.ndarray | None = None, items: Sequence[Result] | None = None,
                  make: Callable[[int], Result] | None = None, labels: tuple = ()) -> None:
-        self.value, self.error, self.omega, self.condition = value, error, omega, condition
-        self.method, self.rigorous = method, rigorous
+        self._arrays, self.condition, self.method, self.rigorous = arrays, condition, method, rigorous
         self._items, self._make, self._labels = items, make, labels
 
     @classmethod
     def of(cls, items: Sequence[Result]) -> Results:
-        """The certified batch: its Results, and float views of their printed values and bounds."""
+        """The certified batch: its Results (the float views are made on first read: a batch
+        read entry by entry never parses its decimals back)."""
         items = list(items)
         methods = list(dict.fromkeys(r.method for r in items))
-        return cls(np.array([_float(r.value) for r in items], dtype=float),
-                   np.array([_float(r.error_bound) for r in items], dtype=float),
-                   np.array([_float(r.omega) for r in items], dtype=float), "; ".join(methods),
-                   all(r.rigorous for r in items), items=items)
+        return cls(None, "; ".join(methods), all(r.rigorous for r in items), items=items)
+
+    def _views(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._arrays is None:
+            items = self._items or ()
+            self._arrays = tuple(np.array([_float(getattr(r, k)) for r in items], dtype=float)  # type: ignore[assignment]
+                                 for k in ("value", "error_bound", "omega"))
+        return self._arrays  # type: ignore[return-value]
+
+    @property
+    def value(self) -> np.ndarray:
+        """The values as doubles (the certified decimals rounded to the nearest double)."""
+        return self._views()[0]
+
+    @property
+    def error(self) -> np.ndarray:
+        """The bounds as doubles (a certified entry's ``error_bound``, a double entry's estimate)."""
+        return self._views()[1]
+
+    @property
+    def omega(self) -> np.ndarray:
+        """The omegas as doubles (each entry's ``omega`` is its exact reading)."""
+        return self._views()[2]
 
     @classmethod
     def doubles(cls, est: Estimate, quantity: str, convention: str, gamma: Fraction, setting: Any) -> Results:
@@ -92,7 +111,7 @@ class Results(Sequence[Result]):
             return result_of(quantity, inputs.text(Fraction(w)), gamma_text, convention, supported_digits(v, e),
                              entry, setting=setting)
 
-        return cls(est.mid, est.radius, est.omega, est.method, False, condition=est.condition, make=make,
+        return cls((est.mid, est.radius, est.omega), est.method, False, condition=est.condition, make=make,
                    labels=(quantity, convention, gamma, setting))
 
     def __len__(self) -> int:
