@@ -17,7 +17,7 @@ from sphsym.version import __version__
 #: so the command line starts fast; ``sphsym.value`` etc. import what they need.
 _FACE = {
     "limits": "sphsym.api.analysis", "roots": "sphsym.api.analysis", "QUANTITIES": "sphsym.api.quantities",
-    "Result": "sphsym.api.result", "value": "sphsym.api.values", "values": "sphsym.api.values",
+    "Result": "sphsym.api.result", "Results": "sphsym.api.results", "value": "sphsym.api.values", "values": "sphsym.api.values",
     "InputError": "sphsym.errors", "NotCertified": "sphsym.errors", "SphsymError": "sphsym.errors",
     "Unsupported": "sphsym.errors", "Estimate": "sphsym.evaluation.estimate", "METHODS": "sphsym.evaluation.methods",
     "CONVENTIONS": "sphsym.model.conventions", "Convention": "sphsym.model.conventions",
@@ -41,6 +41,6 @@ def __dir__() -> list[str]:
 
 
 __all__ = ["CONVENTIONS", "METHODS", "PROFILES", "QUANTITIES", "SHAPES", "Convention", "Estimate", "InputError",
-           "KernelVerdict", "NotCertified", "Result", "SceneResult", "Setting", "SphsymError", "Unsupported",
+           "KernelVerdict", "NotCertified", "Result", "Results", "SceneResult", "Setting", "SphsymError", "Unsupported",
            "UserKernel", "__version__", "cache_entries", "check_kernel", "clear_caches", "export_kernel",
            "kernel_gradient", "limits", "make_setting", "roots", "run_scene", "value", "values"]
