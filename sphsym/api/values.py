@@ -240,7 +240,8 @@ def value(quantity_name: str, omega: object = None, *, gamma: object = None, dig
         0.6999999999999999555910790149937383830547332763671875), as on :func:`values`'s
         double path, so a float gives the same number on every path.
     gamma : same types, > 1
-        Adiabatic index, for dvx, dvy and dvz only; default exactly 5/3.
+        Adiabatic index, for dvx, dvy and dvz only; default exactly 5/3 (a float, as omega:
+        its binary value).
     digits : int
         Significant digits to print (an absolute bound of 10**-digits at a zero).
     convention : str or Convention
