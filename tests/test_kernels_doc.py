@@ -3,13 +3,11 @@ folder, with the exit status and the words the page promises; its Python block r
 
 from __future__ import annotations
 
-import os
 import re
 import shlex
-import subprocess
-import sys
 from pathlib import Path
 
+import inprocess
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,9 +37,9 @@ def test_every_command_is_promised_something():
 @pytest.mark.parametrize("command", COMMANDS)
 def test_command_runs_as_written(command):
     words = shlex.split(command)
-    # .venv/bin/sphsym is this interpreter's console script: run the same entry point with it.
-    done = subprocess.run([sys.executable, "-m", "sphsym", *words[1:]], capture_output=True, text=True, cwd=ROOT,
-                          timeout=900, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    # .venv/bin/sphsym is this interpreter's console script: run the same entry point, in this
+    # process (the subject is the command's output, not the process; tests/inprocess.py).
+    done = inprocess.sphsym(*words[1:], cwd=ROOT)
     status, promised = next(v for k, v in PROMISED.items() if k in command)
     assert done.returncode == status, (done.stdout, done.stderr)
     for text in promised:
@@ -49,8 +47,9 @@ def test_command_runs_as_written(command):
     assert "Traceback" not in done.stderr
 
 
-def test_python_block_runs():
+def test_python_block_runs(capsys, monkeypatch):
+    """The block as a reader pastes it into a fresh interpreter: its own namespace, from the top folder."""
     (block,) = _blocks("python")
-    done = subprocess.run([sys.executable, "-c", block], capture_output=True, text=True, cwd=ROOT, timeout=600)
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["works", "0"]
+    monkeypatch.chdir(ROOT)
+    exec(compile(block, "docs/kernels.md", "exec"), {"__name__": "__main__"})  # noqa: S102 (the page's own code)
+    assert capsys.readouterr().out.split() == ["works", "0"]

@@ -35,6 +35,7 @@ import re
 from dataclasses import replace
 from fractions import Fraction
 
+import mpmath
 import sympy as sp
 from sympy.codegen.cfunctions import expm1
 
@@ -151,22 +152,46 @@ def _shorter(expr: sp.Expr) -> sp.Expr:
         return expr
     together = sp.together(expr)
     merged = sp.cancel(sp.powsimp(sp.powdenest(together, force=True), force=True))
-    candidates = [c for c in (sp.radsimp(together), sp.factor(sp.cancel(together)), merged) if _same(c, expr)]
-    return min([*candidates, expr], key=sp.count_ops)
+    candidates = (sp.radsimp(together), sp.factor(sp.cancel(together)), merged)
+    symbols = sorted(set().union(expr.free_symbols, *(c.free_symbols for c in candidates)), key=str)
+    reference = _values_at(expr, symbols)
+    kept = [c for c in candidates if reference is not None and _same(_values_at(c, symbols), reference)]
+    return min([*kept, expr], key=sp.count_ops)
 
 
-def _same(a: sp.Expr, b: sp.Expr) -> bool:
-    """a = b at 12 random real points to 40 digits: ``force=True`` merges radicals as if their
-    bases were >= 0 (they are: |x|^2, quadratic forms, h > 0), and this refutes the rare case not."""
+#: The points and digits at which two spellings of one expression are compared.
+_SAME_POINTS, _SAME_DIGITS = 12, 60
+
+
+def _values_at(expr: sp.Expr, symbols: list[sp.Symbol]) -> list | None:
+    """``expr`` at :data:`_SAME_POINTS` seeded random real points (h0, qq in [0.2, 1.1], the
+    coordinates in [-1, 1]) to 60 digits, compiled once (``lambdify`` to mpmath) rather than
+    substituted and ``evalf``'d at every point (issue 28); None where it cannot be evaluated."""
     rng = random.Random(3)
-    symbols = sorted(a.free_symbols | b.free_symbols, key=str)
-    for _ in range(12):
-        point = {s: sp.Float(rng.uniform(0.2, 1.1) if s.name in ("h0", "qq", "h_0") else rng.uniform(-1, 1), 50)
-                 for s in symbols}
-        x, y = sp.N(a.xreplace(point), 45), sp.N(b.xreplace(point), 45)
-        if not (x.is_number and y.is_number) or abs(x - y) > sp.Float(10) ** -35 * (1 + abs(y)):
-            return False
-    return True
+    try:
+        compiled = sp.lambdify(symbols, expr, "mpmath")
+    except (TypeError, NameError, SyntaxError):  # a function mpmath cannot name
+        return None
+    out = []
+    with mpmath.workdps(_SAME_DIGITS):
+        for _ in range(_SAME_POINTS):
+            point = [mpmath.mpf(rng.uniform(0.2, 1.1) if s.name in ("h0", "qq", "h_0") else rng.uniform(-1, 1))
+                     for s in symbols]
+            try:
+                out.append(compiled(*point))
+            except (TypeError, ValueError, ZeroDivisionError):
+                return None
+    return out
+
+
+def _same(a: list | None, b: list) -> bool:
+    """Two spellings' values (:func:`_values_at`) agree to 35 digits at every point: ``force=True``
+    merges radicals as if their bases were >= 0 (they are: |x|^2, quadratic forms, h > 0), and
+    this refutes the rare case not."""
+    if a is None:
+        return False
+    with mpmath.workdps(_SAME_DIGITS):
+        return all(abs(x - y) <= mpmath.mpf(10) ** -35 * (1 + abs(y)) for x, y in zip(a, b, strict=True))
 
 
 def _as_quadratic_form(shape: Shape) -> Shape:
