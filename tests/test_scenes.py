@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 import time
 from fractions import Fraction
 from pathlib import Path
@@ -418,6 +419,9 @@ def test_profile_dependence_is_measured_and_current(tmp_path, monkeypatch):
 
     monkeypatch.setattr(profile_dependence, "COMPARED_CONVENTIONS", ("paper",))
     monkeypatch.setattr(profile_dependence, "OMEGAS", (Fraction(2),))
+    if os.environ.get("PYTEST_XDIST_WORKER"):  # the other core runs the other worker: the rows here, in this
+        table = profile_dependence.table       # process (its derivations shared), not in a fresh pool
+        monkeypatch.setattr(profile_dependence, "table", lambda workers=1: table(workers=1))
     out = tmp_path / "p.csv"
     assert main(["profiles", "--out", str(out)]) == 0
     committed = (ROOT / "reports" / "profile-dependence.csv").read_text()
