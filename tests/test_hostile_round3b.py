@@ -242,8 +242,11 @@ def test_an_unknown_argument_with_an_escape_is_echoed_escaped(capsys):
 
 
 def test_the_cache_warning_echoes_its_folder_escaped(tmp_path, monkeypatch, capsys):
+    import sphsym
+
     not_a_folder = _write(tmp_path / "c\u001b[2J", "a file")
     monkeypatch.setenv("SPHSYM_CACHE_DIR", str(not_a_folder))
+    sphsym.clear_caches()  # a value this process already holds would never ask the cache (the test's order)
     assert main(["value", "dvx", "--omega", "2", "--digits", "5"]) == 0
     err = capsys.readouterr().err
     assert "is not a directory" in err and "c\\x1b[2J" in err and "\u001b" not in err, err
