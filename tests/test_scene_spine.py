@@ -96,14 +96,14 @@ def test_a_scene_solves_each_gauss_legendre_grid_once(monkeypatch):
     calls = []
     real = np.polynomial.legendre.leggauss
     monkeypatch.setattr(np.polynomial.legendre, "leggauss", lambda n: calls.append(n) or real(n))
-    quadrature._gauss_legendre.cache_clear()
+    quadrature.gauss_legendre.cache_clear()
     scene = scenes.load_data({"name": "egg", "conventions": ["consistent", "chain-volume-full"],
                               "components": ["x", "y", "z"], "quantities": ["zeroth", "first"], "digits": 6,
                               "shape": {"h": "h0*(1+0.15*sin(theta)**2*cos(2*phi))"}}, "<dict>", ROOT)
     rows = scenes.compute(scene, workers=1)
     assert sum(r["value"] != "" for r in rows) >= 12
     assert len(calls) == len(set(calls)), calls
-    nodes, _ = quadrature._gauss_legendre(24)
+    nodes, _ = quadrature.gauss_legendre(24)
     assert not nodes.flags.writeable
 
 

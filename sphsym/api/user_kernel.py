@@ -26,6 +26,7 @@ from scipy.spatial import cKDTree
 
 from sphsym.api.lattices import points
 from sphsym.api.particles import centre_for, neighbours
+from sphsym.derivation.cartesian import gauss_legendre
 from sphsym.errors import InputError
 from sphsym.model import inputs
 from sphsym.model.shape import AXES
@@ -101,8 +102,8 @@ def continuum_moments(kernel: UserKernel, *, h0: float = 1.0, n_r: int = 256, n_
     extent = kernel.reach * h0
 
     def rule(nr: int, nu: int, nphi: int) -> dict[str, float]:
-        gr, wr = np.polynomial.legendre.leggauss(nr)
-        gu, wu = np.polynomial.legendre.leggauss(nu)
+        gr, wr = gauss_legendre(nr)
+        gu, wu = gauss_legendre(nu)
         r = 0.5 * extent * (gr + 1)
         wr = 0.5 * extent * wr
         ph = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi

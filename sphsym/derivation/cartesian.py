@@ -78,9 +78,11 @@ def _compiled(shape: Shape, conv: Convention, k: int, profile: KernelProfile):
 
 
 @lru_cache(maxsize=16)
-def _gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """numpy's Gauss-Legendre nodes and weights of degree ``n``, once per process and read-only:
-    ``leggauss(400)`` is an eigenvalue problem of 0.2 s, and a ledger run asks it eight times."""
+def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """numpy's Gauss-Legendre nodes and weights of degree ``n`` on [-1, 1], once per process and
+    read-only: ``leggauss(n)`` is an eigenvalue problem (0.2 s at n = 400, 0.07 s at 256), and the
+    ledger, a kernel scene's integrals and a user kernel's verdict (six product rules) ask the same
+    few degrees again and again.  The one copy for every stage above this one."""
     nodes, weights = np.polynomial.legendre.leggauss(n)
     nodes.flags.writeable = weights.flags.writeable = False
     return nodes, weights
@@ -97,10 +99,10 @@ def moment(shape: Shape, conv: Convention, k: int, l: int, *,
     """
     profile = profile or monaghan_lattanzio()
     pieces, hfun = _compiled(shape, conv, k, profile)
-    gu, wu = _gauss_legendre(n_u)
+    gu, wu = gauss_legendre(n_u)
     ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
     wph = np.full(n_phi, 2 * np.pi / n_phi)
-    gr, wr = _gauss_legendre(n_r)
+    gr, wr = gauss_legendre(n_r)
     U, P = np.meshgrid(gu, ph, indexing="ij")
     WU = np.outer(wu, wph)
     S = np.sqrt(1 - U**2)

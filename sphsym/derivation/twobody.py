@@ -26,6 +26,7 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
+from sphsym.derivation.cartesian import gauss_legendre
 from sphsym.errors import InputError, Unsupported
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
 from sphsym.model.symbols import h0
@@ -139,7 +140,7 @@ def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 16,
     def integral(e: float) -> float:
         # Box [-L, L]^3 with a Gauss-Legendre product rule on sub-boxes.
         L = support / (1 - support * abs(e)) + 0.01
-        nodes, weights = np.polynomial.legendre.leggauss(n)
+        nodes, weights = gauss_legendre(n)
         edges = np.linspace(-L, L, 9)
         pts, wts = [], []
         for a, b in zip(edges, edges[1:]):

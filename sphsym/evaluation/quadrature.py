@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from fractions import Fraction
-from functools import lru_cache
 
 import mpmath
 import numpy as np
@@ -16,6 +15,7 @@ import sympy as sp
 from flint import acb, arb, ctx
 
 import sphsym.deadline as deadline
+from sphsym.derivation.cartesian import gauss_legendre
 from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.closed import compiled
@@ -133,22 +133,11 @@ def _arb_of_const(x: sp.Expr) -> acb:
 __all__ = ["panels", "quad_arb", "quad_mpmath"]
 
 
-@lru_cache(maxsize=16)
-def _gauss_legendre(n: int):
-    """Gauss-Legendre nodes and weights on [-1, 1], read-only: an eigenvalue problem of size n
-    (0.07 s at n = 768), solved once per n instead of once per integral (a kernel scene asks for
-    dozens of integrals on the same grids: 12 of its 32 s went here)."""
-    nodes, weights = np.polynomial.legendre.leggauss(n)
-    nodes.setflags(write=False)
-    weights.setflags(write=False)
-    return nodes, weights
-
-
 def sphere_product_rule(n_u: int = 96, n_phi: int = 64):
     """(theta, phi, weights) grids for int over the unit sphere of f(theta, phi) dOmega:
     Gauss-Legendre in u = cos(theta) times midpoints in phi (spectral for smooth periodic f).
     Double precision; its error is estimated by the caller (halving the grid)."""
-    gu, wu = _gauss_legendre(n_u)
+    gu, wu = gauss_legendre(n_u)
     ph = (np.arange(n_phi) + 0.5) * 2 * np.pi / n_phi
     T, P = np.meshgrid(np.arccos(gu), ph, indexing="ij")
     return T, P, np.outer(wu, np.full(n_phi, 2 * np.pi / n_phi))
