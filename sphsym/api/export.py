@@ -34,6 +34,7 @@ import random
 import re
 from dataclasses import replace
 from fractions import Fraction
+from functools import lru_cache
 
 import mpmath
 import sympy as sp
@@ -90,10 +91,14 @@ def _best_horner(poly: sp.Expr, interval: tuple[sp.Rational, sp.Rational]) -> sp
     return best
 
 
+@lru_cache(maxsize=256)
 def _edge_form(expr: sp.Expr, interval: tuple[sp.Rational, sp.Rational] = (sp.Integer(0), sp.Integer(1))) -> sp.Expr:
     """A piece written to keep relative accuracy where it is small: a polynomial factored over
     the rationals, each linear factor as (1 + (a/b) q) and the rest in Horner form; exp(A) - c
-    with c = exp(B) as exp(B) expm1(A - B), A - B factored."""
+    with c = exp(B) as exp(B) expm1(A - B), A - B factored.
+
+    Once per (piece, interval) and process: every routine of every setting of a profile writes
+    the same pieces (w and grad w of one export alone ask each twice; 0.2-0.5 s of SymPy each)."""
     expr = sp.sympify(expr, strict=True)  # SymPy objects (or numbers) only: a string is refused, never parsed
     if expr.is_polynomial(q):
         coefficient, factors = sp.factor_list(sp.expand(expr), q)
