@@ -1,24 +1,40 @@
-"""A scene file's parts, read and checked at the door: the TOML itself, [kernel], [particles], [outputs].
+"""A scene file read and checked at the door, in one pass, into a :class:`Scene`: :func:`load`.
 
-Nothing here computes: each reader turns plain TOML data into a checked value or one InputError
-naming the key (:mod:`sphsym.api.scene` assembles them into a Scene).  The older particle-scene
-format of ``sphsym lattice --scene`` is read here too (:func:`lattice_options`), so a scene file
-has one reader.
+Nothing here computes a value: :func:`load_data` first checks the form of every key (types,
+ranges, the grid's size, [outputs], [particles], [kernel]), then parses the names, numbers,
+profile and conventions with the model's parsers in one place, then builds the Scene and proves
+what a run would otherwise find late (an expression shape positive, a tensor positive definite,
+a particle sum that reaches a neighbour).  Every problem is one InputError naming the key.
+:mod:`sphsym.api.scene` re-exports the Scene and the loader beside :func:`~sphsym.api.scene.run`.
+The older particle-scene format of ``sphsym lattice --scene`` is read here too
+(:func:`lattice_options`), so a scene file has one reader.
 """
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 import stat
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import cached_property
 from pathlib import Path
 
+import sympy as sp
+
 from sphsym.api.lattices import LATTICES
-from sphsym.api.particles import read_positions
+from sphsym.api.particles import check_reaches, kernel_for, read_positions
+from sphsym.api.quantities import QUANTITIES, Quantity
 from sphsym.errors import InputError
+from sphsym.evaluation.positivity import prove_positive, single_valued_problem
 from sphsym.model import inputs
+from sphsym.model.conventions import Convention, parse
+from sphsym.model.expressions import parse as parse_expression
+from sphsym.model.profile import PROFILES, KernelProfile, from_pieces
+from sphsym.model.setting import DEFAULT_GAMMA, Setting, shape_of
+from sphsym.model.shape import AXES, SHAPES, SIGNED_PARAMETERS, Shape, custom, from_tensor, h0
 
 #: [kernel]: the user's own kernel code (run only by sphsym check-kernel --allow-code).
 KERNEL_KEYS = {"python", "w", "reach"}
@@ -227,3 +243,279 @@ def lattice_options(path: str) -> dict[str, str]:
                 raise InputError(f"scene {path}: {key} must be a string, number or list")
             out[option] = ",".join(map(str, v)) if isinstance(v, list) else str(v)
     return out
+
+
+KEYS = {"name", "description", "profile", "conventions", "gamma", "components", "quantities", "digits", "shape",
+        "outputs", "particles", "kernel"}
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    profile: KernelProfile
+    conventions: tuple[Convention, ...]
+    gamma: Fraction
+    components: tuple[str, ...]
+    digits: int
+    preset: str | None
+    expression: str | None
+    grid: tuple[dict[str, Fraction], ...]  # one parameter point per entry
+    symbols: dict[str, sp.Symbol] = field(default_factory=dict)
+    quantities: tuple[str, ...] = ("dv",)
+    outputs: dict[str, str] = field(default_factory=dict)  # table/figure/report -> file name in the output folder
+    description: str = ""
+    tensor: tuple[tuple[str, ...], ...] | None = None  # [shape] tensor = G, the entries as given
+    particles: Particles | None = None
+    user_kernel: UserCode | None = None
+
+    def shape_at(self, point: dict[str, Fraction]) -> Shape:
+        values = {k: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
+        if self.preset is not None:
+            return SHAPES[self.preset].build(values)
+        if self.tensor is not None:
+            return self.tensor_shape
+        return self.symbolic_shape.substitute({self.symbols[k]: v for k, v in values.items()})
+
+    @cached_property
+    def axisymmetric(self) -> bool:
+        """Whether the shape is independent of phi (at the first point: a grid varies the
+        parameters, never the form): what the plan says and the cost estimate assumes."""
+        return self.shape_at(self.grid[0]).is_axisymmetric
+
+    @property
+    def shape_text(self) -> str:
+        """How the scene gave its shape, for tables and reports."""
+        if self.preset is not None:
+            return self.preset
+        if self.tensor is not None:
+            return "tensor G = [" + "; ".join(", ".join(row) for row in self.tensor) + "]"
+        return f"h = {self.expression}"
+
+    def setting(self, conv: Convention, point: dict[str, Fraction]) -> tuple[Setting, dict[str, Fraction]]:
+        """The Setting of one convention and the values of its shape's parameters at ``point``:
+        a preset with a family keeps its parameter symbolic (the closed form in omega), an
+        expression keeps its parameters symbolic (SymPy cancels r/h only then), anything else
+        is the fixed shape at the point."""
+        if self.preset is not None and SHAPES[self.preset].family is not None:
+            return Setting(self.profile, shape_of(SHAPES[self.preset].family), conv, self.gamma), dict(point)
+        if self.expression is not None:
+            return Setting(self.profile, self.symbolic_shape, conv, self.gamma), dict(point)
+        return Setting(self.profile, self.shape_at(point), conv, self.gamma), {}
+
+    @cached_property
+    def symbolic_shape(self) -> Shape:
+        """An expression shape with its parameters kept as symbols (SymPy cancels r/h only then);
+        parsed once per scene."""
+        h = parse_expression(self.expression, parameters=self.symbols, what="shape.h")  # type: ignore[arg-type]
+        return custom(self.name, h, {s: "scene parameter" for s in self.symbols.values()})
+
+    @cached_property
+    def tensor_shape(self) -> Shape:
+        entries = [[parse_expression(e, what=f"shape.tensor[{i}][{j}]") for j, e in enumerate(row)]
+                   for i, row in enumerate(self.tensor or ())]
+        for i, row in enumerate(entries):
+            for j, e in enumerate(row):
+                if e.free_symbols:
+                    raise InputError(f"shape.tensor[{i}][{j}] = {self.tensor[i][j]} must be a number (sqrt, pi, sin, "
+                                     "cos of numbers allowed), not an expression in "
+                                     + ", ".join(sorted(map(str, e.free_symbols))))
+        try:
+            return from_tensor(sp.Matrix(entries), name="tensor")
+        except InputError as exc:
+            raise InputError(f"shape.tensor: {exc}") from None
+
+
+#: The quantity families a scene may ask for (``dv`` with component ``x`` is the API's ``dvx``):
+#: the API's registry, read here, not kept here.
+SCENE_QUANTITIES: dict[str, Quantity] = {}
+for _q in QUANTITIES.values():
+    SCENE_QUANTITIES.setdefault(_q.family, _q)
+
+#: Most points a scene's grid may have, and the range of a preset's axis ratios in a scene (far
+#: beyond it the shape's SymPy forms grow without bound: omega = 1e200 took 39 s to plan).
+MAX_GRID = 10_000
+PRESET_RANGE = (Fraction(1, 10**6), Fraction(10**6))
+
+
+def load(path: str) -> Scene:
+    """Read and check a scene file (:func:`read_toml`, then :func:`load_data`); every problem is one
+    InputError naming the key."""
+    data = read_toml(path)
+    return load_data(data, str(path), Path(path).resolve().parent)
+
+
+def load_data(data: dict, source: str, base: Path) -> Scene:
+    """Check a scene given as plain data (a TOML file's tables, or a dict); every problem is one
+    InputError naming the key.
+
+    Parameters
+    ----------
+    data : dict
+        The scene's keys, as :func:`read_toml` returns them.
+    source : str
+        What messages name the scene by (a file's path, or ``<dict>``).
+    base : Path
+        The folder that relative paths ([particles] positions, [kernel] modules) resolve against.
+
+    Returns
+    -------
+    Scene
+
+    Example
+    -------
+    >>> from pathlib import Path
+    >>> load_data({"profile": "wendland-c2"}, "<dict>", Path(".")).profile.name
+    'wendland-c2'
+    """
+    path = source
+    # The form of every key first: types, ranges, the grid's size, the tables read by their readers.
+    unknown = set(data) - KEYS
+    if unknown:
+        raise InputError(f"scene {path}: unknown keys {', '.join(sorted(unknown))}; accepted: {', '.join(sorted(KEYS))}")
+    given = data.get("profile", "monaghan-lattanzio")
+    if isinstance(given, dict):  # a user's piecewise profile: [profile] name = ..., pieces = [[f, end], ...]
+        if set(given) - {"name", "pieces"}:
+            raise InputError(f"scene {path}: [profile] takes name and pieces")
+    elif not (isinstance(given, str) and given in PROFILES):
+        raise InputError(f"scene {path}: unknown profile {given!r}; accepted: {', '.join(PROFILES)}, or a "
+                         "[profile] table with pieces")
+    convs = data.get("conventions", ["paper", "consistent"])
+    if not isinstance(convs, list) or not all(isinstance(c, str) for c in convs) or not convs:
+        raise InputError(f"scene {path}: conventions must be a list of names")
+    components = data.get("components", ["x", "z"])
+    if not isinstance(components, list) or not set(components) <= set(AXES) or not components:
+        raise InputError(f"scene {path}: components must be a list from x, y, z")
+    quantities = data.get("quantities", ["dv"])
+    if (not isinstance(quantities, list) or not quantities or not all(isinstance(x, str) for x in quantities)
+            or not set(quantities) <= set(SCENE_QUANTITIES)):
+        raise InputError(f"scene {path}: quantities must be a list from {', '.join(SCENE_QUANTITIES)}")
+    outputs = read_outputs(path, data.get("outputs", {}))
+    digits = data.get("digits", 15)
+    if isinstance(digits, bool) or not isinstance(digits, int) or not 1 <= digits <= 100:
+        raise InputError(f"scene {path}: digits must be an integer in 1..100")
+    shape = data.get("shape", {"preset": "paper-ellipsoid", "parameters": {"omega": "2"}})
+    if not isinstance(shape, dict) or set(shape) - {"preset", "h", "tensor", "parameters"}:
+        raise InputError(f"scene {path}: [shape] takes preset, h or tensor, and parameters")
+    preset, expression, tensor = shape.get("preset"), shape.get("h"), shape.get("tensor")
+    if [preset, expression, tensor].count(None) != 2:
+        raise InputError(f"scene {path}: [shape] needs exactly one of preset = NAME, h = \"EXPRESSION\" or "
+                         "tensor = [[G11, G12, G13], [G21, G22, G23], [G31, G32, G33]]")
+    if tensor is not None:
+        if not (isinstance(tensor, list) and len(tensor) == 3 and all(isinstance(r, list) and len(r) == 3 for r in tensor)
+                and all(isinstance(e, (str, int, float)) and not isinstance(e, bool) for r in tensor for e in r)):
+            raise InputError(f"scene {path}: shape.tensor must be 3 rows of 3 entries, each a number or a string "
+                             "such as \"sqrt(2)\" or \"1/2\"")
+        if shape.get("parameters"):
+            raise InputError(f"scene {path}: shape.tensor takes no parameters (give its entries as numbers)")
+        tensor = tuple(tuple(number_text(e, f"shape.tensor entry {e!r}", path) for e in r) for r in tensor)
+    if preset is not None and preset not in SHAPES:
+        raise InputError(f"scene {path}: unknown shape preset {preset!r}; accepted: {', '.join(SHAPES)}")
+    params = shape.get("parameters", {})
+    if not isinstance(params, dict):
+        raise InputError(f"scene {path}: shape.parameters must be a table")
+    if preset is not None and set(params) != set(SHAPES[preset].parameters):
+        raise InputError(f"scene {path}: preset {preset} takes parameters "
+                         f"{', '.join(SHAPES[preset].parameters) or 'none'}")
+    for name in params:  # checked before a message below echoes it
+        inputs.name(name, f"scene {path}: parameter name", parameter=True)
+    texts, count = {}, 1
+    for name, values in params.items():
+        values = values if isinstance(values, list) else [values]
+        if not values or not all(isinstance(v, (str, int, float)) and not isinstance(v, bool) for v in values):
+            raise InputError(f"scene {path}: parameter {name} must be a decimal string, a number or a list of them")
+        texts[name] = [number_text(v, f"parameter {name}", path) for v in values]
+        count *= len(values)
+        if count > MAX_GRID:  # counted before anything is parsed or built
+            raise InputError(f"scene {path}: the parameter grid has at least {count} points; accepted: at most "
+                             f"{MAX_GRID}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise InputError(f"scene {path}: description must be a string")
+    particles = read_particles(path, data.get("particles"), base)
+    user_kernel = read_user_code(path, data.get("kernel"), base)
+
+    # Then the model's parsers, in one place. Every name the scene gives is checked here, before
+    # anything echoes it: it becomes a file name, a CSV column or cell, a LaTeX heading and a word
+    # of error lines; a description reaches CSV comments, LaTeX and figure titles (one printable line).
+    scene_name = inputs.name(data.get("name", "scene"), f"scene {path}: name")
+    profile = (from_pieces(inputs.name(given.get("name", "user-profile"), f"scene {path}: profile name"),
+                           given.get("pieces", [])) if isinstance(given, dict) else PROFILES[given]())
+    axes = {name: [inputs.exact(str(v), f"parameter {name}") for v in values] for name, values in texts.items()}
+    for name, values in axes.items() if preset is not None else ():
+        far = [v for v in values if v > 0 and not PRESET_RANGE[0] <= v <= PRESET_RANGE[1]]
+        if far and name not in SIGNED_PARAMETERS:
+            raise InputError(f"scene {path}: parameter {name} = {inputs.short(far[0])} of preset {preset}; "
+                             f"accepted: {inputs.text(PRESET_RANGE[0])}..{inputs.text(PRESET_RANGE[1])} in a scene "
+                             "(sphsym value takes any omega of the paper's family)")
+    conventions = tuple(parse(c) for c in convs)
+    gamma = inputs.gamma_value(str(data.get("gamma", DEFAULT_GAMMA)))
+    description = inputs.label(description, f"scene {path}: description", max_length=2000)
+    for name, values in axes.items() if preset is not None else ():
+        bad = [v for v in values if v <= 0 and name not in SIGNED_PARAMETERS]
+        if bad:
+            raise InputError(f"scene {path}: parameter {name} = {inputs.text(bad[0])} of preset {preset}; "
+                             "accepted: numbers > 0 (axis ratios)")
+
+    # Then the Scene, and what a run would otherwise find late, proved now, before any work.
+    grid = tuple(dict(zip(axes, combo)) for combo in itertools.product(*axes.values())) or ({},)
+    symbols = {n: sp.Symbol(n, real=True) for n in params} if expression is not None else {}
+    scene = Scene(scene_name, profile, conventions, gamma, tuple(components), digits, preset, expression, grid,
+                  symbols, tuple(dict.fromkeys(quantities)), outputs, description, tensor, particles, user_kernel)
+    if "figure" in outputs and figure_axis(scene) is None:
+        raise InputError(f"scene {path}: outputs.figure needs a parameter given as a list (the figure's x axis)")
+    if expression is not None:
+        _check_positive(path, scene)  # parses h: a bad expression fails here
+    if tensor is not None:
+        scene.tensor_shape  # parse and check G now (symmetric, positive definite), before any work
+    if particles is not None and user_kernel is None:  # a user's kernel is summed as it is
+        _check_reaches(path, scene)
+    return scene
+
+
+def _check_reaches(path: str, scene: Scene) -> None:
+    """[particles] h_ratios must let every kernel of the scene reach a neighbour (else its sum is
+    0 and measures nothing): checked at every point and convention now, before any work."""
+    spec = scene.particles
+    positions = {Path(p).name: read_positions(p) for p in spec.positions}
+    for point in scene.grid:
+        for conv in scene.conventions:
+            if conv.is_vector_field:  # the others get no particle sum
+                setting, values = scene.setting(conv, point)
+                try:
+                    check_reaches(kernel_for(setting, values), spec.h_ratios, lattices=spec.lattices,
+                                  positions=positions, offset=spec.offset)
+                except InputError as exc:
+                    raise InputError(f"scene {path}: particles.h_ratios: {exc}") from None
+
+
+def _check_positive(path: str, scene: Scene) -> None:
+    """h(theta, phi) one function on the sphere
+    (:func:`~sphsym.evaluation.positivity.single_valued_problem`), and > 0 and finite in every
+    direction at every grid point (h0 = 1), proved by
+    interval arithmetic (:func:`~sphsym.evaluation.positivity.prove_positive`): a kernel with
+    h <= 0 somewhere is no kernel, and a sampled check misses zeros between its samples."""
+    h = scene.symbolic_shape.h.subs(h0, 1)
+    for point in scene.grid:
+        values = {scene.symbols[k]: sp.Rational(v.numerator, v.denominator) for k, v in point.items()}
+        result = prove_positive(h.subs(values))
+        if not result.proved:
+            at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
+            direction = (f" near theta = {result.where[0]:.6g}, phi = {result.where[1]:.6g}"
+                         if result.where else "")
+            raise InputError(f"scene {path}: h is not proved positive and finite in every direction"
+                             f"{' at ' + at if at else ''}{direction}: {result.why}; accepted: a shape with "
+                             "h > 0 everywhere")
+        # And one function on the sphere: phi = 0 and 2 pi are one meridian, each pole one direction.
+        problem = single_valued_problem(h.subs(values))
+        if problem is not None:
+            at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
+            raise InputError(f"scene {path}: h is not continuous on the sphere{' at ' + at if at else ''}: {problem}; "
+                             "accepted: h 2 pi-periodic in phi and independent of phi at theta = 0 and pi")
+
+
+def figure_axis(scene: Scene) -> str | None:
+    """The parameter a scene's figure is drawn against: the first one given as a list."""
+    for k in scene.grid[0]:
+        if len({p[k] for p in scene.grid}) > 1:
+            return k
+    return None

@@ -1,20 +1,23 @@
 """Scene outputs: the CSV table, the kernel verdicts' tables and lines, the LaTeX fragment, the figure.
 
 Everything here writes what :mod:`sphsym.api.scene` computed (rows, verdicts): the table, figure
-and report fragment a scene names, inside the output folder, each checked before the work
-(:func:`check_outputs`) and written atomically (:func:`write_outputs`).
+and report fragment a scene names, inside the output folder, or its table alone: where each goes
+checked before the work (:func:`destination`), then all written by one call (:func:`write`).
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from sphsym.api.scene import SCENE_QUANTITIES, Scene, figure_axis, plan
 from sphsym.api.verdict import KernelVerdict
 from sphsym.apps.figures import scene_figure
-from sphsym.apps.outputs import atomic_write, outputs
+from sphsym.apps.options import json_of_csv
+from sphsym.apps.outputs import Output, atomic_write, folder, output, outputs
 from sphsym.apps.tables import commented_csv
 from sphsym.apps.typeset import include_name, tex
+from sphsym.errors import InputError
 from sphsym.model import inputs
 from sphsym.model.shape import AXES
 from sphsym.version import __version__
@@ -157,38 +160,49 @@ def report_section(scene: Scene, rows: list[dict], figure: str | None) -> str:
     return "\n".join(lines)
 
 
-def output_paths(scene: Scene, folder: Path) -> dict[str, Path]:
+def _paths(scene: Scene, folder: Path) -> dict[str, Path]:
     """Where each output the scene names goes inside ``folder`` (the table always)."""
     paths = {kind: folder / scene.outputs[kind] for kind in ("figure", "report") if kind in scene.outputs}
     paths["table"] = folder / scene.outputs.get("table", f"{scene.name}.csv")
     return paths
 
 
-def check_outputs(scene: Scene, folder: Path) -> None:
-    """Every output the scene writes can be written (a name too long for the file system, a
-    read-only file, two outputs that are one file): refused before any computation."""
-    outputs(*((path, f"outputs.{kind}") for kind, path in output_paths(scene, folder).items()))
+def destination(scene: Scene, out: str | None, source: str) -> Path | Output:
+    """Where the scene's outputs go, every one checked before any computation (a name too long for
+    the file system, a read-only file, two outputs that are one file): an existing folder ``out``
+    takes the table, figure and report the scene names; otherwise its table alone goes to the file
+    ``out`` or standard output, and a scene that names more is refused for a file."""
+    if out not in (None, "-") and os.path.isdir(out):
+        where = folder(out, "--out")
+        outputs(*((path, f"outputs.{kind}") for kind, path in _paths(scene, where).items()))
+        return where
+    extra = sorted(set(scene.outputs) - {"table"})
+    if extra and out not in (None, "-"):
+        raise InputError(f"scene {source} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
+    return output(out or "-", "--out")
 
 
-def write_outputs(scene: Scene, rows: list[dict], folder: Path, command: str) -> list[Path]:
-    """The table, figure and report fragment the scene names, inside ``folder``: each written to a
-    temporary file and renamed, the table last (its presence means the run finished)."""
-    written = []
-    paths = output_paths(scene, folder)
-    table = paths["table"]
+def write(scene: Scene, rows: list[dict], where: Path | Output, command: str, fmt: str) -> list[str]:
+    """Every output the scene asks for, written where :func:`destination` checked; returns the lines
+    that tell the user what was written (or skipped).
+
+    Into a folder: the figure, the report fragment and the table, each to a temporary file and
+    renamed, the table last (its presence means the run finished).  Elsewhere: the table alone, as
+    CSV or JSON (``fmt``)."""
+    if isinstance(where, Output):
+        text = csv_text(scene, rows, command)
+        where.write(json_of_csv(text) if fmt == "json" else text)
+        extra = sorted(set(scene.outputs) - {"table"})
+        return [f"sphsym: skipped the scene's {' and '.join(extra)} (written only with --out FOLDER)"] if extra else []
+    paths = _paths(scene, where)
     if "figure" in scene.outputs:
-        axis = figure_axis(scene)
-        path = paths["figure"]
-        scene_figure(rows, axis, f"{scene.name}: profile {scene.profile.name}, "
-                     f"{scene.shape_text}", path)  # type: ignore[arg-type]
-        written.append(path)
+        scene_figure(rows, figure_axis(scene), f"{scene.name}: profile {scene.profile.name}, "  # type: ignore[arg-type]
+                     f"{scene.shape_text}", paths["figure"])
     if "report" in scene.outputs:
-        path = paths["report"]
-        atomic_write(path, report_section(scene, rows, scene.outputs.get("figure")))
-        written.append(path)
-    atomic_write(table, csv_text(scene, rows, command))
-    return [*written, table]
+        atomic_write(paths["report"], report_section(scene, rows, scene.outputs.get("figure")))
+    atomic_write(paths["table"], csv_text(scene, rows, command))
+    return [f"wrote {inputs.printable(str(path))}" for path in paths.values()]
 
 
-__all__ = ["MOMENT_CONVENTION", "check_outputs", "csv_text", "defect_lines", "kernel_check_csv", "output_paths",
-           "report_section", "summary_text", "user_kernel_csv", "verdict_rows", "verdict_summary", "write_outputs"]
+__all__ = ["MOMENT_CONVENTION", "csv_text", "defect_lines", "destination", "kernel_check_csv", "report_section",
+           "summary_text", "user_kernel_csv", "verdict_rows", "verdict_summary", "write"]

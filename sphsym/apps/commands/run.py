@@ -1,50 +1,55 @@
-"""``sphsym run SCENE``: the scene loaded and run by :mod:`sphsym.api.scene`, its rows written by
-:mod:`sphsym.apps.scenes`."""
+"""``sphsym run SCENE``: the options read at the door, the scene loaded and run by
+:mod:`sphsym.api.scene`, every output it asks for written by :mod:`sphsym.apps.scenes`."""
 
 from __future__ import annotations
 
 import argparse
 import os
 import sys
+from typing import NamedTuple
 
 from sphsym.api import scene as scenes_api
+from sphsym.api.scene_file import load
 from sphsym.apps import options, scenes
 from sphsym.apps.commands.common import budget, recorded_command
-from sphsym.apps.outputs import folder, output
 from sphsym.model import inputs
 
 
+class Request(NamedTuple):
+    """What ``sphsym run`` was asked, read from the options once, before the scene is read."""
+
+    scene: str  # the scene file's path
+    explain: bool
+    out: str | None  # an existing folder (every output the scene names), a file or - (its table alone)
+    fmt: str  # the table's format when it is not written into a folder: csv or json
+    budget: float  # seconds
+    command: str  # as the table records it
+
+
+def request_of(args: argparse.Namespace) -> Request:
+    """The options of ``sphsym run`` as one :class:`Request`; a contradiction among them is refused here."""
+    if args.out not in (None, "-") and os.path.isdir(args.out) and (args.format or args.json):
+        raise inputs.InputError(f"--out {args.out} is a folder: the scene's own files go there (its table as "
+                                "CSV); --format and --json apply to a table file or standard output")
+    return Request(args.scene, args.explain, args.out, options.table_format(args, ("csv", "json")),
+                   budget(args), recorded_command(args))
+
+
 def run_command(args: argparse.Namespace) -> int:
-    """Load the scene, check where its files go, run it within the budget, write its rows; exit 3
-    when a requested value is missing (:func:`missing`)."""
-    scene = scenes_api.load(args.scene)
+    """One request from the options, the scene loaded, where its outputs go checked, the scene run
+    within the budget, its outputs written; exit 3 when a requested value is missing (:func:`missing`)."""
+    request = request_of(args)
+    scene = load(request.scene)
     if scene.user_kernel is not None:
-        raise inputs.InputError(f"scene {args.scene} names user code ([kernel]); check it with sphsym check-kernel "
-                                f"{args.scene} --allow-code")
-    if args.explain:
+        raise inputs.InputError(f"scene {request.scene} names user code ([kernel]); check it with sphsym "
+                                f"check-kernel {request.scene} --allow-code")
+    if request.explain:
         print("\n".join(scenes_api.plan(scene)))
         return 0
-    command = recorded_command(args)
-    fmt = options.table_format(args, ("csv", "json"))
-    if args.out not in (None, "-") and os.path.isdir(args.out):
-        if args.format or args.json:
-            raise inputs.InputError(f"--out {args.out} is a folder: the scene's own files go there (its table as "
-                                    "CSV); --format and --json apply to a table file or standard output")
-        where = folder(args.out, "--out")
-        scenes.check_outputs(scene, where)
-        rows = scenes_api.run(scene, budget(args))
-        for path in scenes.write_outputs(scene, rows, where, command):
-            print(f"wrote {inputs.printable(str(path))}", file=sys.stderr)
-        return missing(rows)
-    extra = sorted(set(scene.outputs) - {"table"})
-    if extra and args.out not in (None, "-"):
-        raise inputs.InputError(f"scene {args.scene} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
-    target = output(args.out or "-", "--out")
-    rows = scenes_api.run(scene, budget(args))
-    text = scenes.csv_text(scene, rows, command)
-    target.write(options.json_of_csv(text) if fmt == "json" else text)
-    if extra:
-        print(f"sphsym: skipped the scene's {' and '.join(extra)} (written only with --out FOLDER)", file=sys.stderr)
+    where = scenes.destination(scene, request.out, request.scene)
+    rows = scenes_api.run(scene, request.budget)
+    for line in scenes.write(scene, rows, where, request.command, request.fmt):
+        print(line, file=sys.stderr)
     return missing(rows)
 
 
