@@ -46,7 +46,7 @@ from sphsym.api.consistency import within
 from sphsym.api.engine import GUARD_DIGITS, NotApplicable, Point
 from sphsym.api.particles import read_positions, setting_sums
 from sphsym.api.quantities import BY_FAMILY, QUANTITIES
-from sphsym.api.scene_file import SCENE_QUANTITIES, Particles, Scene, UserCode, figure_axis, load, load_data
+from sphsym.api.scene_file import SCENE_QUANTITIES, Particles, Scene, UserCode, load, load_data
 from sphsym.api.verdict import KernelVerdict, check_setting
 from sphsym.derivation.twobody import cartesian_check
 from sphsym.errors import InputError, NotCertified, Unsupported
@@ -110,10 +110,12 @@ def estimated_seconds(scene: Scene) -> float:
     """CPU seconds the scene is estimated to take cold (an estimate from measured per-value
     costs: about 0.3 s per value for an axisymmetric shape, 0.5 s otherwise, growing with
     the digits like a quadrature; the particle study by its sums)."""
+    values = _values(scene)
+    sums = particle_seconds(scene) if scene.particles is not None else None
     per = (0.3 if scene.axisymmetric else 0.5) * max(1.0, cost.value_seconds(scene.digits, "quad-arb")
                                                      / cost.value_seconds(15, "quad-arb"))
-    seconds = _values(scene) * per + 2 + (8 if "eq32" in scene.quantities else 0)
-    return seconds + particle_seconds(scene) if scene.particles is not None else seconds
+    seconds = values * per + 2 + (8 if "eq32" in scene.quantities else 0)
+    return seconds if sums is None else seconds + sums
 
 
 def particle_seconds(scene: Scene) -> float:
@@ -285,4 +287,4 @@ def kernel_check(scene: Scene) -> list[tuple[dict[str, str], str, KernelVerdict]
 
 
 __all__ = ["PARALLEL_FROM", "SCENE_QUANTITIES", "Particles", "Scene", "UserCode", "compute", "estimated_seconds",
-           "figure_axis", "kernel_check", "load", "load_data", "plan", "run"]
+           "kernel_check", "load", "load_data", "plan", "run"]

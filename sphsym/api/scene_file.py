@@ -282,6 +282,11 @@ class Scene:
         parameters, never the form): what the plan says and the cost estimate assumes."""
         return self.shape_at(self.grid[0]).is_axisymmetric
 
+    @cached_property
+    def figure_axis(self) -> str | None:
+        """The parameter a scene's figure is drawn against: the first one given as a list."""
+        return next((k for k in self.grid[0] if len({p[k] for p in self.grid}) > 1), None)
+
     @property
     def shape_text(self) -> str:
         """How the scene gave its shape, for tables and reports."""
@@ -461,7 +466,7 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
     symbols = {n: sp.Symbol(n, real=True) for n in params} if expression is not None else {}
     scene = Scene(scene_name, profile, conventions, gamma, tuple(components), digits, preset, expression, grid,
                   symbols, tuple(dict.fromkeys(quantities)), outputs, description, tensor, particles, user_kernel)
-    if "figure" in outputs and figure_axis(scene) is None:
+    if "figure" in outputs and scene.figure_axis is None:
         raise InputError(f"scene {path}: outputs.figure needs a parameter given as a list (the figure's x axis)")
     if expression is not None:
         _check_positive(path, scene)  # parses h: a bad expression fails here
@@ -511,11 +516,3 @@ def _check_positive(path: str, scene: Scene) -> None:
             at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
             raise InputError(f"scene {path}: h is not continuous on the sphere{' at ' + at if at else ''}: {problem}; "
                              "accepted: h 2 pi-periodic in phi and independent of phi at theta = 0 and pi")
-
-
-def figure_axis(scene: Scene) -> str | None:
-    """The parameter a scene's figure is drawn against: the first one given as a list."""
-    for k in scene.grid[0]:
-        if len({p[k] for p in scene.grid}) > 1:
-            return k
-    return None

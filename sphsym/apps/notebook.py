@@ -181,7 +181,7 @@ class SceneResult:
         'omega'
         """
         params = list(self.scene.grid[0])
-        axis = axis if axis is not None else scenes.figure_axis(self.scene)
+        axis = axis if axis is not None else self.scene.figure_axis
         if axis is None:
             raise InputError(f"scene {self.scene.name}: a figure needs a parameter given as a list (its x axis)")
         if axis not in params:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from sphsym.api.scene import SCENE_QUANTITIES, Scene, figure_axis, plan
+from sphsym.api.scene import SCENE_QUANTITIES, Scene, plan
 from sphsym.api.verdict import KernelVerdict
 from sphsym.apps.figures import scene_figure
 from sphsym.apps.options import json_of_csv
@@ -196,7 +196,7 @@ def write(scene: Scene, rows: list[dict], where: Path | Output, command: str, fm
         return [f"sphsym: skipped the scene's {' and '.join(extra)} (written only with --out FOLDER)"] if extra else []
     paths = _paths(scene, where)
     if "figure" in scene.outputs:
-        scene_figure(rows, figure_axis(scene), f"{scene.name}: profile {scene.profile.name}, "  # type: ignore[arg-type]
+        scene_figure(rows, scene.figure_axis, f"{scene.name}: profile {scene.profile.name}, "  # type: ignore[arg-type]
                      f"{scene.shape_text}", paths["figure"])
     if "report" in scene.outputs:
         atomic_write(paths["report"], report_section(scene, rows, scene.outputs.get("figure")))

@@ -22,8 +22,8 @@ class Request(NamedTuple):
     explain: bool
     out: str | None  # an existing folder (every output the scene names), a file or - (its table alone)
     fmt: str  # the table's format when it is not written into a folder: csv or json
-    budget: float  # seconds
     command: str  # as the table records it
+    budget: float  # seconds
 
 
 def request_of(args: argparse.Namespace) -> Request:
@@ -32,7 +32,7 @@ def request_of(args: argparse.Namespace) -> Request:
         raise inputs.InputError(f"--out {args.out} is a folder: the scene's own files go there (its table as "
                                 "CSV); --format and --json apply to a table file or standard output")
     return Request(args.scene, args.explain, args.out, options.table_format(args, ("csv", "json")),
-                   budget(args), recorded_command(args))
+                   recorded_command(args), budget(args))
 
 
 def run_command(args: argparse.Namespace) -> int:
