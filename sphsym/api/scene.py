@@ -110,12 +110,10 @@ def estimated_seconds(scene: Scene) -> float:
     """CPU seconds the scene is estimated to take cold (an estimate from measured per-value
     costs: about 0.3 s per value for an axisymmetric shape, 0.5 s otherwise, growing with
     the digits like a quadrature; the particle study by its sums)."""
-    values = _values(scene)
-    sums = particle_seconds(scene) if scene.particles is not None else None
     per = (0.3 if scene.axisymmetric else 0.5) * max(1.0, cost.value_seconds(scene.digits, "quad-arb")
                                                      / cost.value_seconds(15, "quad-arb"))
-    seconds = values * per + 2 + (8 if "eq32" in scene.quantities else 0)
-    return seconds if sums is None else seconds + sums
+    seconds = _values(scene) * per + 2 + (8 if "eq32" in scene.quantities else 0)
+    return seconds + particle_seconds(scene) if scene.particles is not None else seconds
 
 
 def particle_seconds(scene: Scene) -> float:
@@ -239,9 +237,8 @@ def _consistent_value(family: str, comp: str | None, g1: Fraction) -> Fraction |
 
 
 def _point_rows(task: tuple[Scene, int]) -> list[dict]:
-    """Every row of one grid point: the requested (quantity, component) pairs and what a consistent
-    kernel gives for each, listed once; then for each convention one engine Point (each integral
-    once) and each pair from the registry, judged by the verdicts' rule and rendered."""
+    """Every row of one grid point: the requested (quantity, component) pairs listed once with what a
+    consistent kernel gives; for each convention one engine Point (each integral once) computes them."""
     scene, index = task
     point = scene.grid[index]
     where = {k: inputs.text(v) for k, v in point.items()}

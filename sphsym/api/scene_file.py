@@ -1,13 +1,10 @@
-"""A scene file read and checked at the door, in one pass, into a :class:`Scene`: :func:`load`.
+"""A scene file read and checked at the door, in one pass, into a :class:`Scene` (:func:`load`).
 
-Nothing here computes a value: :func:`load_data` first checks the form of every key (types,
-ranges, the grid's size, [outputs], [particles], [kernel]), then parses the names, numbers,
-profile and conventions with the model's parsers in one place, then builds the Scene and proves
-what a run would otherwise find late (an expression shape positive, a tensor positive definite,
-a particle sum that reaches a neighbour).  Every problem is one InputError naming the key.
-:mod:`sphsym.api.scene` re-exports the Scene and the loader beside :func:`~sphsym.api.scene.run`.
-The older particle-scene format of ``sphsym lattice --scene`` is read here too
-(:func:`lattice_options`), so a scene file has one reader.
+Nothing here computes a value: :func:`load_data` checks the form of every key, then runs the model's
+parsers in one place, then builds the Scene and proves what a run would otherwise find late; every
+problem is one InputError naming the key (:mod:`sphsym.api.scene` re-exports the loader).  The older
+particle-scene format of ``sphsym lattice --scene`` is read here too (:func:`lattice_options`), so a
+scene file has one reader.
 """
 
 from __future__ import annotations
@@ -278,8 +275,7 @@ class Scene:
 
     @cached_property
     def axisymmetric(self) -> bool:
-        """Whether the shape is independent of phi (at the first point: a grid varies the
-        parameters, never the form): what the plan says and the cost estimate assumes."""
+        """Whether h is independent of phi (a grid varies the parameters, never the form): for the plan and the cost."""
         return self.shape_at(self.grid[0]).is_axisymmetric
 
     @cached_property
@@ -343,10 +339,8 @@ PRESET_RANGE = (Fraction(1, 10**6), Fraction(10**6))
 
 
 def load(path: str) -> Scene:
-    """Read and check a scene file (:func:`read_toml`, then :func:`load_data`); every problem is one
-    InputError naming the key."""
-    data = read_toml(path)
-    return load_data(data, str(path), Path(path).resolve().parent)
+    """Read and check a scene file (:func:`read_toml`, then :func:`load_data`)."""
+    return load_data(read_toml(path), str(path), Path(path).resolve().parent)
 
 
 def load_data(data: dict, source: str, base: Path) -> Scene:
@@ -439,9 +433,8 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
     particles = read_particles(path, data.get("particles"), base)
     user_kernel = read_user_code(path, data.get("kernel"), base)
 
-    # Then the model's parsers, in one place. Every name the scene gives is checked here, before
-    # anything echoes it: it becomes a file name, a CSV column or cell, a LaTeX heading and a word
-    # of error lines; a description reaches CSV comments, LaTeX and figure titles (one printable line).
+    # Then the model's parsers, in one place: a name becomes a file name, a CSV cell, a LaTeX heading and
+    # a word of error lines, a description a CSV comment and a figure title (one printable line).
     scene_name = inputs.name(data.get("name", "scene"), f"scene {path}: name")
     profile = (from_pieces(inputs.name(given.get("name", "user-profile"), f"scene {path}: profile name"),
                            given.get("pieces", [])) if isinstance(given, dict) else PROFILES[given]())

@@ -168,10 +168,9 @@ def _paths(scene: Scene, folder: Path) -> dict[str, Path]:
 
 
 def destination(scene: Scene, out: str | None, source: str) -> Path | Output:
-    """Where the scene's outputs go, every one checked before any computation (a name too long for
-    the file system, a read-only file, two outputs that are one file): an existing folder ``out``
-    takes the table, figure and report the scene names; otherwise its table alone goes to the file
-    ``out`` or standard output, and a scene that names more is refused for a file."""
+    """Where the outputs go, each checked before any work (a name too long, a read-only file, two that
+    are one file): a folder ``out`` takes every output the scene names, else its table alone goes to
+    the file ``out`` (refused when the scene names more) or standard output."""
     if out not in (None, "-") and os.path.isdir(out):
         where = folder(out, "--out")
         outputs(*((path, f"outputs.{kind}") for kind, path in _paths(scene, where).items()))
@@ -183,12 +182,9 @@ def destination(scene: Scene, out: str | None, source: str) -> Path | Output:
 
 
 def write(scene: Scene, rows: list[dict], where: Path | Output, command: str, fmt: str) -> list[str]:
-    """Every output the scene asks for, written where :func:`destination` checked; returns the lines
-    that tell the user what was written (or skipped).
-
-    Into a folder: the figure, the report fragment and the table, each to a temporary file and
-    renamed, the table last (its presence means the run finished).  Elsewhere: the table alone, as
-    CSV or JSON (``fmt``)."""
+    """Every output the scene asks for, where :func:`destination` checked (into a folder each renamed
+    into place, the table last: its presence means the run finished; elsewhere the table alone, CSV or
+    JSON); returns the lines that say what was written or skipped."""
     if isinstance(where, Output):
         text = csv_text(scene, rows, command)
         where.write(json_of_csv(text) if fmt == "json" else text)

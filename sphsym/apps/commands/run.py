@@ -28,11 +28,11 @@ class Request(NamedTuple):
 
 def request_of(args: argparse.Namespace) -> Request:
     """The options of ``sphsym run`` as one :class:`Request`; a contradiction among them is refused here."""
+    fmt = options.table_format(args, ("csv", "json"))
     if args.out not in (None, "-") and os.path.isdir(args.out) and (args.format or args.json):
         raise inputs.InputError(f"--out {args.out} is a folder: the scene's own files go there (its table as "
                                 "CSV); --format and --json apply to a table file or standard output")
-    return Request(args.scene, args.explain, args.out, options.table_format(args, ("csv", "json")),
-                   recorded_command(args), budget(args))
+    return Request(args.scene, args.explain, args.out, fmt, recorded_command(args), budget(args))
 
 
 def run_command(args: argparse.Namespace) -> int:
@@ -40,7 +40,7 @@ def run_command(args: argparse.Namespace) -> int:
     within the budget, its outputs written; exit 3 when a requested value is missing (:func:`missing`)."""
     request = request_of(args)
     scene = load(request.scene)
-    if scene.user_kernel is not None:
+    if scene.user_kernel is not None:  # api.scene.run refuses it too; here before --explain, naming the file
         raise inputs.InputError(f"scene {request.scene} names user code ([kernel]); check it with sphsym "
                                 f"check-kernel {request.scene} --allow-code")
     if request.explain:
