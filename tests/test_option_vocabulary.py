@@ -21,10 +21,11 @@ import json
 import re
 from pathlib import Path
 
+import inprocess
 import pytest
 
 from sphsym.apps import options
-from sphsym.apps.cli import _parser, main
+from sphsym.apps.cli import _parser
 
 KERNEL_SCENE = """name = "k"
 conventions = ["consistent"]
@@ -132,12 +133,10 @@ def _argv(command: str, tmp_path: Path, *, scene_as: str = "positional") -> list
 
 
 def _run(capsys, argv: list[str]) -> tuple[int, str, str]:
-    try:
-        status = main(argv)
-    except SystemExit as exc:
-        status = exc.code
-    captured = capsys.readouterr()
-    return status, captured.out, captured.err
+    """(status, stdout, stderr) of the command run in this process, as the other output tests run it
+    (tests/inprocess.py: file descriptors captured, a crash is status 1 with its traceback)."""
+    done = inprocess.sphsym(*argv)
+    return done.returncode, done.stdout, done.stderr
 
 
 def test_every_subcommand_is_walked():
