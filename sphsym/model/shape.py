@@ -23,6 +23,24 @@ AXES = ("x", "y", "z")
 AXIS_INDEX = {a: i for i, a in enumerate(AXES)}
 
 
+def _refuted(lhs: sp.Expr, rhs: sp.Expr, scale: sp.Expr, *, samples: int, seed: int) -> bool:
+    """lhs != rhs at one of ``samples`` seeded random directions (h0 = 1, each other parameter in
+    [0.3, 3]), to 30 digits relative to max(1, |scale|): a refutation of the identity lhs = rhs.
+    False proves nothing; a point where either side is not a finite number is passed over."""
+    rng = random.Random(seed)
+    params = sorted((lhs.free_symbols | rhs.free_symbols) - {theta, phi, h0}, key=str)
+    for _ in range(samples):
+        point = {theta: rng.uniform(0.05, 3.1), phi: rng.uniform(0, 6.28), h0: 1}
+        point.update({p: rng.uniform(0.3, 3.0) for p in params})
+        a, b = lhs.evalf(30, subs=point), rhs.evalf(30, subs=point)
+        if not all(v.is_number and v.is_finite for v in (a, b)):
+            continue
+        size = abs(complex(scale.evalf(30, subs=point)))
+        if abs(complex(a) - complex(b)) > 1e-20 * max(1.0, size):
+            return True
+    return False
+
+
 @lru_cache(maxsize=256)
 def _axisymmetric(h: sp.Expr) -> bool:
     """dh/dphi == 0 identically. A nonzero value at one point refutes it, so a few 30-digit
@@ -31,13 +49,8 @@ def _axisymmetric(h: sp.Expr) -> bool:
     if phi not in h.free_symbols:
         return True
     slope = sp.diff(h, phi)
-    rng = random.Random(11)
-    for _ in range(4):
-        point = {theta: rng.uniform(0.05, 3.1), phi: rng.uniform(0, 6.28), h0: 1}
-        point.update({s: rng.uniform(0.3, 3.0) for s in slope.free_symbols - {theta, phi, h0}})
-        at = slope.evalf(30, subs=point)
-        if at.is_number and at.is_finite and abs(complex(at)) > 1e-20 * max(1.0, abs(complex(h.evalf(30, subs=point)))):
-            return False
+    if _refuted(slope, sp.Integer(0), h, samples=4, seed=11):
+        return False
     return sp.simplify(slope) == 0
 
 
@@ -106,14 +119,7 @@ class Shape:
         flipped = self.h.subs({theta: sp.pi - theta, phi: phi + sp.pi}, simultaneous=True)
         if sp.simplify(flipped - self.h) == 0:
             return True
-        rng = random.Random(seed)
-        for _ in range(samples):
-            point = {theta: rng.uniform(0.05, 3.1), phi: rng.uniform(0, 6.28), h0: 1}
-            point.update({s: rng.uniform(0.3, 3.0) for s in self.params})
-            a, b = complex(self.h.evalf(30, subs=point)), complex(flipped.evalf(30, subs=point))
-            if abs(a - b) > 1e-20 * max(1.0, abs(a)):
-                return False
-        return True
+        return not _refuted(self.h, flipped, self.h, samples=samples, seed=seed)
 
 
 @lru_cache(maxsize=64)
