@@ -19,8 +19,8 @@ PARENT = textwrap.dedent("""
 
     def work(_):
         # One write(2) of a few bytes to a pipe is atomic: print's two writes (the number, then
-        # the newline) from the two workers interleaved under load ("12345678\n\n").
-        os.write(1, f"{os.getpid()}\n".encode())
+        # the newline) from the two workers interleaved under load (two pids on one line).
+        os.write(1, f"{os.getpid()}\\n".encode())
         time.sleep(120)
 
     with pool(2) as ex:
