@@ -84,10 +84,15 @@ def phi_integral(expanded: sp.Expr) -> sp.Expr:
     ``sp.integrate(expanded, (phi, 0, 2 pi))`` (SymPy too splits the sum and pulls out the
     coefficients; tests/test_integrand_route.py compares the two over shapes and conventions)
     at a fiftieth of the cost: SymPy's integrate re-derives the same antiderivative per term."""
-    if expanded.atoms(sp.Function) - expanded.atoms(sp.sin, sp.cos) or expanded.has(sp.Piecewise):
-        # Abs, sign, Piecewise, exp ...: SymPy's integrate rewrites them (Abs(cos theta) into a
-        # Piecewise the acb translation reads), so the term-by-term tree would not be its tree.
+    others = expanded.atoms(sp.Function) - expanded.atoms(sp.sin, sp.cos)
+    kinks = {f for f in expanded.atoms(sp.Abs, sp.sign) if not f.has(phi)}
+    if (others and not kinks) or expanded.has(sp.Piecewise) or any(f.has(phi) for f in others - kinks):
+        # exp, Piecewise ...: SymPy's integrate is asked, so the tree is its tree.
         return sp.integrate(expanded, (phi, 0, 2 * sp.pi))
+    # |cos theta| and sign(cos theta) (an abs() in the shape) do not depend on phi: they are
+    # coefficients here.  SymPy's integrate would rewrite them into a Piecewise in theta whose
+    # conditions no quadrature reads; kept, the u-integrand holds Abs(u) and sign(u), which
+    # sphsym.evaluation.kinks cuts into smooth pieces at u = 0.
     if not expanded.has(phi):
         return 2 * sp.pi * expanded  # as SymPy gives it: the constant times the interval, not expanded
     return sp.Add(*(coeff * _phi_integral_of_factor(factor)

@@ -20,6 +20,7 @@ from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath, to_arb
+from sphsym.evaluation.kinks import smooth_pieces
 from sphsym.evaluation.precision import bits, certify
 from sphsym.model import inputs
 from sphsym.model.symbols import phi as _phi
@@ -59,22 +60,30 @@ def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: i
     varies on a scale far below the interval -- far out in omega the u-integrand
     has a peak of width ~omega^(-3/2); the interval is therefore split at the peak.
     """
-    f = compiled(integrand, (var, param), "mpmath")
+    # A kinked integrand (abs() in the shape) is integrated piece by piece, each piece smooth
+    # (sphsym.evaluation.kinks); without a kink there is one piece, the integrand itself.
+    pieces = [(compiled(p.expr, (var, param), "mpmath"), (p.lo, p.hi)) for p in smooth_pieces(integrand, var, interval)]
     with mpmath.workdps(digits + 10):
         w = to_mpf(omega)
-        a, b = (mpmath.mpf(x) if not isinstance(x, sp.Expr) else mpmath.mpf(sp.N(x, digits + 20))
-                for x in interval)
-        points = [a, *[p for p in panels(w) if a < p < b], b] if var == u else [a, b]
-        value, err = mpmath.quad(lambda x: _checked(f(x, w)), points, method=method, error=True)
+        runs = [(f, _points(ends, var, w, digits)) for f, ends in pieces]
+        first = [mpmath.quad(lambda x, f=f: _checked(f(x, w)), points, method=method, error=True)
+                 for f, points in runs]
+        value, err = sum(v for v, _ in first), sum(abs(e) for _, e in first)
     deadline.done(f"the first mpmath quadrature at {digits + 10} digits (of two)", inner=True)
     # mpmath's own estimate can be optimistic near a peak (seen: 3e-21 actual against
     # 2e-21 stated at omega = 1e7); a second run at more precision and degree is added.
     with mpmath.workdps(digits + 20):
         w = to_mpf(omega)
-        again = mpmath.quad(lambda x: _checked(f(x, w)), [mpmath.mpf(p) for p in points], method=method,
-                            maxdegree=10)
+        again = sum(mpmath.quad(lambda x, f=f: _checked(f(x, w)), [mpmath.mpf(p) for p in points], method=method,
+                                maxdegree=10) for f, points in runs)
         err = 2 * (abs(err) + abs(again - value))
     return from_mpmath(again, err, f"quadrature, mpmath {method}")
+
+
+def _points(interval: tuple, var: sp.Symbol, w: mpmath.mpf, digits: int) -> list[mpmath.mpf]:
+    """The ends of ``interval`` in mpmath and, for the u-integral, the panels strictly between."""
+    a, b = (mpmath.mpf(x) if not isinstance(x, sp.Expr) else mpmath.mpf(sp.N(x, digits + 20)) for x in interval)
+    return [a, *[p for p in panels(w) if a < p < b], b] if var == u else [a, b]
 
 
 def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int, *,
@@ -90,15 +99,27 @@ def quad_arb(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: int,
 
         raise Unsupported(f"the integrand still depends on {', '.join(sorted(map(str, stray)))}; give those "
                           "parameters values")
-    f = compiled(integrand, (var, param), "acb")
+    # Cut at the kinks of abs() (sphsym.evaluation.kinks): acb.integral sees a smooth piece each time.
+    pieces = [(compiled(p.expr, (var, param), "acb"), (p.lo, p.hi)) for p in smooth_pieces(integrand, var, interval)]
     start = bits(digits) + 20
-    ball, status = certify(lambda prec: _acb_integral(f, omega, interval, var, prec, digits), digits=digits,
+    ball, status = certify(lambda prec: _acb_pieces(pieces, omega, var, prec, digits), digits=digits,
                            absolute=absolute, start_bits=start, cap_bits=4 * start + 256,
                            what=f"acb.integral at omega = {inputs.short(omega)}")
     return from_arb(ball, "quadrature, arb acb.integral", status=status)
 
 
-def _acb_integral(f: Callable, omega: Fraction, interval: tuple, var: sp.Symbol, prec: int,
+def _acb_pieces(pieces: list[tuple[Callable, tuple]], omega: Fraction, var: sp.Symbol, prec: int,
+                digits: int) -> arb:
+    """The sum of the pieces' integrals (one piece where the integrand has no kink)."""
+    total = _acb_integral(*pieces[0], omega, var, prec, digits)
+    for f, interval in pieces[1:]:
+        part = _acb_integral(f, interval, omega, var, prec, digits)
+        with ctx.workprec(prec):  # the sum at the integrals' precision (not the default 53 bits)
+            total += part
+    return total
+
+
+def _acb_integral(f: Callable, interval: tuple, omega: Fraction, var: sp.Symbol, prec: int,
                   digits: int) -> arb:
     # acb.integral keeps the Gauss-Legendre nodes of earlier integrals (at whatever precision
     # they were made) and reuses them, so the same integral at the same precision came back
@@ -121,7 +142,8 @@ def _acb_integral(f: Callable, omega: Fraction, interval: tuple, var: sp.Symbol,
         cuts = [ends[0]]
         if var == u:
             with mpmath.workdps(digits + 20):
-                cuts += [acb(arb(p)) for p in panels(to_mpf(omega)) if -1 < p < 1]
+                lo, hi = (mpmath.mpf(sp.N(x, digits + 20)) for x in interval)
+                cuts += [acb(arb(p)) for p in panels(to_mpf(omega)) if lo < p < hi]
         cuts.append(ends[1])
         return sum((acb.integral(g, lo, hi) for lo, hi in zip(cuts, cuts[1:])), acb(0)).real
 
