@@ -64,6 +64,7 @@ from sphsym.api.verdict import KernelVerdict, check_setting
 from sphsym.derivation.twobody import cartesian_check
 from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation import estimate
+from sphsym.evaluation.kinks import kink_problem
 from sphsym.evaluation.positivity import prove_positive, single_valued_problem
 from sphsym.evaluation.quadrature import PRODUCT_GRIDS
 from sphsym.executor import distributed, pool
@@ -329,6 +330,11 @@ def _check_positive(path: str, scene: Scene) -> None:
             at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
             raise InputError(f"scene {path}: h is not continuous on the sphere{' at ' + at if at else ''}: {problem}; "
                              "accepted: h 2 pi-periodic in phi and independent of phi at theta = 0 and pi")
+        # abs() of theta: the integrals are cut at its argument's zeros, which must be found exactly.
+        problem = kink_problem(h.subs(values))
+        if problem is not None:
+            at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
+            raise InputError(f"scene {path}: h{' at ' + at if at else ''}: {problem}")
 
 
 def plan(scene: Scene) -> list[str]:

@@ -23,6 +23,7 @@ from flint import arb, ctx
 
 from sphsym.errors import Unsupported
 from sphsym.evaluation.backends import compile_expr
+from sphsym.model.symbols import phi, theta, u
 
 #: The functions whose argument's sign decides a branch (what SymPy makes of |x| and its derivative).
 KINKED = (sp.Abs, sp.sign)
@@ -63,7 +64,9 @@ def _ball(x: sp.Expr, what: str) -> arb:
 def _zeros(arg: sp.Expr, var: sp.Symbol, lo: sp.Expr, hi: sp.Expr) -> list[sp.Expr]:
     """The zeros of ``arg`` strictly inside (lo, hi), exactly; refused where SymPy cannot list them."""
     found = sp.solveset(arg, var, sp.Interval.open(lo, hi))
-    if not isinstance(found, sp.FiniteSet) or any(z.has(sp.I) or not z.is_real for z in found.args):
+    # Real radicals only: a CRootOf (a quintic's zero) has no arb translation to cut at.
+    if not isinstance(found, sp.FiniteSet) or any(z.has(sp.I) or z.has(sp.CRootOf) or not z.is_real
+                                                  for z in found.args):
         raise Unsupported(f"the zeros of {arg} (inside abs() or its derivative sign()) in {var} on ({lo}, {hi}) "
                           "could not be found exactly; accepted: abs() of an expression whose zeros SymPy solves "
                           "in closed form (abs(cos(theta)), abs(cos(theta) - a), abs(cos(2*theta)) ...)")
@@ -106,4 +109,24 @@ def smooth_pieces(expr: sp.Expr, var: sp.Symbol, interval: tuple) -> list[Piece]
     return pieces
 
 
-__all__ = ["KINKED", "Piece", "kinked", "smooth_pieces"]
+def kink_problem(h: sp.Expr) -> str | None:
+    """Why an axisymmetric h (its parameters given values) with abs() of theta cannot be cut into
+    smooth pieces, or None: checked at a scene's door, before any work, on h's own abs()
+    arguments in u = cos(theta) (the gradient's sign() has the same arguments).  A shape that
+    depends on phi goes to the 2-D product rule, which needs no cut."""
+    if h.has(phi) or not kinked(h, theta):
+        return None
+    in_u = sp.expand_trig(h).subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)
+    if in_u.has(theta):
+        in_u = in_u.subs(theta, sp.acos(u))
+    try:
+        for f in in_u.atoms(*KINKED):
+            if f.args[0].has(u):
+                for z in _zeros(f.args[0], u, sp.Integer(-1), sp.Integer(1)):
+                    _ball(z + 1, f"the zero {z}")
+    except Unsupported as exc:
+        return str(exc)
+    return None
+
+
+__all__ = ["KINKED", "Piece", "kink_problem", "kinked", "smooth_pieces"]

@@ -1,0 +1,129 @@
+"""abs() in a user's shape: the u-integrand cut at its kinks into smooth pieces (sphsym.evaluation.kinks).
+
+Before: h = h0 (1 + a |cos theta|) reached acb.integral as a Piecewise in u (SymPy's phi
+integral rewrote |cos theta|), which had no translation: the value was written blank with an
+internal message (exit 3).  Now each value is certified and checked here against methods that
+share nothing with the cut: SymPy's own exact integral of the uncut integrand, the Cartesian
+route (no spherical Jacobian) and exact identities of the chain conventions."""
+
+from __future__ import annotations
+
+import csv
+from fractions import Fraction
+
+import pytest
+import sympy as sp
+from hypothesis import given
+from hypothesis import strategies as st
+
+from sphsym.apps.cli import main
+from sphsym.derivation import cartesian
+from sphsym.derivation.integrand import Integrand
+from sphsym.errors import Unsupported
+from sphsym.evaluation.kinks import kink_problem, smooth_pieces
+from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
+from sphsym.model.conventions import parse
+from sphsym.model.shape import custom, h0, theta
+from sphsym.model.symbols import omega, u
+
+A = sp.Symbol("a", positive=True)
+
+
+def _ball_holds(estimate, exact: sp.Expr) -> bool:
+    return abs(sp.Rational(estimate.mid.numerator, estimate.mid.denominator) - exact).evalf(60) <= estimate.radius
+
+
+def _kinked_shape(h: sp.Expr):
+    return custom("kinked", h, {A: "a"})
+
+
+@pytest.mark.parametrize("a", ["3/10", "1/7", "2"])
+@pytest.mark.parametrize("conv", ["paper", "consistent", "chain-volume-full"])
+def test_abs_cos_theta_is_certified_and_within_its_bound_of_sympys_exact_integral(a, conv):
+    """F^zz of h0 (1 + a |cos theta|): acb.integral over the pieces [-1, 0], [0, 1] against SymPy's
+    exact integral of the uncut integrand (SymPy turns Abs(u), sign(u) into its own Piecewise)."""
+    g = Integrand(_kinked_shape(h0 * (1 + A * sp.Abs(sp.cos(theta)))), parse(conv)).in_u(2, 2)
+    # the kink reached the u-integrand (under the consistent convention it cancels: -3 u^2 / 2)
+    assert g.has(sp.Abs) or g.has(sp.sign) or conv == "consistent"
+    g = g.subs(A, sp.Rational(a))
+    exact = sp.integrate(sp.Piecewise((g.subs({sp.Abs(u): -u, sp.sign(u): -1}), u < 0),
+                                      (g.subs({sp.Abs(u): u, sp.sign(u): 1}), True)), (u, -1, 1))
+    assert exact == sp.integrate(g, (u, -1, 1)) or sp.simplify(exact - sp.integrate(g, (u, -1, 1))) == 0
+    got = quad_arb(g, omega, Fraction(1), 40)
+    assert got.rigorous and got.radius < Fraction(1, 10**38) * abs(got.mid)
+    assert _ball_holds(got, exact), (got, sp.N(exact, 45))
+    est = quad_mpmath(g, omega, Fraction(1), 30)  # the package's estimate method, on the same pieces
+    assert abs(sp.Rational(est.mid.numerator, est.mid.denominator) - exact).evalf(40) < 1e-28
+
+
+@given(st.fractions(min_value=Fraction(1, 20), max_value=Fraction(3), max_denominator=50))
+def test_chain_conventions_give_their_exact_identities_at_any_a(a):
+    """Under chain-volume-full F^zz = -<(h/h0)^3> = -((1 + a)^4 - 1) / (4 a), under the consistent
+    convention -1: identities the cut must reproduce inside the certified bound at every a."""
+    shape = _kinked_shape(h0 * (1 + A * sp.Abs(sp.cos(theta))))
+    ar = sp.Rational(a.numerator, a.denominator)
+    for conv, exact in (("chain-volume-full", -((1 + ar) ** 4 - 1) / (4 * ar)), ("consistent", sp.Integer(-1))):
+        g = Integrand(shape, parse(conv)).in_u(2, 2).subs(A, ar)
+        got = quad_arb(g, omega, Fraction(1), 30)
+        assert got.rigorous and _ball_holds(got, exact), (conv, a, got)
+
+
+@pytest.mark.parametrize("a", [sp.Rational(3, 10), sp.Rational(3, 5)])
+def test_the_cartesian_route_agrees_with_the_cut_integral(a):
+    """The Cartesian route (SymPy's gradient in x, y, z, no Jacobian; double precision, a Gauss rule
+    across the kink, so about 1e-6) against the certified value for the chain conventions."""
+    h = h0 * (1 + a * sp.Abs(sp.cos(theta)))
+    shape = custom("kinked", h)
+    for conv in ("chain-volume-full", "chain-angular-ratio"):
+        g = Integrand(shape, parse(conv)).in_u(2, 2)
+        got = float(quad_arb(g, omega, Fraction(1), 20).mid)
+        assert abs(cartesian.moment(shape, parse(conv), 2, 2, n_u=1600) - got) < 5e-6, conv
+
+
+def test_an_abs_with_a_parameter_dependent_zero_and_one_of_cos_2_theta():
+    """|cos theta - 1/2| (zero at u = 1/2) and |cos 2 theta| (zeros at u = +-1/sqrt 2): the pieces
+    are cut there, each with its branch, and sum to SymPy's exact integral."""
+    for h, cuts in ((1 + sp.Abs(sp.cos(theta) - sp.Rational(1, 2)), [sp.Rational(1, 2)]),
+                    (2 + sp.Abs(sp.cos(2 * theta)), [-sp.sqrt(2) / 2, sp.sqrt(2) / 2])):
+        g = Integrand(custom("k", h0 * h), parse("chain-volume-full")).in_u(2, 2)
+        pieces = smooth_pieces(g, u, (-1, 1))
+        assert [p.hi for p in pieces[:-1]] == cuts
+        assert not any(p.expr.has(sp.Abs) or p.expr.has(sp.sign) for p in pieces)
+        exact = sum(sp.integrate(p.expr, (u, p.lo, p.hi)) for p in pieces)
+        mean_cube = sp.integrate(sp.expand_trig(h ** 3).subs(sp.cos(theta), u), (u, -1, 1)) / 2
+        assert sp.simplify(exact + mean_cube) == 0  # chain-volume-full: F^zz = -<(h/h0)^3>
+        assert _ball_holds(quad_arb(g, omega, Fraction(1), 30), exact)
+
+
+def test_the_scene_of_the_issue_is_computed_and_certified(tmp_path, capsys):
+    scene = tmp_path / "pooled.toml"
+    scene.write_text('name = "pooled"\nconventions = ["paper"]\ncomponents = ["z"]\nquantities = ["dv"]\n'
+                     'digits = 30\n[shape]\nh = "h0*(1+a*abs(cos(theta)))"\nparameters = { a = ["0.3"] }\n')
+    assert main(["run", str(scene), "--out", str(tmp_path / "x.csv")]) == 0, capsys.readouterr().err
+    lines = (tmp_path / "x.csv").read_text().strip().splitlines()
+    row = next(csv.DictReader(line for line in lines if not line.startswith("#")))
+    g = Integrand(_kinked_shape(h0 * (1 + A * sp.Abs(sp.cos(theta)))), parse("paper")).in_u(2, 2)
+    exact = sp.Rational(2, 3) * sp.integrate(g.subs(A, sp.Rational(3, 10)), (u, -1, 1))
+    assert row["value"] and abs(sp.Rational(row["value"]) - exact) <= sp.Rational(row["error_bound"]), row
+    assert row["rigorous"] == "True"
+
+
+@pytest.mark.parametrize("h", ["h0*(2 + abs(cos(theta) - exp(cos(theta))/3))",
+                               "h0*(2 + abs(cos(theta)**5 - cos(theta)/3 + 1/7))"])
+def test_an_abs_whose_zeros_are_not_found_exactly_is_refused_at_the_door(tmp_path, capsys, h):
+    scene = tmp_path / "h.toml"
+    scene.write_text(f'name = "h"\nconventions = ["consistent"]\ncomponents = ["z"]\ndigits = 5\n[shape]\nh = "{h}"\n')
+    got = main(["run", str(scene), "--out", str(tmp_path / "h.csv")])
+    err = capsys.readouterr().err
+    assert got == 2 and err.count("\n") == 1 and "Traceback" not in err, (got, err)
+    assert "abs()" in err and "accepted" in err, err
+    assert not (tmp_path / "h.csv").exists()
+
+
+def test_kink_problem_and_smooth_pieces_refuse_what_they_cannot_cut():
+    assert kink_problem(1 + sp.Abs(sp.cos(theta))) is None
+    assert kink_problem(2 + sp.sin(theta)) is None
+    assert "accepted" in kink_problem(2 + sp.Abs(sp.cos(theta) - sp.exp(sp.cos(theta)) / 3))
+    with pytest.raises(Unsupported, match="accepted"):
+        smooth_pieces(sp.Abs(u - sp.exp(u) / 3), u, (-1, 1))
+    assert len(smooth_pieces(u**2, u, (-1, 1))) == 1  # no kink: the integrand itself, one piece
