@@ -295,14 +295,19 @@ def test_a_user_systemexit_0_is_exit_2_naming_the_function(tmp_path, capsys, mod
 
 # -- item 9: Ctrl-C while a pool works -----------------------------------------------------------------------
 
-POOLED = """name = "pooled"
+# Forty points at 40 digits: about 17 s of work on two workers (measured), so the pool is still
+# busy when SIGINT arrives a second after it started; the test checks that it was (a run that ended
+# by itself, or never started its pool, is a failure, not a pass).  Before the abs() fix every
+# value failed at once (no acb translation): the pool's busy time was the derivations' alone.
+_POOLED_A = ", ".join(f'"{(30 + i) / 100:.2f}"' for i in range(40))
+POOLED = f"""name = "pooled"
 conventions = ["paper", "consistent", "chain-volume-full"]
 components = ["x", "z"]
 quantities = ["dv"]
-digits = 30
+digits = 40
 [shape]
 h = "h0*(1+a*abs(cos(theta)))"
-parameters = { a = ["0.3", "0.31", "0.32", "0.33", "0.34", "0.35", "0.36", "0.37", "0.38", "0.39"] }
+parameters = {{ a = [{_POOLED_A}] }}
 """
 
 
@@ -335,9 +340,12 @@ def test_ctrl_c_during_a_pooled_run_stops_at_once_with_nothing_written(tmp_path,
         while len(_children(proc.pid)) < 2 and time.monotonic() - began < 120 and proc.poll() is None:
             time.sleep(0.1)
         workers = _children(proc.pid)
-        if len(workers) < 2:
-            pytest.skip("the pool did not start (one core?)")
+        if len(workers) < 2 and (os.cpu_count() or 1) < 2:
+            pytest.skip("the pool did not start (one core)")
+        assert len(workers) >= 2, ("the pool did not start", proc.poll(), len(workers))
         time.sleep(1.0)  # the workers are at their first tasks, the rest queued
+        assert proc.poll() is None, ("the run ended by itself before the signal: the test's subject, a busy "
+                                     "pool, was never there", proc.returncode, proc.stderr.read()[-800:])
         sent = time.monotonic()
         (os.killpg if to_group else os.kill)(proc.pid, signal.SIGINT)
         err = proc.communicate(timeout=60)[1]
