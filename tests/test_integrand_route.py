@@ -83,9 +83,14 @@ def test_phi_integral_term_by_term_is_sympys_integrate(shape):
     x = sp.Symbol("x")
     mixed = sp.expand((1 + x * sp.cos(phi)) ** 2 * (2 + sp.sin(phi) ** 2))  # phi-free and phi terms together
     assert integrand.phi_integral(mixed) == sp.integrate(mixed, (phi, 0, 2 * sp.pi))
-    # |cos theta| in a shape (tests/test_hostile_round3's slow scene): SymPy's integrate turns the
-    # Abs into a Piecewise that the acb translation reads; term by term kept the Abs (no acb translation).
+    # |cos theta| in a shape (tests/test_hostile_round3's slow scene): phi-free, it is a coefficient
+    # and stays an Abs (cut at u = 0 by sphsym.evaluation.kinks).  SymPy's integrate turned it into a
+    # Piecewise in theta that no quadrature read (the value was written blank); the two agree in value.
     from sphsym.model.symbols import theta
 
     kinked = sp.Abs(sp.cos(theta)) * sp.cos(phi) ** 2 / (1 + sp.Abs(sp.cos(theta)))
-    assert integrand.phi_integral(kinked) == sp.integrate(kinked, (phi, 0, 2 * sp.pi))
+    kept = integrand.phi_integral(kinked)
+    assert kept == sp.pi * sp.Abs(sp.cos(theta)) / (1 + sp.Abs(sp.cos(theta))) and not kept.has(sp.Piecewise)
+    assert sp.integrate(kinked, (phi, 0, 2 * sp.pi)).has(sp.Piecewise)  # what SymPy's integrate makes of it
+    for t in (sp.Rational(1, 3), sp.Rational(2, 1), sp.Rational(3, 1)):
+        assert sp.simplify((kept - sp.integrate(kinked, (phi, 0, 2 * sp.pi))).subs(theta, t)) == 0
