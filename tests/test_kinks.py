@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from sphsym.apps.cli import main
 from sphsym.derivation import cartesian
 from sphsym.derivation.integrand import Integrand
-from sphsym.errors import Unsupported
+from sphsym.errors import BudgetExceeded, Unsupported
 from sphsym.evaluation.kinks import kink_problem, smooth_pieces
 from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
 from sphsym.model.conventions import parse
@@ -127,3 +127,23 @@ def test_kink_problem_and_smooth_pieces_refuse_what_they_cannot_cut():
     with pytest.raises(Unsupported, match="accepted"):
         smooth_pieces(sp.Abs(u - sp.exp(u) / 3), u, (-1, 1))
     assert len(smooth_pieces(u**2, u, (-1, 1))) == 1  # no kink: the integrand itself, one piece
+
+
+@pytest.mark.parametrize("stop", [BudgetExceeded("budget exceeded after 1 s"), KeyboardInterrupt()],
+                         ids=["budget", "ctrl-c"])
+def test_a_stop_inside_acb_integral_comes_out_as_itself(monkeypatch, stop):
+    """python-flint's acb.integral does not pass on an exception raised in its callback; it ended in a
+    SystemError (an internal error, exit 70, where the budget's exit 4 or Ctrl-C's 130 was due)."""
+    from sphsym.evaluation import quadrature
+
+    calls = []
+
+    def check():
+        calls.append(1)
+        if len(calls) > 50:
+            raise stop
+
+    monkeypatch.setattr(quadrature.deadline, "check", check)
+    with pytest.raises(type(stop)):
+        quad_arb(1 / (sp.Rational(1, 1000) + u**2), omega, Fraction(1), 200)
+    assert len(calls) > 50
