@@ -105,18 +105,21 @@ def _stopped(done, budget, took):
     assert took < budget + 20, took
 
 
+# The issue's scene had h0*(1+0.3*abs(cos(theta))); its values now take 4 s (the 165 s were the
+# Piecewise that SymPy made of |cos theta|, which no quadrature read).  |cos 8 theta| is cut into nine
+# pieces at the zeros of T_8(u), nested radicals, and takes far longer than its estimate of 4 s.
 SLOW_SCENE = """name = "slow"
 conventions = ["paper", "consistent", "chain-volume-full"]
 components = ["x", "z"]
 quantities = ["dv"]
 digits = 30
 [shape]
-h = "h0*(1+0.3*abs(cos(theta)))"
+h = "h0*(2+abs(cos(8*theta)))"
 """
 
 
 def test_run_of_a_scene_estimated_at_seconds_stops_at_its_budget(tmp_path):
-    """The issue's scene: estimated at 4 s, it took 165 s of CPU."""
+    """A scene estimated at 4 s that takes far longer (the issue's took 165 s of CPU)."""
     scene = tmp_path / "slow.toml"
     scene.write_text(SLOW_SCENE)
     began = time.monotonic()
