@@ -147,3 +147,26 @@ def test_a_stop_inside_acb_integral_comes_out_as_itself(monkeypatch, stop):
     with pytest.raises(type(stop)):
         quad_arb(1 / (sp.Rational(1, 1000) + u**2), omega, Fraction(1), 200)
     assert len(calls) > 50
+
+
+def test_e_z_of_a_kinked_shape_is_certified_and_agrees_with_mpmath_over_the_two_halves():
+    """E_z's J = int_0^pi I_z^2 dtheta: sp.simplify made a Piecewise of |cos theta| (Eq(cos theta, 0));
+    it is kept unsimplified now.  Checked against mpmath's quadrature on [0, pi/2] and [pi/2, pi]."""
+    import mpmath
+
+    from sphsym.api.engine import Point
+    from sphsym.derivation import noise
+    from sphsym.model.profile import monaghan_lattanzio
+    from sphsym.model.setting import Setting
+    from sphsym.model.symbols import theta as th
+
+    shape = _kinked_shape(h0 * (1 + A * sp.Abs(sp.cos(theta))))
+    for conv in ("paper", "chain-volume-full"):
+        setting = Setting(monaghan_lattanzio(), shape, parse(conv))
+        got = Point(setting, {"a": Fraction(3, 10)}, 25).noise_moment()
+        iz = noise.contribution(shape, parse(conv), setting.profile).subs({A: sp.Rational(3, 10), h0: 1})
+        f = sp.lambdify(th, iz**2, "mpmath")
+        with mpmath.workdps(40):
+            ref = mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi])
+        assert got.rigorous and abs(float(got.mid) - float(ref)) < 1e-14, (conv, got, ref)
+        assert abs(sp.Rational(got.mid.numerator, got.mid.denominator) - sp.Float(ref, 40)) <= got.radius + sp.Float(10) ** -35

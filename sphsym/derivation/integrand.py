@@ -100,6 +100,14 @@ def phi_integral(expanded: sp.Expr) -> sp.Expr:
                                           for term in sp.Add.make_args(expanded))))
 
 
+def simplified(expr: sp.Expr) -> sp.Expr:
+    """``sp.simplify(expr)``, unless simplify brings in a Piecewise: of |cos theta| / sign(cos theta)
+    it makes Piecewise((..., Eq(cos(theta), 0)), (..., True)), a case of measure zero that no
+    quadrature reads (sphsym.evaluation.kinks cuts at Abs and sign); ``expr`` is then kept."""
+    out = sp.simplify(expr)
+    return expr if out.has(sp.Piecewise) and not expr.has(sp.Piecewise) else out
+
+
 @dataclass(frozen=True)
 class Integrand:
     """The symbolic chain of Eqs. 9-11 for one shape, profile and convention."""
@@ -201,7 +209,7 @@ class Integrand:
     def reduced(self, k: int | str, l: int | str) -> sp.Expr:
         """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta, simplified (the
         form the sections print and compare)."""
-        return sp.simplify(self._phi_integrated(k, l))
+        return simplified(self._phi_integrated(k, l))
 
     @_memoised
     def in_u(self, k: int | str, l: int | str) -> sp.Expr:

@@ -15,7 +15,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-from sphsym.derivation.integrand import Integrand
+from sphsym.derivation.integrand import Integrand, simplified
 from sphsym.errors import Unsupported
 from sphsym.model.conventions import Convention
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
@@ -50,7 +50,7 @@ def contribution(shape: Shape, conv: Convention, profile: KernelProfile | None =
 def _contribution(shape: Shape, conv: Convention, profile: KernelProfile) -> sp.Expr:
     reduced = Integrand(shape, conv, profile).reduced(2, 2)
     volume = -sp.pi * shape.h**3 * sp.sin(theta) / h0**3
-    return sp.simplify(reduced / volume)
+    return simplified(reduced / volume)
 
 
 def _derive(conv: Convention) -> Noise:
