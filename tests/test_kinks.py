@@ -170,3 +170,15 @@ def test_e_z_of_a_kinked_shape_is_certified_and_agrees_with_mpmath_over_the_two_
             ref = mpmath.quad(f, [0, mpmath.pi / 2, mpmath.pi])
         assert got.rigorous and abs(float(got.mid) - float(ref)) < 1e-14, (conv, got, ref)
         assert abs(sp.Rational(got.mid.numerator, got.mid.denominator) - sp.Float(ref, 40)) <= got.radius + sp.Float(10) ** -35
+
+
+def test_the_reciprocal_reading_of_a_kink_at_the_equator_is_not_applicable_and_says_why():
+    """h0 (1 + a |cos theta|) has dh/dtheta = -+a at theta = pi/2 from either side: the reciprocal
+    Jacobian's 1/cos(theta) makes F^xx diverge like 1/|u| (no finite value, not a number)."""
+    from sphsym.api.engine import NotApplicable, Point
+    from sphsym.model.profile import monaghan_lattanzio
+    from sphsym.model.setting import Setting
+
+    shape = _kinked_shape(h0 * (1 + A * sp.Abs(sp.cos(theta))))
+    with pytest.raises(NotApplicable, match="kink"):
+        Point(Setting(monaghan_lattanzio(), shape, parse("paper")), {"a": Fraction(3, 10)}, 20).dv(0)

@@ -166,7 +166,8 @@ class Point:
         integrand = d.integrand.subs(self._symbols())
         if not conv.is_vector_field and _pole_at_equator(integrand):
             raise NotApplicable("not applicable: the reciprocal Jacobian's 1/cos(theta) makes the integrand of this "
-                                "shape (not even in theta -> pi - theta) diverge at theta = pi/2; no finite value")
+                                "shape (dh/dtheta not 0 at the equator: h not even in theta -> pi - theta, or with a kink "
+                                "there) diverge at theta = pi/2; no finite value")
         return quad_arb(integrand, omega, Fraction(1), self.digits)
 
     def sphere_integral(self, k: int) -> Estimate:
