@@ -80,7 +80,7 @@ def test_the_cartesian_route_agrees_with_the_cut_integral(a):
         assert abs(cartesian.moment(shape, parse(conv), 2, 2, n_u=1600) - got) < 5e-6, conv
 
 
-def test_an_abs_with_a_parameter_dependent_zero_and_one_of_cos_2_theta():
+def test_an_abs_with_a_zero_off_the_equator_and_one_of_cos_2_theta():
     """|cos theta - 1/2| (zero at u = 1/2) and |cos 2 theta| (zeros at u = +-1/sqrt 2): the pieces
     are cut there, each with its branch, and sum to SymPy's exact integral."""
     for h, cuts in ((1 + sp.Abs(sp.cos(theta) - sp.Rational(1, 2)), [sp.Rational(1, 2)]),
@@ -182,3 +182,15 @@ def test_the_reciprocal_reading_of_a_kink_at_the_equator_is_not_applicable_and_s
     shape = _kinked_shape(h0 * (1 + A * sp.Abs(sp.cos(theta))))
     with pytest.raises(NotApplicable, match="kink"):
         Point(Setting(monaghan_lattanzio(), shape, parse("paper")), {"a": Fraction(3, 10)}, 20).dv(0)
+
+
+@pytest.mark.parametrize("a, cuts", [("1/2", 1), ("-1/3", 1), ("3/2", 0)])
+def test_an_abs_whose_zero_moves_with_a_parameter_is_cut_where_it_is_at_that_point(a, cuts):
+    """h0 (2 + |cos theta - a|), a kept symbolic through the derivation: the zero u = a is found at
+    the point (outside [-1, 1] at a = 3/2: no cut), and F^zz under chain-volume-full is -<(h/h0)^3>."""
+    shape = _kinked_shape(h0 * (2 + sp.Abs(sp.cos(theta) - A)))
+    g = Integrand(shape, parse("chain-volume-full")).in_u(2, 2).subs(A, sp.Rational(a))
+    assert len(smooth_pieces(g, u, (-1, 1))) == cuts + 1
+    h = 2 + sp.Abs(u - sp.Rational(a))
+    mean_cube = sum(sp.integrate(p.expr, (u, p.lo, p.hi)) for p in smooth_pieces(h**3, u, (-1, 1))) / 2
+    assert _ball_holds(quad_arb(g, omega, Fraction(1), 30), -mean_cube)

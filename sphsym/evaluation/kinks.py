@@ -64,6 +64,8 @@ def _ball(x: sp.Expr, what: str) -> arb:
 def _zeros(arg: sp.Expr, var: sp.Symbol, lo: sp.Expr, hi: sp.Expr) -> list[sp.Expr]:
     """The zeros of ``arg`` strictly inside (lo, hi), exactly; refused where SymPy cannot list them."""
     found = sp.solveset(arg, var, sp.Interval.open(lo, hi))
+    if found is sp.S.EmptySet:  # no zero inside: the sign is one on the whole interval
+        return []
     # Real radicals only: a CRootOf (a quintic's zero) has no arb translation to cut at.
     if not isinstance(found, sp.FiniteSet) or any(z.has(sp.I) or z.has(sp.CRootOf) or not z.is_real
                                                   for z in found.args):
