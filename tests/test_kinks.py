@@ -194,3 +194,28 @@ def test_an_abs_whose_zero_moves_with_a_parameter_is_cut_where_it_is_at_that_poi
     h = 2 + sp.Abs(u - sp.Rational(a))
     mean_cube = sum(sp.integrate(p.expr, (u, p.lo, p.hi)) for p in smooth_pieces(h**3, u, (-1, 1))) / 2
     assert _ball_holds(quad_arb(g, omega, Fraction(1), 30), -mean_cube)
+
+
+def test_a_kinked_integrand_read_back_from_the_disk_cache_gives_the_same_rows(tmp_path):
+    """The u-integrand with Abs(u) and sign(u) is stored (serial's allowlist has both), read back by
+    a second process, verified against the one derived again and gives the very same rows."""
+    import os
+    import subprocess
+    import sys
+
+    scene = tmp_path / "k.toml"
+    scene.write_text('name = "k"\nconventions = ["paper"]\ncomponents = ["z"]\nquantities = ["dv"]\n'
+                     'digits = 25\n[shape]\nh = "h0*(1+a*abs(cos(theta)))"\nparameters = { a = ["0.3"] }\n')
+    cache = tmp_path / "cache"
+    cache.mkdir(mode=0o700)
+    env = {**os.environ, "SPHSYM_CACHE_DIR": str(cache), "SPHSYM_SCHEDULER": ""}
+    rows = []
+    for run in ("cold", "warm"):
+        out = tmp_path / f"{run}.csv"
+        done = subprocess.run([sys.executable, "-m", "sphsym", "run", str(scene), "--out", str(out)], env=env,
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        rows.append([line for line in out.read_text().splitlines() if not line.startswith("#")])
+        if run == "cold":
+            assert any(cache.rglob("*")), "nothing was cached"
+    assert rows[0] == rows[1] and rows[0][1].split(",")[4], rows
