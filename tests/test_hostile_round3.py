@@ -106,20 +106,22 @@ def _stopped(done, budget, took):
 
 
 # The issue's scene had h0*(1+0.3*abs(cos(theta))); its values now take 4 s (the 165 s were the
-# Piecewise that SymPy made of |cos theta|, which no quadrature read).  |cos 8 theta| is cut into nine
-# pieces at the zeros of T_8(u), nested radicals, and takes far longer than its estimate of 4 s.
+# Piecewise that SymPy made of |cos theta|, which no quadrature read).  |cos 8 theta| with a kept
+# symbolic is estimated at 4 s as well and takes 12 s of CPU (measured: SymPy factoring the
+# u-integrand of degree 16 in u, and the nine pieces cut at the zeros of T_8(u)).
 SLOW_SCENE = """name = "slow"
 conventions = ["paper", "consistent", "chain-volume-full"]
 components = ["x", "z"]
 quantities = ["dv"]
 digits = 30
 [shape]
-h = "h0*(2+abs(cos(8*theta)))"
+h = "h0*(2+a*abs(cos(8*theta)))"
+parameters = { a = ["0.3"] }
 """
 
 
 def test_run_of_a_scene_estimated_at_seconds_stops_at_its_budget(tmp_path):
-    """A scene estimated at 4 s that takes far longer (the issue's took 165 s of CPU)."""
+    """A scene estimated at 4 s that takes three times longer (the issue's took 165 s of CPU)."""
     scene = tmp_path / "slow.toml"
     scene.write_text(SLOW_SCENE)
     began = time.monotonic()

@@ -295,10 +295,11 @@ def test_a_user_systemexit_0_is_exit_2_naming_the_function(tmp_path, capsys, mod
 
 # -- item 9: Ctrl-C while a pool works -----------------------------------------------------------------------
 
-# Forty points at 40 digits: about 17 s of work on two workers (measured), so the pool is still
-# busy when SIGINT arrives a second after it started; the test checks that it was (a run that ended
-# by itself, or never started its pool, is a failure, not a pass).  Before the abs() fix every
-# value failed at once (no acb translation): the pool's busy time was the derivations' alone.
+# Forty points of |cos 3 theta| at 40 digits: 11 s of wall time on two workers (20 s CPU,
+# measured), so the pool is still busy when SIGINT arrives a second after it started; the test
+# checks that it was (a run that ended by itself, or never started its pool, is a failure, not a
+# pass).  Before the abs() fix every value failed at once (no acb translation); |cos theta| itself
+# now takes 3 s for the forty points, too little to be sure of a busy pool.
 _POOLED_A = ", ".join(f'"{(30 + i) / 100:.2f}"' for i in range(40))
 POOLED = f"""name = "pooled"
 conventions = ["paper", "consistent", "chain-volume-full"]
@@ -306,7 +307,7 @@ components = ["x", "z"]
 quantities = ["dv"]
 digits = 40
 [shape]
-h = "h0*(1+a*abs(cos(theta)))"
+h = "h0*(1+a*abs(cos(3*theta)))"
 parameters = {{ a = [{_POOLED_A}] }}
 """
 

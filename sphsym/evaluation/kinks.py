@@ -78,10 +78,13 @@ def _zeros(arg: sp.Expr, var: sp.Symbol, lo: sp.Expr, hi: sp.Expr) -> list[sp.Ex
 def _branch(expr: sp.Expr, var: sp.Symbol, mid: sp.Expr) -> sp.Expr:
     """``expr`` with every Abs(x) and sign(x) of ``var`` replaced by the branch that holds at ``mid``
     (innermost first: an outer argument is then free of the inner kink)."""
+    signs: dict[sp.Expr, int] = {}  # one proof per argument (|x| and sign(x) share theirs)
+
     def chosen(f: sp.Expr) -> sp.Expr:
         x = f.args[0]
-        s = 1 if _ball(x.subs(var, mid), f"{x} at {var} = {mid}") > 0 else -1
-        return s * x if isinstance(f, sp.Abs) else sp.Integer(s)
+        if x not in signs:
+            signs[x] = 1 if _ball(x.subs(var, mid), f"{x} at {var} = {mid}") > 0 else -1
+        return signs[x] * x if isinstance(f, sp.Abs) else sp.Integer(signs[x])
 
     return expr.replace(lambda f: isinstance(f, KINKED) and f.args[0].has(var), chosen)
 
@@ -107,7 +110,9 @@ def smooth_pieces(expr: sp.Expr, var: sp.Symbol, interval: tuple) -> list[Piece]
         if not _ball(b - a, f"the length of [{a}, {b}]") > 0:  # the order proved, no zero listed twice
             raise Unsupported(f"the zeros {a} and {b} of an abs() argument could not be ordered; accepted: abs() "
                               "of an argument with isolated zeros")
-        pieces.append(Piece(a, b, _branch(expr, var, (a + b) / 2)))
+        # cancel: the branch is a sum of many terms over a common denominator once the kinks are
+        # gone (|cos 8 theta|: 257 operations to 39, acb.integral 5.4 s to 0.02 s at 160 bits).
+        pieces.append(Piece(a, b, sp.cancel(_branch(expr, var, (a + b) / 2))))
     return pieces
 
 
