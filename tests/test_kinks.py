@@ -219,3 +219,23 @@ def test_a_kinked_integrand_read_back_from_the_disk_cache_gives_the_same_rows(tm
         if run == "cold":
             assert any(cache.rglob("*")), "nothing was cached"
     assert rows[0] == rows[1] and rows[0][1].split(",")[4], rows
+
+
+def test_abs_with_phi_goes_to_the_2d_rule_an_estimate_that_holds_or_says_how_far_it_reaches():
+    """|sin theta cos phi| = |x_hat| is not cut (the 2-D product rule takes a shape with phi): at 3
+    digits its estimate holds the exact F^xx = -<(2 + |x|)^3> = -(8 + 6 + 2 + 1/4) under
+    chain-volume-full (<|x|> = 1/2, <x^2> = 1/3, <|x|^3> = 1/4); at 6 digits, across the kink, it
+    refuses, saying how many digits it reaches -- never a blank with an internal message."""
+    from sphsym.api.engine import Point
+    from sphsym.errors import NotCertified
+    from sphsym.model.profile import monaghan_lattanzio
+    from sphsym.model.setting import Setting
+    from sphsym.model.shape import phi
+
+    shape = custom("x-kink", h0 * (2 + sp.Abs(sp.sin(theta) * sp.cos(phi))))
+    setting = Setting(monaghan_lattanzio(), shape, parse("chain-volume-full"))
+    got = Point(setting, {}, 1).integral(0)
+    assert not got.rigorous and "estimate" in got.method
+    assert abs(got.mid - Fraction(-65, 4)) <= got.radius, got
+    with pytest.raises(NotCertified, match="reaches about"):
+        Point(setting, {}, 6).integral(0)
