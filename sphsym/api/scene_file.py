@@ -25,6 +25,7 @@ from sphsym.api.lattices import LATTICES
 from sphsym.api.particles import check_reaches, kernel_for, read_positions
 from sphsym.api.quantities import QUANTITIES, Quantity
 from sphsym.errors import InputError
+from sphsym.evaluation.kinks import kink_problem
 from sphsym.evaluation.positivity import prove_positive, single_valued_problem
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
@@ -509,3 +510,8 @@ def _check_positive(path: str, scene: Scene) -> None:
             at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
             raise InputError(f"scene {path}: h is not continuous on the sphere{' at ' + at if at else ''}: {problem}; "
                              "accepted: h 2 pi-periodic in phi and independent of phi at theta = 0 and pi")
+        # abs() of theta: the integrals are cut at its argument's zeros, which must be found exactly.
+        problem = kink_problem(h.subs(values))
+        if problem is not None:
+            at = ", ".join(f"{k} = {inputs.text(v)}" for k, v in point.items())
+            raise InputError(f"scene {path}: h{' at ' + at if at else ''}: {problem}")
