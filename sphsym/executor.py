@@ -20,8 +20,9 @@ import re
 import signal
 import socket
 import sys
+import threading
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import Executor  # ProcessPoolExecutor (multiprocessing, 30 ms) only in pool()
+from concurrent.futures import Executor, InvalidStateError  # ProcessPoolExecutor (multiprocessing, 30 ms) only in pool()
 from typing import Any
 
 from sphsym.errors import InputError
@@ -173,12 +174,30 @@ def pool(workers: int) -> Executor:
         def __exit__(self, kind: Any, exc: Any, tb: Any) -> bool:
             if kind is None:
                 return bool(super().__exit__(kind, exc, tb))
+            _quiet_manager(getattr(self, "_executor_manager_thread", None))
             for process in list((getattr(self, "_processes", None) or {}).values()):
                 process.terminate()
             self.shutdown(wait=False, cancel_futures=True)
             return False
 
     return Pool(workers, initializer=_die_with_parent, initargs=(os.getpid(),))
+
+
+def _quiet_manager(manager: Any) -> None:
+    """Silence one known race of the pool's manager thread as the pool is abandoned: a worker's
+    result that arrives for a future ``shutdown(cancel_futures=True)`` cancelled raises
+    InvalidStateError in that thread (CPython 3.11's concurrent.futures), whose traceback then
+    followed "sphsym: interrupted" at exit (seen after Ctrl-C to the main process alone).  Only
+    that thread and that error are dropped; anything else reaches the hook as before."""
+
+    previous = threading.excepthook
+
+    def hook(args: Any) -> None:
+        if manager is not None and args.thread is manager and issubclass(args.exc_type, InvalidStateError):
+            return
+        previous(args)
+
+    threading.excepthook = hook
 
 
 def workers(requested: int | None = None) -> int:

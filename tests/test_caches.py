@@ -19,7 +19,7 @@ PACKAGE = Path(sphsym.__file__).parent
 NOT_MEMOS = {
     ("sphsym.derivation.cache", "_warned"): "which folders and entries were named on stderr (warn once)",
     ("sphsym.derivation.store", "_VERIFIERS"): "the registry of independent re-checks, filled at import",
-    ("sphsym.api.scene", "SCENE_QUANTITIES"): "the scene quantity registry, filled at import",
+    ("sphsym.api.scene_file", "SCENE_QUANTITIES"): "the scene quantity registry, filled at import",
 }
 CACHE_DECORATORS = {"lru_cache", "cache"}
 

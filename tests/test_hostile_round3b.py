@@ -336,9 +336,16 @@ def test_ctrl_c_during_a_pooled_run_stops_at_once_with_nothing_written(tmp_path,
     finishing first): SIGINT, to the process group as a terminal sends it or to the main
     process alone, ends the command within a few seconds, exit 130, one line, no worker left."""
     scene = _write(tmp_path / "pooled.toml", POOLED)
-    proc = subprocess.Popen([sys.executable, "-m", "sphsym", "run", str(scene), "--out", str(tmp_path / "p.csv")],
-                            stderr=subprocess.PIPE, text=True, start_new_session=True, env={**os.environ,
-                                                                                           "SPHSYM_SCHEDULER": ""})
+    # As a terminal's foreground job has it: SIGINT not ignored.  A process that ignores SIGINT passes
+    # that on to its children, and Python then installs no KeyboardInterrupt (seen in a full suite
+    # run: the command finished, exit 0, as if never signalled); a handled signal is reset by exec.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "sphsym", "run", str(scene), "--out", str(tmp_path / "p.csv")],
+                                stderr=subprocess.PIPE, text=True, start_new_session=True,
+                                env={**os.environ, "SPHSYM_SCHEDULER": ""})
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     try:
         began = time.monotonic()
         while len(_children(proc.pid)) < 2 and time.monotonic() - began < 120 and proc.poll() is None:
@@ -357,7 +364,7 @@ def test_ctrl_c_during_a_pooled_run_stops_at_once_with_nothing_written(tmp_path,
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130 and err == "sphsym: interrupted\n", (proc.returncode, err[-800:])
+    assert proc.returncode == 130 and err == "sphsym: interrupted\n", (proc.returncode, err[-800:], inherited)
     assert took < 10, took
     time.sleep(0.5)
     assert not [w for w in workers if w in _children(proc.pid) or Path(f"/proc/{w}").exists()

@@ -148,3 +148,24 @@ def test_render_matches_the_obvious_fraction_arithmetic(mid, rad, status, digits
     if status == "exact":
         rad = Fraction(0)
     assert render(Estimate(mid, rad, "m", True, status), digits) == _reference_render(mid, rad, status, digits)
+
+
+def test_an_exception_inside_acb_integral_comes_out_as_itself():
+    """python-flint's acb.integral does not pass on what its callback raises (a Ctrl-C, the budget's
+    timer): evaluation.program.acb_integral keeps the first, calls the function no more, and raises it."""
+    from flint import acb
+
+    from sphsym.evaluation.program import acb_integral
+
+    calls = []
+
+    def g(x, analytic):
+        calls.append(1)
+        if len(calls) == 5:
+            raise KeyboardInterrupt
+        return x * x
+
+    with pytest.raises(KeyboardInterrupt):
+        acb_integral(g, acb(0), acb(1))
+    assert len(calls) == 5
+    assert abs(float(acb_integral(lambda x, analytic: x * x, acb(0), acb(1)).real) - 1 / 3) < 1e-15

@@ -239,6 +239,36 @@ def _bind(plan: tuple, w: acb) -> tuple[bool, Any]:
     return False, (lambda env: sqrt(env) ** n) if n >= 0 else (lambda env: 1 / sqrt(env) ** (-n))
 
 
+def acb_integral(g: Callable[[acb, bool], acb], a: acb, b: acb, **options: Any) -> acb:
+    """``acb.integral(g, a, b, **options)`` with an exception raised inside ``g`` passed on.
+
+    python-flint's callback does not pass on what its function raises: a Ctrl-C or the budget's
+    timer that fires inside ``g`` was lost, and the integral went on with a value it never got
+    (seen: ``sphsym run`` of a pooled scene exited 0 after SIGINT, the main process checking a
+    cached program here; elsewhere a SystemError, exit 70).  The first exception is kept, every
+    later call returns 0 at once so the integral ends, and the exception is raised when it does:
+    no ball computed across an exception is ever returned."""
+    raised: list[BaseException] = []
+
+    def guarded(x: acb, analytic: bool) -> acb:
+        if raised:
+            return acb(0)
+        try:
+            return g(x, analytic)
+        except BaseException as exc:  # noqa: BLE001 - kept, and raised below as what it is
+            raised.append(exc)
+            return acb(0)
+
+    try:
+        out = acb.integral(guarded, a, b, **options)
+    except SystemError:
+        if not raised:
+            raise
+    if raised:
+        raise raised[0]
+    return out
+
+
 def u_integral(f: Integrand, omega: Fraction, prec: int, *, even: bool = False) -> arb:
     """The ball of int_{-1}^{1} f(u, omega) du by ``acb.integral`` at ``prec`` bits, asked
     for ``prec - 20`` bits; ``even``: twice the integral over [0, 1] (the paper's ellipsoid
@@ -248,8 +278,8 @@ def u_integral(f: Integrand, omega: Fraction, prec: int, *, even: bool = False) 
         g = f(acb(arb(fmpq(omega.numerator, omega.denominator))))
         tol = arb(2) ** -(prec - 20)
         if even:
-            return 2 * acb.integral(g, acb(0), acb(1), rel_tol=tol, abs_tol=tol).real
-        return sum((acb.integral(g, acb(lo), acb(hi), rel_tol=tol, abs_tol=tol) for lo, hi in ((-1, 0), (0, 1))),
+            return 2 * acb_integral(g, acb(0), acb(1), rel_tol=tol, abs_tol=tol).real
+        return sum((acb_integral(g, acb(lo), acb(hi), rel_tol=tol, abs_tol=tol) for lo, hi in ((-1, 0), (0, 1))),
                    acb(0)).real
 
 

@@ -16,12 +16,13 @@ from flint import acb, arb, ctx
 
 import sphsym.deadline as deadline
 from sphsym.derivation.cartesian import gauss_legendre
-from sphsym.errors import BudgetExceeded, NotCertified, Unsupported
+from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, from_arb, from_mpmath, to_arb
 from sphsym.evaluation.kinks import smooth_pieces
 from sphsym.evaluation.precision import bits, certify
+from sphsym.evaluation.program import acb_integral
 from sphsym.model import inputs
 from sphsym.model.symbols import phi as _phi
 from sphsym.model.symbols import theta as _theta
@@ -145,24 +146,10 @@ def _acb_integral(f: Callable, interval: tuple, omega: Fraction, var: sp.Symbol,
                 lo, hi = (mpmath.mpf(sp.N(x, digits + 20)) for x in interval)
                 cuts += [acb(arb(p)) for p in panels(to_mpf(omega)) if lo < p < hi]
         cuts.append(ends[1])
-        try:
-            return sum((acb.integral(g, lo, hi) for lo, hi in zip(cuts, cuts[1:])), acb(0)).real
-        except SystemError as exc:
-            raise _interruption(exc) from None
-
-
-def _interruption(exc: SystemError) -> BaseException:
-    """What stopped ``acb.integral``: python-flint's callback does not pass on an exception raised
-    inside it (the budget's SIGALRM, a Ctrl-C), so the integral goes on calling with the exception
-    still set and fails with a SystemError whose causes hold it (seen: ``sphsym value dvx --omega 1e-3
-    --method quad-arb --digits 700 --budget 4`` ended in an internal error, exit 70, not exit 4).
-    The first such cause is raised as what it is; a SystemError of another origin stays itself."""
-    seen: BaseException | None = exc
-    while seen is not None:
-        if isinstance(seen, (BudgetExceeded, KeyboardInterrupt)):
-            return seen
-        seen = seen.__cause__ or seen.__context__
-    return exc
+        # acb_integral: an exception inside g (the budget's SIGALRM, a Ctrl-C) comes out as itself
+        # (seen: ``sphsym value dvx --omega 1e-3 --method quad-arb --digits 700 --budget 4`` ended in
+        # an internal error, exit 70, not exit 4).
+        return sum((acb_integral(g, lo, hi) for lo, hi in zip(cuts, cuts[1:])), acb(0)).real
 
 
 def _arb_of_const(x: sp.Expr) -> acb:
