@@ -26,6 +26,18 @@ def _takes(scene, conv) -> bool:
     return True
 
 
+def cold_caches() -> tuple:
+    """What a cold scene run starts without: the derivations, the noise terms, the engine's sphere
+    integrals and the quadrature nodes (each an lru_cache; tests/test_bench.py checks they exist)."""
+    from sphsym.api import engine
+    from sphsym.derivation import noise
+    from sphsym.derivation.store import derive
+    from sphsym.evaluation import quadrature
+
+    return (derive, noise.contribution, engine._sphere_integral, engine._sphere_noise_moment,
+            quadrature.gauss_legendre)
+
+
 def scene_ratios() -> list[tuple[str, float, float]]:
     """(scene, CPU seconds of sphsym run's computation, of "everything at the default digits":
     every convention the shape takes, all three components, every quantity, 30 digits) for every shipped
@@ -37,10 +49,7 @@ def scene_ratios() -> list[tuple[str, float, float]]:
     scene's 6.2 s: the symbolic set-up only)."""
     from dataclasses import replace
 
-    from sphsym.api import engine
     from sphsym.api import scene as scenes
-    from sphsym.derivation import noise
-    from sphsym.derivation.store import derive
     from sphsym.evaluation import quadrature
 
     out = []
@@ -58,8 +67,7 @@ def scene_ratios() -> list[tuple[str, float, float]]:
                                  digits=digits, quantities=tuple(scenes.SCENE_QUANTITIES))
             times = []
             for s in (scene, everything):
-                for cache in (derive, noise.contribution, engine._sphere_integral, engine._sphere_noise_moment,
-                              quadrature._gauss_legendre):
+                for cache in cold_caches():
                     cache.cache_clear()
                 t = time.process_time()
                 scenes.compute(s, workers=1)

@@ -48,3 +48,12 @@ def test_a_recorded_run_is_read_only_for_its_own_commit(tmp_path, monkeypatch):
         (speed.TIMINGS / "test-suite.json").write_text(json.dumps({**record, **changed}))
         target = speed.recorded_target("test suite", "test-suite", "g", 180)
         assert target.met is met, (changed, target)
+
+
+def test_the_cold_scene_runs_clear_caches_that_exist():
+    """The scenes target clears these before each run: a renamed cache ended the whole bench at its
+    twentieth minute (AttributeError: quadrature._gauss_legendre)."""
+    from sphsym.benchmarks import commands
+
+    caches = commands.cold_caches()
+    assert caches and all(callable(getattr(c, "cache_clear", None)) for c in caches)
