@@ -239,3 +239,12 @@ def test_abs_with_phi_goes_to_the_2d_rule_an_estimate_that_holds_or_says_how_far
     assert abs(got.mid - Fraction(-65, 4)) <= got.radius, got
     with pytest.raises(NotCertified, match="reaches about"):
         Point(setting, {}, 6).integral(0)
+
+
+def test_the_interval_is_never_parsed_from_text():
+    """smooth_pieces takes numbers and SymPy objects for the ends; a string is refused, never sympified."""
+    import sympy
+
+    with pytest.raises(sympy.SympifyError):
+        smooth_pieces(u**2, u, ("-1", "1"))
+    assert smooth_pieces(u**2, u, (-1, sp.Integer(1)))[0].lo == -1

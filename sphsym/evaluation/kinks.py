@@ -93,7 +93,7 @@ def smooth_pieces(expr: sp.Expr, var: sp.Symbol, interval: tuple) -> list[Piece]
     """``expr`` on ``interval`` as smooth pieces: one piece, ``expr`` itself, where it has no kink
     in ``var``; else cut at every zero of every kinked argument.  A nested kink (an Abs inside an
     Abs's argument) is refused by :func:`_zeros` when SymPy cannot solve the outer argument."""
-    lo, hi = (sp.sympify(x) for x in interval)
+    lo, hi = (sp.sympify(x, strict=True) for x in interval)  # numbers and SymPy objects from the caller; never text
     if not kinked(expr, var):
         return [Piece(lo, hi, expr)]
     if expr.has(sp.Piecewise):
