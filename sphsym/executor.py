@@ -183,21 +183,31 @@ def pool(workers: int) -> Executor:
     return Pool(workers, initializer=_die_with_parent, initargs=(os.getpid(),))
 
 
+#: The hook that was in place when :func:`_manager_hook` was installed (once per process).
+_previous_hook: Callable[[Any], None] | None = None
+
+
+def _manager_hook(args: Any) -> None:
+    """threading.excepthook: an abandoned pool manager's InvalidStateError dropped, all else passed on."""
+    if getattr(args.thread, "_sphsym_abandoned", False) and issubclass(args.exc_type, InvalidStateError):
+        return
+    (_previous_hook or threading.__excepthook__)(args)
+
+
 def _quiet_manager(manager: Any) -> None:
     """Silence one known race of the pool's manager thread as the pool is abandoned: a worker's
     result that arrives for a future ``shutdown(cancel_futures=True)`` cancelled raises
     InvalidStateError in that thread (CPython 3.11's concurrent.futures), whose traceback then
     followed "sphsym: interrupted" at exit (seen after Ctrl-C to the main process alone).  Only
-    that thread and that error are dropped; anything else reaches the hook as before."""
-
-    previous = threading.excepthook
-
-    def hook(args: Any) -> None:
-        if manager is not None and args.thread is manager and issubclass(args.exc_type, InvalidStateError):
-            return
-        previous(args)
-
-    threading.excepthook = hook
+    that thread (marked here) and that error are dropped; the hook is installed once per process,
+    not once per abandoned pool."""
+    global _previous_hook
+    if manager is None:
+        return
+    manager._sphsym_abandoned = True
+    if threading.excepthook is not _manager_hook:
+        _previous_hook = threading.excepthook
+        threading.excepthook = _manager_hook
 
 
 def workers(requested: int | None = None) -> int:

@@ -51,3 +51,24 @@ def test_workers_end_when_the_parent_is_killed(sig):
     for w in left:
         os.kill(w, signal.SIGKILL)
     assert not left, f"workers {left} outlived their parent"
+
+
+def test_an_abandoned_pool_quiets_only_its_manager_and_the_hook_is_installed_once(monkeypatch):
+    import threading
+    from concurrent.futures import InvalidStateError
+    from types import SimpleNamespace
+
+    from sphsym import executor
+
+    seen = []
+    monkeypatch.setattr(threading, "excepthook", lambda args: seen.append(args.exc_type))
+    monkeypatch.setattr(executor, "_previous_hook", None)
+    first, second, other = threading.Thread(), threading.Thread(), threading.Thread()
+    executor._quiet_manager(first)
+    hook = threading.excepthook
+    executor._quiet_manager(second)
+    assert threading.excepthook is hook is executor._manager_hook  # once, not a wrapper per pool
+    hook(SimpleNamespace(thread=first, exc_type=InvalidStateError))
+    hook(SimpleNamespace(thread=other, exc_type=InvalidStateError))
+    hook(SimpleNamespace(thread=second, exc_type=ValueError))
+    assert seen == [InvalidStateError, ValueError]

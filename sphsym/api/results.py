@@ -202,7 +202,7 @@ class Results(Sequence[Result]):
         body = [[html.escape(r.quantity), html.escape(r.omega), html.escape(r.gamma), html.escape(r.convention),
                  f"<code>{html.escape(r.value)}</code>",
                  "exact" if r.bound == "exact" else "&plusmn; " + html_number(r.error_bound), html.escape(r.method),
-                 "rigorous" if r.rigorous else "estimate"] for r in shown]
+                 r._status()] for r in shown]
         caption = (f"<p>{len(self)} values" + (f" ({more} more in <code>.to_pandas()</code>)" if more > 0 else "")
                    + "</p>")
         return caption + html_table(header, body, raw=True)
