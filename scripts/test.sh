@@ -8,6 +8,10 @@ timing_start
 # Both cores (pytest-xdist; SPHSYM_TEST_WORKERS=0 runs in one process): tests that share an
 # expensive fixture stay on one worker (tests/conftest.py groups them).
 workers=${SPHSYM_TEST_WORKERS:-2}
+# Bytecode written (this machine sets PYTHONDONTWRITEBYTECODE): otherwise every worker rewrites the
+# asserts of every test module and every `sphsym` subprocess compiles the package again (measured:
+# collection 9.3 -> 5.6 s CPU per worker; about 0.25 s per subprocess that imports most of sphsym).
+unset PYTHONDONTWRITEBYTECODE
 status=0
 if [ "$workers" = 0 ]; then
   .venv/bin/python -m pytest -q "$@" || status=$?
