@@ -57,6 +57,8 @@ def test_mpmath_quadrature_within_its_stated_error(exponent, digits, quantity, c
         quad = quad_mpmath(d.integrand, omega, w, digits)
         tolerance = max(quad.radius, abs(closed.mid) * Fraction(1, 10**digits)) + closed.radius
         assert abs(quad.mid - closed.mid) <= tolerance, (float(quad.mid), float(closed.mid), float(quad.radius))
+        # and the digits asked for (far out in omega the peak's cancellation once left 9 of 15)
+        assert quad.radius <= abs(closed.mid) * Fraction(1, 10**digits), (float(quad.radius), float(closed.mid))
 
 
 @pytest.mark.parametrize("w", ["0.999999999999", "1.000000000001", "1"])

@@ -45,6 +45,12 @@ def panels(w: mpmath.mpf) -> list[mpmath.mpf]:
     return sorted({*(-m for m in marks), mpmath.mpf(0), *marks})
 
 
+def _cancelled_digits(w: mpmath.mpf) -> int:
+    """The digits 1 - u^2 loses next to u = +-1 at the peak of the u-integrand for omega = ``w`` > 1
+    (the peak's distance from +-1 is omega^-3, :func:`panels`)."""
+    return int(mpmath.ceil(3 * mpmath.log10(w))) if w > 1 else 0
+
+
 def _checked(value: mpmath.mpf) -> mpmath.mpf:
     """``value``, after the budget's clock is read (the integrand is called thousands of times per
     quadrature, each call far costlier than a clock read): a long quadrature stops in time."""
@@ -64,6 +70,10 @@ def quad_mpmath(integrand: sp.Expr, param: sp.Symbol, omega: Fraction, digits: i
     # A kinked integrand (abs() in the shape) is integrated piece by piece, each piece smooth
     # (sphsym.evaluation.kinks); without a kink there is one piece, the integrand itself.
     pieces = [(compiled(p.expr, (var, param), "mpmath"), (p.lo, p.hi)) for p in smooth_pieces(integrand, var, interval)]
+    # For omega > 1 the peak sits at 1 - u ~ omega^-3, where a + (1 - a) u^2 loses log10(omega^3)
+    # digits to cancellation: without them mpmath never converged there (omega = 1e8 at 15 digits:
+    # 8.4 s and 1e-9 of error, against 1 s and the digits asked for with them).
+    digits += _cancelled_digits(to_mpf(omega)) if var == u else 0
     with mpmath.workdps(digits + 10):
         w = to_mpf(omega)
         runs = [(f, _points(ends, var, w, digits)) for f, ends in pieces]
