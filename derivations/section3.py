@@ -236,12 +236,14 @@ def _chain(eq: str, lines: list[Line], k: int, quantity: str) -> list[Check]:
     final = lines[-1].integrand.subs(gamma, FIG1_GAMMA)
     f = sp.lambdify((theta, omega), final, "mpmath")
     agree = {}
+    with mpmath.workdps(30):  # the printed end's quadrature, once per omega (it is no convention's)
+        ends = {w: mpmath.quad(lambda t, w=w: f(t, mpmath.mpf(w)), [0, mpmath.pi / 2, mpmath.pi])
+                for w in ("0.5", "0.9", "2")}
     for conv in ("paper", "chain-angular-ratio", "consistent"):
         agree[conv] = True
-        for w in ("0.5", "0.9", "2"):
+        for w, q in ends.items():
             v = value(quantity, w, convention=conv, digits=20)
             with mpmath.workdps(30):
-                q = mpmath.quad(lambda t: f(t, mpmath.mpf(w)), [0, mpmath.pi / 2, mpmath.pi])
                 same = abs(q - mpmath.mpf(v.value)) < mpmath.mpf(10) ** -17 * max(1, abs(q))
             agree[conv] &= bool(same)
             if w == "2":
