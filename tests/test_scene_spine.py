@@ -101,7 +101,7 @@ def test_a_scene_solves_each_gauss_legendre_grid_once(monkeypatch):
                               "components": ["x", "y", "z"], "quantities": ["zeroth", "first"], "digits": 6,
                               "shape": {"h": "h0*(1+0.15*sin(theta)**2*cos(2*phi))"}}, "<dict>", ROOT)
     rows = scenes.compute(scene, workers=1)
-    assert sum(r["value"] != "" for r in rows) >= 12
+    assert sum(r.value != "" for r in rows) >= 12
     assert len(calls) == len(set(calls)), calls
     nodes, _ = quadrature.gauss_legendre(24)
     assert not nodes.flags.writeable

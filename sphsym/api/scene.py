@@ -37,12 +37,12 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterable
+from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 
 import sphsym.deadline as deadline
-from sphsym.api import cost
-from sphsym.api.consistency import within
+from sphsym.api import consistency, cost
 from sphsym.api.engine import GUARD_DIGITS, NotApplicable, Point
 from sphsym.api.particles import read_positions, setting_sums
 from sphsym.api.quantities import BY_FAMILY, QUANTITIES
@@ -51,9 +51,87 @@ from sphsym.api.verdict import KernelVerdict, check_setting
 from sphsym.derivation.twobody import cartesian_check
 from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation import estimate
+from sphsym.evaluation.estimate import Estimate
 from sphsym.evaluation.quadrature import PRODUCT_GRIDS
 from sphsym.executor import distributed, pool
 from sphsym.model import inputs
+from sphsym.model.setting import Setting
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of a scene: a (point, convention, component, quantity) with its value rendered to
+    the digits its bound certifies and its momentum judged, here, once: every writer (the table,
+    the report, the figure, the notebook) only reads it.
+
+    Attributes
+    ----------
+    point : dict
+        The shape's parameters at this row (``{"omega": "2"}``), as the scene gave them ("" for
+        the profile-only Eq. 32 rows).
+    value, error_bound : str
+        The certified decimal and the bound on |value - true value| ("" when there is none, and
+        then ``method`` says why).
+    rigorous : bool
+        False when ``error_bound`` is the method's own estimate, not a bound.
+    momentum : str
+        "satisfied" / "violated" (the consistent kernel's value within the bound?), "not
+        applicable" or "".
+    extra : dict
+        A particle row's further columns: lattice, h0_dx and the continuum value it converges to.
+    estimate : Estimate or None
+        The unrounded estimate behind ``value``.
+    """
+
+    point: dict[str, str]
+    convention: str
+    component: str
+    quantity: str
+    value: str
+    error_bound: str
+    method: str
+    rigorous: bool
+    momentum: str = ""
+    extra: dict[str, str] = field(default_factory=dict)
+    estimate: Estimate | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def missing(self) -> bool:
+        """A requested value that is blank (not certified, or no method for it), not one that is
+        not applicable at this row."""
+        return self.value == "" and self.estimate is None and not self.method.startswith("not applicable")
+
+    @property
+    def columns(self) -> dict[str, object]:
+        """The row as the table's columns by name (a header picks and orders them)."""
+        return {**self.point, "convention": self.convention, "component": self.component, "quantity": self.quantity,
+                "value": self.value, "error_bound": self.error_bound, "method": self.method,
+                "rigorous": self.rigorous, "momentum": self.momentum, **self.extra}
+
+    @property
+    def value_float(self) -> float:
+        """``value`` as a float (NaN when there is none)."""
+        return _float(self.value)
+
+    @property
+    def error_float(self) -> float:
+        """``error_bound`` as a float (NaN when there is none)."""
+        return _float(self.error_bound)
+
+    def as_dict(self) -> dict[str, object]:
+        """The flat record of a DataFrame: the point's parameters, then the row's columns with the
+        floats beside the certified strings (no estimate)."""
+        return {**self.point, "convention": self.convention, "component": self.component, "quantity": self.quantity,
+                "value": self.value, "error_bound": self.error_bound, "value_float": self.value_float,
+                "error_float": self.error_float, "method": self.method, "rigorous": self.rigorous,
+                "momentum": self.momentum, **self.extra}
+
+
+def _float(text: str) -> float:
+    try:
+        return float(Fraction(text))
+    except (ValueError, ZeroDivisionError):
+        return float("nan")
 
 
 def plan(scene: Scene) -> list[str]:
@@ -127,7 +205,7 @@ def particle_seconds(scene: Scene) -> float:
 PARALLEL_FROM = 8
 
 
-def run(scene: Scene, budget: float, *, workers: int | None = None) -> list[dict]:
+def run(scene: Scene, budget: float, *, workers: int | None = None) -> list[Row]:
     """Every row the scene asks for (:func:`compute`), held to ``budget`` seconds: refused before any
     work when the estimate (:func:`estimated_seconds`) exceeds it, and stopped when the work runs
     past it (:mod:`sphsym.deadline`, exit status 4, with what was finished)."""
@@ -141,63 +219,53 @@ def run(scene: Scene, budget: float, *, workers: int | None = None) -> list[dict
     return compute(scene, workers=workers)
 
 
-def compute(scene: Scene, *, workers: int | None = None) -> list[dict]:
-    """Every row the scene asks for, in a tidy layout: one row per (point, convention,
-    component, quantity), then the profile-only Eq. 32 rows.
+def compute(scene: Scene, *, workers: int | None = None) -> list[Row]:
+    """Every row the scene asks for, in a tidy layout: one :class:`Row` per (point, convention,
+    component, quantity), then the profile-only Eq. 32 rows, then the particle sums.
 
-    A grid of PARALLEL_FROM points or more is spread over ``workers`` processes (default:
-    every core); the rows come back in the grid's order.
+    One pass over the grid (:func:`_point_rows`) gives each point's rows and its particle sums;
+    a grid of PARALLEL_FROM points or more is spread over ``workers`` processes (default: every
+    core); the rows come back in the grid's order.
     """
     n = workers if workers is not None else (os.cpu_count() or 1)
-    gridded = [q for q in scene.quantities if SCENE_QUANTITIES[q].per_point]
-    rows: list[dict] = []
-    if gridded:
+    rows: list[Row] = []
+    sums: list[Row] = []
+    if any(SCENE_QUANTITIES[q].per_point for q in scene.quantities) or scene.particles is not None:
         total = len(scene.grid)
+        positions = {} if scene.particles is None else {Path(p).name: read_positions(p)
+                                                         for p in scene.particles.positions}
 
-        def collect(parts: Iterable[list[dict]]) -> None:
-            for k, part in enumerate(parts, 1):
-                rows.extend(part)
-                deadline.done(f"{k} of {total} grid point{'s' * (total > 1)} ({len(rows)} rows)")
+        def collect(parts: Iterable[tuple[list[Row], list[Row]]]) -> None:
+            for k, (point_rows, point_sums) in enumerate(parts, 1):
+                rows.extend(point_rows)
+                sums.extend(point_sums)
+                deadline.done(f"{k} of {total} grid point{'s' * (total > 1)} ({len(rows) + len(sums)} rows)")
 
-        if distributed() or (n > 1 and len(scene.grid) >= PARALLEL_FROM):
+        if distributed() or (n > 1 and total >= PARALLEL_FROM):
             with pool(n) as executor:
-                collect(executor.map(_point_rows, [(scene, i) for i in range(total)]))
+                collect(executor.map(_point_rows, [(scene, i, positions) for i in range(total)]))
         else:
-            collect(_point_rows((scene, i)) for i in range(total))
+            collect(_point_rows((scene, i, positions)) for i in range(total))
     if "eq32" in scene.quantities:
         rows += _pair_rows(scene)
-    if scene.particles is not None:
-        rows += _particle_rows(scene, rows)
-    return rows
+    return rows + sums
 
 
-def _particle_rows(scene: Scene, continuum_rows: list[dict]) -> list[dict]:
-    """SPH sums of the scene's own kernel (profile, shape, chain-rule conventions) at every grid
-    point, beside the continuum dv rows they converge to (their ``continuum`` column)."""
+def _particle_rows(scene: Scene, setting: Setting, values: dict[str, Fraction], where: dict[str, str], conv: str,
+                   continuum: dict[str, str], positions: dict) -> list[Row]:
+    """SPH sums of the scene's own kernel (its profile, shape and a chain-rule convention) at one
+    grid point, beside the continuum dv values they converge to (their ``continuum`` column)."""
     spec = scene.particles
-    positions = {Path(p).name: read_positions(p) for p in spec.positions}
-    reference = {(*(r[k] for k in scene.grid[0]), r["convention"], r["component"]): r["value"]
-                 for r in continuum_rows if r["quantity"] == "dv"}
-    rows = []
-    for point in scene.grid:
-        for conv in scene.conventions:
-            if not conv.is_vector_field:
-                continue  # the reciprocal Jacobian's gradient is no vector field: no particle sum
-            setting, values = scene.setting(conv, point)
-            sums = setting_sums(setting, values, components=scene.components, lattices=spec.lattices,
-                                ratios=spec.h_ratios, offset=spec.offset, positions=positions)
-            for s in sums:
-                key = (*(inputs.text(v) for v in point.values()), conv.name, s["component"])
-                rows.append({**{k: inputs.text(v) for k, v in point.items()}, "convention": conv.name,
-                             "component": s["component"], "quantity": "dv", "lattice": s["lattice"],
-                             "h0_dx": format(s["h0_dx"], "g"), "value": repr(s["sum"]),
-                             "error_bound": format(s["rounding"], ".2E"),
-                             "method": f"SPH sum over {s['neighbours']} neighbours, double (rounding estimate)",
-                             "rigorous": False, "momentum": "", "continuum": reference.get(key, ""), "estimate": None})
-    return rows
+    sums = setting_sums(setting, values, components=scene.components, lattices=spec.lattices, ratios=spec.h_ratios,
+                        offset=spec.offset, positions=positions)
+    return [Row(where, conv, s["component"], "dv", repr(s["sum"]), format(s["rounding"], ".2E"),
+                f"SPH sum over {s['neighbours']} neighbours, double (rounding estimate)", False,
+                extra={"lattice": s["lattice"], "h0_dx": format(s["h0_dx"], "g"),
+                       "continuum": continuum.get(s["component"], "")})
+            for s in sums]
 
 
-def _pair_rows(scene: Scene) -> list[dict]:
+def _pair_rows(scene: Scene) -> list[Row]:
     """Eq. 32's coefficient for the scene's profile under every reading (the registry's eq32.*
     entries), each calculus reading cross-checked by the Cartesian quadrature of int dw/dz."""
     rows = []
@@ -210,9 +278,7 @@ def _pair_rows(scene: Scene) -> list[dict]:
         if not variant.endswith("delta-xhat"):
             cart = cartesian_check(variant, profile=scene.profile)
             method += f"; Cartesian quadrature {cart:.6f}"
-        rows.append({**{k: "" for k in scene.grid[0]}, "convention": variant, "component": "z",
-                     "quantity": "eq32", "value": text, "error_bound": bound, "method": method,
-                     "rigorous": True, "momentum": "", "estimate": est})
+        rows.append(Row({k: "" for k in scene.grid[0]}, variant, "z", "eq32", text, bound, method, True, estimate=est))
     return rows
 
 
@@ -236,36 +302,43 @@ def _consistent_value(family: str, comp: str | None, g1: Fraction) -> Fraction |
     return None
 
 
-def _point_rows(task: tuple[Scene, int]) -> list[dict]:
-    """Every row of one grid point: the requested (quantity, component) pairs listed once with what a
-    consistent kernel gives; for each convention one engine Point (each integral once) computes them."""
-    scene, index = task
+def _point_rows(task: tuple[Scene, int, dict]) -> tuple[list[Row], list[Row]]:
+    """Every row of one grid point, and its particle sums: the requested (quantity, component) pairs
+    listed once with what a consistent kernel gives; for each convention one Setting and one engine
+    Point (each integral once) compute them, each value judged against that
+    (:func:`sphsym.api.consistency.within`) and rendered to the digits its bound certifies, or blank
+    with the reason; then the same Setting's particle sums (:func:`_particle_rows`, a vector field only)."""
+    scene, index, positions = task
     point = scene.grid[index]
     where = {k: inputs.text(v) for k, v in point.items()}
     g1 = scene.gamma - 1
     wanted = [(family, comp, _consistent_value(family, comp, g1)) for family in scene.quantities
               if SCENE_QUANTITIES[family].per_point for comp in _components(family, scene.components)]
-    rows = []
+    rows, sums = [], []
     for conv in scene.conventions:
         setting, values = scene.setting(conv, point)
         at = Point(setting, values, scene.digits)
+        here = []
         for family, comp, target in wanted:
             q = BY_FAMILY[(family, comp)]
-            row = {**where, "convention": conv.name, "component": comp or "", "quantity": family}
             try:
                 if q.axisymmetric_only and not at.axisymmetric:
                     raise NotApplicable(f"not applicable: {family} is defined for an axisymmetric shape")
                 est = q.compute(at)
-                momentum = "" if target is None else "satisfied" if within(est, target) else "violated"
+                momentum = "" if target is None else "satisfied" if consistency.within(est, target) else "violated"
                 text, bound, _ = estimate.render(est, scene.digits)
-                row.update(value=text, error_bound=bound, method=est.method, rigorous=est.rigorous, estimate=est,
-                           momentum=momentum)
             except (Unsupported, NotCertified) as exc:
-                row.update(value="", error_bound="", method=str(exc).split(";")[0][:100], rigorous=False,
-                           momentum="not applicable" if target is not None else "", estimate=None)
-            rows.append(row)
+                here.append(Row(where, conv.name, comp or "", family, "", "", str(exc).split(";")[0][:100], False,
+                                "not applicable" if target is not None else ""))
+            else:
+                here.append(Row(where, conv.name, comp or "", family, text, bound, est.method, est.rigorous,
+                                momentum, estimate=est))
+        rows += here
+        if scene.particles is not None and conv.is_vector_field:  # the reciprocal Jacobian's is none: no sum
+            continuum = {r.component: r.value for r in here if r.quantity == "dv"}
+            sums += _particle_rows(scene, setting, values, where, conv.name, continuum, positions)
     order = {f: i for i, f in enumerate(scene.quantities)}
-    return sorted(rows, key=lambda r: order[r["quantity"]])  # stable: quantity, then convention, component
+    return sorted(rows, key=lambda r: order[r.quantity]), sums  # stable: quantity, then convention, component
 
 
 def kernel_check(scene: Scene) -> list[tuple[dict[str, str], str, KernelVerdict]]:
@@ -283,5 +356,5 @@ def kernel_check(scene: Scene) -> list[tuple[dict[str, str], str, KernelVerdict]
     return out
 
 
-__all__ = ["PARALLEL_FROM", "SCENE_QUANTITIES", "Particles", "Scene", "UserCode", "compute", "estimated_seconds",
+__all__ = ["PARALLEL_FROM", "SCENE_QUANTITIES", "Particles", "Row", "Scene", "UserCode", "compute", "estimated_seconds",
            "kernel_check", "load", "load_data", "plan", "run"]

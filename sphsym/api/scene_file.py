@@ -285,6 +285,11 @@ class Scene:
         return next((k for k in self.grid[0] if len({p[k] for p in self.grid}) > 1), None)
 
     @property
+    def gamma_text(self) -> str:
+        """Gamma as the scene's tables write it (``5/3``)."""
+        return inputs.text(self.gamma)
+
+    @property
     def shape_text(self) -> str:
         """How the scene gave its shape, for tables and reports."""
         if self.preset is not None:

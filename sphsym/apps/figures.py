@@ -28,6 +28,8 @@ from sphsym.model.symbols import omega as omega_symbol
 if TYPE_CHECKING:
     from matplotlib.figure import Figure as MplFigure  # for the annotations only: no import at run time
 
+    from sphsym.api.scene import Row  # (the same)
+
 #: The paper's Fig. 1 and 2 setting.
 GAMMA = sp.Rational(DEFAULT_GAMMA.numerator, DEFAULT_GAMMA.denominator)  # the paper's, as Figs. 1-2 use it
 READINGS = (("paper", "paper (as printed)", "-"), ("chain-angular-ratio", "chain rule, r/h-only gradient", "--"),
@@ -326,7 +328,7 @@ def lattice_noise(rows: list[dict], folder: Path) -> Figure:
                   "prediction E_z(omega) under paper (Eq. 29) and under consistent.")
 
 
-def scene_figure(rows: list[dict], axis: str, title: str, path: Path) -> None:
+def scene_figure(rows: list[Row], axis: str, title: str, path: Path) -> None:
     """One panel per (quantity, component) of a scene against its parameter ``axis``, one line per
     convention (and per value of the other parameters); written to ``path`` (.png or .pdf) atomically."""
     _pyplot()
@@ -334,15 +336,15 @@ def scene_figure(rows: list[dict], axis: str, title: str, path: Path) -> None:
     _save_one(fig, path)
 
 
-def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
+def figure_of_rows(rows: list[Row], axis: str, title: str) -> MplFigure:
     """The figure of :func:`scene_figure` as a matplotlib Figure, drawn without pyplot (so nothing
     is left open, no backend is chosen, and Jupyter shows it once, inline).
 
     Parameters
     ----------
-    rows : list of dict
+    rows : list of Row
         A scene's rows (:func:`sphsym.api.scene.compute`): the parameters, convention,
-        component, quantity and value of each.
+        component, quantity and value of each are read.
     axis : str
         The parameter drawn on the x axis.
     title : str
@@ -354,7 +356,8 @@ def figure_of_rows(rows: list[dict], axis: str, title: str) -> MplFigure:
 
     Example
     -------
-    >>> rows = [{"omega": w, "convention": "paper", "component": "x", "quantity": "dv", "value": v}
+    >>> from sphsym.api.scene import Row
+    >>> rows = [Row({"omega": w}, "paper", "x", "dv", v, "5E-5", "quad-arb", True)
     ...         for w, v in (("1", "-0.6667"), ("2", "-2.2123"))]
     >>> len(figure_of_rows(rows, "omega", "dv").axes)
     1
@@ -407,11 +410,11 @@ def _with_breaks(points: list[tuple[float, float]], poles: list[float]) -> tuple
     return xs, ys
 
 
-def _draw_rows(make: type, rows: list[dict], axis: str, title: str) -> MplFigure:
-    rows = [r for r in rows if r["value"] != "" and r[axis] != ""]
+def _draw_rows(make: type, scene_rows: list[Row], axis: str, title: str) -> MplFigure:
+    rows = [r.columns for r in scene_rows if r.value != "" and r.point[axis] != ""]
     panels = list(dict.fromkeys((r["quantity"], r["component"]) for r in rows))
     others = [k for k in rows[0] if k not in (axis, "convention", "component", "quantity", "value", "error_bound",
-                                                 "method", "rigorous", "momentum", "estimate")] if rows else []
+                                                 "method", "rigorous", "momentum")] if rows else []
     ncols = min(3, max(1, len(panels)))
     nrows = max(1, -(-len(panels) // ncols))
     fig = make(figsize=(3.6 * ncols, 2.9 * nrows + 0.9))

@@ -12,14 +12,12 @@ from __future__ import annotations
 import html
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from fractions import Fraction
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sphsym.api import Estimate
 from sphsym.api import scene as scenes
 from sphsym.api.result import html_number, html_table
+from sphsym.api.scene import Row
 from sphsym.apps.figures import figure_of_rows
 from sphsym.errors import InputError
 
@@ -31,74 +29,7 @@ if TYPE_CHECKING:
 HTML_ROWS = 20
 #: Where a dict scene's name appears in messages (a file's messages name its path).
 DICT_SOURCE = "<dict>"
-_ROW_KEYS = ("convention", "component", "quantity", "value", "error_bound", "method", "rigorous", "estimate")
 PANDAS_MISSING = "pandas is not installed; pip install 'sphsym[notebook]'"
-
-
-@dataclass(frozen=True)
-class Row:
-    """One row of a scene: a (point, convention, component, quantity) and its certified value.
-
-    Attributes
-    ----------
-    point : dict
-        The shape's parameters at this row (``{"omega": "2"}``), as the scene gave them.
-    value, error_bound : str
-        The certified decimal and the bound on |value - true value| ("" when not applicable,
-        and then ``method`` says why).
-    rigorous : bool
-        False when ``error_bound`` is the method's own estimate, not a bound.
-    momentum : str
-        "satisfied" / "violated" (dv = -(gamma - 1)?), "not applicable" or "".
-    extra : dict
-        Any further columns (a particle row's lattice, h0_dx and continuum).
-    estimate : Estimate or None
-        The unrounded estimate behind ``value``.
-    """
-
-    point: dict[str, str]
-    convention: str
-    component: str
-    quantity: str
-    value: str
-    error_bound: str
-    method: str
-    rigorous: bool
-    momentum: str = ""
-    extra: dict[str, str] = field(default_factory=dict)
-    estimate: Estimate | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def value_float(self) -> float:
-        """``value`` as a float (NaN when there is none)."""
-        return _float(self.value)
-
-    @property
-    def error_float(self) -> float:
-        """``error_bound`` as a float (NaN when there is none)."""
-        return _float(self.error_bound)
-
-    def as_dict(self) -> dict[str, object]:
-        """The flat record: the point's parameters, then the row's columns (no estimate)."""
-        return {**self.point, "convention": self.convention, "component": self.component, "quantity": self.quantity,
-                "value": self.value, "error_bound": self.error_bound, "value_float": self.value_float,
-                "error_float": self.error_float, "method": self.method, "rigorous": self.rigorous,
-                "momentum": self.momentum, **self.extra}
-
-
-def _float(text: str) -> float:
-    try:
-        return float(Fraction(text))
-    except (ValueError, ZeroDivisionError):
-        return float("nan")
-
-
-def _row(raw: dict, parameters: list[str]) -> Row:
-    extra = {k: str(v) for k, v in raw.items() if k not in (*parameters, *_ROW_KEYS, "momentum")}
-    return Row(point={k: str(raw[k]) for k in parameters}, convention=str(raw["convention"]),
-               component=str(raw["component"]), quantity=str(raw["quantity"]), value=str(raw["value"]),
-               error_bound=str(raw["error_bound"]), method=str(raw["method"]), rigorous=bool(raw["rigorous"]),
-               momentum=str(raw.get("momentum", "")), extra=extra, estimate=raw.get("estimate"))
 
 
 class SceneResult:
@@ -109,14 +40,13 @@ class SceneResult:
     scene : Scene
         The checked scene.
     rows : list of Row
-        One typed record per (point, convention, component, quantity), in the order of
+        One frozen :class:`sphsym.api.scene.Row` per (point, convention, component, quantity), in the order of
         ``sphsym run``'s table.
     """
 
-    def __init__(self, scene: scenes.Scene, raw: list[dict]) -> None:
+    def __init__(self, scene: scenes.Scene, rows: list[Row]) -> None:
         self.scene = scene
-        self._raw = raw
-        self.rows: list[Row] = [_row(r, list(scene.grid[0])) for r in raw]
+        self.rows = rows
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -188,7 +118,7 @@ class SceneResult:
             raise InputError(f"scene {self.scene.name}: axis {axis!r} is not a parameter of the scene; accepted: "
                              f"{', '.join(params) or 'none'}")
         title = f"{self.scene.name}: profile {self.scene.profile.name}, {self.scene.shape_text}"
-        fig = figure_of_rows(self._raw, axis, title)
+        fig = figure_of_rows(self.rows, axis, title)
         _inline_display(type(fig))
         return fig
 

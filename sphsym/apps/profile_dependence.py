@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from sphsym.api.scene import Scene, compute
+from sphsym.api.scene import Row, Scene, compute
 from sphsym.apps.tables import commented_csv
 from sphsym.executor import pool
 from sphsym.model.conventions import parse
@@ -35,7 +35,7 @@ def _scene(profile_name: str) -> Scene:
                  tuple({"omega": w} for w in OMEGAS), {}, PAPER_QUANTITIES)
 
 
-def _rows(profile_name: str) -> list[dict]:
+def _rows(profile_name: str) -> list[Row]:
     return compute(_scene(profile_name), workers=1)
 
 
@@ -50,10 +50,10 @@ def table(*, workers: int = 2) -> list[dict]:
     groups: dict[tuple, list[tuple[str, Fraction, Fraction]]] = {}
     for name, rows in zip(names, per_profile):
         for r in rows:
-            est = r["estimate"]
+            est = r.estimate
             if est is None:
                 continue
-            key = (r["quantity"], r["component"], r["convention"], r.get("omega", ""))
+            key = (r.quantity, r.component, r.convention, r.point.get("omega", ""))
             groups.setdefault(key, []).append((name, Fraction(est.mid), Fraction(est.radius)))
     out = []
     for (quantity, comp, conv, w), vals in groups.items():

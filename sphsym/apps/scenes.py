@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from sphsym.api.scene import SCENE_QUANTITIES, Scene, plan
+from sphsym.api.scene import SCENE_QUANTITIES, Row, Scene
 from sphsym.api.verdict import KernelVerdict
 from sphsym.apps.figures import scene_figure
 from sphsym.apps.options import json_of_csv
@@ -120,37 +120,37 @@ def user_kernel_csv(scene: Scene, v: KernelVerdict, command: str) -> str:
     return commented_csv(meta, ["lattice", "h0_dx", "quantity", "component", "value", "error_bound", "method"], out)
 
 
-def csv_text(scene: Scene, rows: list[dict], command: str) -> str:
+def csv_text(scene: Scene, rows: list[Row], command: str) -> str:
     meta = {"generator": f"sphsym {__version__}", "command": command, "scene": scene.name,
             "profile": scene.profile.name, "shape": scene.shape_text,
-            "gamma": inputs.text(scene.gamma), "digits": str(scene.digits),
+            "gamma": scene.gamma_text, "digits": str(scene.digits),
             **{f"quantity {q}": _description(q) for q in scene.quantities}}
     header = [*scene.grid[0], "convention", "component", "quantity", "value", "error_bound", "method", "rigorous",
               "momentum"]
     if scene.particles is not None:  # the sums join the same tidy table
         header[len(scene.grid[0]) + 3:len(scene.grid[0]) + 3] = ["lattice", "h0_dx"]
         header.append("continuum")
-    return commented_csv(meta, header, [[r.get(k, "") for k in header] for r in rows])
+    return commented_csv(meta, header, [[r.columns.get(k, "") for k in header] for r in rows])
 
 
-def report_section(scene: Scene, rows: list[dict], figure: str | None) -> str:
+def report_section(scene: Scene, plan: list[str], rows: list[Row], figure: str | None) -> str:
     """A LaTeX fragment for ``\\input``: the scene, its plan and its rows (needs booktabs, longtable, graphicx)."""
     params = list(scene.grid[0])
     cols = [*params, "convention", "component", "quantity", "value", "error_bound"]
     lines = [rf"\subsection*{{Scene {tex(scene.name)}}}"]
     if scene.description:
         lines.append(tex(scene.description))
-    lines += [r"\begin{itemize}", *(rf"\item {tex(ln)}" for ln in plan(scene)), r"\end{itemize}"]
+    lines += [r"\begin{itemize}", *(rf"\item {tex(ln)}" for ln in plan), r"\end{itemize}"]
     if figure:
         lines += [r"\begin{center}", rf"\includegraphics[width=0.95\linewidth]{{{include_name(figure)}}}",
                   r"\end{center}"]
     lines += [rf"\begin{{longtable}}{{{'l' * (len(cols) - 2)}rr}}", r"\toprule",
               " & ".join(tex(c) for c in cols) + r" \\", r"\midrule", r"\endhead"]
     for r in rows:
-        cells = [tex(r[c]) if r[c] != "" else "--" for c in cols]
-        if r["value"] == "":
-            cells[-2] = tex(r["method"])[:60]
-        elif not r["rigorous"]:
+        cells = [tex(r.columns[c]) if r.columns[c] != "" else "--" for c in cols]
+        if r.value == "":
+            cells[-2] = tex(r.method)[:60]
+        elif not r.rigorous:
             cells[-1] = r"$\sim$" + cells[-1]  # an estimated error (the 2-D rule), not a bound
         lines.append(" & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{longtable}",
@@ -160,44 +160,41 @@ def report_section(scene: Scene, rows: list[dict], figure: str | None) -> str:
     return "\n".join(lines)
 
 
-def _paths(scene: Scene, folder: Path) -> dict[str, Path]:
-    """Where each output the scene names goes inside ``folder`` (the table always)."""
-    paths = {kind: folder / scene.outputs[kind] for kind in ("figure", "report") if kind in scene.outputs}
-    paths["table"] = folder / scene.outputs.get("table", f"{scene.name}.csv")
-    return paths
-
-
-def destination(scene: Scene, out: str | None, source: str) -> Path | Output:
+def destination(scene: Scene, out: str | None, source: str) -> dict[str, Path] | Output:
     """Where the outputs go, each checked before any work (a name too long, a read-only file, two that
-    are one file): a folder ``out`` takes every output the scene names, else its table alone goes to
-    the file ``out`` (refused when the scene names more) or standard output."""
+    are one file): a folder ``out`` takes every output the scene names (their paths by kind, the
+    table always, last), else its table alone goes to the file ``out`` (refused when the scene names
+    more) or standard output."""
     if out not in (None, "-") and os.path.isdir(out):
         where = folder(out, "--out")
-        outputs(*((path, f"outputs.{kind}") for kind, path in _paths(scene, where).items()))
-        return where
+        paths = {kind: where / scene.outputs[kind] for kind in ("figure", "report") if kind in scene.outputs}
+        paths["table"] = where / scene.outputs.get("table", f"{scene.name}.csv")
+        outputs(*((path, f"outputs.{kind}") for kind, path in paths.items()))
+        return paths
     extra = sorted(set(scene.outputs) - {"table"})
     if extra and out not in (None, "-"):
         raise InputError(f"scene {source} also writes {', '.join(extra)}; give --out FOLDER (an existing folder)")
     return output(out or "-", "--out")
 
 
-def write(scene: Scene, rows: list[dict], where: Path | Output, command: str, fmt: str) -> list[str]:
+def write(scene: Scene, plan: list[str], rows: list[Row], where: dict[str, Path] | Output, command: str,
+          fmt: str) -> list[str]:
     """Every output the scene asks for, where :func:`destination` checked (into a folder each renamed
     into place, the table last: its presence means the run finished; elsewhere the table alone, CSV or
-    JSON); returns the lines that say what was written or skipped."""
+    JSON); ``plan`` is the api's (:func:`sphsym.api.scene.plan`), for the report. Returns the lines
+    that say what was written or skipped."""
+    table = csv_text(scene, rows, command)
     if isinstance(where, Output):
-        text = csv_text(scene, rows, command)
-        where.write(json_of_csv(text) if fmt == "json" else text)
+        where.write(json_of_csv(table) if fmt == "json" else table)
         extra = sorted(set(scene.outputs) - {"table"})
         return [f"sphsym: skipped the scene's {' and '.join(extra)} (written only with --out FOLDER)"] if extra else []
-    paths = _paths(scene, where)
-    if "figure" in scene.outputs:
+    if "figure" in where:
         scene_figure(rows, scene.figure_axis, f"{scene.name}: profile {scene.profile.name}, "  # type: ignore[arg-type]
-                     f"{scene.shape_text}", paths["figure"])
-    if "report" in scene.outputs:
-        atomic_write(paths["report"], report_section(scene, rows, scene.outputs.get("figure")))
-    atomic_write(paths["table"], csv_text(scene, rows, command))
-    return [f"wrote {inputs.printable(str(path))}" for path in paths.values()]
+                     f"{scene.shape_text}", where["figure"])
+    if "report" in where:
+        atomic_write(where["report"], report_section(scene, plan, rows, scene.outputs.get("figure")))
+    atomic_write(where["table"], table)
+    return [f"wrote {inputs.printable(str(path))}" for path in where.values()]
 
 
 __all__ = ["MOMENT_CONVENTION", "csv_text", "defect_lines", "destination", "kernel_check_csv", "report_section",

@@ -9,6 +9,7 @@ import sys
 from typing import NamedTuple
 
 from sphsym.api import scene as scenes_api
+from sphsym.api.scene import Row
 from sphsym.api.scene_file import load
 from sphsym.apps import options, scenes
 from sphsym.apps.commands.common import budget, recorded_command
@@ -43,28 +44,27 @@ def run_command(args: argparse.Namespace) -> int:
     if scene.user_kernel is not None:  # api.scene.run refuses it too; here before --explain, naming the file
         raise inputs.InputError(f"scene {request.scene} names user code ([kernel]); check it with sphsym "
                                 f"check-kernel {request.scene} --allow-code")
+    plan = scenes_api.plan(scene)  # what --explain prints, and the report's list of steps
     if request.explain:
-        print("\n".join(scenes_api.plan(scene)))
+        print("\n".join(plan))
         return 0
     where = scenes.destination(scene, request.out, request.scene)
     rows = scenes_api.run(scene, request.budget)
-    for line in scenes.write(scene, rows, where, request.command, request.fmt):
+    for line in scenes.write(scene, plan, rows, where, request.command, request.fmt):
         print(line, file=sys.stderr)
     return missing(rows)
 
 
-def missing(rows: list[dict]) -> int:
+def missing(rows: list[Row]) -> int:
     """Exit status 3 (with one line) when a requested value is missing from the rows written (not
-    certified, or no method for it); 0 when every row has its value or is not applicable there."""
-    blank = [r for r in rows if r.get("value") == "" and r.get("estimate", "") is None
-             and not str(r.get("method", "")).startswith("not applicable")]
+    certified, or no method for it: :attr:`Row.missing`); 0 when every row has its value or is not
+    applicable there."""
+    blank = [r for r in rows if r.missing]
     if not blank:
         return 0
     first = blank[0]
-    where = ", ".join(f"{k} = {first[k]}" for k in first if k not in
-                      ("convention", "component", "quantity", "value", "error_bound", "method", "rigorous",
-                       "momentum", "estimate"))
+    where = ", ".join(f"{k} = {v}" for k, v in {**first.point, **first.extra}.items())
     print(f"sphsym: {len(blank)} requested value{'s' * (len(blank) > 1)} missing, written blank with the "
-          f"reason (first: {first['quantity']}{first['component']} under {first['convention']}"
-          f"{' at ' + where if where else ''}: {inputs.printable(str(first['method'])[:100])})", file=sys.stderr)
+          f"reason (first: {first.quantity}{first.component} under {first.convention}"
+          f"{' at ' + where if where else ''}: {inputs.printable(first.method[:100])})", file=sys.stderr)
     return 3
