@@ -124,3 +124,31 @@ def test_export_kernel_takes_a_scene_with_another_profile(tmp_path, capsys):
                        "wendland-c2", "--lang", "c", "--out", str(out)])
     assert status == 0, capsys.readouterr().err
     assert "wendland-c2" in out.read_text()
+
+
+def test_a_scenes_rows_are_frozen_and_hold_every_string_the_writers_print():
+    """compute returns frozen Rows, each value rendered to the digits its bound certifies and its momentum
+    judged once, in the api; the table writes exactly their columns (the writers only read them)."""
+    import csv
+    import dataclasses
+
+    from sphsym.apps import scenes as writers
+    from sphsym.evaluation import estimate
+
+    scene = scenes.load_data({"name": "rows", "conventions": ["consistent", "paper"], "components": ["x", "z"],
+                              "quantities": ["dv", "S"], "digits": 8,
+                              "shape": {"preset": "paper-ellipsoid", "parameters": {"omega": "2"}}}, "<dict>", ROOT)
+    rows = scenes.compute(scene, workers=1)
+    assert len(rows) == 8 and all(isinstance(r, scenes.Row) for r in rows)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        rows[0].value = "1"  # type: ignore[misc]
+    for r in rows:
+        assert r.estimate is not None and not r.missing
+        assert (r.value, r.error_bound) == estimate.render(r.estimate, scene.digits)[:2], r
+    momentum = {(r.quantity, r.convention): r.momentum for r in rows}
+    assert momentum == {("dv", "consistent"): "satisfied", ("dv", "paper"): "violated", ("S", "consistent"): "",
+                        ("S", "paper"): ""}
+    body = list(csv.reader(ln for ln in writers.csv_text(scene, rows, "sphsym run rows").splitlines()
+                           if not ln.startswith("#")))
+    assert [dict(zip(body[0], cells)) for cells in body[1:]] == [
+        {k: str(r.columns[k]) for k in body[0]} for r in rows]

@@ -445,20 +445,21 @@ def load_data(data: dict, source: str, base: Path) -> Scene:
     profile = (from_pieces(inputs.name(given.get("name", "user-profile"), f"scene {path}: profile name"),
                            given.get("pieces", [])) if isinstance(given, dict) else PROFILES[given]())
     axes = {name: [inputs.exact(str(v), f"parameter {name}") for v in values] for name, values in texts.items()}
-    for name, values in axes.items() if preset is not None else ():
+    for name, values in axes.items() if preset is not None else ():  # a preset's axis ratios: in range, > 0
+        if name in SIGNED_PARAMETERS:
+            continue
         far = [v for v in values if v > 0 and not PRESET_RANGE[0] <= v <= PRESET_RANGE[1]]
-        if far and name not in SIGNED_PARAMETERS:
+        if far:
             raise InputError(f"scene {path}: parameter {name} = {inputs.short(far[0])} of preset {preset}; "
                              f"accepted: {inputs.text(PRESET_RANGE[0])}..{inputs.text(PRESET_RANGE[1])} in a scene "
                              "(sphsym value takes any omega of the paper's family)")
-    conventions = tuple(parse(c) for c in convs)
-    gamma = inputs.gamma_value(str(data.get("gamma", DEFAULT_GAMMA)))
-    description = inputs.label(description, f"scene {path}: description", max_length=2000)
-    for name, values in axes.items() if preset is not None else ():
-        bad = [v for v in values if v <= 0 and name not in SIGNED_PARAMETERS]
+        bad = [v for v in values if v <= 0]
         if bad:
             raise InputError(f"scene {path}: parameter {name} = {inputs.text(bad[0])} of preset {preset}; "
                              "accepted: numbers > 0 (axis ratios)")
+    gamma = inputs.gamma_value(str(data.get("gamma", DEFAULT_GAMMA)))
+    description = inputs.label(description, f"scene {path}: description", max_length=2000)
+    conventions = tuple(parse(c) for c in convs)
 
     # Then the Scene, and what a run would otherwise find late, proved now, before any work.
     grid = tuple(dict(zip(axes, combo)) for combo in itertools.product(*axes.values())) or ({},)
