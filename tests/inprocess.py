@@ -10,6 +10,13 @@ The command runs through ``sphsym.apps.cli.main`` with file descriptors 1 and 2 
 that what a child it starts (pdflatex, cc) writes is captured too, exactly as the subprocess's
 ``capture_output=True`` captured it. An exception that escapes ``main`` becomes status 1 and its
 traceback on stderr, as the interpreter would print it, so "no traceback" assertions still fail.
+
+``fresh=True`` stands in for the fresh process of a test about what the disk cache holds (a forged
+or planted entry): every in-memory cache of sphsym is emptied before the command (what this process
+derived, checked or trusted, ``sphsym.clear_caches()``) together with the warnings said once per
+process, and again after it, so that nothing the command read from a forged folder outlives it.
+:func:`python` is the same for ``python -c CODE``. Each test file that uses them keeps at least one
+real process per kind of forgery, so the emulation itself is checked against the real thing.
 """
 
 from __future__ import annotations
@@ -20,7 +27,7 @@ import subprocess
 import sys
 import tempfile
 import traceback
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 
 
@@ -64,27 +71,74 @@ def _environment(env: Mapping[str, str] | None, cwd: str | Path | None) -> Itera
         os.chdir(here)
 
 
-def sphsym(*args: object, cwd: str | Path | None = None, env: Mapping[str, str] | None = None,
-           timeout: float | None = None) -> subprocess.CompletedProcess:
-    """What ``subprocess.run([sys.executable, "-m", "sphsym", *args], capture_output=True,
-    text=True, cwd=cwd, env=env)`` returns, computed in this process (``timeout`` is accepted for
-    the same call shape and left to pytest-timeout)."""
-    from sphsym.apps.cli import main
+def forget() -> None:
+    """What a fresh process would not remember: sphsym's in-memory caches (derivations, programs,
+    the entries checked or trusted in this process) and the cache warnings said once per process."""
+    import sphsym
+    from sphsym.derivation import cache
 
-    argv = [str(a) for a in args]
-    status: int
-    with _environment(env, cwd), _redirected() as (out, err):
-        try:
-            status = int(main(argv) or 0)
-        except SystemExit as stop:  # argparse's usage errors, --help, --version
-            code = stop.code
-            status = code if isinstance(code, int) else (0 if code is None else 1)
-            if not isinstance(code, int) and code is not None:
-                print(code, file=sys.stderr)
-        except BaseException:  # noqa: BLE001 (a crash: the interpreter's own report)
-            traceback.print_exc()
-            status = 1
+    sphsym.clear_caches()
+    cache._warned.clear()
+
+
+@contextlib.contextmanager
+def _fresh(fresh: bool) -> Iterator[None]:
+    if fresh:
+        forget()
+    try:
+        yield
+    finally:
+        if fresh:
+            forget()
+
+
+def _status(body: Callable[[], object]) -> int:
+    """``body()``'s exit status as the interpreter would give it, its crash reported on stderr."""
+    try:
+        return int(body() or 0)  # type: ignore[call-overload]
+    except SystemExit as stop:  # argparse's usage errors, --help, --version, sys.exit()
+        code = stop.code
+        if not isinstance(code, int) and code is not None:
+            print(code, file=sys.stderr)
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    except BaseException:  # noqa: BLE001 (a crash: the interpreter's own report)
+        traceback.print_exc()
+        return 1
+
+
+def _completed(argv: list[str], body: Callable[[], object], cwd: str | Path | None, env: Mapping[str, str] | None,
+               fresh: bool) -> subprocess.CompletedProcess:
+    with _fresh(fresh), _environment(env, cwd), _redirected() as (out, err):
+        status = _status(body)
     out.seek(0)
     err.seek(0)
     stdout, stderr = out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace")
-    return subprocess.CompletedProcess([sys.executable, "-m", "sphsym", *argv], status, stdout, stderr)
+    return subprocess.CompletedProcess(argv, status, stdout, stderr)
+
+
+def sphsym(*args: object, cwd: str | Path | None = None, env: Mapping[str, str] | None = None,
+           timeout: float | None = None, fresh: bool = False) -> subprocess.CompletedProcess:
+    """What ``subprocess.run([sys.executable, "-m", "sphsym", *args], capture_output=True,
+    text=True, cwd=cwd, env=env)`` returns, computed in this process (``timeout`` is accepted for
+    the same call shape and left to pytest-timeout; ``fresh``: see the module's docstring)."""
+    from sphsym.apps.cli import main
+
+    argv = [str(a) for a in args]
+    return _completed([sys.executable, "-m", "sphsym", *argv], lambda: main(argv), cwd, env, fresh)
+
+
+def python(code: str, *args: object, cwd: str | Path | None = None, env: Mapping[str, str] | None = None,
+           timeout: float | None = None, fresh: bool = False) -> subprocess.CompletedProcess:
+    """What ``subprocess.run([sys.executable, "-c", code, *args], ...)`` returns, the code run in
+    this process in a namespace of its own (``__name__ == "__main__"``, ``sys.argv`` as ``-c`` sets it)."""
+    argv = ["-c", *(str(a) for a in args)]
+
+    def body() -> None:
+        saved = sys.argv
+        sys.argv = argv
+        try:
+            exec(compile(code, "<string>", "exec"), {"__name__": "__main__", "__builtins__": __builtins__})
+        finally:
+            sys.argv = saved
+
+    return _completed([sys.executable, "-c", code, *argv[1:]], body, cwd, env, fresh)

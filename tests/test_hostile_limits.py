@@ -1,5 +1,10 @@
 """Limits before work (issue 19, items 14-17): every hostile input is refused in one line, exit 2,
-no traceback, in well under a second of the refusal's own work."""
+no traceback, in well under a second of the refusal's own work.
+
+The commands run in the test's process (tests/inprocess.py): what is tested is the command's
+status, its one line and that nothing is written, not the process; a fresh interpreter per case
+cost about 1 s of imports (21 s for the module).  One case runs in a real process too, and must
+give the same status and line."""
 
 from __future__ import annotations
 
@@ -9,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from inprocess import sphsym as _inproc
 
 #: (inputs tried, seconds) of every refusal in this module, printed by conftest's summary.
 TRIED: list[tuple[str, float]] = []
@@ -51,9 +57,8 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("command, args, words", CASES)
-def test_refused_before_work(tmp_path, command, args, words):
-    files = {"bad_utf8": _write(tmp_path, "bad.toml", b"\xff\xfename = 1\n"),
+def _files(tmp_path: Path) -> dict[str, str]:
+    return {"bad_utf8": _write(tmp_path, "bad.toml", b"\xff\xfename = 1\n"),
              "deep": _write(tmp_path, "deep.toml", b"a = " + b"[" * 5000 + b"]" * 5000 + b"\n"),
              "empty": _write(tmp_path, "empty.toml", b"\n"),
              "particles5": _write(tmp_path, "p5.toml", b"particles = 5\n"),
@@ -64,11 +69,19 @@ def test_refused_before_work(tmp_path, command, args, words):
              "chi200": _write(tmp_path, "chi.toml",
                               b'[shape]\npreset = "triaxial"\nparameters = { chi_x = "1e200", chi_y = "1", chi_z = "1" }\n'),
              "grid": _write(tmp_path, "grid.toml", _three_by_thousand())}
-    argv = [a.format(**files) for a in args]
+
+
+def _argv(tmp_path: Path, command: str, args: list[str]) -> list[str]:
+    files = _files(tmp_path)
     extra = ["--out", str(tmp_path)] if command == "lattice" else []
+    return [command, *(a.format(**files) for a in args), *extra]
+
+
+@pytest.mark.parametrize("command, args, words", CASES)
+def test_refused_before_work(tmp_path, command, args, words):
+    argv = _argv(tmp_path, command, args)
     start = time.monotonic()
-    done = subprocess.run([sys.executable, "-m", "sphsym", command, *argv, *extra], capture_output=True, text=True,
-                          timeout=120)
+    done = _inproc(*argv)
     took = time.monotonic() - start
     TRIED.append((f"{command} {' '.join(args)}", took))
     assert done.returncode == 2, (done.returncode, done.stderr)
@@ -76,3 +89,14 @@ def test_refused_before_work(tmp_path, command, args, words):
     assert len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert not any(tmp_path.glob("lattice*")), "something was written"
     assert took < 30, took  # a process start and imports; the refusal itself is immediate
+
+
+@pytest.mark.parametrize("command, args, words", [CASES[0], CASES[11]], ids=["h-ratios", "bad-utf8"])
+def test_a_real_process_refuses_as_the_command_in_process_does(tmp_path, command, args, words):
+    """The in-process runner is the command as a process runs it: same status, same line, nothing written."""
+    argv = _argv(tmp_path, command, args)
+    real = subprocess.run([sys.executable, "-m", "sphsym", *argv], capture_output=True, text=True, timeout=120)
+    here = _inproc(*argv)
+    assert (real.returncode, real.stdout, real.stderr) == (here.returncode, here.stdout, here.stderr)
+    assert real.returncode == 2 and words in real.stderr and real.stderr.count("\n") == 1, real.stderr
+    assert not any(tmp_path.glob("lattice*"))
