@@ -8,6 +8,13 @@ consistently (by eps/2 (omega - 1)^2, even in u) where the variant says so, so t
 integral of the entry's own integrand agrees with the forged form.  Every printed value
 must then enclose the truth (computed once without any cache), and a forged entry that
 was read must be named on stderr.
+
+Each run is the command (or the API call) in the test's process with nothing remembered in
+memory (tests/inprocess.py, ``fresh=True``: sphsym.clear_caches() and the once-per-process
+warnings, before and after), so the forged folder is read as a fresh process reads it; a fresh
+interpreter per run cost about 1.3 s of start-up (26 s for the module).  One case of each kind of
+forgery (program, derivation, planted noise contribution) runs in a real process, the forged
+folder read by an interpreter that never held a genuine value.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ import subprocess
 import sys
 from fractions import Fraction
 
+import inprocess
 import pytest
 
 from sphsym.derivation import cache
@@ -29,9 +37,20 @@ DIGITS = (20, 30, 50, 1000)
 WARNING = "disagrees with an independent check"
 
 
-def _run(args, folder, timeout=300):
+#: The cases run by a real process, one per kind of forgery: (test, digits, variant).
+REAL = {("program", 30, True), ("derivation", 30, False), ("noise", 30, None)}
+
+
+def _run(args, folder, real=False, timeout=300):
+    """``python ARGS`` with the cache at ``folder``: a real process, or the same in this process
+    with nothing in memory (what a real process would start from)."""
     env = dict(os.environ, SPHSYM_CACHE_DIR=str(folder))
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env, timeout=timeout)
+    if real:
+        return subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env, timeout=timeout)
+    if args[:2] == ["-m", "sphsym"]:
+        return inprocess.sphsym(*args[2:], env=env, fresh=True)
+    assert args[0] == "-c", args
+    return inprocess.python(args[1], *args[2:], env=env, fresh=True)
 
 
 def _cli(quantity, digits, extra=()):
@@ -127,7 +146,7 @@ def test_a_forged_program_certifies_no_wrong_digit(copy, truth, digits, consiste
     if digits == 1000 and not consistent:
         pytest.skip("one 1000-digit program case is enough (the consistent one)")
     assert _forge(copy, "program", mutate) == 1
-    done = _run(_cli("dvx", digits), copy)
+    done = _run(_cli("dvx", digits), copy, real=("program", digits, consistent) in REAL)
     ok, shown = _encloses(done, truth["dvx"])
     assert ok, f"forged program certified {shown} at {digits} digits"
     if digits <= 300:  # read and confirmed at this precision: refused and named
@@ -151,7 +170,7 @@ def test_a_forged_derivation_certifies_no_wrong_digit(copy, truth, digits, consi
         pytest.skip("one 1000-digit derivation case is enough (the form-only one)")
     assert _forge(copy, "derive", mutate) >= 1
     _without_programs(copy)
-    done = _run(_api("dvx", digits), copy)
+    done = _run(_api("dvx", digits), copy, real=("derivation", digits, consistent) in REAL)
     ok, shown = _encloses(done, truth["dvx"])
     assert ok, f"forged derivation certified {shown} at {digits} digits"
     assert done.stderr.count(WARNING) == 1 and "derive-" in done.stderr, done.stderr
@@ -176,6 +195,6 @@ def test_a_planted_noise_contribution_moves_no_digit_of_ez(tmp_path, truth, digi
         full = cache.full_key("noise-contribution", *parts)
         _sign(folder, folder / f"noise-contribution-{full[:32]}{cache.SUFFIX}",
               {"key": full, "version": __version__, "value": forged})
-    done = _run(_cli("Ez", digits), folder)
+    done = _run(_cli("Ez", digits), folder, real=("noise", digits, None) in REAL)
     ok, shown = _encloses(done, truth["Ez"])
     assert ok, f"planted I_z certified E_z = {shown} at {digits} digits"
