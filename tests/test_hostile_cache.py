@@ -166,20 +166,30 @@ def test_serial_round_trips_and_refuses_what_it_does_not_know():
 # -- the cache is a hint, never an authority (issue: "A forged cache entry is certified") ------
 
 import hmac  # noqa: E402
+import json  # noqa: E402
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
-import time  # noqa: E402
 from pathlib import Path  # noqa: E402
+
+import inprocess  # noqa: E402
 
 WARNING = "disagrees with an independent check"
 VALUE_DVX = [sys.executable, "-m", "sphsym", "value", "dvx", "--omega", "2"]
 API_DVX = [sys.executable, "-c", "import sphsym; print(sphsym.value('dvx', '2').value)"]
 
 
-def _run(cmd, folder, timeout=300):
+def _run(cmd, folder, timeout=300, real=True):
+    """``cmd`` with the cache at ``folder``: a real process, or (``real=False``) the same command or
+    code in this process with nothing in memory, as a fresh process starts (tests/inprocess.py,
+    ``fresh=True``); one case of each kind of forgery below stays a real process."""
     env = dict(os.environ, SPHSYM_CACHE_DIR=str(folder))
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    if real:
+        return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    if cmd[1:3] == ["-m", "sphsym"]:
+        return inprocess.sphsym(*cmd[3:], env=env, fresh=True)
+    assert cmd[1] == "-c", cmd
+    return inprocess.python(cmd[2], *cmd[3:], env=env, fresh=True)
 
 
 @pytest.fixture(scope="module")
@@ -187,9 +197,9 @@ def warm(tmp_path_factory):
     """A cache folder holding genuine derive-* and program-* entries for dvx (paper), and
     what the command line and the API print from it: derived once for the module."""
     folder = tmp_path_factory.mktemp("warm") / "cache"
-    cli = _run(VALUE_DVX, folder)  # SymPy path: derives, stores the derivation and the program
+    cli = _run(VALUE_DVX, folder, real=False)  # SymPy path: derives, stores the derivation and the program
     assert cli.returncode == 0, cli.stderr
-    api = _run(API_DVX, folder)
+    api = _run(API_DVX, folder, real=False)
     assert api.returncode == 0, api.stderr
     assert list(folder.glob("program-*")) and list(folder.glob("derive-*"))
     return folder, cli.stdout, api.stdout
@@ -224,14 +234,14 @@ FORM_A = (b'"tree":["Add",[["Integer","-4"]', b'"tree":["Add",[["Integer","-5"]'
 INTEGRAND = (b'["Integer","2"]', b'["Integer","3"]')
 
 
-@pytest.mark.parametrize("old, new", [FORM_A, INTEGRAND], ids=["form", "integrand"])
-def test_a_resigned_forged_program_changes_no_printed_digit(copy, warm, old, new):
+@pytest.mark.parametrize("old, new, real", [(*FORM_A, True), (*INTEGRAND, False)], ids=["form", "integrand"])
+def test_a_resigned_forged_program_changes_no_printed_digit(copy, warm, old, new, real):
     assert _resign(copy, "program", old, new) >= 1
-    done = _run(VALUE_DVX, copy)
+    done = _run(VALUE_DVX, copy, real=real)
     assert done.returncode == 0, done.stderr
     assert done.stdout == warm[1]
     assert done.stderr.count(WARNING) == 1, done.stderr
-    again = _run(VALUE_DVX, copy)  # discarded and stored again: no warning the next time
+    again = _run(VALUE_DVX, copy, real=real)  # discarded and stored again: no warning the next time
     assert again.stdout == warm[1] and WARNING not in again.stderr
 
 
@@ -239,7 +249,7 @@ def test_a_resigned_forged_derivation_changes_no_digit_of_the_api_value(copy, wa
     assert _resign(copy, "derive", b'"a":{"sympy":["Integer","-4"]}', b'"a":{"sympy":["Integer","-5"]}') >= 1
     for path in copy.glob("program-*"):  # else the first value is the stored program's and the derivation unread
         path.unlink()
-    done = _run(API_DVX, copy)
+    done = _run(API_DVX, copy, real=False)  # a real process reads a forged derivation in test_forged_precision
     assert done.returncode == 0, done.stderr
     assert done.stdout == warm[2]
     assert done.stderr.count(WARNING) == 1, done.stderr
@@ -255,7 +265,8 @@ def test_malformed_forged_trees_are_a_miss(copy, warm, namespace, cmd, old, new)
     if namespace == "program":  # the program only: the derivation behind it stays genuine
         old = b'"tree":["Add",[' + old if old.endswith(b'"-4"]') else old
     assert _resign(copy, namespace, old, new) >= 1
-    done = _run(cmd, copy)
+    real = namespace == "derive" and new is TEN_4000  # one real process; the others in this one, nothing in memory
+    done = _run(cmd, copy, real=real)
     assert done.returncode == 0, done.stderr  # never 70 (an internal error)
     assert done.stdout == (warm[1] if cmd is VALUE_DVX else warm[2])
 
@@ -315,22 +326,67 @@ def test_a_full_disk_leaves_no_secret(folder, monkeypatch):
     assert not (folder / ".secret").exists() and not list(folder.iterdir())
 
 
+_RACE = """
+import json, os, sys, traceback
+from sphsym.derivation import cache
+
+cache.key("demo", "k")  # the source hash read once, before the children race
+results = []
+for trial in range(int(sys.argv[2])):
+    os.environ["SPHSYM_CACHE_DIR"] = os.path.join(sys.argv[1], f"c{trial}")
+    gate_r, gate_w = os.pipe()
+    children = []
+    for _ in range(8):
+        out_r, out_w = os.pipe()
+        err_r, err_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # a child: blocks on the gate, then races its siblings to the empty folder
+            os.close(gate_w)
+            os.dup2(out_w, 1)
+            os.dup2(err_w, 2)
+            os.read(gate_r, 1)
+            try:
+                cache.store("demo", ("k",), 1)
+                print(cache.stored("demo", ("k",)))
+            except BaseException:
+                traceback.print_exc()
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(0)
+        os.close(out_w)
+        os.close(err_w)
+        children.append((pid, out_r, err_r))
+    os.close(gate_r)
+    os.close(gate_w)  # opens the gate: every child's read returns at once
+    outs = []
+    for pid, out_r, err_r in children:
+        os.waitpid(pid, 0)
+        with os.fdopen(out_r) as out, os.fdopen(err_r) as err:
+            outs.append([out.read(), err.read()])
+    results.append(outs)
+print(json.dumps(results))
+"""
+
+
 def test_concurrent_first_runs_agree_on_one_secret(tmp_path):
     """8 processes starting together on an empty folder, several times: none finds a
-    half-written secret, and all read back what one of them stored."""
-    code = ("import sys, time\nfrom sphsym.derivation import cache\nstart = float(sys.argv[1])\n"
-            "while time.time() < start: pass\n"
-            "cache.store('demo', ('k',), 1)\nprint(cache.stored('demo', ('k',)))\n")
-    for trial in range(6):
-        folder = tmp_path / f"c{trial}"
-        start = time.time() + 1.0
-        procs = [subprocess.Popen([sys.executable, "-c", code, str(start)], stdout=subprocess.PIPE,
-                                  stderr=subprocess.PIPE, text=True,
-                                  env=dict(os.environ, SPHSYM_CACHE_DIR=str(folder))) for _ in range(8)]
-        outs = [p.communicate(timeout=120) for p in procs]
+    half-written secret, and all read back what one of them stored.  One interpreter imports the
+    cache module and forks the 8 racers per trial, held at a gate (a pipe) that opens for all at
+    once: real processes, a tighter race than 8 interpreters finishing their imports at different
+    times, and one start-up instead of 48 (5.5 s of CPU)."""
+    trials = 10
+    done = subprocess.run([sys.executable, "-c", _RACE, str(tmp_path), str(trials)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    results = json.loads(done.stdout)
+    assert len(results) == trials
+    for trial, outs in enumerate(results):
+        assert len(outs) == 8
         for out, err in outs:
             assert "secret" not in err, err
             assert out == "1\n", (out, err)
+        folder = tmp_path / f"c{trial}"
         assert len((folder / ".secret").read_bytes()) == cache.SECRET_BYTES
         assert not list(folder.glob("*.tmp"))
 
