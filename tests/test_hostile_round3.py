@@ -121,7 +121,8 @@ parameters = { a = ["0.3"] }
 
 
 def test_run_of_a_scene_estimated_at_seconds_stops_at_its_budget(tmp_path):
-    """A scene estimated at 4 s that takes three times longer (the issue's took 165 s of CPU)."""
+    """A scene estimated at 4 s that takes three times longer (the issue's took 165 s of CPU).
+    A real process: the budget's timer stops real work, and the process exits 4."""
     scene = tmp_path / "slow.toml"
     scene.write_text(SLOW_SCENE)
     began = time.monotonic()
@@ -132,10 +133,16 @@ def test_run_of_a_scene_estimated_at_seconds_stops_at_its_budget(tmp_path):
 
 
 def test_a_long_mpmath_quadrature_stops_at_its_budget():
-    """quad-mpmath-gl at 1000 digits is estimated at 5 s and takes minutes (5000: 5 min, past 590 s)."""
+    """quad-mpmath-gl is estimated at 0.84 s at 500 digits (5 s at 1000) and takes tens of seconds
+    (1000 digits: minutes).  In the test's process (the scene above is the real process whose real
+    work a budget stops); 500 digits and a 1 s budget test the same as 1000 and 6 s did, for 1 s of CPU."""
+    from sphsym.api import cost
+
+    assert cost.value_seconds(500, "quad-mpmath-gl") < 1  # the estimate lets it start
     began = time.monotonic()
-    done = _sphsym("value", "dvx", "--omega", "2", "--method", "quad-mpmath-gl", "--digits", 1000, "--budget", 6)
-    _stopped(done, 6, time.monotonic() - began)
+    done = _inproc("value", "dvx", "--omega", "2", "--method", "quad-mpmath-gl", "--digits", 500, "--budget", 1,
+                   fresh=True)
+    _stopped(done, 1, time.monotonic() - began)
     assert done.stdout == ""
 
 
@@ -189,22 +196,29 @@ def test_help_and_docs_name_exit_status_4():
                                      "tcp://127.0.0.1:99999", "tcp://\u001b[2J:80"])
 @pytest.mark.parametrize("how", ["env", "option"])
 def test_a_malformed_scheduler_is_refused_first_in_one_line(tmp_path, address, how):
+    """In the test's process (the refusal's line, status and files are the subject); one case in a
+    real process, which must print the same."""
     env = dict(os.environ, SPHSYM_SCHEDULER=address) if how == "env" else dict(os.environ, SPHSYM_SCHEDULER="")
     extra = ["--scheduler", address] if how == "option" else []
+    argv = ["run", str(ROOT / "scenes" / "fig2.toml"), "--out", str(tmp_path), *extra]
     began = time.monotonic()
-    done = subprocess.run([sys.executable, "-m", "sphsym", "run", str(ROOT / "scenes" / "fig2.toml"), "--out",
-                           str(tmp_path), *extra], capture_output=True, text=True, env=env, timeout=120)
+    done = _inproc(*argv, env=env)
     err = _one_line(done)
     assert "not a scheduler address" in err and "tcp://HOST:PORT" in err and "\u001b" not in err
     assert time.monotonic() - began < 30  # parsed before any work (it was 43 s, and a traceback)
     assert not list(tmp_path.iterdir())
+    if (address, how) == ("garbage", "env"):
+        real = subprocess.run([sys.executable, "-m", "sphsym", *argv], capture_output=True, text=True, env=env,
+                              timeout=120)
+        assert (real.returncode, real.stdout, real.stderr) == (done.returncode, done.stdout, done.stderr)
+        assert not list(tmp_path.iterdir())
 
 
 def test_an_unreachable_scheduler_is_refused_quickly_without_a_traceback(tmp_path):
     env = dict(os.environ, SPHSYM_SCHEDULER="tcp://127.0.0.1:1")
-    done = subprocess.run([sys.executable, "-m", "sphsym", "run", str(ROOT / "scenes" / "fig2.toml"), "--out",
-                           str(tmp_path)], capture_output=True, text=True, env=env, timeout=120)
+    done = _inproc("run", ROOT / "scenes" / "fig2.toml", "--out", tmp_path, env=env)
     assert "cannot reach the Dask scheduler" in _one_line(done)
+    assert not list(tmp_path.iterdir())
 
 
 def test_a_npy_header_claiming_a_huge_shape_is_refused_before_allocating(tmp_path):
@@ -222,6 +236,7 @@ def test_a_npy_header_claiming_a_huge_shape_is_refused_before_allocating(tmp_pat
 
 
 def test_a_closed_stdout_is_exit_2_before_the_work():
+    """A real process: file descriptor 1 closed before the interpreter starts."""
     done = subprocess.run([sys.executable, "-m", "sphsym", "table", "--omega", "2"], capture_output=False,
                           stdout=None, stderr=subprocess.PIPE, text=True, timeout=120, close_fds=True,
                           preexec_fn=lambda: os.close(1))
