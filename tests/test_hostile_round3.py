@@ -71,20 +71,32 @@ def test_help_names_the_figure():
         assert done.returncode == 0 and "--figure" in done.stdout and ".png" in done.stdout
 
 
-def test_a_device_output_gets_no_figure_and_figure_none_writes_none(tmp_path):
+@pytest.fixture(scope="module")
+def failing_scene(tmp_path_factory):
+    """kernel-triaxial.toml under its failing convention alone (chain-volume-full: N = 2): the
+    outputs are the subject, and one convention's verdict costs half of the scene's four."""
+    text = SCENE.read_text()
+    lines = [ln for ln in text.splitlines() if ln.startswith("conventions = ")]
+    assert len(lines) == 1 and "chain-volume-full" in lines[0]
+    path = tmp_path_factory.mktemp("scene") / "kernel-triaxial-1.toml"
+    path.write_text(text.replace(lines[0], 'conventions = ["chain-volume-full"]'))
+    return path
+
+
+def test_a_device_output_gets_no_figure_and_figure_none_writes_none(tmp_path, failing_scene):
     """--out /dev/null used to fail after all the work ("cannot write /dev/null.png")."""
     # Exit 1: the scene's chain-volume-full fails its verdict (on purpose); the outputs are what is tested.
-    done = _inproc("check-kernel", SCENE, "--out", "/dev/null")
+    done = _inproc("check-kernel", failing_scene, "--out", "/dev/null")
     assert done.returncode == 1, done.stderr
     assert "figure" not in done.stderr
-    done = _inproc("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", "none")
+    done = _inproc("check-kernel", failing_scene, "--out", tmp_path / "k.csv", "--figure", "none")
     assert done.returncode == 1, done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["k.csv"]
 
 
-def test_the_figure_written_is_named_on_stderr_and_a_named_one_is_replaced(tmp_path):
+def test_the_figure_written_is_named_on_stderr_and_a_named_one_is_replaced(tmp_path, failing_scene):
     (tmp_path / "k.png").write_bytes(b"old figure")
-    done = _inproc("check-kernel", SCENE, "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
+    done = _inproc("check-kernel", failing_scene, "--out", tmp_path / "k.csv", "--figure", tmp_path / "k.png")
     assert done.returncode == 1, done.stderr  # the verdict of the scene's failing convention
     assert f"wrote the figure {tmp_path / 'k.png'}" in done.stderr
     assert (tmp_path / "k.png").read_bytes().startswith(b"\x89PNG")
