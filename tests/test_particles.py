@@ -4,6 +4,7 @@ sum, convergence to the arb-certified continuum value, and one-line errors."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -94,7 +95,10 @@ def test_a_small_scene_runs_and_writes_everything(tmp_path):
     assert summary["convergence"][0]["convention"] == "chain-angular-full"
 
 
-def test_the_scene_is_taken_as_run_takes_it_positional_or_by_flag(tmp_path, capsys):
+def test_the_scene_is_taken_as_run_takes_it_positional_or_by_flag(tmp_path, capsys, monkeypatch):
+    # The realisations in this process, one after the other: the two spellings are the subject, and a
+    # pool's workers (each compiling its kernels) cost 6 s of CPU; the test above runs the pool.
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
     scene = tmp_path / "s.toml"
     scene.write_text('[particles]\nlattice = ["sc"]\nconventions = ["consistent"]\nh_ratios = [1, 2]\n'
                      'sigmas = [0.05]\nrealisations = 2\nnoise_h = 1.5\n')
