@@ -5,8 +5,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import subprocess
-import sys
 from fractions import Fraction
 from pathlib import Path
 
@@ -70,6 +68,6 @@ def test_a_rotated_tensor_has_the_rotation_of_the_diagonal_F(tmp_path):
 def test_check_kernel_refuses_a_bad_scene_in_one_line(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('[shape]\ntensor = [["1", "2", "0"], ["2", "1", "0"], ["0", "0", "1"]]\n')
-    done = subprocess.run([sys.executable, "-m", "sphsym", "check-kernel", str(bad)], capture_output=True, text=True,
-                          timeout=120)
+    done = inprocess.sphsym("check-kernel", bad)  # a refusal's status and line are the subject, not the process
     assert done.returncode == 2 and "positive definite" in done.stderr and "Traceback" not in done.stderr
+    assert done.stderr.count("\n") == 1, done.stderr

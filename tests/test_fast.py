@@ -3,10 +3,7 @@ refuses what it does not know, and starts without importing SymPy."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-
+import inprocess
 import pytest
 
 import sphsym
@@ -81,6 +78,8 @@ def test_the_command_line_value_confirms_the_program_by_an_integrand_it_derives(
     code = ("import sys\nfrom sphsym.apps.cli import main\nassert main(['value', 'dvz', '--omega', '2']) == 0\n"
             "from sphsym.derivation import closedform\nfrom sphsym.api import fast\n"
             "assert fast._INTEGRANDS, 'no integrand derived'\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ))
+    # In this process with nothing in memory (inprocess, fresh=True), as a new process starts: the
+    # program stored by the call above is read from the disk cache and must be confirmed there.
+    done = inprocess.python(code, fresh=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("dvz(omega=2, gamma=5/3, paper) = 0.96817646582536916947")
