@@ -14,7 +14,8 @@ memory (tests/inprocess.py, ``fresh=True``: sphsym.clear_caches() and the once-p
 warnings, before and after), so the forged folder is read as a fresh process reads it; a fresh
 interpreter per run cost about 1.3 s of start-up (26 s for the module).  One case of each kind of
 forgery (program, derivation, planted noise contribution) runs in a real process, the forged
-folder read by an interpreter that never held a genuine value.
+folder read by an interpreter that never held a genuine value, and the same case in this
+process on a twin of the forged folder must print the same.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import shutil
 import subprocess
 import sys
 from fractions import Fraction
+from pathlib import Path
 
 import inprocess
 import pytest
@@ -45,8 +47,13 @@ def _run(args, folder, real=False, timeout=300):
     """``python ARGS`` with the cache at ``folder``: a real process, or the same in this process
     with nothing in memory (what a real process would start from)."""
     env = dict(os.environ, SPHSYM_CACHE_DIR=str(folder))
-    if real:
-        return subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env, timeout=timeout)
+    if real:  # and the same in this process on a twin of the forged folder: the emulation must agree
+        twin = Path(folder).with_name(Path(folder).name + "-twin")
+        shutil.copytree(folder, twin)
+        done = subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env, timeout=timeout)
+        here = _run(args, twin)
+        assert (here.returncode, here.stdout, here.stderr) == (done.returncode, done.stdout, done.stderr), (here, done)
+        return done
     if args[:2] == ["-m", "sphsym"]:
         return inprocess.sphsym(*args[2:], env=env, fresh=True)
     assert args[0] == "-c", args

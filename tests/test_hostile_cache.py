@@ -179,13 +179,20 @@ VALUE_DVX = [sys.executable, "-m", "sphsym", "value", "dvx", "--omega", "2"]
 API_DVX = [sys.executable, "-c", "import sphsym; print(sphsym.value('dvx', '2').value)"]
 
 
-def _run(cmd, folder, timeout=300, real=True):
+def _run(cmd, folder, timeout=300, real=True, twin=False):
     """``cmd`` with the cache at ``folder``: a real process, or (``real=False``) the same command or
     code in this process with nothing in memory, as a fresh process starts (tests/inprocess.py,
-    ``fresh=True``); one case of each kind of forgery below stays a real process."""
+    ``fresh=True``); one case of each kind of forgery below stays a real process, and with ``twin`` it
+    is run in this process too on a copy of the folder, which must print the same."""
     env = dict(os.environ, SPHSYM_CACHE_DIR=str(folder))
-    if real:
-        return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    if real and twin:  # and the same in this process on a twin of the folder: the emulation must agree
+        other = Path(folder).with_name(Path(folder).name + "-twin")
+        shutil.rmtree(other, ignore_errors=True)
+        shutil.copytree(folder, other)
+        done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+        here = _run(cmd, other, real=False)
+        assert (here.returncode, here.stdout, here.stderr) == (done.returncode, done.stdout, done.stderr), (here, done)
+        return done
     if cmd[1:3] == ["-m", "sphsym"]:
         return inprocess.sphsym(*cmd[3:], env=env, fresh=True)
     assert cmd[1] == "-c", cmd
@@ -237,11 +244,11 @@ INTEGRAND = (b'["Integer","2"]', b'["Integer","3"]')
 @pytest.mark.parametrize("old, new, real", [(*FORM_A, True), (*INTEGRAND, False)], ids=["form", "integrand"])
 def test_a_resigned_forged_program_changes_no_printed_digit(copy, warm, old, new, real):
     assert _resign(copy, "program", old, new) >= 1
-    done = _run(VALUE_DVX, copy, real=real)
+    done = _run(VALUE_DVX, copy, real=real, twin=real)
     assert done.returncode == 0, done.stderr
     assert done.stdout == warm[1]
     assert done.stderr.count(WARNING) == 1, done.stderr
-    again = _run(VALUE_DVX, copy, real=real)  # discarded and stored again: no warning the next time
+    again = _run(VALUE_DVX, copy, real=real, twin=real)  # discarded and stored again: no warning the next time
     assert again.stdout == warm[1] and WARNING not in again.stderr
 
 
@@ -266,7 +273,7 @@ def test_malformed_forged_trees_are_a_miss(copy, warm, namespace, cmd, old, new)
         old = b'"tree":["Add",[' + old if old.endswith(b'"-4"]') else old
     assert _resign(copy, namespace, old, new) >= 1
     real = namespace == "derive" and new is TEN_4000  # one real process; the others in this one, nothing in memory
-    done = _run(cmd, copy, real=real)
+    done = _run(cmd, copy, real=real, twin=real)
     assert done.returncode == 0, done.stderr  # never 70 (an internal error)
     assert done.stdout == (warm[1] if cmd is VALUE_DVX else warm[2])
 
