@@ -193,6 +193,8 @@ def _run(cmd, folder, timeout=300, real=True, twin=False):
         here = _run(cmd, other, real=False)
         assert (here.returncode, here.stdout, here.stderr) == (done.returncode, done.stdout, done.stderr), (here, done)
         return done
+    if real:
+        return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
     if cmd[1:3] == ["-m", "sphsym"]:
         return inprocess.sphsym(*cmd[3:], env=env, fresh=True)
     assert cmd[1] == "-c", cmd
