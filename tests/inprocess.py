@@ -71,14 +71,22 @@ def _environment(env: Mapping[str, str] | None, cwd: str | Path | None) -> Itera
         os.chdir(here)
 
 
+#: What a process remembers beside its caches (module, name of a set or dict): emptied by :func:`forget`.
+#: tests/test_inprocess.py checks it against tests/test_caches.py's list of module-level containers.
+PROCESS_STATE: tuple[tuple[str, str], ...] = (("sphsym.derivation.cache", "_warned"),)
+
+
 def forget() -> None:
     """What a fresh process would not remember: sphsym's in-memory caches (derivations, programs,
-    the entries checked or trusted in this process) and the cache warnings said once per process."""
+    the entries checked or trusted in this process, ``sphsym.clear_caches()``) and
+    :data:`PROCESS_STATE` (the cache warnings said once per process)."""
+    import importlib
+
     import sphsym
-    from sphsym.derivation import cache
 
     sphsym.clear_caches()
-    cache._warned.clear()
+    for module, name in PROCESS_STATE:
+        getattr(importlib.import_module(module), name).clear()
 
 
 @contextlib.contextmanager
