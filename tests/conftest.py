@@ -2,6 +2,14 @@ import os
 import shutil
 import tempfile
 
+# One BLAS thread per process, set before anything imports numpy (nothing has yet: pytest, its
+# plugins and hypothesis do not), and inherited by the pytest-xdist workers and every subprocess.
+# The suite runs one process per core; OpenBLAS's default of a thread per core in each of them
+# oversubscribes the cores, and its idle threads spin: a (10^6, 3) @ (3, 3) product (a user
+# kernel's G d on a quadrature grid) cost 200 ms of CPU under two workers against 11-31 ms on one
+# thread.  A user's own setting wins (setdefault).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import pytest
 from hypothesis import HealthCheck, settings
 

@@ -14,7 +14,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sphsym.api.user_kernel import UserKernel
+from sphsym.api.user_kernel import UserKernel, product_grid
 from sphsym.api.verdict import check_kernel, check_setting, check_user_kernel
 from sphsym.model.profile import PROFILES, q
 from sphsym.model.setting import make_setting
@@ -31,10 +31,18 @@ def _cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
 
 
 def _profile_functions(name: str):
-    """f and f' of a profile as numpy functions, kappa included (the user's code's own f)."""
+    """f and f' of a profile as numpy functions, kappa included (the user's code's own f): a
+    polynomial piece by Horner's rule on its float coefficients (as an SPH code writes it; a
+    lambdified expanded polynomial calls pow for every power), any other piece lambdified."""
     prof = PROFILES[name]()
     kappa = float(prof.normalisation)
-    pieces = [(sp.lambdify(q, poly, "numpy"), sp.lambdify(q, sp.diff(poly, q), "numpy"), float(end))
+
+    def horner(expr: sp.Expr):
+        coefficients = [float(c) for c in sp.Poly(expr, q).all_coeffs()]
+        return lambda x: np.polyval(coefficients, x)
+
+    pieces = [(horner(poly), horner(sp.diff(poly, q)), float(end)) if poly.is_polynomial(q) else
+              (sp.lambdify(q, poly, "numpy"), sp.lambdify(q, sp.diff(poly, q), "numpy"), float(end))
               for poly, end in prof.pieces]
 
     def f(x, deriv=False):
@@ -68,6 +76,35 @@ def _asph(g: np.ndarray, profile: str, *, det: bool = True, chain: bool = True, 
 
     reach = support / float(np.min(np.linalg.eigvalsh(g)))
     return UserKernel("asph", grad, w, reach * 1.001)
+
+
+def _meshgrid_rule(extent: float, nr: int, nu: int, nphi: int) -> tuple[np.ndarray, np.ndarray]:
+    """The product rule as the verdict built it before product_grid: full (r, u, phi) meshgrids."""
+    gr, wr = np.polynomial.legendre.leggauss(nr)
+    gu, wu = np.polynomial.legendre.leggauss(nu)
+    r = 0.5 * extent * (gr + 1)
+    wr = 0.5 * extent * wr
+    ph = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
+    R, U, P = np.meshgrid(r, gu, ph, indexing="ij")
+    weight = (np.einsum("i,j->ij", wr, wu)[:, :, None] * (2 * np.pi / nphi) * R**2).reshape(-1)
+    s = np.sqrt(1 - U**2)
+    return np.stack([R * s * np.cos(P), R * s * np.sin(P), R * U], axis=-1).reshape(-1, 3), weight
+
+
+@pytest.mark.parametrize("extent", [2.0, 2.0 * 1.7, 4.004004, 0.7])
+def test_the_product_grid_is_the_meshgrid_rule_bit_for_bit_and_integrates_exactly(extent):
+    """The broadcast grid gives every node and weight the meshgrid construction gives, bit for bit, at
+    the verdict's three rule sizes (so a verdict's printed moments did not change), and the rule
+    integrates 1, z^2 and x^2 y^2 over the ball exactly (to rounding)."""
+    for n in ((256, 64, 64), (192, 48, 48), (128, 32, 32), (5, 3, 7)):
+        d, weight = product_grid(extent, *n)
+        ref_d, ref_weight = _meshgrid_rule(extent, *n)
+        assert np.array_equal(d, ref_d) and np.array_equal(weight, ref_weight), n
+    d, weight = product_grid(extent, 16, 8, 8)
+    volume = 4 * np.pi * extent**3 / 3
+    assert np.sum(weight) == pytest.approx(volume, rel=1e-14)
+    assert np.sum(weight * d[:, 2] ** 2) == pytest.approx(volume * extent**2 / 5, rel=1e-14)
+    assert np.sum(weight * d[:, 0] ** 2 * d[:, 1] ** 2) == pytest.approx(volume * extent**4 / 35, rel=1e-13)
 
 
 @st.composite

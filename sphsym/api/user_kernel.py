@@ -95,6 +95,29 @@ def lattice_moments(kernel: UserKernel, *, lattices: tuple[str, ...], ratios: tu
     return rows
 
 
+def product_grid(extent: float, nr: int, nu: int, nphi: int) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes d (N, 3) and weights (N,) of the product rule on the ball of radius ``extent``:
+    Gauss-Legendre in r and u = cos(theta), midpoints in phi, the nodes in (r, u, phi) order.
+
+    Every factor depends on one or two of the three indices, so each is computed on its own axis
+    and broadcast (sqrt(1 - u^2) on nu numbers, cos and sin on nphi, not on every node): the same
+    elementwise operations in the same order as on full (r, u, phi) meshgrids, so the same bits,
+    at a fraction of the cost (the grid was a fifth of a user-kernel verdict)."""
+    gr, wr = gauss_legendre(nr)
+    gu, wu = gauss_legendre(nu)
+    r = 0.5 * extent * (gr + 1)
+    wr = 0.5 * extent * wr
+    ph = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
+    # weight = wr_i wu_j (2 pi / nphi) r_i^2, the same for every phi
+    weight = np.einsum("i,j->ij", wr, wu) * (2 * np.pi / nphi) * (r**2)[:, None]
+    rs = r[:, None] * np.sqrt(1 - gu**2)[None, :]
+    d = np.empty((nr, nu, nphi, 3))
+    d[..., 0] = rs[:, :, None] * np.cos(ph)[None, None, :]
+    d[..., 1] = rs[:, :, None] * np.sin(ph)[None, None, :]
+    d[..., 2] = (r[:, None] * gu[None, :])[:, :, None]
+    return d.reshape(-1, 3), np.broadcast_to(weight[:, :, None], (nr, nu, nphi)).reshape(-1)
+
+
 def continuum_moments(kernel: UserKernel, *, h0: float = 1.0, n_r: int = 256, n_u: int = 64,
                       n_phi: int = 64) -> dict[str, tuple]:
     """(value, estimated error) of N (when w is given), int grad W and F^kl = int x^k dW/dx^l at
@@ -102,23 +125,16 @@ def continuum_moments(kernel: UserKernel, *, h0: float = 1.0, n_r: int = 256, n_
     extent = kernel.reach * h0
 
     def rule(nr: int, nu: int, nphi: int) -> dict[str, float]:
-        gr, wr = gauss_legendre(nr)
-        gu, wu = gauss_legendre(nu)
-        r = 0.5 * extent * (gr + 1)
-        wr = 0.5 * extent * wr
-        ph = (np.arange(nphi) + 0.5) * 2 * np.pi / nphi
-        R, U, P = np.meshgrid(r, gu, ph, indexing="ij")
-        weight = (np.einsum("i,j->ij", wr, wu)[:, :, None] * (2 * np.pi / nphi) * R**2).reshape(-1)
-        s = np.sqrt(1 - U**2)
-        d = np.stack([R * s * np.cos(P), R * s * np.sin(P), R * U], axis=-1).reshape(-1, 3)
+        d, weight = product_grid(extent, nr, nu, nphi)
         g = kernel.gradient(d, h0)
         out = {}
         if kernel.w is not None:
             out["normalisation"] = float(np.sum(weight * kernel.value(d, h0)))
         for k, a in enumerate(AXES):
             out[f"zeroth.{a}"] = float(np.sum(weight * g[:, k]))
+            weighted = weight * d[:, k]  # (weight * d^k) * G_l: the product's own order, once per k
             for l, b in enumerate(AXES):
-                out[f"first.{a}{b}"] = float(np.sum(weight * d[:, k] * g[:, l]))
+                out[f"first.{a}{b}"] = float(np.sum(weighted * g[:, l]))
         return out
 
     # The error is estimated against two coarser rules, not one: where the integrand has a kink (a
@@ -137,4 +153,4 @@ def first_order_digits(entry: dict) -> float:
     return float("inf") if worst == 0 else float(-np.log10(worst))
 
 
-__all__ = ["UserCodeError", "UserKernel", "continuum_moments", "first_order_digits", "lattice_moments"]
+__all__ = ["UserCodeError", "UserKernel", "continuum_moments", "first_order_digits", "lattice_moments", "product_grid"]
