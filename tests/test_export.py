@@ -336,6 +336,10 @@ def test_same_setting_same_bytes_and_body_hash(lang: str, tensor: bool) -> None:
     import hashlib
 
     a = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, with_test=True)
+    # The routines are computed once per setting and process: the second export derives them afresh,
+    # so the SymPy work is shown deterministic too, not only the lowering and the printing.
+    export.fixed_routines.cache_clear()
+    export.tensor_routines.cache_clear()
     b = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, with_test=True)
     assert a == b
     header, body = a.split("\n\n", 1)

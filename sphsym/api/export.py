@@ -225,8 +225,13 @@ def _as_quadratic_form(shape: Shape) -> Shape:
     return Shape(shape.name, h0 / sp.sqrt(form), {}, shape.volume_cube)  # the same surface: the same <h^3>
 
 
+@lru_cache(maxsize=32)
 def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
-    """w(d, h0) and grad w(d, h0) of a setting whose shape has no free parameter left."""
+    """w(d, h0) and grad w(d, h0) of a setting whose shape has no free parameter left.
+
+    Once per setting and process (the routines are frozen SymPy data): this is nearly all of an
+    export's cost (the Cartesian gradient, ``_tidy``'s together/cancel/factor), the same for every
+    language, and a setting exported as C, Fortran and numba asks it three times."""
     shape, conv, profile = _as_quadratic_form(setting.shape), setting.convention, setting.profile
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
 
@@ -240,8 +245,10 @@ def fixed_routines(setting: Setting) -> tuple[Routine, Routine]:
                     tuple(zip(*(_with_pieces(g, profile) for g in grads)))))
 
 
+@lru_cache(maxsize=32)
 def tensor_routines(profile: KernelProfile) -> tuple[Routine, Routine]:
-    """w(d, G) = det G kappa f(|G d|) and its gradient, SymPy's derivative in x, y, z."""
+    """w(d, G) = det G kappa f(|G d|) and its gradient, SymPy's derivative in x, y, z (once per
+    profile and process, as :func:`fixed_routines`)."""
     gxx, gxy, gxz, gyy, gyz, gzz = sp.symbols(" ".join(G_NAMES), real=True)
     g = sp.Matrix([[gxx, gxy, gxz], [gxy, gyy, gyz], [gxz, gyz, gzz]])
     u = g * sp.Matrix(X)
