@@ -151,8 +151,12 @@ def _tidy(expr: sp.Expr) -> sp.Expr:
     return out
 
 
+@lru_cache(maxsize=256)
 def _shorter(expr: sp.Expr) -> sp.Expr:
-    """radsimp(together(expr)) when it is shorter (an exact rewriting; skipped for large expressions)."""
+    """radsimp(together(expr)) when it is shorter (an exact rewriting; skipped for large expressions).
+
+    Once per expression and process (a deterministic rewriting: seeded points): the argument q of a
+    shape, and many a gradient part, are the same for every profile and convention of that shape."""
     if sp.count_ops(expr) > 400:
         return expr
     together = sp.together(expr)
@@ -208,7 +212,14 @@ def _as_quadratic_form(shape: Shape) -> Shape:
     that cancel tens of ulp; this one gives (G^2 d)^k / |G d| after :func:`_shorter`."""
     if shape.params or not shape.h.has(theta) and not shape.h.has(phi):
         return shape
-    quad = (h0 / shape.h) ** 2
+    form = _quadratic_form(shape.h)
+    return shape if form is None else Shape(shape.name, h0 / sp.sqrt(form), {}, shape.volume_cube)  # same <h^3>
+
+
+@lru_cache(maxsize=32)  # once per h and process: every convention and profile of a shape asks it
+def _quadratic_form(h: sp.Expr) -> sp.Expr | None:
+    """x_hat^T M x_hat with (h0/h)^2 = it in every direction, or None (:func:`_as_quadratic_form`)."""
+    quad = (h0 / h) ** 2
     at = {name: sp.radsimp(sp.simplify(quad.subs({theta: t, phi: p}))) for name, (t, p) in {
         "xx": (sp.pi / 2, 0), "yy": (sp.pi / 2, sp.pi / 2), "zz": (0, 0),
         "xy": (sp.pi / 2, sp.pi / 4), "xz": (sp.pi / 4, 0), "yz": (sp.pi / 4, sp.pi / 2)}.items()}
@@ -221,8 +232,8 @@ def _as_quadratic_form(shape: Shape) -> Shape:
     for _ in range(24):
         point = {theta: sp.Float(rng.uniform(0.01, 3.13), 60), phi: sp.Float(rng.uniform(0, 6.28), 60), h0: 1}
         if abs(sp.N(quad.subs(point) - form.subs(point), 50)) > sp.Float(10) ** -40:
-            return shape
-    return Shape(shape.name, h0 / sp.sqrt(form), {}, shape.volume_cube)  # the same surface: the same <h^3>
+            return None
+    return form
 
 
 @lru_cache(maxsize=32)
