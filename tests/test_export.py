@@ -119,45 +119,63 @@ def _reference_pieces(profile: str, shape: str, conv: str):
     return pieces, argument, [sp.Rational(u) for _, u in fixed.profile.pieces]
 
 
-def _reference_fixed(profile: str, shape: str, conv: str, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """grad W at d and its change when d is scaled by 1 + 2^-52 (q by one ulp), both at 30 digits."""
-    pieces, argument, uppers = _reference_pieces(profile, shape, conv)
+def _four_ulp(ref: np.ndarray) -> np.ndarray:
+    """4 ulp of |grad W| per offset (N, 1): what :func:`_assert_close` allows before the change of q."""
+    return TOLERANCE * np.linalg.norm(ref, axis=1)[:, None]
+
+
+def _at_30_digits(grad_at, d: np.ndarray, got: np.ndarray | None, allowance=_four_ulp) -> tuple[np.ndarray, np.ndarray]:
+    """grad W at d (``grad_at`` of an offset's three mpf) and its change when d is scaled by 1 + 2^-52
+    (q by one ulp), at 30 digits.  The change only widens the allowance beyond ``allowance(ref)``, so it
+    is computed only where ``got`` (the compiled code's values) is further off than that, and is 0
+    where it cannot change the verdict (the second 30-digit evaluation was half of the reference's
+    cost; issue 28); with ``got`` None, everywhere."""
     out, change = np.zeros((len(d), 3)), np.zeros((len(d), 3))
     with mpmath.workdps(30):
+        exact = []
         for i, row in enumerate(d):
-            values = []
-            for scale in (1, 1 + mpmath.mpf(2) ** -52):
-                x = [mpmath.mpf(float(c)) * scale for c in row]
-                qq = argument(*x, 1)
-                j = next((j for j, u in enumerate(uppers) if qq < u), None)
-                values.append([mpmath.mpf(0)] * 3 if j is None else list(pieces[j](*x, 1)))
-            out[i] = [float(c) for c in values[0]]
-            change[i] = [float(abs(b - a)) for a, b in zip(*values)]
+            exact.append(grad_at([mpmath.mpf(float(c)) for c in row]))
+            out[i] = [float(c) for c in exact[-1]]
+        need = np.ones(len(d), bool) if got is None else np.any(np.abs(got - out) > allowance(out), axis=1)
+        scale = 1 + mpmath.mpf(2) ** -52
+        for i in np.flatnonzero(need):
+            moved = grad_at([mpmath.mpf(float(c)) * scale for c in d[i]])
+            change[i] = [float(abs(b - a)) for a, b in zip(exact[i], moved)]
     return out, change
 
 
-def _reference_tensor(profile: str, d: np.ndarray, gvec: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _reference_fixed(profile: str, shape: str, conv: str, d: np.ndarray,
+                     got: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """grad W at d and its change under one ulp of q, both at 30 digits (:func:`_at_30_digits`)."""
+    pieces, argument, uppers = _reference_pieces(profile, shape, conv)
+
+    def grad_at(x: list) -> list:
+        qq = argument(*x, 1)
+        j = next((j for j, u in enumerate(uppers) if qq < u), None)
+        return [mpmath.mpf(0)] * 3 if j is None else list(pieces[j](*x, 1))
+
+    return _at_30_digits(grad_at, d, got)
+
+
+def _reference_tensor(profile: str, d: np.ndarray, gvec: np.ndarray, got: np.ndarray | None = None,
+                      allowance=_four_ulp) -> tuple[np.ndarray, np.ndarray]:
     """As :func:`_reference_fixed`, from the ASPH formula."""
     prof = PROFILES[profile]()
     derivatives = [sp.lambdify(q, sp.diff(poly, q), "mpmath") for poly, _ in prof.pieces]
     uppers = [sp.Rational(u) for _, u in prof.pieces]
-    out, change = np.zeros((len(d), 3)), np.zeros((len(d), 3))
     with mpmath.workdps(30):
         kappa = mpmath.mpf(sp.N(prof.normalisation, 35))
         xx, xy, xz, yy, yz, zz = (mpmath.mpf(float(c)) for c in gvec)
         g = mpmath.matrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
         det = mpmath.det(g)
-        for i, row in enumerate(d):
-            values = []
-            for scale in (1, 1 + mpmath.mpf(2) ** -52):
-                u = g * mpmath.matrix([mpmath.mpf(float(c)) * scale for c in row])
-                s = mpmath.sqrt(sum(c**2 for c in u))
-                j = next((j for j, v in enumerate(uppers) if s < v), None)
-                ok = j is not None and s > 0
-                values.append(list(g.T * u * (det * kappa * derivatives[j](s) / s)) if ok else [mpmath.mpf(0)] * 3)
-            out[i] = [float(c) for c in values[0]]
-            change[i] = [float(abs(b - a)) for a, b in zip(*values)]
-    return out, change
+
+    def grad_at(x: list) -> list:
+        u = g * mpmath.matrix(x)
+        s = mpmath.sqrt(sum(c**2 for c in u))
+        j = next((j for j, v in enumerate(uppers) if s < v), None)
+        return list(g.T * u * (det * kappa * derivatives[j](s) / s)) if j is not None and s > 0 else [mpmath.mpf(0)] * 3
+
+    return _at_30_digits(grad_at, d, got, allowance)
 
 
 def _matrix(g: np.ndarray) -> np.ndarray:
@@ -215,7 +233,7 @@ def test_c_fixed_shape_agrees_with_reference(profile: str, shape: str, conv: str
     reach = kernel_for(setting, {k: Fraction(v) for k, v in values.items()}).reach
     d = _offsets(reach, seed=sum(map(ord, profile + shape + conv)))[:N_ROTATED if shape == "rotated-tensor" else None]
     _, got = _call(lib, d, 1.0, tensor=False)
-    _assert_close(got, _reference_fixed(profile, shape, conv, d), f"{profile} {shape} {conv}")
+    _assert_close(got, _reference_fixed(profile, shape, conv, d, got), f"{profile} {shape} {conv}")
 
 
 @pytest.mark.parametrize("profile", list(PROFILES))
@@ -225,7 +243,7 @@ def test_c_tensor_form_agrees_with_reference(profile: str, tmp_path: Path) -> No
     reach = float(setting.profile.support) / float(np.linalg.eigvalsh(_matrix(G_TEST)).min())
     d = _offsets(reach, seed=7)
     _, got = _call(lib, d, G_TEST, tensor=True)
-    _assert_close(got, _reference_tensor(profile, d, G_TEST), f"{profile} tensor")
+    _assert_close(got, _reference_tensor(profile, d, G_TEST, got), f"{profile} tensor")
 
 
 # --- Fortran, numba, the harness ---------------------------------------------------------------
@@ -438,14 +456,19 @@ def test_tensor_form_for_any_tensor(wendland_tensor_lib, eigen, angles, seed) ->
     gvec = np.array([g[0, 0], g[0, 1], g[0, 2], g[1, 1], g[1, 2], g[2, 2]])
     d = _offsets(2.0 / min(eigen), seed)[:50]
     _, got = _call(wendland_tensor_lib, d, gvec, tensor=True)
-    ref, change = _reference_tensor("wendland-c4", d, gvec)
-    norm = np.linalg.norm(ref, axis=1)
-    big = norm > 1e-3 * np.percentile(norm[norm > 0], 90) if np.any(norm > 0) else norm > 0
     # A component of grad W = c G^T G d is a sum of products: its rounding is eps times the sum of
     # their magnitudes, c (|G|^T |G| |d|)_k, which exceeds eps |grad W| where the sum cancels (an
     # anisotropic G at an angle): the criterion's 4 ulp, taken of that sum.
     gg = g.T @ g @ d.T
-    scale = norm / np.maximum(np.linalg.norm(gg, axis=0), 1e-300)
-    terms = scale[:, None] * (np.abs(g).T @ np.abs(g) @ np.abs(d).T).T
-    allowed = TOLERANCE * np.maximum(norm[:, None], terms) + 4 * change
+
+    def four_ulp(ref: np.ndarray) -> np.ndarray:
+        norm = np.linalg.norm(ref, axis=1)
+        scale = norm / np.maximum(np.linalg.norm(gg, axis=0), 1e-300)
+        terms = scale[:, None] * (np.abs(g).T @ np.abs(g) @ np.abs(d).T).T
+        return TOLERANCE * np.maximum(norm[:, None], terms)
+
+    ref, change = _reference_tensor("wendland-c4", d, gvec, got, four_ulp)
+    norm = np.linalg.norm(ref, axis=1)
+    big = norm > 1e-3 * np.percentile(norm[norm > 0], 90) if np.any(norm > 0) else norm > 0
+    allowed = four_ulp(ref) + 4 * change
     assert np.all(np.abs(got - ref)[big] <= allowed[big])
