@@ -139,11 +139,11 @@ def test_asph_user_code_works_and_each_break_names_its_defect(g, profile):
             got, error = v.continuum[f"first.{a}{b}"][:2]
             assert abs(float(got) + (a == b)) <= max(1e-5, 2 * float(error)), (a, b, got, error)
     assert [n.name for n in v.notes] in ([], ["angular momentum"])
-    no_det = check_user_kernel(_asph(gn, profile, det=False), **FAST)
-    if abs(np.linalg.det(gn) - 1) > 1e-3:
+    if abs(np.linalg.det(gn) - 1) > 1e-3:  # each broken kernel judged where its break shows (not computed else)
+        no_det = check_user_kernel(_asph(gn, profile, det=False), **FAST)
         assert no_det.names == ("normalisation",) and no_det.renormalise == pytest.approx(np.linalg.det(gn), rel=1e-5)
-    one_g = check_user_kernel(_asph(gn, profile, chain=False), **FAST)
     if not np.allclose(gn, np.eye(3) * gn[0, 0]):
+        one_g = check_user_kernel(_asph(gn, profile, chain=False), **FAST)
         assert not one_g.ok and "gradient" in one_g.names and "first-order consistency" in one_g.names
         assert "normalisation" not in one_g.names
     zero = check_user_kernel(_asph(gn, profile, zero=True), **FAST)
