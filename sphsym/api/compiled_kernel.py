@@ -73,19 +73,14 @@ class _Printer(PythonCodePrinter):
         return repr(float(expr))
 
 
-def _source(setting: Setting, mode: str = "each") -> str:
-    """The loop's source.  ``mode="each"``: ``_grad_all(d, h0, out)`` writes grad W of every
-    offset into out (N, 3).  ``mode="sum"``: ``_moment_sums(d, h0, out)`` adds
-    sum_i d_i^l dW/dx^k(d_i) into out[l, k] (3, 3) in the same pass, with no (N, 3) array."""
+@lru_cache(maxsize=32)
+def _reduced(setting: Setting) -> tuple[tuple, tuple, dict, int]:
+    """The CSE of a setting's loop: (subexpressions, [q, piece 0's three components, ...], each
+    subexpression's users (:func:`_owners`), the number of pieces).  Once per setting and process:
+    the SymPy work of a loop (the quadratic-form rewriting most of it), the same for its "each" and
+    "sum" modes, which a setting's gradients and moment sums both compile."""
     profile, shape, conv = setting.profile, setting.shape, setting.convention
     f = sp.Function("f")
-    printer = _Printer({"fully_qualified_modules": True})
-    x, y, z = X
-    each = mode == "each"
-    lines = ["def _grad_all(d, h_value, out):" if each else "def _moment_sums(d, h_value, out):",
-             *([] if each else [f"    s{a}{b} = 0.0" for a in range(3) for b in range(3)]),
-             "    for i in range(d.shape[0]):",
-             "        x = d[i, 0]", "        y = d[i, 1]", "        z = d[i, 2]", "        h0 = h_value"]
     # The profile's argument r/h is the loop's qq, computed once: it is replaced by a symbol
     # before the pieces are substituted, so f(q) and f'(q) are polynomials in qq.
     rr = sp.sqrt(X[0] ** 2 + X[1] ** 2 + X[2] ** 2)
@@ -102,8 +97,23 @@ def _source(setting: Setting, mode: str = "each") -> str:
     # loop has it; what one piece alone uses stays in its branch.
     subs, reduced = sp.cse([_argument(shape) if form is None else argument, *(c for comps in pieces for c in comps)],
                            symbols=sp.numbered_symbols("t"))
-    owners = _owners(subs, reduced)
-    placed = {"qq": [], "shared": [], **{j: [] for j in range(len(pieces))}}
+    return tuple(subs), tuple(reduced), _owners(subs, reduced), len(pieces)
+
+
+def _source(setting: Setting, mode: str = "each") -> str:
+    """The loop's source.  ``mode="each"``: ``_grad_all(d, h0, out)`` writes grad W of every
+    offset into out (N, 3).  ``mode="sum"``: ``_moment_sums(d, h0, out)`` adds
+    sum_i d_i^l dW/dx^k(d_i) into out[l, k] (3, 3) in the same pass, with no (N, 3) array."""
+    profile = setting.profile
+    printer = _Printer({"fully_qualified_modules": True})
+    x, y, z = X
+    each = mode == "each"
+    lines = ["def _grad_all(d, h_value, out):" if each else "def _moment_sums(d, h_value, out):",
+             *([] if each else [f"    s{a}{b} = 0.0" for a in range(3) for b in range(3)]),
+             "    for i in range(d.shape[0]):",
+             "        x = d[i, 0]", "        y = d[i, 1]", "        z = d[i, 2]", "        h0 = h_value"]
+    subs, reduced, owners, n_pieces = _reduced(setting)
+    placed = {"qq": [], "shared": [], **{j: [] for j in range(n_pieces)}}
     for sym, expr in subs:
         users = owners[sym]
         where = "qq" if "qq" in users else ("shared" if len(users) > 1 else next(iter(users)))
@@ -119,7 +129,7 @@ def _source(setting: Setting, mode: str = "each") -> str:
               "            continue"]
     lines += [f"        {line}" for line in placed["shared"]]
     for j, (_, upper) in enumerate(profile.pieces):
-        last = j == len(pieces) - 1
+        last = j == n_pieces - 1
         lines.append("        else:" if last else f"        {'if' if j == 0 else 'elif'} qq < {float(upper)!r}:")
         lines += [f"            {line}" for line in placed[j]]
         for k in range(3):
