@@ -8,8 +8,10 @@
 
 The subcommands come from the parser itself: a new one fails :func:`test_every_subcommand_is_walked`
 until it has a cheap invocation here.  The work behind the slow commands (the ledger, the bench, the
-profile table, the lattice sums) is replaced by a small stand-in: what is tested is the options'
-plumbing, which is the same whatever the work computes.
+profile table) is replaced by a small stand-in, and the rest (lattice sums, conservation, kernel
+verdicts, exported code) is computed once per argument list: what is tested is the options'
+plumbing, which is the same whatever the work computes (an option that reached the work would
+change its arguments, and be computed anew).
 """
 
 from __future__ import annotations
@@ -83,26 +85,47 @@ def _option(command: str, flag: str) -> argparse.Action | None:
     return next((a for a in _subcommands()[command]._actions if flag in a.option_strings), None)
 
 
+def _memoised(module, name: str) -> object:
+    """``module.name`` computed once per argument list in this session: the real function runs for
+    each new list (so an option that reached the work, and changed its arguments, is computed anew),
+    and a later call with the same arguments gets the same result."""
+    real, memo = getattr(module, name), _MEMO.setdefault(f"{module.__name__}.{name}", {})
+
+    def cached(*a, **k):
+        key = repr((a, sorted(k.items())))
+        if key not in memo:
+            memo[key] = real(*a, **k)
+        return memo[key]
+    return cached
+
+
+def _few_checks() -> list:
+    """The first three checks of the ledger's first group, computed once per session (the stand-in
+    for the ledger: check and report only render what the ledger returns)."""
+    if "few" not in _MEMO:
+        from sphsym.ledger import run as ledger
+
+        first = ledger.check_factories()[0][1]
+        _MEMO["few"] = list(first())[:3]
+    return _MEMO["few"]
+
+
 @pytest.fixture(autouse=True)
 def small_work(monkeypatch):
-    """The slow commands' work, small: a few checks of the first group, an empty bench and profile
-    table, and the lattice sums computed once per argument list (the figures are still drawn)."""
+    """The slow commands' work, small: a few checks of the first group (computed on first use), an
+    empty bench and profile table; the lattice sums, the conservation measurement, the kernel
+    verdicts and the exported code computed once per argument list (the figures are still drawn,
+    every output still rendered and written by the command)."""
+    from sphsym.api import scene as scenes_api
     from sphsym.apps import particles, profile_dependence
+    from sphsym.apps.commands import kernels
     from sphsym.ledger import run as ledger
 
-    first = ledger.check_factories()[0][1]
-    few = list(first())[:3]
-    monkeypatch.setattr(ledger, "run", lambda **_: few)
+    monkeypatch.setattr(ledger, "run", lambda **_: _few_checks())
     monkeypatch.setattr(profile_dependence, "table", lambda: [])
-    for name in ("convergence", "noise"):
-        real, memo = getattr(particles, name), _MEMO.setdefault(name, {})
-
-        def cached(*a, _real=real, _memo=memo, **k):
-            key = repr((a, sorted(k.items())))
-            if key not in _memo:
-                _memo[key] = _real(*a, **k)
-            return _memo[key]
-        monkeypatch.setattr(particles, name, cached)
+    for module, name in ((particles, "convergence"), (particles, "noise"), (scenes_api, "kernel_check"),
+                         (kernels, "export_kernel"), (kernels, "measure")):
+        monkeypatch.setattr(module, name, _memoised(module, name))
 
     class Bench:
         run = staticmethod(lambda quick: {"rows": []})
@@ -113,7 +136,7 @@ def small_work(monkeypatch):
     monkeypatch.setattr("sphsym.apps.bench.load", lambda: Bench)
 
 
-_MEMO: dict[str, dict] = {}
+_MEMO: dict = {}
 
 
 def _argv(command: str, tmp_path: Path, *, scene_as: str = "positional") -> list[str]:
