@@ -363,8 +363,9 @@ def _moment_matrix(shape, conv, grid) -> dict[tuple[int, int], float] | None:
         return None  # the engine raises ConventionError for axis z, after a slow symmetry test
     integ = Integrand(shape, conv)
     pairs = _PAIRS if conv.is_vector_field else _PAIRS[:3]
-    try:
-        return {(k, l): _sphereintegral(integ.angular(k, l), grid) for k, l in pairs}
+    try:  # A_kl = x_hat^l B_k: the engine's radial integral once per k, not once per (k, l)
+        weights = {k: integ.first_moment_weight(k) for k in sorted({k for k, _ in pairs})}
+        return {(k, l): _sphereintegral(UNIT[l] * weights[k], grid) for k, l in pairs}
     except ConventionError:
         return None
 

@@ -94,3 +94,32 @@ def test_phi_integral_term_by_term_is_sympys_integrate(shape):
     assert sp.integrate(kinked, (phi, 0, 2 * sp.pi)).has(sp.Piecewise)  # what SymPy's integrate makes of it
     for t in (sp.Rational(1, 3), sp.Rational(2, 1), sp.Rational(3, 1)):
         assert sp.simplify((kept - sp.integrate(kinked, (phi, 0, 2 * sp.pi))).subs(theta, t)) == 0
+
+
+@pytest.mark.parametrize("convention", ["chain-angular-ratio", "consistent", "reciprocal-volume-full"])
+def test_the_first_moment_weight_times_x_hat_is_the_angular_integrand(convention):
+    """claim.iff's moment matrices take A_kl as x_hat^l B_k (one radial integral per k): at points
+    off every symmetry plane, for a shape that depends on phi (a triaxial one) and one that does not,
+    x_hat^l B_k is A_kl to 30 digits for every pair the convention defines."""
+    from sphsym.model.conventions import ConventionError
+    from sphsym.model.shape import UNIT, phi, triaxial
+
+    shapes = [triaxial(sp.Rational(1, 2), sp.Integer(1), sp.Integer(2)), paper_ellipsoid(sp.Integer(2))]
+    points = [{theta: sp.Rational(7, 10), phi: sp.Rational(13, 10), h0: 1},
+              {theta: sp.Rational(23, 10), phi: sp.Rational(41, 10), h0: sp.Rational(3, 2)}]
+    compared = 0
+    for shape in shapes:
+        integ = Integrand(shape, parse(convention))
+        for k in range(3):
+            try:
+                weight = integ.first_moment_weight(k)
+            except ConventionError:  # the reciprocal Jacobian of a phi-dependent h, axis z
+                assert not parse(convention).is_vector_field and shape.h.has(phi) and k == 2
+                continue
+            for l in range(3):
+                for at in points:
+                    a = integ.angular(k, l).evalf(30, subs=at)
+                    b = (UNIT[l] * weight).evalf(30, subs=at)
+                    assert abs(a - b) <= 1e-25 * max(1, abs(a)), (shape.name, convention, k, l, a, b)
+                    compared += 1
+    assert compared >= 30  # 36 for a vector field; the reciprocal reading refuses the triaxial z axis

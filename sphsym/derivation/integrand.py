@@ -164,11 +164,20 @@ class Integrand:
         ``l=None`` gives the zeroth moment, the radial integral of r^2 dw/dx^k.
         """
         k = axis_index(k)
-        h = self.shape.h
         if l is None:
-            radial = r**2 * self.gradient(k)
-        else:
-            radial = r**3 * UNIT[axis_index(l)] * self.gradient(k)
+            return self._radial_integral(r**2 * self.gradient(k))
+        return self._radial_integral(r**3 * UNIT[axis_index(l)] * self.gradient(k))
+
+    @_memoised
+    def first_moment_weight(self, k: int | str) -> sp.Expr:
+        """B_k(theta, phi), the radial integral of r^3 dw/dx^k: A_kl = x_hat^l B_k, one derivation
+        for the three l (what a moment matrix evaluated numerically needs; the sections' symbolic
+        forms use :meth:`angular`, whose tree is its own)."""
+        return self._radial_integral(r**3 * self.gradient(axis_index(k)))
+
+    def _radial_integral(self, radial: sp.Expr) -> sp.Expr:
+        """int_0^oo dr of ``radial`` (r, theta, phi; f abstract) on the profile's moments."""
+        h = self.shape.h
         # r = q h, dr = h dq; f and f' at q become the placeholders F0, F1.
         radial = (radial.subs(r, _q * h) * h).doit()
         radial = radial.subs(sp.Derivative(_f(_q), _q), _F1).subs(_f(_q), _F0)
