@@ -63,3 +63,18 @@ def test_eq32_paper_reading_reproduces_the_print_and_api_names_variants():
     assert Fraction(r.value) == Fraction("3.733333333")
     with pytest.raises(ValueError):
         value("eq32.nonsense")
+
+
+def test_eq32_readings_share_one_pass_per_variation_and_keep_their_own_values():
+    """cartesian_check computes both gradients of a variation in one pass (kept per process): asked
+    in either order, for a profile other than the default, each reading still gives its own K,
+    the exact coefficient of that reading and profile to 1e-4."""
+    from sphsym.derivation import twobody
+    from sphsym.model.profile import wendland_c2
+
+    profile = wendland_c2()
+    twobody._integrals.cache_clear()
+    for variant in ("position-full", "position-ratio", "direction-ratio-true-xhat", "direction-full-true-xhat"):
+        exact = float(coefficient(variant, profile=profile).value)
+        assert abs(cartesian_check(variant, profile=profile) - exact) < 1e-4, variant
+    assert twobody._integrals.cache_info().misses == 4  # two variations (+- step) x two families

@@ -131,42 +131,46 @@ def cartesian_check(variant: str, *, step: float = 1e-3, n: int = 16,
     if variant.endswith("delta-xhat"):
         raise Unsupported("the paper's d x_hat^n/d x_hat^k = delta is not a derivative; "
                          "it has no Cartesian counterpart")
-    full = "-full" in variant
-    position = variant.startswith("position")
     profile = profile or monaghan_lattanzio()
+    plus, minus = (_integrals(variant.startswith("position"), profile, e, n) for e in (step, -step))
+    full = "-full" in variant
+    # dv = K G/h_0^2 with G = e h_0 (h_0 = 1): K = d integral / d e.
+    return (plus[full] - minus[full]) / (2 * step)
+
+
+@lru_cache(maxsize=64)
+def _integrals(position: bool, profile: KernelProfile, e: float, n: int) -> tuple[float, float]:
+    """(int dw/dz d^3x with the r/h-only gradient, with the full gradient) for a variation of size
+    ``e``: one pass over the grid for both gradients (the full one is the ratio one minus the
+    normalisation's term, the same operations in the same order as computed alone), kept per
+    process, as a scene's or the ledger's Eq. 32 rows ask for both readings of each variation."""
     shape_fn, support = _profile_numpy(profile)
     kappa = float(profile.normalisation)
-
-    def integral(e: float) -> float:
-        # Box [-L, L]^3 with a Gauss-Legendre product rule on sub-boxes.
-        L = support / (1 - support * abs(e)) + 0.01
-        nodes, weights = gauss_legendre(n)
-        edges = np.linspace(-L, L, 9)
-        pts, wts = [], []
-        for a, b in zip(edges, edges[1:]):
-            pts.append(0.5 * (b - a) * nodes + 0.5 * (a + b))
-            wts.append(0.5 * (b - a) * weights)
-        x1 = np.concatenate(pts)
-        w1 = np.concatenate(wts)
-        x, y, z = np.meshgrid(x1, x1, x1, indexing="ij", sparse=True)
-        r = np.sqrt(x * x + y * y + z * z) + 1e-300
-        if position:
-            h, dh_dz = 1 + e * z, e  # h = h_0 + g z, h_0 = 1
-            dh = dh_dz * np.ones_like(r)
-        else:
-            h = 1 + e * z / r  # h = h_0 + G z_hat
-            dh = e * (1 / r - z * z / r**3)  # dh/dz of G z/r
-        qv = r / h
-        f, fp = shape_fn(qv)
-        dq_dz = z / (r * h) - r * dh / h**2
-        grad = kappa * fp * dq_dz / h**3
-        if full:
-            grad = grad - 3 * kappa * f * dh / h**4
-        W = w1[:, None, None] * w1[None, :, None] * w1[None, None, :]
-        return float(np.sum(W * grad))
-
-    # dv = K G/h_0^2 with G = e h_0 (h_0 = 1): K = d integral / d e.
-    return (integral(step) - integral(-step)) / (2 * step)
+    # Box [-L, L]^3 with a Gauss-Legendre product rule on sub-boxes.
+    L = support / (1 - support * abs(e)) + 0.01
+    nodes, weights = gauss_legendre(n)
+    edges = np.linspace(-L, L, 9)
+    pts, wts = [], []
+    for a, b in zip(edges, edges[1:]):
+        pts.append(0.5 * (b - a) * nodes + 0.5 * (a + b))
+        wts.append(0.5 * (b - a) * weights)
+    x1 = np.concatenate(pts)
+    w1 = np.concatenate(wts)
+    x, y, z = np.meshgrid(x1, x1, x1, indexing="ij", sparse=True)
+    r = np.sqrt(x * x + y * y + z * z) + 1e-300
+    if position:
+        h, dh_dz = 1 + e * z, e  # h = h_0 + g z, h_0 = 1
+        dh = dh_dz * np.ones_like(r)
+    else:
+        h = 1 + e * z / r  # h = h_0 + G z_hat
+        dh = e * (1 / r - z * z / r**3)  # dh/dz of G z/r
+    qv = r / h
+    f, fp = shape_fn(qv)
+    dq_dz = z / (r * h) - r * dh / h**2
+    grad = kappa * fp * dq_dz / h**3
+    W = w1[:, None, None] * w1[None, :, None] * w1[None, None, :]
+    ratio = float(np.sum(W * grad))
+    return ratio, float(np.sum(W * (grad - 3 * kappa * f * dh / h**4)))
 
 
 def as_fraction(c: Coefficient) -> Fraction:
