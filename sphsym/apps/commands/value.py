@@ -10,6 +10,7 @@ import json
 
 from sphsym.api import cost
 from sphsym.api.result import JSON_KEYS, PAPER_PROFILE
+from sphsym.api.values import value  # the one route
 from sphsym.apps.commands.common import budget, hold, setting_of
 from sphsym.model import inputs
 
@@ -22,12 +23,6 @@ def value_command(args: argparse.Namespace) -> int:
     hold(cost.value_seconds(digits, args.method or "auto", family=family), seconds,
                 f"{args.quantity} at {digits} digits by {args.method or 'auto'}",
                 "ask for fewer digits" + (" or the default method (auto)" if args.method else ""))
-    if args.omega is not None:  # the door: a malformed omega or gamma is refused before the engine loads
-        inputs.positive(args.omega, "omega")
-    if args.gamma is not None:
-        inputs.gamma_value(args.gamma)
-    from sphsym.api.values import value  # the one route; SymPy and the engine (0.5 s): after the door
-
     setting, point = setting_of(args)
     omega = args.omega
     if setting is not None and "omega" in point:
