@@ -129,12 +129,13 @@ def test_private_file_stays_private(tmp_path):
 @pytest.mark.parametrize("mask, mode", [(0o022, 0o644), (0o027, 0o640)])
 def test_new_figures_and_files_follow_the_umask(tmp_path, mask, mode):
     from sphsym.apps import outputs
+    from sphsym.api.scene import Row
     from sphsym.apps.figures import _save, scene_figure
 
     with _umask(mask):
         _save(_fig(), tmp_path, "fig1")  # fig1, fig-wide, fig2a/b and lattice-* are saved by _save
-        rows = [{"omega": w, "convention": "paper", "component": "x", "quantity": "dv", "value": str(w),
-                 "error_bound": "0", "method": "m", "rigorous": True, "momentum": ""} for w in ("1", "2")]
+        rows = [Row(point={"omega": w}, convention="paper", component="x", quantity="dv", value=str(w),
+                    error_bound="0", method="m", rigorous=True) for w in ("1", "2")]
         scene_figure(rows, "omega", "t", tmp_path / "scene.png")
         outputs.atomic_write(tmp_path / "t.csv", "x")
     for name in ("fig1.pdf", "fig1.png", "scene.png", "t.csv"):
