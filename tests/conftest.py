@@ -122,4 +122,4 @@ def pytest_terminal_summary(terminalreporter):
     if limits:
         slowest = max(limits, key=lambda t: t[1])
         terminalreporter.write_line(f"sphsym: {len(limits)} hostile limit inputs tried, all refused; slowest "
-                                    f"refusal {slowest[1]:.2f} s as a whole process ({slowest[0]})")
+                                    f"refusal {slowest[1]:.2f} s wall in the test process ({slowest[0]})")
