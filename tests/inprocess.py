@@ -12,9 +12,10 @@ that what a child it starts (pdflatex, cc) writes is captured too, exactly as th
 traceback on stderr, as the interpreter would print it, so "no traceback" assertions still fail.
 
 ``fresh=True`` stands in for the fresh process of a test about what the disk cache holds (a forged
-or planted entry): every in-memory cache of sphsym is emptied before the command (what this process
-derived, checked or trusted, ``sphsym.clear_caches()``) together with the warnings said once per
-process, and again after it, so that nothing the command read from a forged folder outlives it.
+or planted entry): the command runs in a fork of the test's process whose every in-memory cache of
+sphsym is emptied first (what this process derived, checked or trusted, ``sphsym.clear_caches()``)
+together with the warnings said once per process; nothing the command read from a forged folder
+outlives it, and the test process keeps its own caches (no start-up imports, no derivations lost).
 :func:`python` is the same for ``python -c CODE``. Each test file that uses them keeps at least one
 real process per kind of forgery, so the emulation itself is checked against the real thing.
 """
@@ -32,8 +33,9 @@ from pathlib import Path
 
 
 @contextlib.contextmanager
-def _redirected() -> Iterator[tuple[tempfile._TemporaryFileWrapper, tempfile._TemporaryFileWrapper]]:
-    out, err = tempfile.TemporaryFile(), tempfile.TemporaryFile()
+def _redirected(files: tuple | None = None) -> Iterator[tuple[tempfile._TemporaryFileWrapper,
+                                                             tempfile._TemporaryFileWrapper]]:
+    out, err = files or (tempfile.TemporaryFile(), tempfile.TemporaryFile())
     streams = sys.stdout, sys.stderr
     for stream in streams:
         stream.flush()
@@ -89,17 +91,6 @@ def forget() -> None:
         getattr(importlib.import_module(module), name).clear()
 
 
-@contextlib.contextmanager
-def _fresh(fresh: bool) -> Iterator[None]:
-    if fresh:
-        forget()
-    try:
-        yield
-    finally:
-        if fresh:
-            forget()
-
-
 def _status(body: Callable[[], object]) -> int:
     """``body()``'s exit status as the interpreter would give it, its crash reported on stderr."""
     try:
@@ -116,12 +107,46 @@ def _status(body: Callable[[], object]) -> int:
 
 def _completed(argv: list[str], body: Callable[[], object], cwd: str | Path | None, env: Mapping[str, str] | None,
                fresh: bool) -> subprocess.CompletedProcess:
-    with _fresh(fresh), _environment(env, cwd), _redirected() as (out, err):
+    if fresh:
+        return _forked(argv, body, cwd, env)
+    with _environment(env, cwd), _redirected() as (out, err):
         status = _status(body)
+    return _read(argv, status, out, err)
+
+
+def _read(argv: list[str], status: int, out: tempfile._TemporaryFileWrapper,
+          err: tempfile._TemporaryFileWrapper) -> subprocess.CompletedProcess:
     out.seek(0)
     err.seek(0)
     stdout, stderr = out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace")
     return subprocess.CompletedProcess(argv, status, stdout, stderr)
+
+
+def _forked(argv: list[str], body: Callable[[], object], cwd: str | Path | None,
+            env: Mapping[str, str] | None) -> subprocess.CompletedProcess:
+    """``fresh=True``: the command in a fork of this process whose in-memory state is emptied first
+    (:func:`forget`), so it remembers what a fresh process would (nothing) without a new
+    interpreter's imports; this process's own caches are left as they were (emptying them here made
+    every later test of the worker derive again: the suite's CPU rose by what these tests saved)."""
+    out, err = tempfile.TemporaryFile(), tempfile.TemporaryFile()  # shared with the child by descriptor
+    sys.stdout.flush()
+    sys.stderr.flush()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: its status through the pipe, then gone without pytest's exit handlers
+        try:
+            os.close(read)
+            forget()
+            with _environment(env, cwd), _redirected((out, err)):
+                status = _status(body)
+            os.write(write, str(status).encode())
+        finally:
+            os._exit(0)
+    os.close(write)
+    with os.fdopen(read, "rb") as pipe:
+        report = pipe.read().decode()
+    os.waitpid(pid, 0)
+    return _read(argv, int(report) if report else 1, out, err)
 
 
 def sphsym(*args: object, cwd: str | Path | None = None, env: Mapping[str, str] | None = None,

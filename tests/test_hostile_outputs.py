@@ -128,8 +128,8 @@ def test_private_file_stays_private(tmp_path):
 
 @pytest.mark.parametrize("mask, mode", [(0o022, 0o644), (0o027, 0o640)])
 def test_new_figures_and_files_follow_the_umask(tmp_path, mask, mode):
-    from sphsym.apps import outputs
     from sphsym.api.scene import Row
+    from sphsym.apps import outputs
     from sphsym.apps.figures import _save, scene_figure
 
     with _umask(mask):

@@ -29,8 +29,11 @@ def test_forget_leaves_nothing_in_memory(tmp_path, monkeypatch):
 
 
 def test_a_fresh_run_forgets_before_and_after(tmp_path):
-    """A cache warning said once per process is said again by each fresh run, and what the run
-    derived is not kept after it."""
+    """A cache warning said once per process is said again by each fresh run, what the run
+    derived is not kept after it, and what this process held before it is still held."""
+    assert sphsym.value("dvz", "3", digits=10) is not None
+    held = sphsym.cache_entries()
+    assert held > 0
     folder = tmp_path / "shared"
     folder.mkdir(mode=0o777)
     folder.chmod(0o777)  # not private: the cache warns (once per process) and computes without it
@@ -38,6 +41,6 @@ def test_a_fresh_run_forgets_before_and_after(tmp_path):
     runs = [inprocess.sphsym("value", "dvx", "--omega", "2", "--digits", "10", env=env, fresh=True) for _ in range(2)]
     for done in runs:
         assert done.returncode == 0 and done.stderr.count("not private") == 1, done.stderr
-    assert sphsym.cache_entries() == 0
+    assert sphsym.cache_entries() == held  # the runs' own derivations stayed in their processes
     same = inprocess.sphsym("value", "dvx", "--omega", "2", "--digits", "10", env=env)
     assert same.returncode == 0 and same.stdout == runs[0].stdout
