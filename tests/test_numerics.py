@@ -57,8 +57,17 @@ def test_mpmath_quadrature_within_its_stated_error(exponent, digits, quantity, c
         quad = quad_mpmath(d.integrand, omega, w, digits)
         tolerance = max(quad.radius, abs(closed.mid) * Fraction(1, 10**digits)) + closed.radius
         assert abs(quad.mid - closed.mid) <= tolerance, (float(quad.mid), float(closed.mid), float(quad.radius))
-        # and the digits asked for (far out in omega the peak's cancellation once left 9 of 15)
-        assert quad.radius <= abs(closed.mid) * Fraction(1, 10**digits), (float(quad.radius), float(closed.mid))
+
+
+def test_mpmath_quadrature_gives_the_digits_asked_far_out_in_omega():
+    """At omega = 1e8 the u-integrand's peak sits 1e-24 from u = 1, where 1 - u^2 cancels 24 digits:
+    without them in the working precision mpmath gave 9 of 15 digits (its estimate said so)."""
+    d = integral("dvz", parse("paper"))
+    w = Fraction(10**8)
+    closed = closed_form_arb(d.closed_form, w, 40)
+    quad = quad_mpmath(d.integrand, omega, w, 15)
+    assert quad.radius <= abs(closed.mid) * Fraction(1, 10**15), float(quad.radius)
+    assert abs(quad.mid - closed.mid) <= quad.radius + closed.radius
 
 
 @pytest.mark.parametrize("w", ["0.999999999999", "1.000000000001", "1"])
