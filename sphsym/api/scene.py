@@ -121,10 +121,12 @@ class Row:
     def as_dict(self) -> dict[str, object]:
         """The flat record of a DataFrame: the point's parameters, then the row's columns with the
         floats beside the certified strings (no estimate)."""
-        return {**self.point, "convention": self.convention, "component": self.component, "quantity": self.quantity,
-                "value": self.value, "error_bound": self.error_bound, "value_float": self.value_float,
-                "error_float": self.error_float, "method": self.method, "rigorous": self.rigorous,
-                "momentum": self.momentum, **self.extra}
+        out: dict[str, object] = {}
+        for name, cell in self.columns.items():
+            out[name] = cell
+            if name == "error_bound":
+                out["value_float"], out["error_float"] = self.value_float, self.error_float
+        return out
 
 
 def _float(text: str) -> float:
