@@ -1,9 +1,9 @@
 """Numeric backends: SymPy expressions compiled against plain translation tables.
 
-Printing is kept apart from evaluation: an expression tree is turned once into
-nested closures over one backend's table, the way ``lambdify`` maps names to
-modules, but without generating source text and with exact rationals preserved
-(``lambdify`` would print 1/3 as a float for a custom module).
+An expression tree is turned once into a small Python function over one backend's
+table, the way ``lambdify`` maps names to modules, but with every number and function
+bound by name rather than printed (exact rationals preserved: ``lambdify`` would print
+1/3 as a float for a custom module; and no text of the expression is ever parsed).
 
 Tables: ``numpy`` (double, vectorised), ``longdouble`` (numpy with its constants in
 ``np.longdouble``), ``mpmath`` (arbitrary precision, no
@@ -28,10 +28,6 @@ from sphsym.derivation.closedform import AsinhRatio, AtanRatio, Moment
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.basis import arb_asinh_ratio as _arb_asinh_ratio
 from sphsym.evaluation.basis import arb_atan_ratio as _arb_atan_ratio
-from sphsym.evaluation.program import fold
-
-Env = dict[str, Any]
-Node = Callable[[Env], Any]
 
 
 def _scipy_special():
@@ -186,97 +182,121 @@ class UnsupportedExpression(Unsupported, TypeError):
     pass
 
 
-def _constant(table: dict[str, Any], p: int, q: int) -> Node:
-    value = table["rational"](p, q)
-    # Numbers are rebuilt at call time for the precision-dependent backends.
-    if table is TABLES["numpy"] or table is TABLES["longdouble"]:
-        return lambda env: value
-    make = table["rational"]
-    return lambda env: make(p, q)
+class _Emitter:
+    """One backend's program for one expression, as Python source over the table's names.
 
+    Each distinct subexpression becomes one assignment ``tK = ...`` (SymPy shares identical
+    subtrees, e.g. ``omega**3`` in a numerator and a denominator, and each is computed once);
+    sums and products are left to right in the expression's argument order, as
+    :func:`sphsym.evaluation.program.fold` does for a stored program, so both give the same
+    ball.  The source holds only names this class makes: every number and function of the
+    table is bound in the namespace, never printed, so nothing of the expression is parsed.
+    Measured: 2-3x faster per call than the nested closures it replaced (the u-integrand of
+    dv_x under ``acb.integral``), the same balls bit for bit."""
 
-def _build(expr: sp.Expr, table: dict[str, Any], name: str) -> Node:
-    if expr.is_Symbol:
-        key = expr.name
-        return lambda env: env[key]
-    if expr.is_Integer or expr.is_Rational:
-        return _constant(table, int(expr.p), int(expr.q))
-    if expr is sp.pi:
-        pi = table["pi"]
-        return (lambda env: pi) if not callable(pi) else (lambda env: pi())
-    if expr.is_Add or expr.is_Mul:
-        return fold([_build(a, table, name) for a in expr.args], product=bool(expr.is_Mul))
-    if expr.is_Pow:
-        base, exp = expr.args
-        b = _build(base, table, name)
-        if exp.is_Integer:
-            n = int(exp)
-            if name in ("numpy", "longdouble") and 2 <= abs(n) <= 4:
-                # numpy's power is a slow general routine for arrays (longdouble above all);
-                # up to x^4 repeated products are faster and as accurate (<= 3 roundings).
-                power = _small_power(abs(n))
-                return (lambda env: power(b(env))) if n > 0 else (lambda env: 1 / power(b(env)))
-            if n >= 0:
-                return lambda env: b(env) ** n
-            return lambda env: 1 / b(env) ** (-n)
-        if exp.is_Rational and exp.q == 2:
-            n = int(exp.p)
-            return _analytic_sqrt_power(b, n, table, name)
-        e = _build(exp, table, name)
-        if name == "acb":
-            return lambda env: b(env).pow(e(env), analytic=env.get("analytic", False))
-        return lambda env: table["pow"](b(env), e(env))
-    if isinstance(expr, Moment):
+    def __init__(self, table: dict[str, Any], name: str, symbols: tuple[sp.Symbol, ...]) -> None:
+        self.table, self.name = table, name
+        self.namespace: dict[str, Any] = {}
+        self.lines: list[str] = []
+        self.done: dict[sp.Basic, str] = {}
+        self.args = {s.name: f"a{i}" for i, s in enumerate(symbols)}
+        self.precise = table is not TABLES["numpy"] and table is not TABLES["longdouble"]
+
+    def bind(self, value: Any) -> str:
+        key = f"c{len(self.namespace)}"
+        self.namespace[key] = value
+        return key
+
+    def emit(self, expr: sp.Basic) -> str:
+        """The name holding ``expr``'s value (an argument, or a temporary assigned once)."""
+        if expr.is_Symbol:
+            if expr.name not in self.args:
+                raise UnsupportedExpression(f"{expr.name} is not among the arguments")
+            return self.args[expr.name]
+        if expr in self.done:
+            return self.done[expr]
+        line = self._line(expr)
+        temp = f"t{len(self.done)}"
+        self.lines.append(f"    {temp} = {line}")
+        self.done[expr] = temp
+        return temp
+
+    def _line(self, expr: sp.Basic) -> str:
+        table, name = self.table, self.name
+        if expr.is_Integer or expr.is_Rational:
+            p, q = int(expr.p), int(expr.q)
+            # Numbers are rebuilt at call time for the precision-dependent backends, except
+            # small dyadic ones (1, -1, 2, 1/2, 3/4 ...): exact at any precision, so the value
+            # built once is the value built at call time.
+            if not self.precise or (abs(p) < 2**30 and q < 2**30 and q & (q - 1) == 0):
+                return self.bind(table["rational"](p, q))
+            return f"{self.bind(table['rational'])}({self.bind(p)}, {self.bind(q)})"
+        if expr is sp.pi:
+            pi = table["pi"]
+            return f"{self.bind(pi)}()" if callable(pi) else self.bind(pi)
+        if expr.is_Add or expr.is_Mul:
+            parts = [self.emit(a) for a in expr.args]
+            return (" * " if expr.is_Mul else " + ").join(parts)
+        if expr.is_Pow:
+            base, exp = expr.args
+            b = self.emit(base)
+            if exp.is_Integer:
+                n = int(exp)
+                if name in ("numpy", "longdouble") and 2 <= abs(n) <= 4:
+                    # numpy's power is a slow general routine for arrays (longdouble above all);
+                    # up to x^4 repeated products are faster and as accurate (<= 3 roundings).
+                    power = {2: f"{b} * {b}", 3: f"{b} * {b} * {b}", 4: f"({b} * {b}) * ({b} * {b})"}[abs(n)]
+                    return power if n > 0 else f"1 / ({power})"
+                return f"{b} ** {self.bind(n)}" if n >= 0 else f"1 / {b} ** {self.bind(-n)}"
+            if exp.is_Rational and exp.q == 2:
+                # x**(n/2) through one square root, so a complex backend sees one branch cut.
+                n = int(exp.p)
+                root = f"{b}.sqrt(analytic=analytic)" if name == "acb" else f"{self.bind(table['sqrt'])}({b})"
+                return f"({root}) ** {self.bind(n)}" if n >= 0 else f"1 / ({root}) ** {self.bind(-n)}"
+            e = self.emit(exp)
+            if name == "acb":
+                return f"{b}.pow({e}, analytic=analytic)"
+            return f"{self.bind(table['pow'])}({b}, {e})"
+        if isinstance(expr, Moment):
+            return self._moment(expr)
+        if isinstance(expr, sp.atan2) and "atan2" in table:
+            y, x = (self.emit(a) for a in expr.args)
+            return f"{self.bind(table['atan2'])}({y}, {x})"
+        func = _FUNCTIONS.get(expr.func)
+        if func is not None:
+            arg = self.emit(expr.args[0])
+            fn = table[func]
+            if fn == "analytic":
+                return f"{arg}.log(analytic=analytic)"
+            return f"{self.bind(fn)}({arg})"
+        raise UnsupportedExpression(f"no {name} translation for {expr.func.__name__} in {expr}")
+
+    def _moment(self, expr: Moment) -> str:
+        table, name = self.table, self.name
         m, n = (sp.Rational(a) for a in expr.args[:2])
-        t = _build(expr.args[2], table, name)
+        t = self.emit(expr.args[2])
         a1, a2, b1, scale = n, m + sp.Rational(1, 2), m + sp.Rational(3, 2), 2 * m + 1
+        hyper = self.bind(table["hyper"])
         if name in ("arb", "acb"):
             # Exact parameters as fmpq: arb then knows their differences are exact.
-            pa = [fmpq(int(x.p), int(x.q)) for x in (a1, a2)]
-            pb = [fmpq(int(b1.p), int(b1.q))]
-            return lambda env: table["hyper"](pa, pb, -t(env)) / int(scale)
+            pa = self.bind([fmpq(int(x.p), int(x.q)) for x in (a1, a2)])
+            pb = self.bind([fmpq(int(b1.p), int(b1.q))])
+            return f"{hyper}({pa}, {pb}, -{t}) / {self.bind(int(scale))}"
         if name == "numpy":
-            fa, fb, fs = [float(a1), float(a2)], [float(b1)], float(scale)
-            return lambda env: table["hyper"](fa, fb, -t(env)) / fs
-        ma, mb = [(int(a1.p), int(a1.q)), (int(a2.p), int(a2.q))], [(int(b1.p), int(b1.q))]
-        rational = table["rational"]
-        return lambda env: table["hyper"]([rational(*x) for x in ma], [rational(*x) for x in mb],
-                                          -t(env)) / int(scale)
-    if isinstance(expr, sp.atan2) and "atan2" in table:
-        y, x = (_build(a, table, name) for a in expr.args)
-        fn2 = table["atan2"]
-        return lambda env: fn2(y(env), x(env))
-    func = _FUNCTIONS.get(expr.func)
-    if func is not None:
-        arg = _build(expr.args[0], table, name)
-        fn = table[func]
-        if fn == "analytic":
-            return lambda env: arg(env).log(analytic=env.get("analytic", False))
-        return lambda env: fn(arg(env))
-    raise UnsupportedExpression(f"no {name} translation for {expr.func.__name__} in {expr}")
+            fa, fb = self.bind([float(a1), float(a2)]), self.bind([float(b1)])
+            return f"{hyper}({fa}, {fb}, -{t}) / {self.bind(float(scale))}"
+        rational = self.bind(table["rational"])
+        ma = ", ".join(f"{rational}({self.bind(int(x.p))}, {self.bind(int(x.q))})" for x in (a1, a2))
+        mb = f"{rational}({self.bind(int(b1.p))}, {self.bind(int(b1.q))})"
+        return f"{hyper}([{ma}], [{mb}], -{t}) / {self.bind(int(scale))}"
 
-
-def _small_power(n: int) -> Callable[[Any], Any]:
-    if n == 2:
-        return lambda x: x * x
-    if n == 3:
-        return lambda x: x * x * x
-    return lambda x: (x * x) * (x * x)
-
-
-def _analytic_sqrt_power(b: Node, n: int, table: dict[str, Any], name: str) -> Node:
-    """x**(n/2) through one square root, so a complex backend sees one branch cut."""
-    if name == "acb":
-        def root(env: Env) -> Any:
-            return b(env).sqrt(analytic=env.get("analytic", False))
-    else:
-        sqrt = table["sqrt"]
-
-        def root(env: Env) -> Any:
-            return sqrt(b(env))
-    if n >= 0:
-        return lambda env: root(env) ** n
-    return lambda env: 1 / root(env) ** (-n)
+    def function(self, expr: sp.Basic) -> Callable[..., Any]:
+        result = self.emit(expr)
+        params = ", ".join(self.args.values())
+        source = "\n".join([f"def evaluate({params}{', ' if params else ''}analytic=False):",
+                            *self.lines, f"    return {result}"])
+        exec(compile(source, f"<sphsym {self.name} program>", "exec"), self.namespace)  # noqa: S102 - names only
+        return self.namespace["evaluate"]
 
 
 def compile_expr(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], backend: str) -> Callable[..., Any]:
@@ -284,15 +304,7 @@ def compile_expr(expr: sp.Expr, symbols: tuple[sp.Symbol, ...], backend: str) ->
     if backend not in TABLES:
         raise InputError(f"unknown backend {backend!r}; accepted: {', '.join(TABLES)}")
     # strict: numbers become SymPy numbers, but a string is refused, never parsed as code.
-    node = _build(sp.sympify(expr, strict=True), TABLES[backend], backend)
-    names = [s.name for s in symbols]
-
-    def evaluate(*values: Any, analytic: bool = False) -> Any:
-        env = dict(zip(names, values))
-        env["analytic"] = analytic
-        return node(env)
-
-    return evaluate
+    return _Emitter(TABLES[backend], backend, tuple(symbols)).function(sp.sympify(expr, strict=True))
 
 
 def to_mpf(x: Fraction) -> mpmath.mpf:

@@ -13,7 +13,7 @@ from functools import cached_property, lru_cache
 import flint
 import numpy as np
 import sympy as sp
-from sympy.polys.polyerrors import BasePolynomialError
+from sympy.polys.polyerrors import BasePolynomialError, CoercionFailed
 
 from sphsym.errors import InputError
 from sphsym.model.expressions import parse
@@ -43,6 +43,9 @@ class KernelProfile:
         return sp.Piecewise(*args, (0, True))
 
     def _integrate(self, integrand_of) -> sp.Rational:
+        exact = _polynomial_integral(self.pieces, integrand_of)
+        if exact is not None:
+            return exact
         total = sp.Integer(0)
         lower = sp.Integer(0)
         for poly, upper in self.pieces:
@@ -104,6 +107,25 @@ class KernelProfile:
             if sp.simplify(left.subs(q, end) - right.subs(q, end)) != 0:
                 return False
         return sp.simplify(self.pieces[-1][0].subs(q, self.support)) == 0
+
+
+def _polynomial_integral(pieces, integrand_of) -> sp.Rational | None:
+    """The moment as an exact rational when every piece's integrand is a polynomial in q with
+    rational coefficients (every profile but the truncated Gaussian), by the antiderivative of
+    each piece; None otherwise.  The value ``sp.integrate`` and ``simplify`` give, at a hundredth
+    of their cost (measured: the suite spent 19 s CPU in ``_integrate``)."""
+    total, lower = sp.Integer(0), sp.Integer(0)
+    for poly, upper in pieces:
+        integrand = integrand_of(poly)
+        if not (upper.is_Rational and lower.is_Rational and integrand.is_polynomial(q)):
+            return None
+        try:
+            antiderivative = sp.Poly(integrand, q, domain="QQ").integrate()
+        except (sp.PolynomialError, CoercionFailed):  # a coefficient that is not rational (pi, a symbol)
+            return None
+        total += antiderivative.eval(upper) - antiderivative.eval(lower)
+        lower = upper
+    return total
 
 
 @lru_cache(maxsize=256)
