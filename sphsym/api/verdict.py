@@ -33,6 +33,7 @@ from dataclasses import asdict, dataclass, field
 from fractions import Fraction
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from sphsym.api.consistency import verdict
 from sphsym.api.engine import Point
@@ -202,9 +203,10 @@ def _lattice_rows(kernel: UserKernel, lattices: tuple[str, ...], ratios: tuple[f
     rows = []
     for lattice in lattices:
         pts = points(lattice, max(ratios) * kernel.reach + 1, seed=0)
+        tree = cKDTree(pts)  # one per lattice, not per h0/dx: its construction was most of a check's sums
         centre = centre_for(offset, 0)
         for h in ratios:
-            d = neighbours(pts, centre, h * kernel.reach)
+            d = neighbours(pts, centre, h * kernel.reach, tree=tree)
             g = kernel.gradient(d, h)
             n = None
             if kernel.w is not None:
