@@ -30,9 +30,9 @@ def cold_caches() -> tuple:
     """What a cold scene run starts without: the derivations, the noise terms, the engine's sphere
     integrals and the quadrature nodes (each an lru_cache; tests/test_bench.py checks they exist)."""
     from sphsym.api import engine
-    from sphsym.derivation import noise
-    from sphsym.derivation.store import derive
     from sphsym.evaluation import quadrature
+    from sphsym.symbolic import noise
+    from sphsym.symbolic.store import derive
 
     return (derive, noise.contribution, engine._sphere_integral, engine._sphere_noise_moment,
             quadrature.gauss_legendre)

@@ -16,9 +16,6 @@ from flint import ctx
 
 from sphsym.api.quantities import integral
 from sphsym.api.values import value
-from sphsym.derivation.integrand import Integrand, u
-from sphsym.derivation.noise import derive as derive_noise
-from sphsym.derivation.noise import noise_expression
 from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
 from sphsym.evaluation.estimate import to_arb
@@ -26,6 +23,9 @@ from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
 from sphsym.model.conventions import parse
 from sphsym.model.shape import omega as omega_symbol
 from sphsym.model.shape import paper_ellipsoid, theta
+from sphsym.symbolic.integrand import Integrand, u
+from sphsym.symbolic.noise import derive as derive_noise
+from sphsym.symbolic.noise import noise_expression
 
 
 @dataclass

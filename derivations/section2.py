@@ -11,8 +11,6 @@ import sympy as sp
 
 from sphsym.api.checks import Check, joined, say
 from sphsym.api.values import value
-from sphsym.derivation import cartesian
-from sphsym.derivation.integrand import Integrand, r
 from sphsym.evaluation.compare import equal
 from sphsym.evaluation.quadrature import sphere_product_rule
 from sphsym.model.conventions import ALL, CONVENTIONS, ConventionError, parse
@@ -30,6 +28,8 @@ from sphsym.model.shape import (
     theta,
     triaxial,
 )
+from sphsym.symbolic import cartesian
+from sphsym.symbolic.integrand import Integrand, r
 
 from ._helpers import XHAT, Notation, angular_integral, gamma, integral, omega, unevaluated
 

@@ -12,10 +12,10 @@ import sympy as sp
 from sphsym.api.analysis import limits, roots
 from sphsym.api.checks import Check, joined, say
 from sphsym.api.values import value
-from sphsym.derivation.integrand import Integrand
 from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.shape import UNIT, h0, paper_ellipsoid, phi, theta
+from sphsym.symbolic.integrand import Integrand
 
 from ._helpers import XHAT, Bracket, Line, Parens, angular_integral, c, chain_steps, gamma, integral, omega, power, s, stage_equal, unevaluated
 

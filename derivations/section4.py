@@ -11,13 +11,13 @@ import sympy as sp
 from sphsym.api.analysis import roots
 from sphsym.api.checks import Check, say
 from sphsym.api.values import value
-from sphsym.derivation.integrand import Integrand
-from sphsym.derivation.noise import derive as derive_noise
-from sphsym.derivation.noise import noise_expression
 from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import parse
 from sphsym.model.shape import h0, paper_ellipsoid, theta
+from sphsym.symbolic.integrand import Integrand
+from sphsym.symbolic.noise import derive as derive_noise
+from sphsym.symbolic.noise import noise_expression
 
 from ._helpers import XHAT, Notation, Parens, Power, angular_integral, c, chain_steps, gamma, integral, omega, phi, s, unevaluated
 

@@ -7,13 +7,13 @@ import mpmath
 import sympy as sp
 
 from sphsym.api.checks import Check, say
-from sphsym.derivation import cartesian
-from sphsym.derivation.integrand import Integrand, phi_integral
-from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
 from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import parse
 from sphsym.model.profile import PROFILES
 from sphsym.model.shape import custom, h0, pythagorean_rotation, rotated, theta
+from sphsym.symbolic import cartesian
+from sphsym.symbolic.integrand import Integrand, phi_integral
+from sphsym.symbolic.twobody import VARIANTS, cartesian_check, coefficient
 
 from ._helpers import gamma
 

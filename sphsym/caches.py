@@ -18,10 +18,10 @@ from collections.abc import Iterator
 
 #: Module -> names of its plain memos (module-level dicts and sets of what this process derived or asked).
 MEMOS: dict[str, tuple[str, ...]] = {
-    "sphsym.derivation.cache": ("_verified", "_derived_here"),
-    "sphsym.derivation.store": ("_DISK", "_REDERIVED"),
-    "sphsym.derivation.integrand": ("_DERIVED",),
-    "sphsym.derivation.programs": ("_KEPT",),
+    "sphsym.symbolic.cache": ("_verified", "_derived_here"),
+    "sphsym.symbolic.store": ("_DISK", "_REDERIVED"),
+    "sphsym.symbolic.integrand": ("_DERIVED",),
+    "sphsym.symbolic.programs": ("_KEPT",),
     "sphsym.api.values": ("_PREPARED", "_ASKED"),
     "sphsym.api.lean": ("PLANS",),
     "sphsym.api.fast": ("_PROGRAMS", "_INTEGRANDS"),

@@ -64,8 +64,8 @@ def pytest_unconfigure(config):
 def checks(pytestconfig):
     """One run in the session's cache (conftest: a fresh folder unless SPHSYM_TEST_CACHE_DIR
     is set), so every group is computed and stored, sharing derivations with the other tests."""
-    from sphsym.derivation.cache import cache_dir
     from sphsym.ledger import run as ledger
+    from sphsym.symbolic.cache import cache_dir
 
     folder = cache_dir()
     assert folder is not None

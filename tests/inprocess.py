@@ -75,7 +75,7 @@ def _environment(env: Mapping[str, str] | None, cwd: str | Path | None) -> Itera
 
 #: What a process remembers beside its caches (module, name of a set or dict): emptied by :func:`forget`.
 #: tests/test_inprocess.py checks it against tests/test_caches.py's list of module-level containers.
-PROCESS_STATE: tuple[tuple[str, str], ...] = (("sphsym.derivation.cache", "_warned"),)
+PROCESS_STATE: tuple[tuple[str, str], ...] = (("sphsym.symbolic.cache", "_warned"),)
 
 
 def forget() -> None:

@@ -2,7 +2,7 @@
 
 import sympy as sp
 
-from sphsym.derivation import cache
+from sphsym.symbolic import cache
 
 
 def test_cache_reuses_detects_corruption_and_clears(tmp_path, monkeypatch):
@@ -39,7 +39,7 @@ def test_the_cache_key_reads_the_versions_importlib_metadata_reads():
     start-up); they must be the versions importlib.metadata reports."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from sphsym.derivation.cache import _library_versions
+    from sphsym.symbolic.cache import _library_versions
 
     names = ("sympy", "mpmath", "numpy", "scipy", "python-flint", "gmpy2", "surely-not-installed-sphsym")
     got = _library_versions(names)
@@ -53,7 +53,7 @@ def test_the_cache_key_reads_the_versions_importlib_metadata_reads():
 
 def test_the_first_distribution_on_the_path_gives_the_version(tmp_path, monkeypatch):
     """sys.path order decides (the first is the one imported); an unescaped name still parses."""
-    from sphsym.derivation import cache as c
+    from sphsym.symbolic import cache as c
 
     (tmp_path / "python-flint-9.9.1.dist-info").mkdir()  # unescaped, as an old installer writes it
     (tmp_path / "mpmath-7.0.dist-info").mkdir()

@@ -17,8 +17,8 @@ from sphsym.caches import MEMOS, _cached_functions
 PACKAGE = Path(sphsym.__file__).parent
 #: Module-level empty containers that are not memos, and why (everything else must be in MEMOS).
 NOT_MEMOS = {
-    ("sphsym.derivation.cache", "_warned"): "which folders and entries were named on stderr (warn once)",
-    ("sphsym.derivation.store", "_VERIFIERS"): "the registry of independent re-checks, filled at import",
+    ("sphsym.symbolic.cache", "_warned"): "which folders and entries were named on stderr (warn once)",
+    ("sphsym.symbolic.store", "_VERIFIERS"): "the registry of independent re-checks, filled at import",
     ("sphsym.api.scene_file", "SCENE_QUANTITIES"): "the scene quantity registry, filled at import",
 }
 CACHE_DECORATORS = {"lru_cache", "cache"}

@@ -19,13 +19,13 @@ from sphsym.api.analysis import roots
 from sphsym.api.quantities import QUANTITIES, integral
 from sphsym.api.values import value
 from sphsym.apps.cli import main
-from sphsym.derivation.noise import noise_expression
 from sphsym.errors import InputError, NotCertified, SphsymError, Unsupported
 from sphsym.evaluation import estimate as estimate_module
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.estimate import Estimate, exact, render
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.symbols import omega
+from sphsym.symbolic.noise import noise_expression
 
 # --- 1. A rigorous bound must contain the truth near omega = 1, at any digits ------------
 

@@ -11,12 +11,12 @@ from hypothesis import strategies as st
 from strategies import examples, omegas
 
 from sphsym.api.quantities import integral
-from sphsym.derivation.closedform import NoElementaryForm, elementary_form
 from sphsym.evaluation.backends import TABLES
 from sphsym.evaluation.closed import closed_form_arb
 from sphsym.evaluation.quadrature import quad_arb
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.shape import omega
+from sphsym.symbolic.closedform import NoElementaryForm, elementary_form
 
 WITH_FORM = ["paper", "chain-angular-ratio", "consistent", "reciprocal-volume-ratio", "chain-volume-ratio"]
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import sympy as sp
 
 from sphsym.api import engine
-from sphsym.derivation.integrand import Integrand
 from sphsym.model.conventions import parse
 from sphsym.model.shape import h0, phi, theta, triaxial
+from sphsym.symbolic.integrand import Integrand
 
 
 def test_a_value_away_from_zero_proves_nonzero_and_a_disguised_zero_goes_to_simplify():

@@ -1,7 +1,7 @@
 """sphsym.export_kernel: the generated C, Fortran and numba agree with an independent reference.
 
 The reference is mpmath at 30 digits, evaluated at the very doubles the compiled code gets:
-for a fixed shape SymPy's Cartesian gradient (:mod:`sphsym.derivation.cartesian`) with the
+for a fixed shape SymPy's Cartesian gradient (:mod:`sphsym.symbolic.cartesian`) with the
 profile's pieces as the profile stores them (expanded: harmless at 30 digits), for the tensor
 form the ASPH formula det G kappa f'(|G d|) G^T G d / |G d| written here from the brief.  The
 compiled code must agree to 4 ulp of |grad W| per component wherever |grad W| is at least
@@ -32,12 +32,12 @@ from strategies import thorough
 from sphsym.api import export
 from sphsym.api.export import export_kernel
 from sphsym.api.particles import APPLICABLE
-from sphsym.derivation.cartesian import gradient, h_cartesian
 from sphsym.errors import InputError
 from sphsym.model.profile import PROFILES, q
 from sphsym.model.setting import make_setting
 from sphsym.model.shape import from_tensor, pythagorean_rotation
 from sphsym.model.symbols import X, h0
+from sphsym.symbolic.cartesian import gradient, h_cartesian
 
 N_OFFSETS = 2000
 #: The rotated shape's 30-digit reference costs ~4 ms an offset (its gradient is 10x longer): fewer offsets.

@@ -9,8 +9,8 @@ import pytest
 import sphsym
 from sphsym.api import fast
 from sphsym.api.values import value
-from sphsym.derivation.cache import store
 from sphsym.errors import InputError
+from sphsym.symbolic.cache import store
 
 POINTS = ["1", "2", "0.5", "1e-300", "1e300", "0.86", "1.36", "0.8601", "1.0000000000000002", "0.9999999999999999",
           "3/7", "1e-12"]
@@ -22,9 +22,9 @@ def test_the_fast_path_is_the_sympy_path(name, convention):
     # What the derivation store keeps when it derives, kept now (an earlier test in this process may
     # have derived it under another cache folder, where its program went).
     from sphsym.api.quantities import integral
-    from sphsym.derivation import programs
-    from sphsym.derivation.store import trusted
     from sphsym.model.conventions import parse
+    from sphsym.symbolic import programs
+    from sphsym.symbolic.store import trusted
 
     sphsym.clear_caches()  # no program nor derivation remembered from earlier tests in this process
     programs.keep(trusted(integral(name, parse(convention))))  # derived (or re-derived) here
@@ -76,7 +76,7 @@ def test_the_command_line_value_confirms_the_program_by_an_integrand_it_derives(
     authority)."""
     value("dvz", "2")
     code = ("import sys\nfrom sphsym.apps.cli import main\nassert main(['value', 'dvz', '--omega', '2']) == 0\n"
-            "from sphsym.derivation import closedform\nfrom sphsym.api import fast\n"
+            "from sphsym.symbolic import closedform\nfrom sphsym.api import fast\n"
             "assert fast._INTEGRANDS, 'no integrand derived'\n")
     # In this process with nothing in memory (inprocess, fresh=True), as a new process starts: the
     # program stored by the call above is read from the disk cache and must be confirmed there.

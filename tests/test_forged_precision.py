@@ -33,7 +33,7 @@ from pathlib import Path
 import inprocess
 import pytest
 
-from sphsym.derivation import cache
+from sphsym.symbolic import cache
 
 DIGITS = (20, 30, 50, 1000)
 WARNING = "disagrees with an independent check"
@@ -186,10 +186,10 @@ def test_a_forged_derivation_certifies_no_wrong_digit(copy, truth, digits, consi
 @pytest.mark.parametrize("digits", (20, 30, 50))
 def test_a_planted_noise_contribution_moves_no_digit_of_ez(tmp_path, truth, digits, monkeypatch):
     """The issue's attack: I_z stored as 1 + (omega - 1)^2/10 under the key the package reads."""
-    from sphsym.derivation import serial
     from sphsym.model.conventions import parse
     from sphsym.model.profile import monaghan_lattanzio
     from sphsym.model.shape import omega, paper_ellipsoid, sphere
+    from sphsym.symbolic import serial
 
     folder = tmp_path / "cache"
     monkeypatch.setenv("SPHSYM_CACHE_DIR", str(folder))

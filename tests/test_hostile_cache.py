@@ -12,7 +12,7 @@ import pytest
 import sympy as sp
 
 import sphsym
-from sphsym.derivation import cache, serial
+from sphsym.symbolic import cache, serial
 
 X = sp.Symbol("x", positive=True)
 
@@ -108,7 +108,7 @@ def test_odd_things_where_an_entry_should_be_are_misses(folder, tmp_path, damage
 
 def test_wrong_record_type_is_a_miss(folder):
     """A genuine entry read by a caller that expects other record types."""
-    from sphsym.derivation.limits import Limit
+    from sphsym.symbolic.limits import Limit
 
     cache.cached("demo", ("k",), lambda: Limit("0", sp.Integer(1), None), types=(Limit,))
     assert cache.cached("demo", ("k",), lambda: "rebuilt", types=()) == "rebuilt"
@@ -147,7 +147,7 @@ def test_unwritable_folder_computes_without_storing(folder, monkeypatch):
 
 
 def test_serial_round_trips_and_refuses_what_it_does_not_know():
-    from sphsym.derivation.closedform import AtanRatio
+    from sphsym.symbolic.closedform import AtanRatio
 
     value = {"e": sp.atan(X) / 3 + sp.pi * X**sp.Rational(-3, 2), "t": (1, None, "s"), 7: [True, 2**80],
              "f": AtanRatio(X), "cls": AtanRatio}
@@ -318,7 +318,7 @@ def test_forged_check_evidence_is_not_reported(folder, monkeypatch):
 def test_a_fifo_as_the_secret_does_not_hang(folder):
     folder.mkdir(mode=0o700)
     os.mkfifo(folder / ".secret", 0o600)
-    code = "from sphsym.derivation import cache; print(cache.cached('demo', ('k',), lambda: 7))"
+    code = "from sphsym.symbolic import cache; print(cache.cached('demo', ('k',), lambda: 7))"
     done = _run([sys.executable, "-c", code], folder, timeout=60)
     assert done.returncode == 0 and done.stdout == "7\n"
     assert "secret" in done.stderr and done.stderr.count("\n") == 1
@@ -337,7 +337,7 @@ def test_a_full_disk_leaves_no_secret(folder, monkeypatch):
 
 _RACE = """
 import json, os, sys, traceback
-from sphsym.derivation import cache
+from sphsym.symbolic import cache
 
 cache.key("demo", "k")  # the source hash read once, before the children race
 results = []
@@ -457,5 +457,5 @@ def test_a_derivation_key_does_not_depend_on_the_command_line_source(tmp_path, m
     before = key_after()
     assert key_after("apps/cli.py") == before
     assert key_after("api/fast.py") == before
-    assert key_after("derivation/closedform.py") != before
+    assert key_after("symbolic/closedform.py") != before
     cache._source_hash.cache_clear()

@@ -109,7 +109,7 @@ def test_cache_clear_on_a_read_only_folder_is_one_line(tmp_path, capsys, monkeyp
 
     import os
 
-    from sphsym.derivation import cache
+    from sphsym.symbolic import cache
 
     monkeypatch.setenv("SPHSYM_CACHE_DIR", str(tmp_path))
     tmp_path.chmod(0o700)

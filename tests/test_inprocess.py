@@ -9,7 +9,7 @@ import inprocess
 import test_caches
 
 import sphsym
-from sphsym.derivation import cache
+from sphsym.symbolic import cache
 
 
 def test_every_module_level_container_that_is_not_a_cache_or_a_registry_is_forgotten():

@@ -7,12 +7,12 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from sphsym.derivation import integrand
-from sphsym.derivation.integrand import Integrand
 from sphsym.model.conventions import parse
 from sphsym.model.profile import monaghan_lattanzio, wendland_c2
 from sphsym.model.shape import custom, paper_ellipsoid, sphere, theta
 from sphsym.model.symbols import h0, u
+from sphsym.symbolic import integrand
+from sphsym.symbolic.integrand import Integrand
 
 _EPS = sp.Symbol("eps", real=True)
 CASES = [

@@ -17,14 +17,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sphsym.apps.cli import main
-from sphsym.derivation import cartesian
-from sphsym.derivation.integrand import Integrand
 from sphsym.errors import BudgetExceeded, Unsupported
 from sphsym.evaluation.kinks import kink_problem, smooth_pieces
 from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
 from sphsym.model.conventions import parse
 from sphsym.model.shape import custom, h0, theta
 from sphsym.model.symbols import omega, u
+from sphsym.symbolic import cartesian
+from sphsym.symbolic.integrand import Integrand
 
 A = sp.Symbol("a", positive=True)
 
@@ -155,10 +155,10 @@ def test_e_z_of_a_kinked_shape_is_certified_and_agrees_with_mpmath_over_the_two_
     import mpmath
 
     from sphsym.api.engine import Point
-    from sphsym.derivation import noise
     from sphsym.model.profile import monaghan_lattanzio
     from sphsym.model.setting import Setting
     from sphsym.model.symbols import theta as th
+    from sphsym.symbolic import noise
 
     shape = _kinked_shape(h0 * (1 + A * sp.Abs(sp.cos(theta))))
     for conv in ("paper", "chain-volume-full"):

@@ -1,4 +1,4 @@
-"""The package's imports run one way: base -> model -> derivation -> evaluation -> api
+"""The package's imports run one way: base -> model -> symbolic (the derivation stage) -> evaluation -> api
 -> derivations/ -> ledger -> apps, with no cycle.
 
 Every ``import`` statement is read from the source (function-level ones too, since a
@@ -20,7 +20,7 @@ STAGES = {
     "sphsym.errors": 0, "sphsym.version": 0, "sphsym.progress": 0, "sphsym.executor": 0, "sphsym.deadline": 0,
     "sphsym.caches": 0,  # finds the caches of loaded modules through sys.modules; imports none of them
     "sphsym.model": 1,
-    "sphsym.derivation": 2,
+    "sphsym.symbolic": 2,
     "sphsym.evaluation": 3,
     "sphsym.api": 4,
     "sphsym.derivations": 5,
@@ -88,7 +88,7 @@ GRAPH = _graph()
 
 
 def test_the_walk_sees_the_package():
-    assert "sphsym.api.quantities" in GRAPH and "sphsym.model.shape" in GRAPH["sphsym.derivation.integrand"]
+    assert "sphsym.api.quantities" in GRAPH and "sphsym.model.shape" in GRAPH["sphsym.symbolic.integrand"]
 
 
 @pytest.mark.parametrize("module", sorted(GRAPH))

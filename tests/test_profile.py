@@ -63,8 +63,8 @@ def test_every_registered_profile_is_normalised_continuous_and_gives_eq11(name):
 
 
 def test_the_eq32_coefficient_depends_on_the_profile():
-    from sphsym.derivation.twobody import coefficient
     from sphsym.model.profile import wendland_c2
+    from sphsym.symbolic.twobody import coefficient
 
     assert coefficient("direction-ratio-delta-xhat").value == sp.Rational(56, 15)
     assert coefficient("direction-ratio-delta-xhat", wendland_c2()).value == 4

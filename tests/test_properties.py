@@ -9,8 +9,6 @@ from hypothesis import strategies as st
 from strategies import examples
 
 from sphsym.api.values import value
-from sphsym.derivation import cartesian
-from sphsym.derivation.integrand import Integrand, r
 from sphsym.evaluation.compare import equal
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.profile import monaghan_lattanzio, q
@@ -24,6 +22,8 @@ from sphsym.model.shape import (
     theta,
     triaxial,
 )
+from sphsym.symbolic import cartesian
+from sphsym.symbolic.integrand import Integrand, r
 
 ratios = st.fractions(min_value=Fraction(1, 3), max_value=3, max_denominator=7)
 PIECE = monaghan_lattanzio().pieces[0][0]

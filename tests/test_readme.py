@@ -43,7 +43,7 @@ def test_readme_module_map_names_existing_modules():
     assert len(named) > 20  # the map names the modules (an empty loop would assert nothing)
     for path in named:
         assert (ROOT / path).is_file(), path
-    for name in ("model", "derivation", "evaluation", "api", "ledger", "apps"):
+    for name in ("model", "symbolic", "evaluation", "api", "ledger", "apps"):
         assert (ROOT / "sphsym" / name / "__init__.py").is_file()
         assert f"sphsym/{name}/" in ARCHITECTURE
 

@@ -38,7 +38,7 @@ def test_the_apps_scene_writers_and_commands_evaluate_nothing(module):
     imported = _imported(ROOT / module)
     forbidden = {"sphsym.api.engine", "sphsym.api.engine.Point", "sphsym.api.quantities.BY_FAMILY"}
     assert not imported & forbidden, (module, imported & forbidden)
-    assert not [m for m in imported if m.startswith(("sphsym.derivation", "sphsym.evaluation"))], module
+    assert not [m for m in imported if m.startswith(("sphsym.symbolic", "sphsym.evaluation"))], module
 
 
 @pytest.mark.parametrize("module", ["sphsym/apps/cli.py", "sphsym/apps/scenes.py", "sphsym/api/scene.py",

@@ -93,10 +93,10 @@ def test_the_p4_shape_refutes_only_if_for_any_profile(tmp_path):
 def test_a_triaxial_scene_agrees_with_the_cartesian_route(tmp_path):
     """The 2-D product rule of a scene against the engine's Cartesian-gradient quadrature
     (no spherical Jacobian at all), for a shape that depends on phi."""
-    from sphsym.derivation.cartesian import moment
     from sphsym.model.conventions import parse as convention
     from sphsym.model.profile import wendland_c2
     from sphsym.model.shape import triaxial
+    from sphsym.symbolic.cartesian import moment
 
     rows = _run(tmp_path, (ROOT / "scenes" / "wendland-triaxial.toml").read_text())
     shape = triaxial(sp.Rational(1, 2), sp.Integer(1), sp.Integer(2))
@@ -110,7 +110,7 @@ def test_a_triaxial_scene_agrees_with_the_cartesian_route(tmp_path):
 
 def test_only_the_requested_components_are_computed(tmp_path, monkeypatch):
     calls = []
-    from sphsym.derivation import store
+    from sphsym.symbolic import store
 
     real = store.derive
 
@@ -351,9 +351,9 @@ def test_triaxial_sweep_is_two_dimensional_where_h_depends_on_phi():
     """Off the axisymmetric line (ratio_y != 1) every value comes from the 2-D rule and is
     labelled an estimate; consistent gives -(gamma-1) within its estimate in every direction;
     the point (ratio_y, ratio_z) = (2, 1) agrees with the Cartesian-gradient quadrature."""
-    from sphsym.derivation.cartesian import moment
     from sphsym.model.conventions import parse as convention
     from sphsym.model.shape import triaxial
+    from sphsym.symbolic.cartesian import moment
 
     rows = _rows_of(COMMITTED / "scene-triaxial-sweep.csv")
     assert len(rows) == 9 * 2 * 3 * 2
@@ -496,7 +496,7 @@ def test_malformed_scene_files_are_refused_in_one_line_or_loaded(pairs, table):
 
 def test_only_the_requested_quantities_are_computed(tmp_path, monkeypatch):
     """A scene asking for E_z alone derives no dv integral; one asking for dv alone derives no I_z."""
-    from sphsym.derivation import noise, store
+    from sphsym.symbolic import noise, store
 
     derived, noise_calls = [], []
     real_derive, real_contribution = store.derive, noise.contribution

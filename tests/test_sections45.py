@@ -6,7 +6,7 @@ import mpmath
 import pytest
 
 from sphsym import value
-from sphsym.derivation.twobody import VARIANTS, cartesian_check, coefficient
+from sphsym.symbolic.twobody import VARIANTS, cartesian_check, coefficient
 
 
 def _printed_dv(axis, w):
@@ -69,8 +69,8 @@ def test_eq32_readings_share_one_pass_per_variation_and_keep_their_own_values():
     """cartesian_check computes both gradients of a variation in one pass (kept per process): asked
     in either order, for a profile other than the default, each reading still gives its own K,
     the exact coefficient of that reading and profile to 1e-4."""
-    from sphsym.derivation import twobody
     from sphsym.model.profile import wendland_c2
+    from sphsym.symbolic import twobody
 
     profile = wendland_c2()
     twobody._integrals.cache_clear()

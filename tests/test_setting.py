@@ -18,13 +18,13 @@ from strategies import examples
 from sphsym.api.engine import Point
 from sphsym.api.quantities import BY_FAMILY
 from sphsym.apps.cli import main
-from sphsym.derivation import cartesian
 from sphsym.errors import SphsymError
 from sphsym.evaluation.estimate import Estimate
 from sphsym.model.conventions import ALL, parse
 from sphsym.model.profile import PROFILES
 from sphsym.model.setting import Setting, make_setting, shape_of
 from sphsym.model.shape import SHAPES, custom, h0, theta
+from sphsym.symbolic import cartesian
 
 G1 = Fraction(2, 3)  # gamma - 1 at the default gamma = 5/3
 

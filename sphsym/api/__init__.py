@@ -14,8 +14,8 @@ _LOWER = {
     "round_significant": "sphsym.evaluation.estimate", "round_up": "sphsym.evaluation.estimate",
     "rounds_uniquely": "sphsym.evaluation.estimate", "prove_positive": "sphsym.evaluation.positivity",
     "single_valued_problem": "sphsym.evaluation.positivity",
-    "coefficient": "sphsym.derivation.twobody", "cartesian_check": "sphsym.derivation.twobody",
-    "cache": "sphsym.derivation.cache",
+    "coefficient": "sphsym.symbolic.twobody", "cartesian_check": "sphsym.symbolic.twobody",
+    "cache": "sphsym.symbolic.cache",
 }
 
 

@@ -18,7 +18,6 @@ import numpy as np
 from flint import ctx
 
 from sphsym.api.quantities import integral, integral_names
-from sphsym.derivation.limits import Limit, limits_of
 from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import ball_at
@@ -28,6 +27,7 @@ from sphsym.model import inputs
 from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting, make_setting
 from sphsym.model.symbols import omega
+from sphsym.symbolic.limits import Limit, limits_of
 
 SCAN = (-6.0, 6.0, 1201)  # log10 omega range and points of the scan
 ROOT_METHOD = "arb sign scan, arb bisection"

@@ -1,7 +1,7 @@
 """The particle kernel gradient compiled from its symbolic source (numba).
 
 The gradient dW/dx^k of a setting (profile x shape x convention) is derived by SymPy in
-x, y, z (:func:`sphsym.derivation.cartesian.gradient`), rewritten exactly in |G d| and |d| where
+x, y, z (:func:`sphsym.symbolic.cartesian.gradient`), rewritten exactly in |G d| and |d| where
 the shape is a quadratic form (:func:`_in_quadratic_form`), each profile piece substituted, the
 three components of each piece reduced by one common-subexpression pass, and printed by
 SymPy's Python code printer into one loop over the offsets: for each offset, r, h(d_hat),
@@ -29,9 +29,9 @@ import numpy as np
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from sphsym.derivation.cartesian import gradient, h_cartesian
 from sphsym.model.setting import Setting
 from sphsym.model.symbols import X, h0, q
+from sphsym.symbolic.cartesian import gradient, h_cartesian
 
 
 class _Printer(PythonCodePrinter):

@@ -32,8 +32,6 @@ import mpmath
 import sympy as sp
 from flint import arb, ctx
 
-from sphsym.derivation import store  # store.derive read at call time (tests spy on it)
-from sphsym.derivation.integrand import Integrand
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.estimate import Estimate, from_arb, to_arb
 from sphsym.evaluation.methods import METHODS
@@ -44,6 +42,8 @@ from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting
 from sphsym.model.shape import h0, phi, sphere, theta
 from sphsym.model.symbols import omega, u
+from sphsym.symbolic import store  # store.derive read at call time (tests spy on it)
+from sphsym.symbolic.integrand import Integrand
 
 
 class NotApplicable(Unsupported):
@@ -86,7 +86,7 @@ class Point:
         return {s: _rational(self.values[s.name]) for s in self.shape.params}
 
     def _derive_shape(self):
-        """What :func:`~sphsym.derivation.store.derive` is keyed by: a family by name (None)."""
+        """What :func:`~sphsym.symbolic.store.derive` is keyed by: a family by name (None)."""
         return None if self.setting.family is not None else self.shape
 
     def _once(self, key: tuple, build):
@@ -182,7 +182,7 @@ class Point:
         return self._once(("J",), self._noise_moment)
 
     def _noise_moment(self) -> Estimate:
-        from sphsym.derivation import noise  # lazy: 14 ms of SymPy at import (-X importtime); only E_z asks
+        from sphsym.symbolic import noise  # lazy: 14 ms of SymPy at import (-X importtime); only E_z asks
 
         iz = noise.contribution(self.shape, self.setting.convention, self.setting.profile)
         if self.family:
@@ -268,7 +268,7 @@ def _sphere_integral(profile, conv: Convention, k: int, digits: int) -> Estimate
 
 @lru_cache(maxsize=64)
 def _sphere_noise_moment(profile, conv: Convention, digits: int) -> Estimate:
-    from sphsym.derivation import noise  # lazy: as in Point._noise_moment
+    from sphsym.symbolic import noise  # lazy: as in Point._noise_moment
 
     return _theta_integral(noise.contribution(sphere(), conv, profile) ** 2, Fraction(1), digits)
 

@@ -5,7 +5,7 @@ here by SymPy from the same profile, shape and convention objects the verdict is
 for, and written by SymPy's own code printers:
 
 * a fixed shape (sphere, the paper's ellipsoid at one omega, a rotated tensor shape):
-  W and dW/dx^k of :mod:`sphsym.derivation.cartesian` (chain-rule conventions only: the
+  W and dW/dx^k of :mod:`sphsym.symbolic.cartesian` (chain-rule conventions only: the
   reciprocal reading is no vector field), functions of the offset d = x_j - x_i and h0;
 * the tensor form (``tensor=True``): W = det G kappa f(|G d|) of a symmetric inverse
   smoothing tensor G passed per call (ASPH), its gradient SymPy's derivative of that
@@ -44,13 +44,13 @@ from sphsym.api.compiled_kernel import _argument
 from sphsym.api.export_languages import G_NAMES, OFFSETS, TABLE, TEST_G, Lowered, Routine, _Constants
 from sphsym.api.particles import APPLICABLE, kernel_for
 from sphsym.api.verdict import check_setting
-from sphsym.derivation.cartesian import gradient, h_cartesian, value
 from sphsym.errors import InputError, SphsymError
 from sphsym.model.conventions import Convention
 from sphsym.model.profile import KernelProfile
 from sphsym.model.setting import Setting
 from sphsym.model.shape import UNIT, Shape, sphere
 from sphsym.model.symbols import X, h0, phi, q, theta
+from sphsym.symbolic.cartesian import gradient, h_cartesian, value
 from sphsym.version import __version__, source_commit
 
 LANGUAGES = ("c", "fortran", "numba")

@@ -4,13 +4,13 @@
 and SymPy's import alone is 0.25-0.45 s here.  When :func:`sphsym.api.values.value`
 derives an integral quantity (dvx, dvz) with an elementary form A + B L(s) (no
 cancelling pole), the derivation store keeps that form as a plain-data program in the cache
-(:mod:`sphsym.derivation.programs`); :func:`value` reads it back, builds it over arb
+(:mod:`sphsym.symbolic.programs`); :func:`value` reads it back, builds it over arb
 (:mod:`sphsym.evaluation.program`) and runs the same certification, scaling and
 rendering as the SymPy path: the same operations in the same order, so the same ball
 and the same digits (tested against the SymPy path).  Anything else -- another
 quantity or method, no stored program -- returns None and the caller takes the SymPy path.
 
-The stored program is a hint, not an authority (:mod:`sphsym.derivation.cache`): the
+The stored program is a hint, not an authority (:mod:`sphsym.symbolic.cache`): the
 entry also holds the u-integrand the form was reduced from, and before the form gives its
 first value in a process it must agree with a certified ``acb.integral`` of that integrand
 at omega = 1 and at two omega drawn at random (:func:`sphsym.evaluation.program.disagreement`,
@@ -22,7 +22,7 @@ the integrand's derivation (about 1 s) -- the price of the cache being no author
 and saves the reduction.  Beyond :data:`QUAD_CHECK_DIGITS`, or when the balls only
 overlap, the SymPy path answers; a program whose ball misses the integral's is discarded
 with one line on stderr.  An entry this process wrote or found equal to its own
-derivation (:func:`sphsym.derivation.cache.derived_here`) is used at every precision.
+derivation (:func:`sphsym.symbolic.cache.derived_here`) is used at every precision.
 """
 
 from __future__ import annotations
@@ -33,14 +33,14 @@ from typing import Any
 from flint import ctx
 
 from sphsym.api.result import Result, result_of
-from sphsym.derivation.cache import derived_here, discard_entry, stored
-from sphsym.derivation.programs import LAYOUT, PROGRAM, parts
 from sphsym.evaluation.estimate import to_arb
 from sphsym.evaluation.precision import GUARD_DIGITS, certified_form
 from sphsym.evaluation.program import Node, ProgramError, build, build_integrand, disagreement
 from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.setting import DEFAULT_CONVENTION, DEFAULT_GAMMA
+from sphsym.symbolic.cache import derived_here, discard_entry, stored
+from sphsym.symbolic.programs import LAYOUT, PROGRAM, parts
 
 #: The confirming integral (:func:`_confirmed`): up to these digits, and with these more (the
 #: values of :mod:`sphsym.evaluation.methods`, repeated here so this module needs no SymPy to load).
@@ -131,13 +131,13 @@ def _confirmed(name: str, conv: Convention, est: Any, omega: Fraction, digits: i
     at ``omega`` and :data:`CHECK_GUARD_DIGITS` more digits, lies inside ``est`` (then the truth
     is in ``est``), "apart" when the two balls are disjoint (the entry is wrong), else
     "unknown".  This is the check at the precision of the answer the cache's rule asks for."""
-    from sphsym.derivation.integrand import Integrand, axis_index
     from sphsym.errors import NotCertified
     from sphsym.evaluation.methods import contains, disjoint
     from sphsym.evaluation.quadrature import quad_arb
     from sphsym.model.profile import monaghan_lattanzio
     from sphsym.model.shape import paper_ellipsoid
     from sphsym.model.symbols import omega as omega_symbol
+    from sphsym.symbolic.integrand import Integrand, axis_index
 
     if name not in ("dvx", "dvy", "dvz"):  # the quantities a program is stored for: int x^k dw/dx^k
         return "unknown"

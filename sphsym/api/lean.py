@@ -84,9 +84,9 @@ def plan(name: str, axis: tuple[int, int] | None, setting: Any, method: str) -> 
 
 
 def _build(axis: tuple[int, int], setting: Any) -> Plan | None:
-    from sphsym.derivation.store import derive, trusted
     from sphsym.evaluation.closed import compiled
     from sphsym.model.shape import h0
+    from sphsym.symbolic.store import derive, trusted
 
     # trusted: the lean path's values have no check at their own precision (store.trusted)
     d = trusted(derive(axis[0], axis[1], setting.convention, None, setting.profile))

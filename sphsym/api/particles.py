@@ -11,7 +11,7 @@ lattice's asymmetry, not the kernel) and C^k = 1 it is
 (gamma - 1) sum_j d_j^k dW/dx^k(d_j): the discrete form of the continuum
 (gamma - 1) int x^k dW/dx^k d^3x that :func:`sphsym.value` certifies.
 
-The kernel gradient is the Cartesian one of :mod:`sphsym.derivation.cartesian`,
+The kernel gradient is the Cartesian one of :mod:`sphsym.symbolic.cartesian`,
 differentiated by SymPy from the same profile and shape objects as the continuum
 analysis (nothing of Eq. 8 or Eq. 17 is typed again), compiled once per shape and
 convention.  Only the chain-rule Jacobian gives a gradient that is a vector field; the
@@ -39,7 +39,6 @@ import sphsym.deadline as deadline
 from sphsym.api.compiled_kernel import gradients, moment_sums, with_profile
 from sphsym.api.lattices import LATTICES, points
 from sphsym.api.values import value
-from sphsym.derivation.cartesian import gradient, h_cartesian
 from sphsym.errors import InputError, SphsymError
 from sphsym.executor import distributed, pool
 from sphsym.model import inputs
@@ -48,6 +47,7 @@ from sphsym.model.profile import monaghan_lattanzio, q
 from sphsym.model.setting import DEFAULT_GAMMA, FAMILIES, Setting, make_setting, profile_of, shape_of
 from sphsym.model.shape import AXIS_INDEX, h0, paper_ellipsoid
 from sphsym.model.symbols import X, phi, theta
+from sphsym.symbolic.cartesian import gradient, h_cartesian
 
 APPLICABLE = tuple(c for c in ALL if c.is_vector_field)
 NOT_APPLICABLE = tuple(c for c in ALL if not c.is_vector_field)

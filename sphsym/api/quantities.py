@@ -18,8 +18,6 @@ from fractions import Fraction
 from flint import ctx
 
 from sphsym.api.engine import Point
-from sphsym.derivation.store import Derivation, derive, trusted
-from sphsym.derivation.twobody import VARIANTS, coefficient
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.estimate import Estimate, from_arb
@@ -27,6 +25,8 @@ from sphsym.evaluation.methods import METHODS
 from sphsym.model.conventions import Convention
 from sphsym.model.setting import Setting
 from sphsym.model.shape import AXES
+from sphsym.symbolic.store import Derivation, derive, trusted
+from sphsym.symbolic.twobody import VARIANTS, coefficient
 
 
 @dataclass(frozen=True)

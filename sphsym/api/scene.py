@@ -48,7 +48,6 @@ from sphsym.api.particles import read_positions, setting_sums
 from sphsym.api.quantities import BY_FAMILY, QUANTITIES
 from sphsym.api.scene_file import SCENE_QUANTITIES, Particles, Scene, UserCode, load, load_data
 from sphsym.api.verdict import KernelVerdict, check_setting
-from sphsym.derivation.twobody import cartesian_check
 from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation import estimate
 from sphsym.evaluation.estimate import Estimate
@@ -56,6 +55,7 @@ from sphsym.evaluation.quadrature import PRODUCT_GRIDS
 from sphsym.executor import distributed, pool
 from sphsym.model import inputs
 from sphsym.model.setting import Setting
+from sphsym.symbolic.twobody import cartesian_check
 
 
 @dataclass(frozen=True)

@@ -26,10 +26,10 @@ from scipy.spatial import cKDTree
 
 from sphsym.api.lattices import points
 from sphsym.api.particles import centre_for, neighbours
-from sphsym.derivation.cartesian import gauss_legendre
 from sphsym.errors import InputError
 from sphsym.model import inputs
 from sphsym.model.shape import AXES
+from sphsym.symbolic.cartesian import gauss_legendre
 
 
 class UserCodeError(InputError):

@@ -18,7 +18,6 @@ from sphsym.api import fast, lean
 from sphsym.api.quantities import QUANTITIES, Quantity, Request, integral, quantity
 from sphsym.api.result import Result, lean_result, result_of, result_template
 from sphsym.api.results import Results
-from sphsym.derivation.store import Derivation
 from sphsym.errors import InputError, SphsymError, Unsupported
 from sphsym.evaluation.double import closed_form_double
 from sphsym.evaluation.estimate import Estimate, rounds_uniquely, unique_parts
@@ -27,6 +26,7 @@ from sphsym.model import inputs
 from sphsym.model.conventions import Convention, parse
 from sphsym.model.profile import monaghan_lattanzio as default_profile
 from sphsym.model.setting import DEFAULT_CONVENTION, DEFAULT_GAMMA, Setting, make_setting, profile_of, shape_of
+from sphsym.symbolic.store import Derivation
 
 
 def _convention(q: Quantity, convention: str | Convention | None) -> Convention | None:

@@ -24,10 +24,10 @@ import numpy as np
 import sympy as sp
 from flint import acb, arb, fmpq
 
-from sphsym.derivation.closedform import AsinhRatio, AtanRatio, Moment
 from sphsym.errors import InputError, Unsupported
 from sphsym.evaluation.basis import arb_asinh_ratio as _arb_asinh_ratio
 from sphsym.evaluation.basis import arb_atan_ratio as _arb_atan_ratio
+from sphsym.symbolic.closedform import AsinhRatio, AtanRatio, Moment
 
 
 def _scipy_special():

@@ -15,10 +15,10 @@ import mpmath
 import sympy as sp
 from flint import ctx
 
-from sphsym.derivation.closedform import ClosedForm, ElementaryForm
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.estimate import Estimate, from_mpmath, to_arb
 from sphsym.evaluation.precision import certified_form
+from sphsym.symbolic.closedform import ClosedForm, ElementaryForm
 
 
 @lru_cache(maxsize=256)

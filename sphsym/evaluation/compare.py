@@ -17,8 +17,8 @@ from functools import lru_cache
 import mpmath
 import sympy as sp
 
-from sphsym.derivation.cache import cached
 from sphsym.evaluation.backends import compile_expr
+from sphsym.symbolic.cache import cached
 
 
 @dataclass(frozen=True)

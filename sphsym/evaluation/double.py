@@ -15,13 +15,13 @@ import numpy as np
 import sympy as sp
 from flint import arb, ctx
 
-from sphsym.derivation.closedform import ElementaryForm
 from sphsym.errors import NotCertified
 from sphsym.evaluation.backends import compile_expr
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, to_arb
 from sphsym.evaluation.precision import certify
 from sphsym.model.symbols import sigma as _sigma
+from sphsym.symbolic.closedform import ElementaryForm
 
 _U = 2.0**-53
 #: |t| below which a form with a cancelling pole is summed as its Taylor series.

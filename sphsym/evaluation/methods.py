@@ -1,6 +1,6 @@
 """The registry of numeric methods: each entry says what it needs, whether it is rigorous, and how to run it.
 
-A method takes a :class:`~sphsym.derivation.store.Derivation`, an exact omega and a
+A method takes a :class:`~sphsym.symbolic.store.Derivation`, an exact omega and a
 number of digits and returns an :class:`~sphsym.evaluation.estimate.Estimate`.
 Adding a method is one entry in :data:`METHODS`; ``value``, the command line's
 ``--method`` choices and the benchmark read this table.
@@ -12,13 +12,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 
-from sphsym.derivation.store import Derivation, discard, from_disk, trusted
 from sphsym.errors import InputError, NotCertified, Unsupported
 from sphsym.evaluation.closed import closed_form_arb, closed_form_mpmath
 from sphsym.evaluation.estimate import Estimate
 from sphsym.evaluation.quadrature import quad_arb, quad_mpmath
 from sphsym.evaluation.verify import disagreement_of_derivation  # noqa: F401 - registers the cache check
 from sphsym.model.symbols import omega as _omega
+from sphsym.symbolic.store import Derivation, discard, from_disk, trusted
 
 #: What a method needs from the derivation.
 NEEDS = ("closed form", "integrand")
@@ -70,7 +70,7 @@ def disjoint(a: Estimate, b: Estimate) -> bool:
 
 def confirmed(run: Callable[[Derivation, Fraction, int], Estimate]) -> Callable[[Derivation, Fraction, int], Estimate]:
     """``run`` with the cache's rule: a certified value from a derivation read from disk
-    (:func:`sphsym.derivation.store.from_disk`) is given only when acb.integral of its
+    (:func:`sphsym.symbolic.store.from_disk`) is given only when acb.integral of its
     integrand (which equals the one derived in this process) at the same point, asked for
     :data:`CHECK_GUARD_DIGITS` more digits, lies inside the value's ball; the truth is in the
     integral's ball, so it is then in the value's.  Otherwise, or beyond

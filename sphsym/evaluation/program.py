@@ -3,7 +3,7 @@ independent check every cached form gets before it yields a certified value.
 
 The command line's ``value`` must start in well under half a second, and SymPy's import
 alone takes 0.25-0.45 s here.  So a derived form A + B L(s) is also kept (by
-:mod:`sphsym.api.fast`) as the plain-data tree that :mod:`sphsym.derivation.serial`
+:mod:`sphsym.api.fast`) as the plain-data tree that :mod:`sphsym.symbolic.serial`
 writes -- ``["Add", [...]]``, ``["Pow", [base, exp]]``, ``["Function", "AtanRatio", [...]]``
 -- and this module turns that tree into nested closures over arb, the way the backends'
 ``arb`` table does for a SymPy expression.  It knows numbers, the one parameter, pi,
@@ -11,7 +11,7 @@ writes -- ``["Add", [...]]``, ``["Pow", [base, exp]]``, ``["Function", "AtanRati
 bases; anything else, or a malformed node, is :class:`ProgramError`, and the caller falls
 back to the SymPy path.
 
-The cache is a hint, not an authority (:mod:`sphsym.derivation.cache`): before a stored
+The cache is a hint, not an authority (:mod:`sphsym.symbolic.cache`): before a stored
 form gives a certified value it is compared by :func:`disagreement` with a certified
 ``acb.integral`` of the u-integrand (:func:`u_integral`, no SymPy, no mpmath), at omega = 1
 (where the integral is exactly -1 for the paper's ellipsoid) and at two omega drawn at

@@ -15,7 +15,6 @@ import sympy as sp
 from flint import acb, arb, ctx
 
 import sphsym.deadline as deadline
-from sphsym.derivation.cartesian import gauss_legendre
 from sphsym.errors import NotCertified, Unsupported
 from sphsym.evaluation.backends import compile_expr, to_mpf
 from sphsym.evaluation.closed import compiled
@@ -27,6 +26,7 @@ from sphsym.model import inputs
 from sphsym.model.symbols import phi as _phi
 from sphsym.model.symbols import theta as _theta
 from sphsym.model.symbols import u
+from sphsym.symbolic.cartesian import gauss_legendre
 
 
 def panels(w: mpmath.mpf) -> list[mpmath.mpf]:

@@ -1,5 +1,5 @@
 """The independent check of a derivation read back from the disk cache (registered with
-:func:`sphsym.derivation.store.set_verifier` on import: the derivation stage cannot evaluate)."""
+:func:`sphsym.symbolic.store.set_verifier` on import: the derivation stage cannot evaluate)."""
 
 from __future__ import annotations
 
@@ -8,12 +8,12 @@ from fractions import Fraction
 
 import sympy as sp
 
-from sphsym.derivation.closedform import ClosedForm, ElementaryForm
-from sphsym.derivation.serial import Unencodable, encode
-from sphsym.derivation.store import set_verifier
 from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.program import ProgramError, build_integrand, disagreement
 from sphsym.model.symbols import omega, u
+from sphsym.symbolic.closedform import ClosedForm, ElementaryForm
+from sphsym.symbolic.serial import Unencodable, encode
+from sphsym.symbolic.store import set_verifier
 
 
 def disagreement_of_derivation(value: object, *, paper: bool, unit: bool) -> str | None:

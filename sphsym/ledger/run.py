@@ -17,9 +17,9 @@ from pathlib import Path
 
 import sphsym.derivations as derivations
 from sphsym.api.checks import Check
-from sphsym.derivation.cache import source_hash
 from sphsym.executor import pool
 from sphsym.progress import Progress
+from sphsym.symbolic.cache import source_hash
 
 SECTIONS = ("sphsym.derivations.section2", "sphsym.derivations.section3", "sphsym.derivations.section4",
             "sphsym.derivations.section5")
@@ -95,7 +95,7 @@ def run(*, progress: bool | None = None, reuse: bool = True, workers: int = 1) -
     """Run every check; attach the recorded (step, exact) pairs.
 
     Check evidence is always recomputed, never read back from the on-disk cache: the cache
-    is a hint, not an authority (:mod:`sphsym.derivation.cache`), and a stored group has no
+    is a hint, not an authority (:mod:`sphsym.symbolic.cache`), and a stored group has no
     independent route to check it by other than running it again.  What makes a rerun
     quick is the cache of the derivations the checks use, each checked against
     acb.integral before use.  With ``reuse`` a group already computed in this process is

@@ -19,8 +19,8 @@ from functools import cached_property
 
 import sympy as sp
 
-from sphsym.derivation.integrand import u
 from sphsym.errors import Unsupported
+from sphsym.symbolic.integrand import u
 
 
 class NoClosedForm(Unsupported):

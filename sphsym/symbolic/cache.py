@@ -3,12 +3,12 @@
 Trust model
 -----------
 * **Nothing read back can run code.** Entries are JSON decoded by
-  :mod:`sphsym.derivation.serial`, which builds only numbers, symbols, whitelisted
+  :mod:`sphsym.symbolic.serial`, which builds only numbers, symbols, whitelisted
   SymPy functions and the record types the *reader* names; no pickle.  A malformed or
   oversized tree (a node without its arguments, an exponent of 10^4000) is a miss.
 * **An entry answers only its own question.** Its payload holds its full key (a
   SHA-256 of the namespace, the inputs, the package version, the source of the engine
-  that computes it -- ``sphsym/model``, ``sphsym/derivation``, ``sphsym/evaluation`` --,
+  that computes it -- ``sphsym/model``, ``sphsym/symbolic``, ``sphsym/evaluation`` --,
   the Python version and the versions of sympy, mpmath, numpy, scipy, python-flint and
   gmpy2) and is authenticated by an HMAC-SHA256 under a random secret kept in the
   folder (``.secret``, mode 0600).  A swapped, truncated, stale or foreign entry fails
@@ -22,7 +22,7 @@ Trust model
   forms must agree with a certified acb.integral at about 20 digits,
   :func:`sphsym.evaluation.program.disagreement`); each certified value is then confirmed
   at its own precision by the caller (:func:`sphsym.evaluation.methods.confirmed`,
-  :func:`sphsym.derivation.store.trusted`, :mod:`sphsym.api.fast`), which discards an
+  :func:`sphsym.symbolic.store.trusted`, :mod:`sphsym.api.fast`), which discards an
   entry that fails with :func:`discard_entry`.  An entry this process built, wrote or
   vouched for (:func:`derived_here`) needs no such check.  A disagreement discards the
   entry, names it once on stderr and recomputes.  Check evidence (``sphsym check``), the
@@ -80,7 +80,7 @@ _ENTRY_NAME = re.compile(r"[a-z][a-z0-9-]{0,63}-[0-9a-f]{32}\.json")
 _TMP_NAME = re.compile(r"\.sphsym-(entry|secret)-[A-Za-z0-9_]{1,32}\.tmp")
 #: The engine: the parts of the package a derivation is computed by (its cache key hashes
 #: their source).  The command line, the API faces and the ledger are not in it.
-ENGINE_SOURCES = ("model", "derivation", "evaluation", "errors.py")
+ENGINE_SOURCES = ("model", "symbolic", "evaluation", "errors.py")
 #: The package folder whose source :func:`source_hash` reads (a copy, in the tests).
 PACKAGE = Path(__file__).parents[1]
 #: A check (``verify``) of a value read back: None when it agrees with an independent
@@ -337,7 +337,7 @@ def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None
             raise LookupError
         if types is None:
             return record["value"]
-        from sphsym.derivation.serial import decode  # lazy: serial imports SymPy (1.5 s)
+        from sphsym.symbolic.serial import decode  # lazy: serial imports SymPy (1.5 s)
 
         return decode(record["value"], types=types)
     except (ValueError, KeyError, RecursionError):  # serial.Undecodable is a ValueError
@@ -346,7 +346,7 @@ def _read(path: Path, secret: bytes, expected: str, types: Iterable[type] | None
 
 def _write(folder: Path, path: Path, secret: bytes, full: str, value: Any, *, plain: bool = False) -> None:
     if not plain:
-        from sphsym.derivation.serial import encode  # lazy: serial imports SymPy (1.5 s)
+        from sphsym.symbolic.serial import encode  # lazy: serial imports SymPy (1.5 s)
 
         value = encode(value)
     payload = json.dumps({"key": full, "version": __version__, "value": value},
@@ -439,7 +439,7 @@ def cached(namespace: str, parts: tuple, build: Callable[[], T], *, types: Itera
     value = build()
     _verified.add(full)  # built here: nothing to check
     _derived_here.add(full)
-    from sphsym.derivation.serial import Unencodable  # lazy: serial imports SymPy (1.5 s)
+    from sphsym.symbolic.serial import Unencodable  # lazy: serial imports SymPy (1.5 s)
 
     try:
         _write(folder, path, secret, full, value)

@@ -5,7 +5,7 @@ So when this process has derived (or derived again and confirmed) the paper's ke
 dv_x, dv_y or dv_z under a convention, its elementary form and the u-integrand it came
 from are kept in the disk cache under :data:`PROGRAM`; :mod:`sphsym.api.fast` reads them
 back, builds them over arb, and confirms each value it gives (see there).  The write is
-the cache's, made where a derivation is made (:mod:`sphsym.derivation.store`), not a side
+the cache's, made where a derivation is made (:mod:`sphsym.symbolic.store`), not a side
 effect of a value.
 
 This module imports no SymPy: the fast path reads :func:`parts` before it knows whether it
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from sphsym.derivation.cache import store, stored, vouch
 from sphsym.model.conventions import Convention
+from sphsym.symbolic.cache import store, stored, vouch
 
 #: The cache namespace of programs and the layout of an entry (part of its key, so an entry
 #: written in another layout is a miss, never misread).
@@ -48,8 +48,8 @@ def keep(derivation: Any) -> None:
     ef = derivation.elementary
     if ef is None or ef.pole:
         return
-    from sphsym.derivation.serial import Unencodable, encode  # lazy: serial and symbols import SymPy (1.5 s,
     from sphsym.model.symbols import u  # -X importtime); the command line's stored programs are read without it
+    from sphsym.symbolic.serial import Unencodable, encode  # lazy: serial and symbols import SymPy (1.5 s,
 
     try:
         data = {"tree": encode(ef.expr)["sympy"], "parameter": ef.param.name, "kind": ef.basis.kind,

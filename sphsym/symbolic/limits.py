@@ -15,8 +15,8 @@ from functools import lru_cache
 
 import sympy as sp
 
-from sphsym.derivation.store import Derivation
 from sphsym.model.symbols import omega
+from sphsym.symbolic.store import Derivation
 
 
 @dataclass(frozen=True)

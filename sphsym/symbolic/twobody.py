@@ -26,11 +26,11 @@ from functools import lru_cache
 import numpy as np
 import sympy as sp
 
-from sphsym.derivation.cartesian import gauss_legendre
 from sphsym.errors import InputError, Unsupported
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
 from sphsym.model.symbols import h0
 from sphsym.model.symbols import q as qsym
+from sphsym.symbolic.cartesian import gauss_legendre
 
 G = sp.symbols("G_x G_y G_z", real=True)
 X = sp.symbols("X_x X_y X_z", real=True)  # the unit vector x_hat as three Cartesian numbers

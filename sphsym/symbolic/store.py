@@ -3,7 +3,7 @@
 ``derive(k, l, convention)`` is the u-integrand of int x^l dw/dx^k d^3x (without
 gamma - 1) for the paper's ellipsoid and the Monaghan & Lattanzio profile, its
 closed form and the elementary form A + B L(s) of that.  Memory first
-(``lru_cache``), then disk (:mod:`sphsym.derivation.cache`), then SymPy.
+(``lru_cache``), then disk (:mod:`sphsym.symbolic.cache`), then SymPy.
 
 A derivation read from disk is a hint: before it is used in a process, its closed form
 and its A + B L(s) must agree with a certified acb.integral of its integrand at omega = 1
@@ -19,9 +19,13 @@ from functools import lru_cache
 
 import sympy as sp
 
-from sphsym.derivation import programs
-from sphsym.derivation.cache import cached, derived_here, discard_entry, vouch
-from sphsym.derivation.closedform import (
+from sphsym.model.conventions import Convention
+from sphsym.model.profile import KernelProfile, monaghan_lattanzio
+from sphsym.model.shape import Shape, paper_ellipsoid
+from sphsym.model.symbols import omega
+from sphsym.symbolic import programs
+from sphsym.symbolic.cache import cached, derived_here, discard_entry, vouch
+from sphsym.symbolic.closedform import (
     AsinhRatio,
     AtanRatio,
     ClosedForm,
@@ -33,11 +37,7 @@ from sphsym.derivation.closedform import (
     elementary_form,
     reduce,
 )
-from sphsym.derivation.integrand import Integrand
-from sphsym.model.conventions import Convention
-from sphsym.model.profile import KernelProfile, monaghan_lattanzio
-from sphsym.model.shape import Shape, paper_ellipsoid
-from sphsym.model.symbols import omega
+from sphsym.symbolic.integrand import Integrand
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,11 @@ from functools import lru_cache
 
 import sympy as sp
 
-from sphsym.derivation.integrand import Integrand, simplified
 from sphsym.errors import Unsupported
 from sphsym.model.conventions import Convention
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
 from sphsym.model.shape import Shape, h0, omega, paper_ellipsoid, theta
+from sphsym.symbolic.integrand import Integrand, simplified
 
 
 @dataclass(frozen=True)
