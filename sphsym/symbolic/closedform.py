@@ -15,7 +15,7 @@ stays valid on both sides of omega = 1.  ``elementary()`` rewrites it in atan/at
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import sympy as sp
 
@@ -88,6 +88,9 @@ def moment(m: int, n: sp.Rational, t: sp.Expr) -> sp.Expr:
     return Moment(sp.Integer(m), sp.Rational(n), t)
 
 
+# Remembered: every convention and profile of a shape has the same quadratic (the paper's
+# ellipsoid: omega^3 u^2 - omega^3 - u^2), and its sign is decided by two simplify calls.
+@lru_cache(maxsize=256)
 def _canonical_quadratic(base: sp.Expr) -> tuple[sp.Expr, sp.Expr, int] | None:
     """(alpha, beta, sign) with base = sign (alpha + beta u^2), or None if not of that form."""
     poly = sp.Poly(sp.expand(base), u)
@@ -152,7 +155,13 @@ def reduce(integrand: sp.Expr, param: sp.Symbol) -> ClosedForm:
             continue  # odd powers integrate to zero on [-1, 1]
         coefficient = sp.simplify(2 * constant * c * alpha ** (-n))
         terms.append(Term(coefficient, j // 2, sp.Rational(n)))
-    return ClosedForm(param=param, t=sp.simplify(beta / alpha), terms=tuple(terms))
+    return ClosedForm(param=param, t=_ratio(beta, alpha), terms=tuple(terms))
+
+
+@lru_cache(maxsize=256)
+def _ratio(beta: sp.Expr, alpha: sp.Expr) -> sp.Expr:
+    """t = beta / alpha simplified, once per quadratic."""
+    return sp.simplify(beta / alpha)
 
 
 # --- Reduction to one transcendental -------------------------------------------------
@@ -304,7 +313,7 @@ def elementary_form(cf: ClosedForm) -> ElementaryForm:
     a = sp.factor(sp.cancel(sp.expand(total - b * f)))
     if s_expr.is_number:  # t is constant: no transcendental at all
         return ElementaryForm(cf.param, s_expr, sp.simplify(a + b * f), sp.Integer(0), False, (), basis)
-    at_one = sp.solve(sp.Eq(s_expr, 1), cf.param)
+    at_one = _solutions(sp.Eq(s_expr, 1), cf.param)
     pole = any(sp.simplify(sp.denom(sp.together(e)).subs(cf.param, p)) == 0 for e in (a, b) for p in at_one)
     series: tuple[sp.Expr, ...] = ()
     if pole:
@@ -312,10 +321,25 @@ def elementary_form(cf: ClosedForm) -> ElementaryForm:
     return ElementaryForm(cf.param, s_expr, a, b, pole, series, basis)
 
 
+# Every derivation of a family asks the same two equations of its t (the paper's ellipsoid:
+# t = omega^-3 - 1): solved once per process.  Measured: sp.solve (its checksol above all) was 40%
+# of elementary_form, about 0.1 s per derivation.
+@lru_cache(maxsize=64)
+def _solutions(equation: sp.Eq, param: sp.Symbol) -> tuple[sp.Expr, ...]:
+    """``sp.solve(equation, param)``, remembered."""
+    return tuple(sp.solve(equation, param))
+
+
+@lru_cache(maxsize=64)
+def _positive_inverses(t: sp.Expr, param: sp.Symbol, tau: sp.Symbol) -> tuple[sp.Expr, ...]:
+    """The solutions param(tau) of t = tau that are positive as tau -> 0, remembered."""
+    return tuple(r for r in _solutions(sp.Eq(t, tau), param) if sp.limit(r, tau, 0).is_positive)
+
+
 def _taylor_in_t(cf: ClosedForm, terms: int) -> tuple[sp.Expr, ...]:
     """Taylor coefficients in t of the closed form about t = 0 (needs param as a function of t)."""
     tau = sp.Symbol("tau")
-    roots = [r for r in sp.solve(sp.Eq(cf.t, tau), cf.param) if sp.limit(r, tau, 0).is_positive]
+    roots = _positive_inverses(cf.t, cf.param, tau)
     if len(roots) != 1:
         raise NoElementaryForm(f"cannot invert t = {cf.t} for {cf.param} about t = 0")
     param_of_t = roots[0]

@@ -56,7 +56,10 @@ class Derivation:
     elementary: ElementaryForm | None = None
 
 
-@lru_cache(maxsize=64)
+# 512, not 64: a session that crosses profiles x conventions x shapes (a notebook, the test suite)
+# asks for a few hundred; with 64 the oldest were evicted and derived again (measured: 360 misses
+# for about 250 distinct derivations in the suite's two workers).  Each holds a few SymPy trees.
+@lru_cache(maxsize=512)
 def derive(k: int, l: int, conv: Convention, shape: Shape | None = None,
            profile: KernelProfile | None = None) -> Derivation:
     """The derivation of int x^l dw/dx^k d^3x under ``conv`` (memory, then disk cache, then SymPy).
