@@ -20,6 +20,7 @@ when it returns to Python.  Python callers of the API never get a deadline: only
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 import time
 from typing import Any
@@ -27,6 +28,11 @@ from typing import Any
 from sphsym.errors import BudgetExceeded
 
 _state: dict[str, Any] = {"start": None, "budget": None, "done": "", "inner": "", "previous": None}
+#: Seconds between repeats of the alarm once the budget has run out, until :func:`stop`.  Python
+#: drops an exception raised where it cannot propagate (an ``os.fork`` at-fork callback, a
+#: ``__del__``): seen, ``sphsym lattice`` forking its pool as the alarm fired, the budget's raise
+#: lost in ``logging._releaseLock`` and the command running on.  A repeat raises it again.
+REPEAT_SECONDS = 0.25
 
 
 def start(budget: float) -> None:
@@ -74,6 +80,9 @@ def exceeded() -> BudgetExceeded:
 
 
 def _alarm(signum: int, frame: object) -> None:
+    signal.setitimer(signal.ITIMER_REAL, REPEAT_SECONDS)  # again, in case this raise is lost
+    if isinstance(sys.exc_info()[1], BudgetExceeded):
+        return  # the first is unwinding the work (a finally, an except): left to finish its cleanup
     raise exceeded()
 
 

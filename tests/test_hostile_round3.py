@@ -196,6 +196,37 @@ def test_every_budgeted_command_stops_at_its_budget_in_process(argv, module, nam
     assert not list((tmp_path / "out").iterdir())  # nothing written, nothing half-written
 
 
+def _swallowing(*args, **kwargs):
+    """The budget's exception lost once, as Python loses one raised in an at-fork callback."""
+    from sphsym.errors import BudgetExceeded
+
+    try:
+        time.sleep(30)
+    except BudgetExceeded:
+        pass
+    time.sleep(30)
+    raise AssertionError("the budget should have stopped this")
+
+
+def test_a_budget_whose_first_raise_is_lost_still_stops_the_command(monkeypatch, capsys):
+    """Seen under load: the alarm fired while ``sphsym lattice`` forked its pool, the raise was
+    dropped inside logging's at-fork hook and the command ran its 30 s.  The alarm repeats."""
+    import signal
+
+    from sphsym.api import cost
+    from sphsym.apps.cli import main
+
+    monkeypatch.setattr("sphsym.apps.tables._rows", _swallowing)
+    monkeypatch.setattr(cost, "within", lambda *a, **k: None)
+    began = time.monotonic()
+    status = main(["table", "--quantity", "dvx", "--omega", "2,3", "--budget", "1"])
+    took = time.monotonic() - began
+    err = capsys.readouterr().err
+    assert status == 4 and err.count(BUDGET_LINE) == 1, err
+    assert took < 10, took
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+
+
 def test_help_and_docs_name_exit_status_4():
     done = _inproc("--help")
     assert "4 the --budget ran out" in done.stdout
