@@ -122,7 +122,7 @@ def _row(task: tuple) -> list[str]:
 
 
 def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convention: str | list[str] = "paper",
-          gamma: str = str(DEFAULT_GAMMA), progress: bool | None = None, fmt: str = "csv", command: str | None = None,
+          gamma: str | None = None, progress: bool | None = None, fmt: str = "csv", command: str | None = None,
           workers: int | None = None, setting: Setting | None = None) -> str:
     """The table as text (``fmt`` "csv" or "json"); see the module docstring."""
     conventions = [convention] if isinstance(convention, str) else list(convention)
@@ -135,7 +135,7 @@ def table(quantities: list[str], omegas: list[str], *, digits: int = 50, convent
         raise inputs.InputError(f"format {fmt!r} is not one of csv, json")
     for w in omegas:
         inputs.positive(w, "omega")
-    g = inputs.text(inputs.gamma_value(gamma))
+    g = inputs.text(inputs.gamma_value(DEFAULT_GAMMA if gamma is None else gamma))  # None: the default, 5/3
     cells = len(omegas) * len(quantities) * len(names)
     n = workers if workers is not None else (os.cpu_count() or 1)
     parallel = distributed() or (n > 1 and cells >= PARALLEL_FROM)

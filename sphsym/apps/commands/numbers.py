@@ -84,7 +84,7 @@ def table_command(args: argparse.Namespace) -> int:
     else:
         omegas = grid(args.omega_min or "0.5", args.omega_max or "2", points)
     text = table([q.strip() for q in args.quantity.split(",")], omegas, digits=digits,
-                 convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma or "5/3",
+                 convention=[c.strip() for c in args.convention.split(",")], gamma=args.gamma,
                  fmt=fmt,
                  command=recorded_command(args), setting=setting)
     target.write(text)
