@@ -17,26 +17,36 @@ from strategies import examples
 from sphsym.evaluation.backends import compile_expr
 
 U, W = sp.Symbol("u"), sp.Symbol("omega", positive=True)
-LEAVES = st.sampled_from([U, W, sp.Integer(3), sp.Rational(-2, 7), sp.Rational(1, 3), sp.pi, 1 + W**2])
+LEAVES = {"u": U, "w": W, "3": sp.Integer(3), "-2/7": sp.Rational(-2, 7), "1/3": sp.Rational(1, 3), "pi": sp.pi,
+          "1+w^2": 1 + W**2}
+# Trees of plain tuples, made into SymPy expressions in the test: SymPy's constructors may use the
+# random module (hypothesis warns when a strategy does).
+TREES = st.recursive(
+    st.sampled_from(sorted(LEAVES)),
+    lambda children: st.one_of(st.tuples(st.sampled_from(["+", "*"]), children, children),
+                               st.tuples(st.just("**"), children, st.integers(-3, 4)),
+                               st.tuples(st.sampled_from(["sqrt", "atan"]), children)),
+    max_leaves=12)
 
 
-def _grow(children):
-    return st.one_of(
-        st.tuples(children, children).map(lambda ab: ab[0] + ab[1]),
-        st.tuples(children, children).map(lambda ab: ab[0] * ab[1]),
-        st.tuples(children, st.integers(-3, 4)).map(lambda ae: ae[0] ** ae[1]),
-        children.map(lambda a: sp.sqrt(1 + a**2)),
-        children.map(lambda a: sp.atan(a)),
-    )
-
-
-EXPRESSIONS = st.recursive(LEAVES, _grow, max_leaves=12)
+def _expr(tree) -> sp.Expr:
+    if isinstance(tree, str):
+        return LEAVES[tree]
+    head, *rest = tree
+    if head == "**":
+        return _expr(rest[0]) ** rest[1]
+    if head in ("+", "*"):
+        a, b = (_expr(t) for t in rest)
+        return a + b if head == "+" else a * b
+    a = _expr(rest[0])
+    return sp.sqrt(1 + a**2) if head == "sqrt" else sp.atan(a)
 
 
 @settings(max_examples=examples(40), deadline=None)
-@given(EXPRESSIONS, st.fractions(Fraction(-9, 10), Fraction(9, 10), max_denominator=50),
+@given(TREES, st.fractions(Fraction(-9, 10), Fraction(9, 10), max_denominator=50),
        st.fractions(Fraction(1, 5), Fraction(5), max_denominator=50))
-def test_every_backend_gives_sympys_value(expr, uu, ww):
+def test_every_backend_gives_sympys_value(tree, uu, ww):
+    expr = _expr(tree)
     exact = expr.subs({U: sp.Rational(uu.numerator, uu.denominator), W: sp.Rational(ww.numerator, ww.denominator)})
     if not exact.is_finite or exact.has(sp.zoo, sp.nan):
         return
