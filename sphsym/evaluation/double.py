@@ -21,7 +21,7 @@ from sphsym.evaluation.closed import compiled
 from sphsym.evaluation.estimate import Estimate, to_arb
 from sphsym.evaluation.precision import certify
 from sphsym.model.symbols import sigma as _sigma
-from sphsym.symbolic.closedform import ElementaryForm
+from sphsym.symbolic.closedform import ElementaryForm, solutions
 
 _U = 2.0**-53
 #: |t| below which a form with a cancelling pole is summed as its Taylor series.
@@ -45,7 +45,7 @@ def _in_s(ef: ElementaryForm, expr: sp.Expr, sigma: sp.Symbol) -> sp.Expr | None
     Saves recomputing powers of omega for A and B in the double path; accepted only
     if it agrees with ``expr`` at a few omega.
     """
-    for root in sp.solve(sp.Eq(ef.s, sigma), ef.param):
+    for root in solutions(sp.Eq(ef.s, sigma), ef.param):  # the family's inversion, solved once per process
         candidate = sp.simplify(expr.subs(ef.param, root))
         points = (sp.Rational(1, 3), sp.Rational(7, 5), sp.Integer(4))
         if all(abs(sp.N(candidate.subs(sigma, ef.s.subs(ef.param, w)) - expr.subs(ef.param, w), 30)) < 1e-25

@@ -313,7 +313,7 @@ def elementary_form(cf: ClosedForm) -> ElementaryForm:
     a = sp.factor(sp.cancel(sp.expand(total - b * f)))
     if s_expr.is_number:  # t is constant: no transcendental at all
         return ElementaryForm(cf.param, s_expr, sp.simplify(a + b * f), sp.Integer(0), False, (), basis)
-    at_one = _solutions(sp.Eq(s_expr, 1), cf.param)
+    at_one = solutions(sp.Eq(s_expr, 1), cf.param)
     pole = any(sp.simplify(sp.denom(sp.together(e)).subs(cf.param, p)) == 0 for e in (a, b) for p in at_one)
     series: tuple[sp.Expr, ...] = ()
     if pole:
@@ -321,11 +321,11 @@ def elementary_form(cf: ClosedForm) -> ElementaryForm:
     return ElementaryForm(cf.param, s_expr, a, b, pole, series, basis)
 
 
-# Every derivation of a family asks the same two equations of its t (the paper's ellipsoid:
-# t = omega^-3 - 1): solved once per process.  Measured: sp.solve (its checksol above all) was 40%
+# Every derivation of a family asks the same equations of its t and s (the paper's ellipsoid:
+# t = omega^-3 - 1; the double path inverts s too): solved once per process.  Measured: sp.solve (its checksol above all) was 40%
 # of elementary_form, about 0.1 s per derivation.
 @lru_cache(maxsize=64)
-def _solutions(equation: sp.Eq, param: sp.Symbol) -> tuple[sp.Expr, ...]:
+def solutions(equation: sp.Eq, param: sp.Symbol) -> tuple[sp.Expr, ...]:
     """``sp.solve(equation, param)``, remembered."""
     return tuple(sp.solve(equation, param))
 
@@ -333,7 +333,7 @@ def _solutions(equation: sp.Eq, param: sp.Symbol) -> tuple[sp.Expr, ...]:
 @lru_cache(maxsize=64)
 def _positive_inverses(t: sp.Expr, param: sp.Symbol, tau: sp.Symbol) -> tuple[sp.Expr, ...]:
     """The solutions param(tau) of t = tau that are positive as tau -> 0, remembered."""
-    return tuple(r for r in _solutions(sp.Eq(t, tau), param) if sp.limit(r, tau, 0).is_positive)
+    return tuple(r for r in solutions(sp.Eq(t, tau), param) if sp.limit(r, tau, 0).is_positive)
 
 
 def _taylor_in_t(cf: ClosedForm, terms: int) -> tuple[sp.Expr, ...]:
