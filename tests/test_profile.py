@@ -4,18 +4,18 @@ import mpmath
 import pytest
 import sympy as sp
 
-from sphsym.model.profile import monaghan_lattanzio, q
+from sphsym.model.profile import PROFILES, monaghan_lattanzio, q
 
 
-def _quad(expr, n):
-    prof = monaghan_lattanzio()
+def _quad(expr, n, prof=None):
+    prof = prof or monaghan_lattanzio()
     with mpmath.workdps(30):
         total = mpmath.mpf(0)
         lower = 0
         for poly, upper in prof.pieces:
             f = sp.lambdify(q, q**n * expr(poly), "mpmath")
-            total += mpmath.quad(f, [lower, int(upper)])
-            lower = int(upper)
+            total += mpmath.quad(f, [lower, mpmath.mpf(sp.Rational(upper))])
+            lower = mpmath.mpf(sp.Rational(upper))
         return total
 
 
@@ -25,6 +25,17 @@ def test_moments_match_quadrature(n):
     with mpmath.workdps(30):
         assert abs(_quad(lambda p: p, n) - mpmath.mpf(sp.Rational(prof.moment(n)))) < 1e-25
         assert abs(_quad(lambda p: sp.diff(p, q), n) - mpmath.mpf(sp.Rational(prof.derivative_moment(n)))) < 1e-25
+
+
+@pytest.mark.parametrize("name", sorted(PROFILES))
+def test_every_profiles_moments_match_quadrature(name):
+    """The exact moments (antiderivatives of the polynomial pieces; integrate for the Gaussian)
+    against mpmath's quadrature of each piece, for every registered profile."""
+    prof = PROFILES[name]()
+    with mpmath.workdps(30):
+        for n in (0, 2, 5):
+            for expr, exact in ((lambda p: p, prof.moment(n)), (lambda p: sp.diff(p, q), prof.derivative_moment(n))):
+                assert abs(_quad(expr, n, prof) - mpmath.mpf(str(sp.N(exact, 40)))) < 1e-25, (name, n, exact)
 
 
 def test_normalisation_is_one_over_pi():
