@@ -19,6 +19,8 @@ when it returns to Python.  Python callers of the API never get a deadline: only
 
 from __future__ import annotations
 
+import logging  # noqa: F401 - imported first, so its at-fork hooks run inside ours (below)
+import os
 import signal
 import sys
 import threading
@@ -33,6 +35,19 @@ _state: dict[str, Any] = {"start": None, "budget": None, "done": "", "inner": ""
 #: ``__del__``): seen, ``sphsym lattice`` forking its pool as the alarm fired, the budget's raise
 #: lost in ``logging._releaseLock`` and the command running on.  A repeat raises it again.
 REPEAT_SECONDS = 0.25
+
+
+def _forking(flag: bool) -> None:
+    _state["forking"] = flag
+
+
+# While os.fork runs its at-fork callbacks (logging's lock, registered before ours, runs inside
+# ours: "before" hooks run last-registered first, "after" hooks first-registered first), the alarm
+# does not raise: Python would drop the exception there (pytest reports it as unraisable); the
+# repeat raises it a quarter second later, outside the fork.
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(before=lambda: _forking(True), after_in_parent=lambda: _forking(False),
+                        after_in_child=lambda: _forking(False))
 
 
 def start(budget: float) -> None:
@@ -81,8 +96,8 @@ def exceeded() -> BudgetExceeded:
 
 def _alarm(signum: int, frame: object) -> None:
     signal.setitimer(signal.ITIMER_REAL, REPEAT_SECONDS)  # again, in case this raise is lost
-    if isinstance(sys.exc_info()[1], BudgetExceeded):
-        return  # the first is unwinding the work (a finally, an except): left to finish its cleanup
+    if _state.get("forking") or isinstance(sys.exc_info()[1], BudgetExceeded):
+        return  # inside a fork's callbacks, or the first is unwinding the work (a finally, an except)
     raise exceeded()
 
 

@@ -227,6 +227,32 @@ def test_a_budget_whose_first_raise_is_lost_still_stops_the_command(monkeypatch,
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
 
 
+def test_the_alarm_does_not_raise_inside_a_fork_and_repeats():
+    """Inside os.fork's callbacks the alarm only re-arms (a raise there is dropped); outside it raises."""
+    import os
+    import signal
+
+    from sphsym import deadline
+    from sphsym.errors import BudgetExceeded
+
+    deadline.start(60)
+    try:
+        deadline._forking(True)
+        deadline._alarm(signal.SIGALRM, None)  # no exception
+        assert 0 < signal.getitimer(signal.ITIMER_REAL)[0] <= deadline.REPEAT_SECONDS
+        deadline._forking(False)
+        with pytest.raises(BudgetExceeded):
+            deadline._alarm(signal.SIGALRM, None)
+        pid = os.fork()
+        if pid == 0:
+            os._exit(0)
+        os.waitpid(pid, 0)
+        assert deadline._state["forking"] is False  # the hooks set and cleared it around the fork
+    finally:
+        deadline.stop()
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+
+
 def test_help_and_docs_name_exit_status_4():
     done = _inproc("--help")
     assert "4 the --budget ran out" in done.stdout
