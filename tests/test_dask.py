@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+import time
+
 import pytest
 
 distributed = pytest.importorskip("distributed")
@@ -26,6 +29,12 @@ def cluster():
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                                   silence_logs=40) as c:
         yield c.scheduler_address
+    # Every Client the module's tests made is closed: none leaves its event loop's thread running
+    # (a left one was found by hypothesis, through its heartbeats' use of `random`, tests later).
+    deadline = time.monotonic() + 5
+    while any(t.name == "IO loop" for t in threading.enumerate()) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(t.name == "IO loop" for t in threading.enumerate())
 
 
 def test_a_scene_gives_the_same_rows_on_dask(tmp_path, monkeypatch, cluster):
@@ -34,7 +43,12 @@ def test_a_scene_gives_the_same_rows_on_dask(tmp_path, monkeypatch, cluster):
     scene = scenes.load(str(path))
     local = scenes.compute(scene, workers=1)
     monkeypatch.setenv(SCHEDULER_ENV, cluster)
-    assert isinstance(pool(2), DaskExecutor)
+    executor = pool(2)
+    try:  # closed, or its Client's loop thread outlives the test (its heartbeats draw on `random`,
+        # which a later hypothesis test in this worker reports as a strategy's use of it)
+        assert isinstance(executor, DaskExecutor)
+    finally:
+        executor.shutdown()
     assert scenes.compute(scene) == local
 
 
