@@ -89,7 +89,8 @@ def _reduced(setting: Setting) -> tuple[tuple, tuple, dict, int]:
     form = _quadratic_form(shape)
     grads = [gradient(shape, conv, k, profile) for k in range(3)]
     if form is not None:  # an ellipsoid or a smoothing tensor: r/h = sqrt(P(d))/h0, P a quadratic form
-        grads, argument = [_in_quadratic_form(g, form) for g in grads], sp.sqrt(form[1]) / h0
+        ratios: dict[sp.Expr, sp.Expr] = {}
+        grads, argument = [_in_quadratic_form(g, form, ratios) for g in grads], sp.sqrt(form[1]) / h0
     grads = [g.xreplace({argument: qq}) for g in grads]
     pieces = [[with_profile(g, f, poly, dpoly) for g in grads] for poly, dpoly, _ in profile.evaluation_pieces]
     # One CSE over qq and every piece's three components: what they share (|d|, the square
@@ -186,18 +187,29 @@ def _quadratic_form(shape) -> tuple[sp.Expr, sp.Expr] | None:
     return squared, form
 
 
-def _in_quadratic_form(expr: sp.Expr, form: tuple[sp.Expr, sp.Expr]) -> sp.Expr:
+def _in_quadratic_form(expr: sp.Expr, form: tuple[sp.Expr, sp.Expr],
+                       ratios: dict[sp.Expr, sp.Expr] | None = None) -> sp.Expr:
     """``expr`` with every half-integer power of S^2 = P/r^2 written as one of P over one of r,
     and the coefficient of each f(.) and f'(.) reduced: a rational function of x, y, z and the
     two roots s = sqrt(P) = |G d|, r = |d|, cancelled with s^2 = P and r^2 = x^2 + y^2 + z^2.
     r leaves where it can (for the volume and det normalisations entirely: grad q =
     G^2 d/(h0 |G d|)), and what remains is products of |G d|, r and d, as a hand-written loop
-    has them.  Exact rewriting: the same function, fewer square roots and divisions."""
+    has them.  Exact rewriting: the same function, fewer square roots and divisions.  ``ratios``
+    remembers each base's ratio to S^2 (pass one dict for the expressions of one shape)."""
     squared, quad = form
     rr2 = X[0] ** 2 + X[1] ** 2 + X[2] ** 2
+    # Each base's ratio to S^2 cancelled once: the walk meets the same few bases thousands of
+    # times (the three components of a setting share them), and both lambdas need the ratio.
+    ratios = {} if ratios is None else ratios
+
+    def ratio(base: sp.Expr) -> sp.Expr:
+        if base not in ratios:
+            ratios[base] = sp.cancel(base / squared)
+        return ratios[base]
+
     expr = expr.replace(lambda e: e.is_Pow and e.exp.is_Rational and e.exp.q == 2 and e.base.has(*X)
-                        and sp.cancel(e.base / squared).is_number,
-                        lambda e: sp.cancel(e.base / squared) ** e.exp * quad ** e.exp * rr2 ** (-e.exp))
+                        and ratio(e.base).is_number,
+                        lambda e: ratio(e.base) ** e.exp * quad ** e.exp * rr2 ** (-e.exp))
     f = sp.Function("f")
     terms = {t: sp.Dummy(f"profile{i}") for i, t in enumerate([*expr.atoms(sp.Subs), *expr.atoms(f)])}
     s, r = sp.Dummy("s", positive=True), sp.Dummy("r", positive=True)
