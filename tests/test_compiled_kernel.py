@@ -103,3 +103,16 @@ def test_code_that_is_exec_d_or_sympified_never_comes_from_text():
         _Printer({"fully_qualified_modules": True}).doprint(sp.Function("evil")(sp.Symbol("x")))
     with pytest.raises(sp.SympifyError):
         export._edge_form("__import__('os').getcwd()")
+
+
+def test_settings_that_write_the_same_loop_share_one_compilation():
+    """gamma does not reach the gradient: two settings that differ only there write the same
+    source, and numba compiles it once (a dispatcher per source text, not per setting)."""
+    from sphsym.api.compiled_kernel import compiled_loop
+
+    pytest.importorskip("numba")
+    a = make_setting(shape=from_tensor(sp.diag(2, 1, sp.Rational(1, 2))), convention="chain-volume-full", gamma="5/3")
+    b = make_setting(shape=from_tensor(sp.diag(2, 1, sp.Rational(1, 2))), convention="chain-volume-full", gamma="7/5")
+    assert a != b and _source(a) == _source(b)
+    assert compiled_loop(a) is compiled_loop(b)
+    assert compiled_loop(a) is not compiled_loop(a, "sum")

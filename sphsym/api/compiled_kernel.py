@@ -250,13 +250,22 @@ def _numba():
 def compiled_loop(setting: Setting, mode: str = "each") -> Callable[[np.ndarray, float, np.ndarray], None] | None:
     """The compiled loop ``loop(d, h0, out)`` of a setting (None without numba); ``mode`` as
     :func:`_source` has it."""
-    numba = _numba()
-    if numba is None:
+    if _numba() is None:
         return None
+    return _jitted(_source(setting, mode), "_grad_all" if mode == "each" else "_moment_sums")
+
+
+@lru_cache(maxsize=32)
+def _jitted(source: str, entry: str) -> Callable[[np.ndarray, float, np.ndarray], None]:
+    """numba's compilation of one loop's source, once per source text: settings that differ only
+    where the gradient does not look (gamma, a shape's name) write the same loop, and numba's
+    compiler is about a second of each new setting (measured: 37 compilations of 28 distinct
+    sources in one test worker)."""
+    numba = _numba()
     namespace: dict = {"math": math}
-    exec(compile(_source(setting, mode), f"<sphsym kernel gradient: {setting.profile.name}>", "exec"), namespace)  # noqa: S102 - SymPy's printer wrote it
+    exec(compile(source, "<sphsym kernel gradient>", "exec"), namespace)  # noqa: S102 - SymPy's printer wrote it
     # error_model="numpy": r = 0 gives nan (as the numpy path does), never an exception in the loop.
-    return numba.njit(nogil=True, error_model="numpy")(namespace["_grad_all" if mode == "each" else "_moment_sums"])
+    return numba.njit(nogil=True, error_model="numpy")(namespace[entry])
 
 
 def gradients(setting: Setting, d: np.ndarray, h: float) -> np.ndarray | None:
