@@ -123,3 +123,22 @@ def test_the_first_moment_weight_times_x_hat_is_the_angular_integrand(convention
                     assert abs(a - b) <= 1e-25 * max(1, abs(a)), (shape.name, convention, k, l, a, b)
                     compared += 1
     assert compared >= 30  # 36 for a vector field; the reciprocal reading refuses the triaxial z axis
+
+
+def test_a_phi_integral_sympy_cannot_do_is_a_refusal_not_a_traceback(monkeypatch):
+    """SymPy's heurisch can divide by a zero polynomial (seen with SymPy 1.14 on flint's ground
+    types: the reciprocal Jacobian's off-diagonal x-z moment of the paper's ellipsoid, which the
+    engine refuses before); the symbolic stage then refuses in one line naming the case.  The
+    failure is planted, so the test does not depend on that SymPy version's bug."""
+    from sphsym.errors import Unsupported
+
+    def failing(expanded):
+        raise ZeroDivisionError("fmpq_poly division by 0")
+
+    monkeypatch.setattr(integrand, "phi_integral", failing)
+    integrand.clear()
+    integ = Integrand(paper_ellipsoid(), parse("chain-angular-ratio"), monaghan_lattanzio())
+    with pytest.raises(Unsupported, match=r"could not integrate over phi the \(x, z\) moment of shape "
+                                          r"'paper-ellipsoid' under chain-angular-ratio"):
+        integ.in_u(0, 2)
+    integrand.clear()

@@ -212,7 +212,14 @@ class Integrand:
         if not self.shape.is_axisymmetric:
             raise Unsupported(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
         a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
-        return sp.sin(theta) * phi_integral(a)
+        try:
+            return sp.sin(theta) * phi_integral(a)
+        except ZeroDivisionError as e:  # SymPy's heurisch divides by a zero polynomial (seen: the
+            # reciprocal Jacobian's off-diagonal x-z moment of the paper's ellipsoid, which the
+            # engine refuses before it gets here): a refusal naming the case, not a traceback
+            raise Unsupported(f"SymPy could not integrate over phi the ({AXES[axis_index(k)]}, "
+                              f"{AXES[axis_index(l)]}) moment of shape {self.shape.name!r} under "
+                              f"{self.convention.code} ({e})") from e
 
     @_memoised
     def reduced(self, k: int | str, l: int | str) -> sp.Expr:
