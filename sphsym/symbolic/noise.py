@@ -54,7 +54,9 @@ def _contribution(shape: Shape, conv: Convention, profile: KernelProfile) -> sp.
 
 
 def _derive(conv: Convention) -> Noise:
-    contribution_ = _contribution(paper_ellipsoid(), conv, monaghan_lattanzio())
+    # Through the remembered contribution: the engine asks the same one (the family, this
+    # convention, the paper's profile) for E_z at a point, and each costs two simplifies.
+    contribution_ = contribution(paper_ellipsoid(), conv, monaghan_lattanzio())
     square = sp.expand(sp.cancel(sp.expand_trig(contribution_**2)))
     second = sp.simplify(sp.integrate(square, (theta, 0, sp.pi)))
     if second.has(sp.Integral):
