@@ -132,10 +132,10 @@ def test_a_phi_integral_sympy_cannot_do_is_a_refusal_not_a_traceback(monkeypatch
     failure is planted, so the test does not depend on that SymPy version's bug."""
     from sphsym.errors import Unsupported
 
-    def failing(expanded):
+    def failing(factor):
         raise ZeroDivisionError("fmpq_poly division by 0")
 
-    monkeypatch.setattr(integrand, "phi_integral", failing)
+    monkeypatch.setattr(integrand, "_phi_integral_of_factor", failing)
     integrand.clear()
     integ = Integrand(paper_ellipsoid(), parse("chain-angular-ratio"), monaghan_lattanzio())
     with pytest.raises(Unsupported, match=r"could not integrate over phi the \(x, z\) moment of shape "

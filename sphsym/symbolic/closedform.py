@@ -322,8 +322,8 @@ def elementary_form(cf: ClosedForm) -> ElementaryForm:
 
 
 # Every derivation of a family asks the same equations of its t and s (the paper's ellipsoid:
-# t = omega^-3 - 1; the double path inverts s too): solved once per process.  Measured: sp.solve (its checksol above all) was 40%
-# of elementary_form, about 0.1 s per derivation.
+# t = omega^-3 - 1; the double path inverts s too): solved once per process.  Measured: sp.solve
+# (its checksol above all) was 40% of elementary_form, about 0.1 s per derivation.
 @lru_cache(maxsize=64)
 def solutions(equation: sp.Eq, param: sp.Symbol) -> tuple[sp.Expr, ...]:
     """``sp.solve(equation, param)``, remembered."""

@@ -77,13 +77,23 @@ def _phi_integral_of_factor(factor: sp.Expr) -> sp.Expr:
     return sp.integrate(factor, (phi, 0, 2 * sp.pi))
 
 
-def phi_integral(expanded: sp.Expr) -> sp.Expr:
+def phi_integral(expanded: sp.Expr, what: str = "an integrand") -> sp.Expr:
     """int_0^2pi dphi of an expanded sum, term by term: each term's phi-dependent factor is
     integrated by SymPy once per process (three such factors for every shape and convention of
     the ledger), its phi-free coefficient multiplied back.  The same tree as
     ``sp.integrate(expanded, (phi, 0, 2 pi))`` (SymPy too splits the sum and pulls out the
     coefficients; tests/test_integrand_route.py compares the two over shapes and conventions)
-    at a fiftieth of the cost: SymPy's integrate re-derives the same antiderivative per term."""
+    at a fiftieth of the cost: SymPy's integrate re-derives the same antiderivative per term.
+    Where SymPy fails (its heurisch can divide by a zero polynomial: seen on the reciprocal
+    Jacobian's off-diagonal x-z moment of the paper's ellipsoid, which the engine refuses before),
+    the refusal is an Unsupported naming ``what``, not a traceback."""
+    try:
+        return _phi_integral(expanded)
+    except ZeroDivisionError as e:
+        raise Unsupported(f"SymPy could not integrate over phi {what} ({e})") from e
+
+
+def _phi_integral(expanded: sp.Expr) -> sp.Expr:
     others = expanded.atoms(sp.Function) - expanded.atoms(sp.sin, sp.cos)
     kinks = {f for f in expanded.atoms(sp.Abs, sp.sign) if not f.has(phi)}
     if (others and not kinks) or expanded.has(sp.Piecewise) or any(f.has(phi) for f in others - kinks):
@@ -212,14 +222,9 @@ class Integrand:
         if not self.shape.is_axisymmetric:
             raise Unsupported(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
         a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
-        try:
-            return sp.sin(theta) * phi_integral(a)
-        except ZeroDivisionError as e:  # SymPy's heurisch divides by a zero polynomial (seen: the
-            # reciprocal Jacobian's off-diagonal x-z moment of the paper's ellipsoid, which the
-            # engine refuses before it gets here): a refusal naming the case, not a traceback
-            raise Unsupported(f"SymPy could not integrate over phi the ({AXES[axis_index(k)]}, "
-                              f"{AXES[axis_index(l)]}) moment of shape {self.shape.name!r} under "
-                              f"{self.convention.code} ({e})") from e
+        what = (f"the ({AXES[axis_index(k)]}, {AXES[axis_index(l)]}) moment of shape {self.shape.name!r} "
+                f"under {self.convention.code}")
+        return sp.sin(theta) * phi_integral(a, what)
 
     @_memoised
     def reduced(self, k: int | str, l: int | str) -> sp.Expr:
