@@ -222,8 +222,8 @@ class Integrand:
         if not self.shape.is_axisymmetric:
             raise Unsupported(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
         a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
-        what = (f"the ({AXES[axis_index(k)]}, {AXES[axis_index(l)]}) moment of shape {self.shape.name!r} "
-                f"under {self.convention.code}")
+        moment = f"({AXES[axis_index(k)]}, {AXES[axis_index(l)]})" if l is not None else f"zeroth {AXES[axis_index(k)]}"
+        what = f"the {moment} moment of shape {self.shape.name!r} under {self.convention.code}"
         return sp.sin(theta) * phi_integral(a, what)
 
     @_memoised
