@@ -141,6 +141,6 @@ def test_a_phi_integral_sympy_cannot_do_is_a_refusal_not_a_traceback(monkeypatch
     with pytest.raises(Unsupported, match=r"could not integrate over phi the \(x, z\) moment of shape "
                                           r"'paper-ellipsoid' under chain-angular-ratio"):
         integ.in_u(0, 2)
-    with pytest.raises(Unsupported, match=r"over phi the zeroth z moment"):  # l = None: the zeroth moment
-        integ._phi_integrated(2, None)
+    with pytest.raises(Unsupported, match=r"over phi the zeroth x moment"):  # l = None: the zeroth moment
+        integ._phi_integrated(0, None)
     integrand.clear()
