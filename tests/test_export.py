@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 from strategies import thorough
 
 from sphsym.api import export
-from sphsym.api.export import export_kernel
+from sphsym.api.export import export_body, export_kernel
 from sphsym.api.particles import APPLICABLE
 from sphsym.errors import InputError
 from sphsym.model.profile import PROFILES, q
@@ -227,7 +227,7 @@ def _fixed_cases() -> list[tuple[str, str, str]]:
 @pytest.mark.parametrize("profile, shape, conv", _fixed_cases())
 def test_c_fixed_shape_agrees_with_reference(profile: str, shape: str, conv: str, tmp_path: Path) -> None:
     setting, values = _setting(profile, shape, conv)
-    lib = _build_c(export_kernel(setting, "c", values=values), tmp_path)
+    lib = _build_c(export_body(setting, "c", values=values), tmp_path)  # the code (the header: tests below)
     from sphsym.api.particles import kernel_for
 
     reach = kernel_for(setting, {k: Fraction(v) for k, v in values.items()}).reach
@@ -239,7 +239,7 @@ def test_c_fixed_shape_agrees_with_reference(profile: str, shape: str, conv: str
 @pytest.mark.parametrize("profile", list(PROFILES))
 def test_c_tensor_form_agrees_with_reference(profile: str, tmp_path: Path) -> None:
     setting = make_setting(profile=profile)
-    lib = _build_c(export_kernel(setting, "c", tensor=True), tmp_path)
+    lib = _build_c(export_body(setting, "c", tensor=True), tmp_path)
     reach = float(setting.profile.support) / float(np.linalg.eigvalsh(_matrix(G_TEST)).min())
     d = _offsets(reach, seed=7)
     _, got = _call(lib, d, G_TEST, tensor=True)
@@ -256,11 +256,14 @@ CASES = [("wendland-c2", "paper-ellipsoid-2", "chain-volume-full", False),
          ("wendland-c6", "sphere", "chain-det-full", True)]
 
 
-def _export(profile: str, shape: str, conv: str, tensor: bool, lang: str, **kw) -> str:
+def _export(profile: str, shape: str, conv: str, tensor: bool, lang: str, *, header: bool = False, **kw) -> str:
+    """The exported code (export_body); with ``header`` the whole file export_kernel writes, whose
+    verdict costs seconds per setting and is tested on its own (test_header_names_the_setting_and_the_verdict)."""
+    export = export_kernel if header else export_body
     if tensor:
-        return export_kernel(make_setting(profile=profile), lang, tensor=True, **kw)
+        return export(make_setting(profile=profile), lang, tensor=True, **kw)
     setting, values = _setting(profile, shape, conv)
-    return export_kernel(setting, lang, values=values, **kw)
+    return export(setting, lang, values=values, **kw)
 
 
 def _sample(profile: str, shape: str, conv: str, tensor: bool) -> np.ndarray:
@@ -353,14 +356,16 @@ def test_numba_module_runs_without_sphsym(profile: str, shape: str, conv: str, t
 def test_same_setting_same_bytes_and_body_hash(lang: str, tensor: bool) -> None:
     import hashlib
 
-    a = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, with_test=True)
+    a = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, header=True, with_test=True)
     # The routines are computed once per setting and process: the second export derives them afresh,
     # so the SymPy work is shown deterministic too, not only the lowering and the printing.
     export.fixed_routines.cache_clear()
     export.tensor_routines.cache_clear()
-    b = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, with_test=True)
+    b = _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, header=True, with_test=True)
     assert a == b
     header, body = a.split("\n\n", 1)
+    # The file is the header over export_body's code: what the other tests compile is what a user gets.
+    assert body == _export("wendland-c4", "paper-ellipsoid-2", "chain-volume-ratio", tensor, lang, with_test=True)
     digest = hashlib.sha256(body.encode()).hexdigest()
     assert f"sha256 of the body below: {digest}" in header
     assert "pow(" not in body and "**" not in body  # products and sqrt, never a power call
