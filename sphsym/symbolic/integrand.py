@@ -67,8 +67,11 @@ def _memoised(method):
 
 
 def clear() -> None:
-    """Forget every derived form (tests that swap a profile's pieces in place call this)."""
+    """Forget every derived form, by Integrand and by tree (tests that swap a profile's pieces in
+    place call this)."""
     _DERIVED.clear()
+    for step in (_phi_step, simplify_once, _u_step):
+        step.cache_clear()
 
 
 @lru_cache(maxsize=256)
@@ -90,7 +93,11 @@ def phi_integral(expanded: sp.Expr, what: str = "an integrand") -> sp.Expr:
     try:
         return _phi_integral(expanded)
     except ZeroDivisionError as e:
-        raise Unsupported(f"SymPy could not integrate over phi {what} ({e})") from e
+        raise _phi_failure(what, e) from e
+
+
+def _phi_failure(what: str, error: ZeroDivisionError) -> Unsupported:
+    return Unsupported(f"SymPy could not integrate over phi {what} ({error})")
 
 
 def _phi_integral(expanded: sp.Expr) -> sp.Expr:
@@ -116,6 +123,45 @@ def simplified(expr: sp.Expr) -> sp.Expr:
     quadrature reads (sphsym.evaluation.kinks cuts at Abs and sign); ``expr`` is then kept."""
     out = sp.simplify(expr)
     return expr if out.has(sp.Piecewise) and not expr.has(sp.Piecewise) else out
+
+
+# -- SymPy's heavy steps, by the tree they are given ------------------------------------------
+# Each is a function of its input expression alone, so it is remembered by that tree, not by the
+# Integrand: Integrands that reach the same tree share the work.  The six profiles of the registry
+# reach two angular integrands and one u-integrand per shape and convention (their moments
+# times their normalisation are the same numbers), so a sweep over profiles derives each once.
+# Failures are not remembered: the caller names its own shape in the refusal.
+
+@lru_cache(maxsize=512)
+def _phi_step(angular: sp.Expr) -> sp.Expr:
+    """sin(theta) int_0^2pi A dphi of an angular integrand A (ZeroDivisionError: SymPy failed)."""
+    return sp.sin(theta) * _phi_integral(sp.expand(sp.cancel(sp.expand_trig(angular))))
+
+
+@lru_cache(maxsize=512)
+def simplify_once(expr: sp.Expr) -> sp.Expr:
+    """:func:`simplified` of ``expr``, once per tree and process (the theta-integrand
+    :meth:`Integrand.reduced` prints; section 4's I_z)."""
+    return simplified(expr)
+
+
+@lru_cache(maxsize=512)
+def _u_step(phi_integrated: sp.Expr) -> sp.Expr | None:
+    """g(theta)/sin(theta) in u = cos(theta) of sin(theta) int A dphi; None where theta is left."""
+    # From the phi integral as integrated, not from ``reduced``: the steps below (expand,
+    # cancel, factor) bring it to the same rational form in u without ``simplify`` (the same
+    # tree for every convention, shape and profile tried; tests/test_integrand_route.py
+    # compares the two routes). Measured: the 24 derivations dvx, dvz x 12 conventions
+    # 17.8 -> 13.0 s CPU, a cold ledger run 79 -> 70 s, its evidence unchanged.
+    # expand_trig first: cos(2 theta) and the like are not matched by the substitution below,
+    # and a theta left behind would reach the quadrature as an unbound variable.
+    g = sp.expand(sp.cancel(sp.expand_trig(phi_integrated) / sp.sin(theta)))
+    g = g.subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)
+    if g.has(theta):
+        g = sp.expand_trig(g.subs(theta, sp.acos(u)))
+    if g.has(theta):
+        return None
+    return sp.factor(sp.cancel(sp.radsimp(g)))
 
 
 @dataclass(frozen=True)
@@ -221,32 +267,23 @@ class Integrand:
         """sin(theta) int_0^2pi A_kl dphi for an axisymmetric shape, as integrated (not simplified)."""
         if not self.shape.is_axisymmetric:
             raise Unsupported(f"shape {self.shape.name!r} depends on phi; use 2-D quadrature")
-        a = sp.expand(sp.cancel(sp.expand_trig(self.angular(k, l))))
-        moment = f"({AXES[axis_index(k)]}, {AXES[axis_index(l)]})" if l is not None else f"zeroth {AXES[axis_index(k)]}"
-        what = f"the {moment} moment of shape {self.shape.name!r} under {self.convention.code}"
-        return sp.sin(theta) * phi_integral(a, what)
+        try:
+            return _phi_step(self.angular(k, l))
+        except ZeroDivisionError as e:
+            moment = f"({AXES[axis_index(k)]}, {AXES[axis_index(l)]})" if l is not None else f"zeroth {AXES[axis_index(k)]}"
+            raise _phi_failure(f"the {moment} moment of shape {self.shape.name!r} under {self.convention.code}", e) from e
 
     @_memoised
     def reduced(self, k: int | str, l: int | str) -> sp.Expr:
         """For axisymmetric shapes: g(theta) with result = int_0^pi g dtheta, simplified (the
         form the sections print and compare)."""
-        return simplified(self._phi_integrated(k, l))
+        return simplify_once(self._phi_integrated(k, l))
 
     @_memoised
     def in_u(self, k: int | str, l: int | str) -> sp.Expr:
         """g(theta)/sin(theta) in u = cos(theta): result = int_{-1}^{1} (this) du."""
-        # From the phi integral as integrated, not from ``reduced``: the steps below (expand,
-        # cancel, factor) bring it to the same rational form in u without ``simplify`` (the same
-        # tree for every convention, shape and profile tried; tests/test_integrand_route.py
-        # compares the two routes). Measured: the 24 derivations dvx, dvz x 12 conventions
-        # 17.8 -> 13.0 s CPU, a cold ledger run 79 -> 70 s, its evidence unchanged.
-        # expand_trig first: cos(2 theta) and the like are not matched by the substitution below,
-        # and a theta left behind would reach the quadrature as an unbound variable.
-        g = sp.expand(sp.cancel(sp.expand_trig(self._phi_integrated(k, l)) / sp.sin(theta)))
-        g = g.subs(sp.sin(theta), sp.sqrt(1 - u**2)).subs(sp.cos(theta), u)
-        if g.has(theta):
-            g = sp.expand_trig(g.subs(theta, sp.acos(u)))
-        if g.has(theta):
+        g = _u_step(self._phi_integrated(k, l))
+        if g is None:
             raise Unsupported(f"the theta-integrand of shape {self.shape.name!r} could not be written in "
                               "u = cos(theta); give h as an expression in cos(theta) and sin(theta)")
-        return sp.factor(sp.cancel(sp.radsimp(g)))
+        return g

@@ -19,7 +19,7 @@ from sphsym.errors import Unsupported
 from sphsym.model.conventions import Convention
 from sphsym.model.profile import KernelProfile, monaghan_lattanzio
 from sphsym.model.shape import Shape, h0, omega, paper_ellipsoid, theta
-from sphsym.symbolic.integrand import Integrand, simplified
+from sphsym.symbolic.integrand import Integrand, simplify_once
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ def contribution(shape: Shape, conv: Convention, profile: KernelProfile | None =
 def _contribution(shape: Shape, conv: Convention, profile: KernelProfile) -> sp.Expr:
     reduced = Integrand(shape, conv, profile).reduced(2, 2)
     volume = -sp.pi * shape.h**3 * sp.sin(theta) / h0**3
-    return simplified(reduced / volume)
+    return simplify_once(reduced / volume)  # the same I_z for every profile of the registry: once
 
 
 def _derive(conv: Convention) -> Noise:

@@ -105,15 +105,22 @@ def _paper_kernel(shape: Shape | None, profile: KernelProfile) -> bool:
 
 def _build(k: int, l: int, conv: Convention, shape: Shape | None, profile: KernelProfile) -> tuple:
     integrand = Integrand(shape or paper_ellipsoid(), conv, profile).in_u(k, l)
+    return (integrand, *_forms(integrand))
+
+
+@lru_cache(maxsize=256)
+def _forms(integrand: sp.Expr) -> tuple[ClosedForm | None, ElementaryForm | None]:
+    """(closed form, A + B L(s)) of a u-integrand, once per tree and process: a function of the
+    tree alone, and the registry's profiles reach one u-integrand per shape and convention."""
     try:
         cf = reduce(integrand, omega)
     except NoClosedForm:
-        return integrand, None, None
+        return None, None
     try:
         ef = elementary_form(cf)
     except NoElementaryForm:
         ef = None
-    return integrand, cf, ef
+    return cf, ef
 
 
 #: Derivations read from the disk cache in this process and not re-derived since: by id, with
