@@ -144,3 +144,34 @@ def test_a_phi_integral_sympy_cannot_do_is_a_refusal_not_a_traceback(monkeypatch
     with pytest.raises(Unsupported, match=r"over phi the zeroth x moment"):  # l = None: the zeroth moment
         integ._phi_integrated(0, None)
     integrand.clear()
+
+
+def test_profiles_that_reach_one_tree_share_its_derivation():
+    """The heavy steps are remembered by their input tree: the registry's profiles reach one
+    u-integrand of the paper's ellipsoid, derived once for all six, and each profile's result is
+    the tree that profile gives alone (derived after everything is forgotten; two profiles here,
+    each of 6 profiles x 12 conventions x 3 shapes when the change was made)."""
+    from sphsym.model.profile import PROFILES
+    from sphsym.symbolic import noise, store
+
+    conv, shape = parse("consistent"), paper_ellipsoid()
+    alone = {}
+    for name, make in list(PROFILES.items())[:2]:
+        integrand.clear()
+        store._forms.cache_clear()
+        noise.contribution.cache_clear()
+        i = Integrand(shape, conv, make())
+        alone[name] = (sp.srepr(i.in_u(0, 0)), sp.srepr(noise.contribution(shape, conv, make())),
+                       repr(store._build(0, 0, conv, None, make())[1:]))
+    integrand.clear()
+    store._forms.cache_clear()
+    noise.contribution.cache_clear()
+    together = {}
+    for name, make in PROFILES.items():
+        i = Integrand(shape, conv, make())
+        together[name] = (sp.srepr(i.in_u(0, 0)), sp.srepr(noise.contribution(shape, conv, make())),
+                          repr(store._build(0, 0, conv, None, make())[1:]))
+    assert {name: together[name] for name in alone} == alone
+    assert len({v[0] for v in together.values()}) == 1  # one u-integrand for every profile ...
+    assert integrand._u_step.cache_info().misses <= 2  # ... made from at most two phi integrals
+    assert store._forms.cache_info().misses == 1  # and reduced to its closed form once
