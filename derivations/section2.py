@@ -348,24 +348,34 @@ def _sphereintegral(expr: sp.Expr, grid) -> float:
     """int over the unit sphere of expr(theta, phi) (h_0 = 1, eps = IFF_EPS)."""
     import numpy as np
 
-    T, P, W = grid
+    return float(np.sum(grid[2] * _on_grid(expr, grid)))
+
+
+def _on_grid(expr: sp.Expr, grid):
+    """expr(theta, phi) at the rule's nodes (h_0 = 1, eps = IFF_EPS), as a float array."""
+    import numpy as np
+
+    T, P, _ = grid
     f = sp.lambdify((theta, phi), expr.subs({h0: 1, _EPS: IFF_EPS}), "numpy")
     with np.errstate(all="ignore"):
-        v = f(T, P) * np.ones_like(T)
-    return float(np.sum(W * v))
+        return f(T, P) * np.ones_like(T)
 
 
-def _moment_matrix(shape, conv, grid) -> dict[tuple[int, int], float] | None:
+def _moment_matrix(shape, conv, grid, units) -> dict[tuple[int, int], float] | None:
     """M_kl = int x^l dw/dx^k d^3x = int sin(theta) A_kl; None where the convention is
     undefined for the shape (the reciprocal Jacobian of a phi-dependent h).  The
-    reciprocal reading is singular off the diagonal, so only M_kk is formed there."""
+    reciprocal reading is singular off the diagonal, so only M_kk is formed there.  ``units``:
+    x_hat^l on the rule's nodes (:func:`_on_grid`)."""
+    import numpy as np
+
     if not conv.is_vector_field and shape.h.has(phi):
         return None  # the engine raises ConventionError for axis z, after a slow symmetry test
     integ = Integrand(shape, conv)
     pairs = _PAIRS if conv.is_vector_field else _PAIRS[:3]
     try:  # A_kl = x_hat^l B_k: the engine's radial integral once per k, not once per (k, l)
-        weights = {k: integ.first_moment_weight(k) for k in sorted({k for k, _ in pairs})}
-        return {(k, l): _sphereintegral(UNIT[l] * weights[k], grid) for k, l in pairs}
+        weights = {k: _on_grid(integ.first_moment_weight(k), grid) for k in sorted({k for k, _ in pairs})}
+        # B_k on the nodes once per k (SymPy's printing of a rotated shape's B_k is most of the cost), times x_hat^l
+        return {(k, l): float(np.sum(grid[2] * (units[l] * weights[k]))) for k, l in pairs}
     except ConventionError:
         return None
 
@@ -380,13 +390,14 @@ def _check_iff() -> Check:
     when ln h has no l = 2 spherical harmonic; h0 exp(eps P4) is such a shape.
     """
     grid = sphere_product_rule()
+    units = [_on_grid(UNIT[l], grid) for l in range(3)]
     shapes = _iff_shapes()
     hits: dict[str, list[str]] = {}
     rows, identity_ok = [], True
     for conv in ALL:
         hits[conv.code] = []
         for shape in shapes:
-            m = _moment_matrix(shape, conv, grid)
+            m = _moment_matrix(shape, conv, grid, units)
             if m is None:
                 rows.append(f"{shape.name} {conv.code}: undefined")
                 continue
