@@ -39,6 +39,19 @@ class Target:
 class Report:
     rows: list[Row] = field(default_factory=list)
     targets: list[Target] = field(default_factory=list)
+    #: :func:`host_loop_seconds` before and after the run: the host's speed while it was measured.
+    host_loop_s: list[float] = field(default_factory=list)
+
+
+def host_loop_seconds() -> float:
+    """CPU seconds of a fixed pure-Python workload (3e6 loop iterations; scripts/timing.sh times the
+    same loop after a whole run): this machine's CPU seconds for one piece of work move about 2x
+    between its quiet and busy phases, so every time the bench reports is read against this."""
+    t = time.process_time()
+    s = 0
+    for i in range(3 * 10**6):
+        s += i * i % 7
+    return time.process_time() - t
 
 
 def _mp(x: object) -> mpmath.mpf:

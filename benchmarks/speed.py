@@ -38,7 +38,7 @@ from sphsym.benchmarks.commands import (
     scene_time,
 )
 from sphsym.benchmarks.kernels import against_hand_written, exported_against_hand_written
-from sphsym.benchmarks.measure import Report, Row, Target, _correct, _say, _time
+from sphsym.benchmarks.measure import Report, Row, Target, _correct, _say, _time, host_loop_seconds
 from sphsym.benchmarks.methods import noise_case, velocity_case
 
 from sphsym.api.quantities import integral
@@ -61,7 +61,7 @@ MAX_DIGITS = {"mpmath tanh-sinh": 100, "mpmath Gauss-Legendre": 100, "plain mpma
 def run(*, quick: bool = False, progress: bool | None = None) -> Report:
     digit_list = QUICK_DIGITS if quick else FULL_DIGITS
     progress = sys.stderr.isatty() if progress is None else progress
-    report = Report()
+    report = Report(host_loop_s=[host_loop_seconds()])
     cases = [velocity_case("dvx"), velocity_case("dvz"), noise_case()]
     for case in cases:
         for w in (OMEGAS[:2] if quick else OMEGAS):
@@ -93,6 +93,7 @@ def run(*, quick: bool = False, progress: bool | None = None) -> Report:
                 report.rows.append(Row(case.name, method, 16, str(w), med, spread, good))
     report.rows += _vectorised_rows(quick)
     report.targets = targets(report.rows, quick=quick, progress=progress)
+    report.host_loop_s.append(host_loop_seconds())
     _say(progress, None)
     return report
 
@@ -302,6 +303,7 @@ def recorded_target(name: str, record: str, goal: str, limit_s: float) -> Target
         data = json.loads(path.read_text())
         wall, cpu, status = float(data["wall_s"]), float(data["cpu_s"]), int(data["status"])
         commit, date, load = str(data["commit"]), str(data["date"]), str(data.get("load", "?"))
+        speed = data.get("host_loop_s")
     except (OSError, ValueError, KeyError, TypeError):
         return Target(name, goal, f"not measured (no {path.relative_to(path.parents[2])}: run the script first)", None,
                       "scripts/timing.sh writes the record at the end of a whole run")
@@ -312,16 +314,22 @@ def recorded_target(name: str, record: str, goal: str, limit_s: float) -> Target
     stale = "" if same else f" (of commit {commit}, whose sources differ from this checkout's)"
     return Target(name, goal, f"{wall:.0f} s wall, {cpu:.0f} s CPU" + stale + ("" if status == 0 else " (FAILED)"),
                   status == 0 and wall < limit_s and not stale,
-                  f"recorded by scripts/timing.sh at {date}, load average {load} (1, 5, 15 min); CPU is every "
-                  "child process's (both pytest workers)")
+                  f"recorded by scripts/timing.sh at {date}, load average {load} (1, 5, 15 min)"
+                  + (f", host loop {float(speed):.2f} s CPU after the run (the bench's header says what that is)"
+                     if isinstance(speed, int | float) else "") + "; CPU is every child process's (both pytest workers)")
 
 
 # --- Output ------------------------------------------------------------------------
 
 
 def markdown(report: Report) -> str:
+    speed = " and ".join(f"{x:.2f} s" for x in report.host_loop_s)
     out = ["# sphsym bench", "",
            "Measured on this machine by `sphsym bench` (a measurement, not a test). Convention `paper`.", "",
+           *([f"Host speed: a fixed pure-Python loop (3e6 iterations) took {speed} CPU before and after the run; "
+              "this machine's CPU time for the same work moves about 2x between its quiet and busy phases, so "
+              "absolute times here are of that phase (the ratios are taken within one run).", ""]
+             if len(report.host_loop_s) == 2 else []),
            "## Targets", "", "| target | goal | measured | met | detail |", "|---|---|---|---|---|"]
     for t in report.targets:
         met = {True: "yes", False: "**no**", None: "-"}[t.met]
@@ -392,7 +400,8 @@ def pareto_plot(report: Report, path: Path) -> bool:
 
 
 def to_json(report: Report) -> str:
-    return json.dumps({"targets": [asdict(t) for t in report.targets], "rows": [asdict(r) for r in report.rows]},
+    return json.dumps({"targets": [asdict(t) for t in report.targets], "rows": [asdict(r) for r in report.rows],
+                       "host_loop_s": report.host_loop_s},
                       indent=2) + "\n"
 
 

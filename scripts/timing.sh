@@ -7,6 +7,11 @@ _children_cpu() {  # `times` in this shell (a $(...) subshell would report its o
   times > "$_timing_file"
   awk 'NR == 2 { n = 0; for (i = 1; i <= 2; i++) { split($i, p, "m"); sub("s", "", p[2]); n += p[1] * 60 + p[2] } printf "%.2f", n }' "$_timing_file"
 }
+# A fixed pure-Python workload (3e6 loop iterations); its CPU seconds are the host's speed (sphsym bench
+# measures the same loop: sphsym.benchmarks.measure.host_loop_seconds).
+_timing_loop='import time; t = time.process_time(); s = 0
+for i in range(3 * 10**6): s += i * i % 7
+print(f"{time.process_time() - t:.3f}")'
 timing_start() {
   _timing_wall=$(date +%s.%N)
   _children_cpu > "$_timing_file.cpu"; _timing_cpu=$(cat "$_timing_file.cpu")
@@ -17,9 +22,13 @@ timing_record() {
   _children_cpu > "$_timing_file.cpu"
   cpu=$(awk -v a="$_timing_cpu" -v b="$(cat "$_timing_file.cpu")" 'BEGIN { printf "%.1f", b - a }')
   rm -f "$_timing_file.cpu"
+  # The host's speed just after the run: this machine's CPU seconds for one fixed workload swing about
+  # 2x between its quiet and busy phases, so a wall time means little without it.
+  local speed
+  speed=$(.venv/bin/python -c "$_timing_loop" 2>/dev/null || echo null)
   mkdir -p build/timings
-  printf '{"name": "%s", "wall_s": %s, "cpu_s": %s, "status": %s, "commit": "%s", "date": "%s", "load": "%s"}\n' \
+  printf '{"name": "%s", "wall_s": %s, "cpu_s": %s, "status": %s, "commit": "%s", "date": "%s", "load": "%s", "host_loop_s": %s}\n' \
     "$name" "$wall" "$cpu" "$status" "$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)" \
-    "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null)" > "build/timings/$name.json"
-  echo "$name: ${wall} s wall, ${cpu} s CPU (build/timings/$name.json)" >&2
+    "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null)" "$speed" > "build/timings/$name.json"
+  echo "$name: ${wall} s wall, ${cpu} s CPU, host loop ${speed} s CPU (build/timings/$name.json)" >&2
 }

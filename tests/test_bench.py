@@ -17,7 +17,11 @@ def test_bench_loads_and_formats():
     assert "| check | under 60 s | - | - |" in text
     assert "raised" in text  # a method that raised is shown as such, not as a time
     data = json.loads(speed.to_json(report))
-    assert set(data) == {"targets", "rows"} and data["rows"][2]["values_per_second"] == 2e7
+    assert set(data) == {"targets", "rows", "host_loop_s"} and data["rows"][2]["values_per_second"] == 2e7
+    assert "Host speed" not in text  # no loop timed: no claim about the host
+    report.host_loop_s = [0.31, 0.52]
+    assert "took 0.31 s and 0.52 s CPU before and after the run" in speed.markdown(report)
+    assert 0 < speed.host_loop_seconds() < 60
 
 
 def test_mixed_omega_sample_covers_the_hard_places():
@@ -48,6 +52,10 @@ def test_a_recorded_run_is_read_only_for_its_own_commit(tmp_path, monkeypatch):
         (speed.TIMINGS / "test-suite.json").write_text(json.dumps({**record, **changed}))
         target = speed.recorded_target("test suite", "test-suite", "g", 180)
         assert target.met is met, (changed, target)
+    # The host's speed after the run, when the record has it (scripts/timing.sh's loop), in the detail.
+    (speed.TIMINGS / "test-suite.json").write_text(json.dumps({**record, "host_loop_s": 0.5}))
+    assert "host loop 0.50 s CPU after the run" in speed.recorded_target("test suite", "test-suite", "g", 180).detail
+    assert "host loop" not in target.detail
 
 
 def test_the_cold_scene_runs_clear_caches_that_exist():

@@ -214,14 +214,25 @@ def _assert_close(got: np.ndarray, reference: tuple[np.ndarray, np.ndarray], wha
 def _fixed_cases() -> list[tuple[str, str, str]]:
     """(profile, shape, convention) for the fixed-shape C test. Under the "thorough" hypothesis
     profile every one of the 6 x 3 x 5; in the suite a covering design of 30 in which every
-    profile meets every convention once and every shape at least once, and every shape meets
-    every convention twice (shape number (profile + convention) mod 3): each pair of the three
-    factors is exported, compiled and scored, at a third of the cost (the export is 2-10 s of
-    SymPy per case; issue 28)."""
+    profile meets every convention once and every pair of the three factors occurs: the rotated
+    tensor (its export costs 3-4 s of SymPy, the others 1-2 s; issue 28) once per profile, in
+    convention profile mod 5 (so every convention at least once), and in the other cells the
+    sphere or the paper's ellipsoid by the parity of profile + convention (each row and column
+    then holds both)."""
     profiles, shapes = list(PROFILES), list(SHAPES)
     if thorough():
         return [(p, s, c) for p in profiles for s in shapes for c in CONVENTIONS]
-    return [(p, shapes[(i + j) % len(shapes)], c) for i, p in enumerate(profiles) for j, c in enumerate(CONVENTIONS)]
+    sphere, ellipsoid, rotated = shapes
+    return [(p, rotated if j == i % len(CONVENTIONS) else (sphere, ellipsoid)[(i + j) % 2], c)
+            for i, p in enumerate(profiles) for j, c in enumerate(CONVENTIONS)]
+
+
+def test_the_covering_design_covers_every_pair() -> None:
+    cases = _fixed_cases()
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        pairs = {(c[a], c[b]) for c in cases}
+        first, second = ([list(PROFILES), list(SHAPES), list(CONVENTIONS)][i] for i in (a, b))
+        assert pairs == {(x, y) for x in first for y in second}, (a, b)
 
 
 @pytest.mark.parametrize("profile, shape, conv", _fixed_cases())

@@ -149,14 +149,15 @@ def test_a_phi_integral_sympy_cannot_do_is_a_refusal_not_a_traceback(monkeypatch
 def test_profiles_that_reach_one_tree_share_its_derivation():
     """The heavy steps are remembered by their input tree: the registry's profiles reach one
     u-integrand of the paper's ellipsoid, derived once for all six, and each profile's result is
-    the tree that profile gives alone (derived after everything is forgotten; two profiles here,
-    each of 6 profiles x 12 conventions x 3 shapes when the change was made)."""
+    the tree that profile gives alone (derived after everything is forgotten: here the second
+    profile, whose steps the first one's tree answers; each of 6 profiles x 12 conventions x 3
+    shapes when the change was made)."""
     from sphsym.model.profile import PROFILES
     from sphsym.symbolic import noise, store
 
     conv, shape = parse("consistent"), paper_ellipsoid()
     alone = {}
-    for name, make in list(PROFILES.items())[:2]:
+    for name, make in list(PROFILES.items())[1:2]:
         integrand.clear()
         store._forms.cache_clear()
         noise.contribution.cache_clear()
