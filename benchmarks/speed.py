@@ -102,15 +102,22 @@ def targets(rows: list[Row], *, quick: bool, progress: bool) -> list[Target]:
     out = []
     # 1. 50 digits: sphsym.value end to end against each baseline a user would write (the fastest
     #    of them at each point is the one the ratio is taken against).
+    # The two are timed here, interleaved (3 rounds of each, the least median of each kept): timed
+    # minutes apart, a change of the host's speed between them moved the ratio by half (132x, 83x).
     ratios = []
     for name in ("dvx", "dvz"):
         for w in ("1/2", "2"):
             fair = [(r.seconds, r.method) for r in rows if r.quantity == name and r.omega == w and r.digits == 50
                     and r.method.startswith("plain") and r.correct_digits >= 45]
-            med, _, _ = _time(lambda: value(name, Fraction(w), digits=50), 50)
             if fair:
-                best = min(fair)
-                ratios.append((best[0] / med, name, w, med, best[0], best[1]))
+                fastest = min(fair)[1]
+                baseline = velocity_case(name).methods(Fraction(w), 50)[fastest]
+                med, base = float("inf"), float("inf")
+                for _ in range(3):
+                    med = min(med, _time(lambda: value(name, Fraction(w), digits=50), 50)[0])
+                    with mpmath.workdps(2 * 50 + 20):  # as the rows timed it
+                        base = min(base, _time(baseline, 5)[0])
+                ratios.append((base / med, name, w, med, base, fastest))
     worst = min(ratios)
     out.append(Target("50 digits", "sphsym.value >= 100x faster than the fastest hand-written baseline "
                       "(mpmath.quad on [0, pi], split at pi/2, or acb.integral)",
