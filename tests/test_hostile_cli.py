@@ -129,6 +129,11 @@ def test_cache_clear_on_a_read_only_folder_is_one_line(tmp_path, capsys, monkeyp
 @pytest.mark.parametrize("omega", ["1e99999999", "1e-99999999", "9" * 9000, "1" * 20000, "1/" + "7" * 5000,
                                    "1e4001", "0." + "0" * 4001 + "1"])
 def test_long_or_huge_inputs_are_refused_at_once(omega, capsys):
+    # The command's modules imported first, by another refusal: the bound is on the input's own cost
+    # (no 10**99999999 built), not on this worker's first imports, which took 0.56 s CPU on this machine's
+    # slowest phase (a fixed loop timed 0.85 s there against 0.31 s in its quick ones).
+    assert main(["value", "dvx", "--omega", "not-a-number"]) == 2
+    capsys.readouterr()
     start = time.process_time()
     assert main(["value", "dvx", "--omega", omega]) == 2
     assert time.process_time() - start < 0.5
