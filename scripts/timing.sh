@@ -7,11 +7,8 @@ _children_cpu() {  # `times` in this shell (a $(...) subshell would report its o
   times > "$_timing_file"
   awk 'NR == 2 { n = 0; for (i = 1; i <= 2; i++) { split($i, p, "m"); sub("s", "", p[2]); n += p[1] * 60 + p[2] } printf "%.2f", n }' "$_timing_file"
 }
-# A fixed pure-Python workload (3e6 loop iterations); its CPU seconds are the host's speed (sphsym bench
-# measures the same loop: sphsym.benchmarks.measure.host_loop_seconds).
-_timing_loop='import time; t = time.process_time(); s = 0
-for i in range(3 * 10**6): s += i * i % 7
-print(f"{time.process_time() - t:.3f}")'
+# The host's speed: the CPU seconds of the fixed workload sphsym bench times too (one definition).
+_timing_loop='from sphsym.benchmarks.measure import host_loop_seconds; print(f"{host_loop_seconds():.3f}")'
 timing_start() {
   _timing_wall=$(date +%s.%N)
   _children_cpu > "$_timing_file.cpu"; _timing_cpu=$(cat "$_timing_file.cpu")
